@@ -1,0 +1,33 @@
+#pragma once
+// Shared plumbing of gimballab-cli commands: exit codes, error lines and JSON output
+// (docs: CLI contract). Each command lives in its own cmd_<name>.cpp with an add<Name>().
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace gimballab::cli {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+/// The exit code the selected command sets in its callback.
+int& exitCode();
+
+/// Prints the contract's one-line `error: ...` to stderr and returns kExitFailure.
+int reportError(const std::string& message);
+/// Same for bad usage (exit 2).
+int reportUsage(const std::string& message);
+
+/// Prints a JSON object on stdout (one object, pretty-printed, newline-terminated).
+void printJson(const nlohmann::json& j);
+
+/// Parses repeated `--param k=v` options into a map; returns an error message on bad form.
+std::string parseParams(const std::vector<std::string>& items, std::map<std::string, double>& out);
+
+// Command registrars (one per cmd_*.cpp).
+void addProtocols(CLI::App& app);
+void addSimulate(CLI::App& app);
+
+}  // namespace gimballab::cli

@@ -1,0 +1,65 @@
+// gimballab-cli: every computation of the GUI as a scriptable command (CLI contract).
+#include <CLI/CLI.hpp>
+
+#include "cli/command.hpp"
+
+namespace gimballab::cli {
+
+int& exitCode() {
+  static int code = kExitOk;
+  return code;
+}
+
+int reportError(const std::string& message) {
+  std::cerr << "error: " << message << "\n";
+  return kExitFailure;
+}
+
+int reportUsage(const std::string& message) {
+  std::cerr << "error: " << message << "\n";
+  return kExitUsage;
+}
+
+void printJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
+
+std::string parseParams(const std::vector<std::string>& items, std::map<std::string, double>& out) {
+  for (const auto& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) return "--param '" + item + "': expected k=v";
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(value, &used);
+      if (used != value.size()) throw std::invalid_argument(value);
+      out[key] = v;
+    } catch (const std::exception&) {
+      return "--param '" + item + "': '" + value + "' is not a number";
+    }
+  }
+  return {};
+}
+
+}  // namespace gimballab::cli
+
+int main(int argc, char** argv) {
+  using namespace gimballab::cli;
+  CLI::App app{"GimbalLab command line: IMU calibration and orientation evaluation on a 3-axis gimbal"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(GIMBALLAB_VERSION));
+  // commands: registered below in the order `--help` lists them
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    return reportError(e.what());
+  }
+  return exitCode();
+}

@@ -1,0 +1,35 @@
+# gimballab_core: the Qt-free library. Each module is its own static library
+# (gimballab_core_<module>, sources listed in <module>/sources.cmake) so that its tests link
+# only what they use; gimballab_core is the umbrella that links them all.
+set(GIMBALLAB_CORE_MODULES math io session calibration filters gimbal protocols evaluation)
+
+add_library(gimballab_core_base STATIC recording.cpp)
+target_include_directories(gimballab_core_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(gimballab_core_base
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE gimballab_warnings)
+target_compile_definitions(gimballab_core_base PUBLIC
+  GIMBALLAB_VERSION="${PROJECT_VERSION}"
+  GIMBALLAB_RESOURCES_DIR="${GIMBALLAB_RESOURCES_DIR}")
+set_target_properties(gimballab_core_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# gimballab_core_module(NAME SOURCES a.cpp ... [DEPS other_module ...] [LIBS target ...])
+function(gimballab_core_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;LIBS" ${ARGN})
+  set(target gimballab_core_${name})
+  add_library(${target} STATIC ${M_SOURCES})
+  target_link_libraries(${target} PUBLIC gimballab_core_base PRIVATE gimballab_warnings ${M_LIBS})
+  foreach(dep ${M_DEPS})
+    target_link_libraries(${target} PUBLIC gimballab_core_${dep})
+  endforeach()
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+add_library(gimballab_core INTERFACE)
+target_link_libraries(gimballab_core INTERFACE gimballab_core_base)
+foreach(module ${GIMBALLAB_CORE_MODULES})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/sources.cmake)
+    include(${module}/sources.cmake)
+    target_link_libraries(gimballab_core INTERFACE gimballab_core_${module})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+gimballab_core_module(math SOURCES math/rotation.cpp)

@@ -1,0 +1,57 @@
+#pragma once
+/// \file recording.hpp
+/// The one sample container used everywhere in GimbalLab (ARCHITECTURE.md, data flow).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace gimballab::core {
+
+/// Units of the acc / gyr arrays of a Recording. Inside core everything is SI (m/s^2, rad/s);
+/// raw recordings (sensor LSB, "a.u.") keep their numbers and say so here, so that a
+/// calibration can check it is applied to data in its from-units.
+struct SampleUnits {
+  std::string acc = "m/s^2";  ///< "m/s^2" or a raw unit such as "a.u."
+  std::string gyr = "rad/s";  ///< "rad/s" or a raw unit such as "a.u."
+  /// True when acc is in m/s^2 and gyr in rad/s.
+  bool isSi() const { return acc == "m/s^2" && gyr == "rad/s"; }
+};
+
+/// An IMU recording: time, accelerometer and gyroscope samples, optional extra tracks.
+/// All vectors that are present have n() entries.
+struct Recording {
+  std::vector<double> t_s;                   ///< sample times, s, relative to the first sample
+  std::vector<Eigen::Vector3d> acc_m_s2;     ///< specific force in S, m/s^2 (see units)
+  std::vector<Eigen::Vector3d> gyr_rad_s;    ///< angular rate in S, rad/s (see units)
+  SampleUnits units;                         ///< units of acc / gyr arrays
+  double rate_hz = 0.0;                      ///< nominal sampling rate, Hz
+
+  std::vector<Eigen::Vector3d> mag_uT;       ///< magnetometer (NilsPod: raw; BROAD: uT), optional
+  std::vector<uint32_t> counter;             ///< device sample counter, optional
+  std::vector<Eigen::Quaterniond> true_q_ES; ///< ground truth (simulator) q_ES, optional
+  std::vector<Eigen::Quaterniond> ref_q_ES;  ///< reference orientation (BROAD optical), NaN = missing
+  std::vector<uint8_t> movement;             ///< BROAD mask: 1 = sample is scored, optional
+  /// Further scalar / vector channels by name (baro_mbar, temperature_degC, analog_0, ...).
+  std::map<std::string, std::vector<double>> extra;
+
+  std::string format;                        ///< "nilspod", "csv", "hdf5-broad", "session", "simulated"
+  std::string source_path;                   ///< file it came from, if any
+  std::string sensor_id;                     ///< e.g. "6f13"
+  std::map<std::string, std::string> metadata;  ///< free key/value metadata for display
+  std::vector<std::string> warnings;         ///< problems found while reading (never hidden)
+
+  /// Number of samples.
+  std::size_t n() const { return t_s.size(); }
+  /// Duration from first to last sample, s (0 for fewer than 2 samples).
+  double duration_s() const { return t_s.size() < 2 ? 0.0 : t_s.back() - t_s.front(); }
+  /// Empty string if all present tracks have n() entries, else a message naming the track.
+  std::string checkConsistent() const;
+  /// Keeps samples [begin, end) of every track (end exclusive, clamped to n()).
+  Recording slice(std::size_t begin, std::size_t end) const;
+};
+
+}  // namespace gimballab::core

@@ -1,0 +1,12 @@
+# Google Benchmark targets: speed goals live here, never in unit tests.
+find_package(benchmark REQUIRED)
+
+# gimballab_add_bench(NAME SOURCES a.cpp ... LINK libs...)
+function(gimballab_add_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;LINK" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_link_libraries(${name} PRIVATE ${B_LINK} benchmark::benchmark benchmark::benchmark_main gimballab_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+endfunction()
+
+# benchmarks (one line per topic)

@@ -1,0 +1,3 @@
+gimballab_core_module(protocols
+  SOURCES protocols/protocol.cpp protocols/protocol_simulator.cpp
+  DEPS math gimbal)

@@ -1,0 +1,1 @@
+gimballab_add_gtest(test_protocols SOURCES core/protocols/test_protocols.cpp LINK gimballab_core_protocols)

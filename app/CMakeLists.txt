@@ -1,5 +1,8 @@
 # gimballab-cli: headless commands (core only; ui's report writer for `report`).
-add_executable(gimballab-cli cli_main.cpp)
+add_executable(gimballab-cli cli_main.cpp
+  cli/cmd_protocols.cpp
+  cli/cmd_simulate.cpp)
+target_include_directories(gimballab-cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gimballab-cli PRIVATE gimballab_core CLI11::CLI11 gimballab_warnings)
 if(GIMBALLAB_GUI)
   target_link_libraries(gimballab-cli PRIVATE gimballab_ui)

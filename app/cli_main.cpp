@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(GIMBALLAB_VERSION));
   // commands: registered below in the order `--help` lists them
+  addProtocols(app);
+  addSimulate(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

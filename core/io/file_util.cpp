@@ -1,0 +1,72 @@
+#include "core/io/file_util.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+
+namespace gimballab::core::io {
+
+namespace {
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
+
+std::string sysError() { return std::strerror(errno); }
+}  // namespace
+
+Result<std::string> readFilePrefix(const std::string& path, std::size_t max_bytes) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return fail(path + ": is a directory, not a file");
+  FilePtr f(std::fopen(path.c_str(), "rb"));
+  if (!f) return fail(path + ": cannot open (" + sysError() + ")");
+  std::string out;
+  std::size_t chunk = 1 << 20;
+  while (out.size() < max_bytes) {
+    const std::size_t want = std::min(chunk, max_bytes - out.size());
+    const std::size_t old = out.size();
+    out.resize(old + want);
+    const std::size_t got = std::fread(out.data() + old, 1, want, f.get());
+    out.resize(old + got);
+    if (got < want) {
+      if (std::ferror(f.get())) return fail(path + ": read error (" + sysError() + ")");
+      break;
+    }
+  }
+  return out;
+}
+
+Result<std::string> readFileText(const std::string& path) {
+  auto size = fileSize(path);
+  if (!size) return std::unexpected(size.error());
+  // Reserve the known size, then read until EOF (the file may grow or shrink meanwhile).
+  return readFilePrefix(path, static_cast<std::size_t>(-1));
+}
+
+Result<std::uint64_t> fileSize(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) return fail(path + ": file not found");
+  if (std::filesystem::is_directory(status)) return fail(path + ": is a directory, not a file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return fail(path + ": cannot get the file size (" + ec.message() + ")");
+  return static_cast<std::uint64_t>(size);
+}
+
+Result<void> writeFileText(const std::string& path, const std::string& text) {
+  FilePtr f(std::fopen(path.c_str(), "wb"));
+  if (!f) return fail(path + ": cannot create (" + sysError() + ")");
+  if (std::fwrite(text.data(), 1, text.size(), f.get()) != text.size())
+    return fail(path + ": write error (" + sysError() + ")");
+  if (std::fclose(f.release()) != 0) return fail(path + ": write error on close (" + sysError() + ")");
+  return {};
+}
+
+bool fileExists(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
+
+}  // namespace gimballab::core::io

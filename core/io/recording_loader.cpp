@@ -1,0 +1,104 @@
+#include "core/io/recording_loader.hpp"
+
+#include <cstring>
+#include <mutex>
+
+#include "core/io/broad_reader.hpp"
+#include "core/io/file_util.hpp"
+#include "core/io/nilspod_reader.hpp"
+#include "core/io/recording_csv.hpp"
+
+namespace gimballab::core::io {
+
+namespace {
+
+// HOOK(core/session): the session module registers gimballab::core::session's reader of
+// session files through setSessionRecordingLoader(); io does not link against session.
+std::mutex g_session_mutex;
+SessionRecordingLoader& sessionLoader() {
+  static SessionRecordingLoader loader;
+  return loader;
+}
+
+constexpr std::size_t kProbeBytes = 4096;
+
+bool hasSqliteSignature(const std::string& b) {
+  static const char kSig[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f', 'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
+  return b.size() >= 16 && std::memcmp(b.data(), kSig, 16) == 0;
+}
+
+std::string firstLine(const std::string& b) {
+  std::string line = b.substr(0, b.find('\n'));
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return line;
+}
+
+bool looksLikeText(const std::string& b) {
+  if (b.empty()) return false;
+  for (unsigned char c : b)
+    if (c < 0x09 || (c > 0x0d && c < 0x20) || c == 0x7f) return false;
+  return true;
+}
+
+std::string printable(const std::string& s, std::size_t max_n = 60) {
+  std::string out;
+  for (unsigned char c : s.substr(0, max_n)) out.push_back(c >= 0x20 && c < 0x7f ? static_cast<char>(c) : '?');
+  if (s.size() > max_n) out += "...";
+  return out;
+}
+
+/// Format tag, or "unknown: <why>" (shared by detectFormat and loadRecording).
+std::string classify(const std::string& path) {
+  auto size = fileSize(path);
+  if (!size) return "unknown: " + size.error().message;
+  if (*size == 0) return "unknown: empty file (0 bytes)";
+  auto probe = readFilePrefix(path, kProbeBytes);
+  if (!probe) return "unknown: " + probe.error().message;
+  const std::string& b = *probe;
+  if (hasHdf5Signature(b)) return "hdf5-broad";
+  if (hasSqliteSignature(b)) return "session";
+  if (detectCsvDialect(b) != CsvDialect::kUnknown) return "csv";
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(b.data());
+  const std::string why_not_nilspod = nilsPodImplausibility({bytes, b.size()});
+  if (why_not_nilspod.empty()) return "nilspod";
+  if (looksLikeText(b.substr(0, 512)))
+    return "unknown: a text file whose first line '" + printable(firstLine(b)) +
+           "' is not the header row of a known recording CSV (t_s,acc_x_m_s2,...; NilsPodLib; imucal)";
+  return "unknown: no HDF5 or SQLite signature, not a CSV, and not a NilsPod .bin (" + why_not_nilspod + ")";
+}
+
+}  // namespace
+
+void setSessionRecordingLoader(SessionRecordingLoader loader) {
+  std::lock_guard lock(g_session_mutex);
+  sessionLoader() = std::move(loader);
+}
+
+std::string detectFormat(const std::string& path) { return classify(path); }
+
+Result<Recording> loadRecording(const std::string& path, const LoadOptions& options) {
+  const std::string format = classify(path);
+  if (format == "hdf5-broad") return readBroadHdf5(path);
+  if (format == "nilspod") return readNilsPod(path);
+  if (format == "csv") {
+    CsvReadOptions csv;
+    csv.from_acc_unit = options.from_acc_unit;
+    csv.from_gyr_unit = options.from_gyr_unit;
+    csv.rate_hz = options.rate_hz;
+    return readRecordingCsv(path, csv);
+  }
+  if (format == "session") {
+    SessionRecordingLoader loader;
+    {
+      std::lock_guard lock(g_session_mutex);
+      loader = sessionLoader();
+    }
+    if (loader) return loader(path);
+    return fail(path + ": a GimbalLab session file (SQLite); session files are read through core/session");
+  }
+  const std::string why = format.rfind("unknown: ", 0) == 0 ? format.substr(9) : format;
+  if (why.rfind(path, 0) == 0) return fail("not a recognised recording: " + why);
+  return fail(path + ": not a recognised recording: " + why);
+}
+
+}  // namespace gimballab::core::io

@@ -1,0 +1,9 @@
+gimballab_core_module(io
+  SOURCES
+    io/file_util.cpp
+    io/recording_csv.cpp
+    io/broad_reader.cpp
+    io/nilspod_reader.cpp
+    io/recording_loader.cpp
+  DEPS math
+  LIBS hdf5::hdf5)

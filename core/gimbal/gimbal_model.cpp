@@ -135,7 +135,7 @@ Quat GimbalModel::idealQ_ES(const DialAngles& d) {
       .normalized();
 }
 
-Quat GimbalModel::q_ES(const DialAngles& d) const {
+GimbalModel::StagePoses GimbalModel::stagePoses(const DialAngles& d) const {
   const GimbalErrors& e = m_errors;
   // A tilted joint axis: rotate about tilt * nominal axis, i.e. tilt * R(nominal) * tilt^-1.
   const Quat bearing = m_bearingTilt * math::rotZ(-(d.bearing_deg + e.bearing_zero_deg) * kRadPerDeg) * m_bearingTilt.conjugate();
@@ -146,17 +146,21 @@ Quat GimbalModel::q_ES(const DialAngles& d) const {
   }
   const Quat outer = m_outerTilt * math::rotY(-(d.outer_deg + e.outer_zero_deg) * kRadPerDeg) * m_outerTilt.conjugate();
   const Quat inner = m_innerTilt * math::rotZ(-(d.inner_deg + e.inner_zero_deg) * kRadPerDeg) * m_innerTilt.conjugate();
-  return (bearing * wobble * outer * inner * m_mount).normalized();
+  StagePoses p;
+  p.yoke_E = (bearing * wobble).normalized();
+  p.innerFrame_E = (p.yoke_E * outer).normalized();
+  p.sensor_E = (p.innerFrame_E * inner * m_mount).normalized();
+  return p;
 }
 
+Quat GimbalModel::q_ES(const DialAngles& d) const { return stagePoses(d).sensor_E; }
+
 GimbalModel::Axes GimbalModel::axes(const DialAngles& d) const {
-  const GimbalErrors& e = m_errors;
-  const Quat bearing = m_bearingTilt * math::rotZ(-(d.bearing_deg + e.bearing_zero_deg) * kRadPerDeg) * m_bearingTilt.conjugate();
-  const Quat outer = m_outerTilt * math::rotY(-(d.outer_deg + e.outer_zero_deg) * kRadPerDeg) * m_outerTilt.conjugate();
+  const StagePoses p = stagePoses(d);
   Axes a;
   a.bearing_E = m_bearingTilt * Vec3::UnitZ();
-  a.outer_E = bearing * (m_outerTilt * Vec3::UnitY());
-  a.inner_E = bearing * outer * (m_innerTilt * Vec3::UnitZ());
+  a.outer_E = p.yoke_E * (m_outerTilt * Vec3::UnitY());
+  a.inner_E = p.innerFrame_E * (m_innerTilt * Vec3::UnitZ());
   return a;
 }
 

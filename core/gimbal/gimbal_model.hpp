@@ -76,6 +76,12 @@ class GimbalModel {
   Quat q_ES(const DialAngles& d) const;
   /// The ideal chain (no errors): the expected orientation of a protocol step.
   static Quat idealQ_ES(const DialAngles& d);
+  /// Orientation of each moving stage in E: the yoke that turns on the bearing, the inner
+  /// frame on the outer turning device, and the sensor plate on the inner device (= q_ES).
+  struct StagePoses {
+    Quat yoke_E, innerFrame_E, sensor_E;
+  };
+  StagePoses stagePoses(const DialAngles& d) const;
   /// Earth-frame directions of the three joint axes at these dials (unit vectors):
   /// bearing, outer, inner. Used to draw the gimbal and to explain gimbal lock.
   struct Axes {

@@ -1,0 +1,166 @@
+#pragma once
+/// \file filter_common.hpp
+/// Types shared by all 6D orientation filters (ALGORITHMS.md, "Orientation filters"):
+/// the initialisation mode, the diagnostics struct and small inline helpers of the hot loops.
+///
+/// Conventions of every filter in this module: gyroscope in rad/s in the sensor frame S,
+/// accelerometer in any unit (only its direction is used), sample time dt in s, output q_ES
+/// (maps sensor-frame vectors into an earth frame E whose Z axis points up; the heading of E is
+/// arbitrary because 6D filters cannot observe it).
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/math/rotation.hpp"
+
+namespace gimballab::core::filters {
+
+using math::Quat;
+using math::Vec3;
+
+/// How a batch run chooses its initial orientation.
+enum class InitMode {
+  /// Median gravity direction of the first 100 samples (thesis 3.4.2; the sensor rests there).
+  Median100,
+  /// Gravity direction of the first sample (BROAD's protocol).
+  First,
+};
+
+/// "median100" / "first".
+const char* initModeName(InitMode m);
+
+/// Initial q_ES from the accelerometer samples: math::orientationFromGravity of the first
+/// sample (InitMode::First) or of math::medianVector of the first 100 samples
+/// (InitMode::Median100; fewer if the recording is shorter). Non-finite or zero samples are
+/// skipped (the next usable ones take their place); with none at all the result is identity.
+Quat initialOrientation(std::span<const Vec3> acc, InitMode mode);
+
+/// What a filter can tell about its internals after an update (for plots and troubleshooting).
+/// Fields a filter does not estimate keep their defaults (see has_bias / has_rest).
+struct FilterDiagnostics {
+  /// Angle between the measured gravity direction of the last valid accelerometer sample and
+  /// the one predicted by the current estimate, rad (0 before the first valid sample).
+  double acc_error_rad = 0.0;
+  /// True when the filter estimates a gyroscope bias (Mahony: integral term, VQF: Kalman).
+  bool has_bias = false;
+  /// Gyroscope bias estimate in S, rad/s (Mahony: minus the integral feedback).
+  Vec3 bias_rad_s = Vec3::Zero();
+  /// Standard deviation of the bias estimate, rad/s (VQF only; 0 otherwise).
+  double bias_sigma_rad_s = 0.0;
+  /// True when the filter has a rest detector (VQF).
+  bool has_rest = false;
+  /// Rest detected at the last sample (VQF).
+  bool rest_detected = false;
+  /// Number of samples whose gyroscope or accelerometer was unusable (NaN / Inf / zero acc) and
+  /// was therefore skipped for that part of the update.
+  std::size_t n_invalid_samples = 0;
+};
+
+namespace detail {
+
+/// True when all three components are finite.
+inline bool allFinite(const Vec3& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
+
+/// True when the accelerometer sample can be used as a gravity direction.
+inline bool usableAcc(const Vec3& a) {
+  if (!allFinite(a)) return false;
+  const double n2 = a.squaredNorm();
+  return n2 > 0.0 && std::isfinite(n2);
+}
+
+/// sin(x) and cos(x). For |x| < 0.1 a Taylor polynomial whose truncation error is below
+/// 1e-19 relative (far below double rounding), else std::sin / std::cos. Exact to machine
+/// precision and several times faster than the library calls for the per-sample rotation
+/// angles of IMU data.
+inline void sinCos(double x, double& s, double& c) {
+  if (std::abs(x) < 0.1) {
+    const double x2 = x * x;
+    // sin: x (1 - x^2/3! + x^4/5! - x^6/7! + x^8/9!); cos: 1 - x^2/2! + ... + x^10/10!
+    s = x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0)))));
+    c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0 +
+                                                                        x2 * (-1.0 / 3628800.0)))));
+    return;
+  }
+  s = std::sin(x);
+  c = std::cos(x);
+}
+
+/// Exact exponential map: the unit quaternion of the rotation by rotation vector
+/// omega * dt (rad), i.e. exp(0.5 * omega * dt). Zero rotation gives the identity.
+inline Quat gyroStep(const Vec3& omega_rad_s, double dt_s) {
+  const double n = omega_rad_s.norm();
+  const double half = 0.5 * n * dt_s;
+  if (!(n > 0.0)) return Quat::Identity();
+  double s = 0.0, c = 1.0;
+  sinCos(half, s, c);
+  const double k = s / n;
+  return Quat(c, k * omega_rad_s.x(), k * omega_rad_s.y(), k * omega_rad_s.z());
+}
+
+/// Gravity ("up") direction in S predicted by q_ES: the third row of R(q_ES), i.e.
+/// q_ES* (0,0,1) q_ES.
+inline Vec3 upInSensor(const Quat& q) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  return Vec3(2.0 * (x * z - w * y), 2.0 * (w * x + y * z), w * w - x * x - y * y + z * z);
+}
+
+/// Angle between a unit vector a and the up direction predicted by q, rad.
+inline double accErrorAngle(const Vec3& a_unit, const Quat& q) {
+  const Vec3 v = upInSensor(q);
+  return std::atan2(a_unit.cross(v).norm(), a_unit.dot(v));
+}
+
+/// Valid time step: finite and > 0, else 0 (no integration).
+inline double sanitiseDt(double dt_s) { return (std::isfinite(dt_s) && dt_s > 0.0) ? dt_s : 0.0; }
+
+/// q normalised; a non-finite or zero-norm q is replaced by `fallback`.
+inline Quat normalisedOr(const Quat& q, const Quat& fallback) {
+  const double n2 = q.coeffs().squaredNorm();
+  if (!(n2 > 0.0) || !std::isfinite(n2)) return fallback;
+  const double inv = 1.0 / std::sqrt(n2);
+  return Quat(q.w() * inv, q.x() * inv, q.y() * inv, q.z() * inv);
+}
+
+}  // namespace detail
+
+/// Input arrays of a batch run (all of equal length; dt_s either one entry for all samples or
+/// one per sample).
+struct BatchInput {
+  std::span<const Vec3> gyr_rad_s;  ///< angular rate in S, rad/s
+  std::span<const Vec3> acc;        ///< specific force in S, any unit
+  std::span<const double> dt_s;     ///< sample time(s), s: size 1 (constant) or gyr.size()
+  /// dt of sample i.
+  double dt(std::size_t i) const { return dt_s.size() == 1 ? dt_s[0] : dt_s[i]; }
+};
+
+/// Per-sample cancel / progress callback of long batch runs: called with (samples done,
+/// total) every few thousand samples; returning false cancels the run.
+using ProgressFn = std::function<bool(std::size_t done, std::size_t total)>;
+
+/// How often (in samples) batch runs call their ProgressFn.
+constexpr std::size_t kProgressEvery = 4096;
+
+/// Runs `filter.update` over all samples and stores q_ES after each one. Templated on the
+/// filter type so the per-sample call is direct (inlined), never virtual. Returns false when
+/// `progress` cancelled the run (then `out` holds the samples done so far).
+template <class Filter>
+bool runBatchLoop(Filter& filter, const BatchInput& in, std::vector<Quat>& out,
+                  const ProgressFn& progress = {}) {
+  const std::size_t n = std::min(in.gyr_rad_s.size(), in.acc.size());
+  out.clear();
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    filter.update(in.gyr_rad_s[i], in.acc[i], in.dt(i));
+    out.push_back(filter.q_ES());
+    if (progress && (i + 1) % kProgressEvery == 0 && !progress(i + 1, n)) return false;
+  }
+  if (progress) progress(n, n);
+  return true;
+}
+
+}  // namespace gimballab::core::filters

@@ -1,0 +1,328 @@
+#include "core/filters/vqf.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace gimballab::core::filters {
+
+namespace {
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+/// Second-order Butterworth low-pass for time constant tau at sample time ts: cutoff
+/// fc = sqrt(2) / (2 pi tau), bilinear transform with prewarping (paper eq. 6).
+void butterworth(double tau, double ts, std::array<double, 3>& b, std::array<double, 2>& a) {
+  const double fc = (std::sqrt(2.0) / (2.0 * math::kPi)) / tau;
+  const double c = std::tan(math::kPi * fc * ts);
+  const double d = c * c + std::sqrt(2.0) * c + 1.0;
+  const double b0 = c * c / d;
+  b = {b0, 2.0 * b0, b0};
+  a = {2.0 * (c * c - 1.0) / d, (1.0 - std::sqrt(2.0) * c + c * c) / d};
+}
+
+/// One step of the mean-initialised low-pass over N channels (see VqfLowPassState).
+template <int N>
+inline void lowPass(const double* x, double* out, VqfLowPassState<N>& st, const std::array<double, 3>& b,
+                    const std::array<double, 2>& a, double tau, double ts) {
+  if (!st.running) {
+    st.count += 1.0;
+    for (int i = 0; i < N; ++i) {
+      st.sum[i] += x[i];
+      out[i] = st.sum[i] / st.count;
+    }
+    if (st.count * ts >= tau) {
+      // Steady state for a constant input equal to the mean (y = x = mean).
+      for (int i = 0; i < N; ++i) {
+        st.z[2 * i] = out[i] * (1.0 - b[0]);
+        st.z[2 * i + 1] = out[i] * (b[2] - a[1]);
+      }
+      st.running = true;
+    }
+    return;
+  }
+  for (int i = 0; i < N; ++i) {
+    const double xi = x[i];
+    const double y = b[0] * xi + st.z[2 * i];
+    st.z[2 * i] = b[1] * xi - a[0] * y + st.z[2 * i + 1];
+    st.z[2 * i + 1] = b[2] * xi - a[1] * y;
+    out[i] = y;
+  }
+}
+
+inline double clampAbs(double v, double lim) { return std::clamp(v, -lim, lim); }
+
+/// Rotation matrix of a unit quaternion (maps S into E for q_ES).
+inline Eigen::Matrix3d rotMat(const Quat& q) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  Eigen::Matrix3d r;
+  r << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
+      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
+      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
+  return r;
+}
+
+}  // namespace
+
+std::vector<std::string> VqfParams::validate() const {
+  std::vector<std::string> p;
+  auto positive = [&](double v, const char* name, const char* unit) {
+    if (!std::isfinite(v) || !(v > 0.0))
+      p.push_back(std::string(name) + " must be finite and > 0 (" + unit + "), got " + std::to_string(v));
+  };
+  positive(tau_acc_s, "tau_acc", "s");
+  positive(bias_sigma_init_deg_s, "bias_sigma_init", "deg/s");
+  positive(bias_forgetting_time_s, "bias_forgetting_time", "s");
+  positive(bias_clip_deg_s, "bias_clip", "deg/s");
+  positive(bias_sigma_motion_deg_s, "bias_sigma_motion", "deg/s");
+  positive(bias_sigma_rest_deg_s, "bias_sigma_rest", "deg/s");
+  positive(rest_filter_tau_s, "rest_filter_tau", "s");
+  positive(rest_th_gyr_deg_s, "rest_th_gyr", "deg/s");
+  positive(rest_th_acc_m_s2, "rest_th_acc", "m/s^2");
+  if (!std::isfinite(bias_vertical_forgetting_factor) || bias_vertical_forgetting_factor < 0.0)
+    p.push_back("bias_vertical_forgetting_factor must be finite and >= 0, got " +
+                std::to_string(bias_vertical_forgetting_factor));
+  if (!std::isfinite(rest_min_t_s) || rest_min_t_s < 0.0)
+    p.push_back("rest_min_t must be finite and >= 0 (s), got " + std::to_string(rest_min_t_s));
+  return p;
+}
+
+VqfCoefficients VqfCoefficients::compute(const VqfParams& p, double ts_s) {
+  VqfCoefficients c;
+  c.ts_s = ts_s;
+  butterworth(p.tau_acc_s, ts_s, c.acc_lp_b, c.acc_lp_a);
+  butterworth(p.rest_filter_tau_s, ts_s, c.rest_lp_b, c.rest_lp_a);
+  const double s_init = p.bias_sigma_init_deg_s * 100.0;
+  c.bias_p0 = s_init * s_init;
+  // Process noise: the variance grows from 0 to (0.1 deg/s)^2 in bias_forgetting_time.
+  c.bias_v = (0.1 * 100.0) * (0.1 * 100.0) * ts_s / p.bias_forgetting_time_s;
+  // Measurement variances chosen so that the steady-state variance equals sigma^2.
+  const double p_motion = (p.bias_sigma_motion_deg_s * 100.0) * (p.bias_sigma_motion_deg_s * 100.0);
+  c.bias_motion_w = p_motion * p_motion / c.bias_v + p_motion;
+  c.bias_vertical_w = c.bias_motion_w / std::max(p.bias_vertical_forgetting_factor, 1e-10);
+  const double p_rest = (p.bias_sigma_rest_deg_s * 100.0) * (p.bias_sigma_rest_deg_s * 100.0);
+  c.bias_rest_w = p_rest * p_rest / c.bias_v + p_rest;
+  return c;
+}
+
+Vqf::Vqf(const VqfParams& params, double ts_s, const Quat& q0_ES) : m_params(params) {
+  m_coeffs = VqfCoefficients::compute(m_params, (std::isfinite(ts_s) && ts_s > 0.0) ? ts_s : 0.01);
+  reset(q0_ES);
+}
+
+void Vqf::reset(const Quat& q0_ES) {
+  m_state = VqfState{};
+  m_state.acc_quat = detail::normalisedOr(q0_ES, Quat::Identity());
+  m_state.bias_p = Eigen::Matrix3d::Identity() * m_coeffs.bias_p0;
+}
+
+void Vqf::update(const Vec3& gyr_rad_s, const Vec3& acc_m_s2, double dt_s) {
+  if (!std::isfinite(dt_s) || !(dt_s > 0.0)) {
+    ++m_state.n_invalid_samples;
+    return;
+  }
+  if (std::abs(dt_s - m_coeffs.ts_s) > 1e-9 * m_coeffs.ts_s) m_coeffs = VqfCoefficients::compute(m_params, dt_s);
+  bool invalid = false;
+  if (detail::allFinite(gyr_rad_s)) {
+    updateGyr(gyr_rad_s);
+  } else {
+    invalid = true;
+  }
+  if (detail::usableAcc(acc_m_s2)) {
+    updateAcc(acc_m_s2);
+  } else {
+    invalid = true;
+  }
+  if (invalid) ++m_state.n_invalid_samples;
+}
+
+void Vqf::updateGyr(const Vec3& gyr) {
+  VqfState& s = m_state;
+  const double ts = m_coeffs.ts_s;
+  if (m_params.rest_bias_est) {
+    lowPass<3>(gyr.data(), s.rest_last_gyr_lp.data(), s.rest_gyr_lp, m_coeffs.rest_lp_b, m_coeffs.rest_lp_a,
+               m_params.rest_filter_tau_s, ts);
+    s.rest_gyr_sq_dev = (gyr - s.rest_last_gyr_lp).squaredNorm();
+    const double clip = m_params.bias_clip_deg_s * math::kRadPerDeg;
+    const double th = m_params.rest_th_gyr_deg_s * math::kRadPerDeg;
+    if (s.rest_gyr_sq_dev >= th * th || s.rest_last_gyr_lp.cwiseAbs().maxCoeff() > clip) {
+      s.rest_t_s = 0.0;
+      s.rest_detected = false;
+    }
+  }
+  // Strapdown integration of the bias-corrected rate (paper eq. 4).
+  const Vec3 w = gyr - s.bias_rad_s;
+  if (w.norm() > kEps) {
+    const Quat q = s.gyr_quat * detail::gyroStep(w, ts);
+    s.gyr_quat = detail::normalisedOr(q, s.gyr_quat);
+  }
+}
+
+void Vqf::updateAcc(const Vec3& acc) {
+  VqfState& s = m_state;
+  const double ts = m_coeffs.ts_s;
+  s.last_acc_unit = acc / acc.norm();
+  if (m_params.rest_bias_est) {
+    lowPass<3>(acc.data(), s.rest_last_acc_lp.data(), s.rest_acc_lp, m_coeffs.rest_lp_b, m_coeffs.rest_lp_a,
+               m_params.rest_filter_tau_s, ts);
+    s.rest_acc_sq_dev = (acc - s.rest_last_acc_lp).squaredNorm();
+    if (s.rest_acc_sq_dev >= m_params.rest_th_acc_m_s2 * m_params.rest_th_acc_m_s2) {
+      s.rest_t_s = 0.0;
+      s.rest_detected = false;
+    } else {
+      s.rest_t_s += ts;
+      if (s.rest_t_s >= m_params.rest_min_t_s) s.rest_detected = true;
+    }
+  }
+
+  // Low-pass filter the specific force in the almost inertial frame I (eqs. 5-7).
+  const Vec3 acc_i = s.gyr_quat * acc;
+  lowPass<3>(acc_i.data(), s.last_acc_lp.data(), s.acc_lp, m_coeffs.acc_lp_b, m_coeffs.acc_lp_a,
+             m_params.tau_acc_s, ts);
+
+  // Into the 6D earth frame, normalised.
+  Vec3 a_e = s.acc_quat * s.last_acc_lp;
+  const double n = a_e.norm();
+  if (n >= kEps) a_e /= n;
+
+  // Inclination correction: the smallest rotation that makes a_e vertical (eqs. 8-10).
+  Quat corr;
+  const double qw = std::sqrt(std::max(0.0, (a_e.z() + 1.0) * 0.5));
+  if (qw > 1e-6) {
+    corr = Quat(qw, 0.5 * a_e.y() / qw, -0.5 * a_e.x() / qw, 0.0);
+  } else {
+    // a_e within ~1e-4 deg of -Z: a 180 deg turn about X (any horizontal axis would do).
+    corr = Quat(0.0, 1.0, 0.0, 0.0);
+  }
+  s.acc_quat = detail::normalisedOr(corr * s.acc_quat, s.acc_quat);
+  s.last_acc_earth_z = a_e.z();
+
+  if (m_params.motion_bias_est || m_params.rest_bias_est) updateBias(a_e);
+}
+
+void Vqf::updateBias(const Vec3& a_e) {
+  VqfState& s = m_state;
+  const VqfCoefficients& c = m_coeffs;
+  const double ts = c.ts_s;
+  const double clip = m_params.bias_clip_deg_s * math::kRadPerDeg;
+
+  // R = R(q_ES) and the xy part of R b, both low-passed like the acc (paper Sec. 3.4): the
+  // motion measurement compares the correction rate with the low-passed bias in E.
+  Eigen::Matrix3d r = rotMat(s.acc_quat * s.gyr_quat);
+  const Vec3 rb = r * s.bias_rad_s;
+  double bias_lp[2] = {rb.x(), rb.y()};
+  lowPass<9>(r.data(), r.data(), s.motion_r_lp, c.acc_lp_b, c.acc_lp_a, m_params.tau_acc_s, ts);
+  lowPass<2>(bias_lp, bias_lp, s.motion_bias_lp, c.acc_lp_b, c.acc_lp_a, m_params.tau_acc_s, ts);
+
+  Vec3 e;
+  Vec3 w;
+  bool do_update = true;
+  if (s.rest_detected && m_params.rest_bias_est) {
+    e = s.rest_last_gyr_lp - s.bias_rad_s;
+    r.setIdentity();
+    w.setConstant(c.bias_rest_w);
+  } else if (m_params.motion_bias_est) {
+    const Vec3 rb_lp = r * s.bias_rad_s;
+    e = Vec3(-a_e.y() / ts + bias_lp[0] - rb_lp.x(), a_e.x() / ts + bias_lp[1] - rb_lp.y(), -rb_lp.z());
+    w = Vec3(c.bias_motion_w, c.bias_motion_w, c.bias_vertical_w);
+  } else {
+    do_update = false;
+  }
+
+  // Kalman prediction: P += V on the diagonal, bounded by P0 (also without a measurement).
+  for (int i = 0; i < 3; ++i)
+    if (s.bias_p(i, i) < c.bias_p0) s.bias_p(i, i) += c.bias_v;
+  if (!do_update) return;
+
+  for (int i = 0; i < 3; ++i) e(i) = clampAbs(e(i), clip);
+  // K = P R^T (W + R P R^T)^-1; b += K e; P -= K R P.
+  const Eigen::Matrix3d prt = s.bias_p * r.transpose();
+  Eigen::Matrix3d sm = r * prt;
+  sm.diagonal() += w;
+  const double det = sm.determinant();
+  if (!(std::abs(det) > kEps) || !std::isfinite(det)) return;
+  const Eigen::Matrix3d k = prt * sm.inverse();
+  s.bias_rad_s += k * e;
+  s.bias_p -= k * r * s.bias_p;
+  for (int i = 0; i < 3; ++i) s.bias_rad_s(i) = clampAbs(s.bias_rad_s(i), clip);
+}
+
+double Vqf::lastAccCorrectionRate_rad_s() const {
+  return std::acos(std::clamp(m_state.last_acc_earth_z, -1.0, 1.0)) / m_coeffs.ts_s;
+}
+
+FilterDiagnostics Vqf::diagnostics() const {
+  FilterDiagnostics d;
+  if (m_state.last_acc_unit.squaredNorm() > 0.0) d.acc_error_rad = detail::accErrorAngle(m_state.last_acc_unit, q_ES());
+  d.has_bias = m_params.motion_bias_est || m_params.rest_bias_est;
+  d.bias_rad_s = m_state.bias_rad_s;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(m_state.bias_p, Eigen::EigenvaluesOnly);
+  const double lmax = std::max(0.0, es.eigenvalues().maxCoeff());
+  d.bias_sigma_rad_s = std::sqrt(lmax) / 100.0 * math::kRadPerDeg;
+  d.has_rest = m_params.rest_bias_est;
+  d.rest_detected = m_state.rest_detected;
+  d.n_invalid_samples = m_state.n_invalid_samples;
+  return d;
+}
+
+std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
+                           const ProgressFn& progress) {
+  Vqf f(params, in.dt_s.empty() ? 0.01 : in.dt(0), q0_ES);
+  std::vector<Quat> out;
+  if (!runBatchLoop(f, in, out, progress)) out.clear();
+  return out;
+}
+
+std::vector<Quat> vqfOfflineBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
+                                  const ProgressFn& progress) {
+  const std::size_t n = std::min(in.gyr_rad_s.size(), in.acc.size());
+  const double ts0 = in.dt_s.empty() ? 0.01 : in.dt(0);
+  // Pass 1 (forward) and pass 2 (reversed time: reversed order, negated rate) record the bias
+  // estimate and its variance after each sample.
+  std::vector<Vec3> bias_f(n), bias_b(n);
+  std::vector<Vec3> var_f(n), var_b(n);
+  auto report = [&](std::size_t done) { return !progress || progress(done, 3 * n); };
+  {
+    Vqf f(params, ts0, q0_ES);
+    for (std::size_t i = 0; i < n; ++i) {
+      f.update(in.gyr_rad_s[i], in.acc[i], in.dt(i));
+      bias_f[i] = f.state().bias_rad_s;
+      var_f[i] = f.state().bias_p.diagonal();
+      if ((i + 1) % kProgressEvery == 0 && !report(i + 1)) return {};
+    }
+  }
+  {
+    Vqf b(params, ts0, q0_ES);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = n - 1 - k;
+      // dt of the step between sample i and i+1 read backwards.
+      b.update(-in.gyr_rad_s[i], in.acc[i], in.dt(i));
+      // Reversed time negates the measured rate, so the bias estimate flips sign too.
+      bias_b[i] = -b.state().bias_rad_s;
+      var_b[i] = b.state().bias_p.diagonal();
+      if ((n + k + 1) % kProgressEvery == 0 && !report(n + k + 1)) return {};
+    }
+  }
+  VqfParams p3 = params;
+  p3.motion_bias_est = false;
+  p3.rest_bias_est = false;
+  Vqf f(p3, ts0, q0_ES);
+  std::vector<Quat> out;
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 bias;
+    for (int j = 0; j < 3; ++j) {
+      const double wf = 1.0 / std::max(var_f[i](j), 1e-12), wb = 1.0 / std::max(var_b[i](j), 1e-12);
+      bias(j) = (wf * bias_f[i](j) + wb * bias_b[i](j)) / (wf + wb);
+    }
+    const Vec3 g = in.gyr_rad_s[i] - bias;
+    f.update(detail::allFinite(g) ? g : in.gyr_rad_s[i], in.acc[i], in.dt(i));
+    out.push_back(f.q_ES());
+    if ((2 * n + i + 1) % kProgressEvery == 0 && !report(2 * n + i + 1)) return {};
+  }
+  if (progress) progress(3 * n, 3 * n);
+  return out;
+}
+
+}  // namespace gimballab::core::filters

@@ -91,15 +91,16 @@ std::vector<std::string> AutoSectionParams::validate() const {
   return p;
 }
 
-Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionParams& params) {
+Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSectionParams& params) {
   if (const auto p = params.validate(); !p.empty()) return fail("automatic sectioning: " + p.front());
   if (const auto bad = rec.checkConsistent(); !bad.empty()) return fail("automatic sectioning: recording: " + bad);
   const double fs = params.rate_hz > 0.0 ? params.rate_hz : rec.rate_hz;
   if (!(fs > 0.0)) return fail("automatic sectioning: the sampling rate is unknown; give it explicitly");
   const std::size_t n = rec.n();
   const auto samples = [&](double s) { return static_cast<std::size_t>(std::llround(s * fs)); };
-  if (n < samples(9 * params.min_rest_s))
-    return fail("automatic sectioning: recording too short (" + std::to_string(n) + " samples) for a Ferraris session");
+  const std::string what = "automatic sectioning" + (rec.source_path.empty() ? std::string() : " of " + rec.source_path);
+  if (n < 2 * std::max<std::size_t>(1, samples(params.min_rest_s)))
+    return fail(what + ": recording too short (" + std::to_string(n) + " samples) for a Ferraris session");
 
   AutoSectionResult out;
   // Gyro in deg/s when the unit is known, else raw.
@@ -146,9 +147,10 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
     for (int c = 0; c < 3; ++c) bias(c) = median(comp[static_cast<std::size_t>(c)]);
   }
   std::vector<bool> rest(n);
+  std::vector<double> act;
   double threshold = 0.0;
   for (int pass = 0; pass < 2; ++pass) {
-    const auto act = activity(bias);
+    act = activity(bias);
     const double floor = 1e-9 * (*std::max_element(act.begin(), act.end()) + 1e-300);
     std::vector<double> logs(n);
     for (std::size_t i = 0; i < n; ++i) logs[i] = std::log(act[i] + floor);
@@ -168,32 +170,67 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
   out.gyr_bias = bias / gf;
   out.gyr_threshold = threshold / gf;
 
+  // Cuts: an abrupt, lasting change of the acc direction between two samples (> 30 deg in one
+  // sample, far beyond any real turn) while the gyro is quiet marks a splice of separately
+  // recorded pieces, as in imucal's annotated example; segments never span a cut. Shocks during
+  // a turn (gyro active) or one-sample spikes are no cuts.
+  std::vector<bool> cut(n + 1, false);
+  const double cos_cut = std::cos(30.0 * math::kRadPerDeg);
+  const auto differ = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return a.norm() > 0.5 * acc_scale && b.norm() > 0.5 * acc_scale && a.dot(b) < cos_cut * a.norm() * b.norm();
+  };
+  constexpr std::size_t kSide = 5;
+  for (std::size_t i = kSide; i + kSide <= n; ++i) {
+    if (!differ(rec.acc_m_s2[i - 1], rec.acc_m_s2[i]) || act[i - 1] >= threshold || act[i] >= threshold) continue;
+    Eigen::Vector3d before = Eigen::Vector3d::Zero(), after = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < kSide; ++k) {
+      before += rec.acc_m_s2[i - 1 - k];
+      after += rec.acc_m_s2[i + k];
+    }
+    if (differ(before / kSide, after / kSide)) cut[i] = true;
+  }
+  std::size_t n_cuts = 0;
+  for (bool c : cut) n_cuts += c ? 1 : 0;
+  if (n_cuts > 0 && n_cuts <= 20)
+    out.notes.push_back(std::to_string(n_cuts) + " abrupt jumps of the gravity direction (spliced recording?): segments are split there");
+
   // Runs; rest runs shorter than min_rest become motion.
   const std::size_t min_rest = std::max<std::size_t>(1, samples(params.min_rest_s));
   std::vector<AutoSegment> segs;
+  std::vector<bool> starts_at_cut;
   for (std::size_t i = 0; i < n;) {
-    std::size_t j = i;
-    while (j < n && rest[j] == rest[i]) ++j;
+    std::size_t j = i + 1;
+    while (j < n && rest[j] == rest[i] && !cut[j]) ++j;
     const bool is_rest = rest[i] && (j - i) >= min_rest;
-    if (!segs.empty() && segs.back().rest == is_rest && !is_rest)
+    if (!segs.empty() && !segs.back().rest && !is_rest && !cut[i]) {
       segs.back().range.end = j;
-    else {
+    } else {
       AutoSegment seg;
       seg.range = {i, j};
       seg.rest = is_rest;
       segs.push_back(seg);
+      starts_at_cut.push_back(cut[i]);
     }
     i = j;
   }
   const std::size_t rest_margin = samples(params.rest_margin_s), rot_margin = samples(params.rotation_margin_s);
-  for (auto& s : segs) {
+  for (std::size_t k = 0; k < segs.size(); ++k) {
+    AutoSegment& s = segs[k];
     if (s.rest) {
       if (s.range.size() > 2 * rest_margin + min_rest / 2) s.range = {s.range.start + rest_margin, s.range.end - rest_margin};
       Eigen::Vector3d m = Eigen::Vector3d::Zero();
       for (std::size_t i = s.range.start; i < s.range.end; ++i) m += rec.acc_m_s2[i];
       s.acc_dir = m.normalized();
     } else {
-      s.range = {s.range.start >= rot_margin ? s.range.start - rot_margin : 0, std::min(n, s.range.end + rot_margin)};
+      std::size_t active = 0;
+      for (std::size_t i = s.range.start; i < s.range.end; ++i) active += act[i] >= threshold ? 1 : 0;
+      s.gyro_active = static_cast<double>(active) / static_cast<double>(s.range.size());
+      // Extend into the neighbouring rest (it integrates to ~0) so slow starts and stops of the
+      // turn are inside, but never across a cut.
+      std::size_t b = s.range.start, e = s.range.end;
+      for (std::size_t m = 0; m < rot_margin && b > 0 && !cut[b]; ++m) --b;
+      for (std::size_t m = 0; m < rot_margin && e < n && !cut[e]; ++m) ++e;
+      s.range = {b, e};
       Eigen::Vector3d w = Eigen::Vector3d::Zero(), m = Eigen::Vector3d::Zero();
       for (std::size_t i = s.range.start; i < s.range.end; ++i) {
         w += g[i] - bias;
@@ -203,6 +240,7 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
       s.acc_dir = m.norm() > 0.0 ? Eigen::Vector3d(m.normalized()) : Eigen::Vector3d::Zero();
     }
   }
+  (void)starts_at_cut;
 
   // Gyro scale: known unit, or the turns between two different rest positions, whose angle
   // the accelerometer measures (deg per data unit * s).
@@ -211,7 +249,10 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
   } else {
     std::vector<double> ratios;
     for (std::size_t k = 1; k + 1 < segs.size(); ++k) {
-      if (segs[k].rest || !segs[k - 1].rest || !segs[k + 1].rest) continue;
+      // Only real turns: an abrupt change of the acc without gyro activity (a cut in the
+      // recording) says nothing about the gyro scale.
+      if (segs[k].rest || !segs[k - 1].rest || !segs[k + 1].rest || segs[k].gyro_active < 0.5) continue;
+      if (cut[segs[k].range.start] || cut[segs[k + 1].range.start]) continue;
       const double theta = angleDeg(segs[k - 1].acc_dir, segs[k + 1].acc_dir);
       const double mag = segs[k].integral.norm();
       if (theta > 45.0 && theta < 175.0 && mag > 0.0) ratios.push_back(theta / mag);
@@ -229,6 +270,16 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
   if (out.gyr_deg_per_unit)
     for (auto& s : segs)
       if (!s.rest) s.turn_deg = s.integral.norm() * *out.gyr_deg_per_unit;
+
+  out.segments = std::move(segs);
+  return out;
+}
+
+Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionParams& params) {
+  auto seg = segmentRestMotion(rec, params);
+  if (!seg) return std::unexpected(seg.error());
+  AutoSectionResult out = std::move(*seg);
+  std::vector<AutoSegment> segs = std::move(out.segments);
 
   // Static positions.
   std::array<int, 6> chosen_rest;

@@ -48,6 +48,7 @@ struct AutoSegment {
   Eigen::Vector3d acc_dir = Eigen::Vector3d::Zero();   ///< mean acc direction (unit)
   Eigen::Vector3d integral = Eigen::Vector3d::Zero();  ///< integrated bias-free gyro, data unit * s
   std::optional<double> turn_deg;     ///< |integral| in deg when the gyro scale is known
+  double gyro_active = 0.0;           ///< fraction of a motion segment with gyro activity above the threshold
   std::string label;                  ///< section it was chosen for, or ""
 };
 
@@ -61,6 +62,10 @@ struct AutoSectionResult {
   Eigen::Vector3d gyr_bias = Eigen::Vector3d::Zero();  ///< rest gyro bias estimate, data unit
   double gyr_threshold = 0.0;         ///< rest / motion threshold of the gyro activity, data unit
 };
+
+/// Step 1 only: the rest / motion segments with their gravity directions and gyro integrals,
+/// the bias, threshold and gyro scale (sections and labels left empty), for review and plots.
+Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSectionParams& params = {});
 
 /// Finds the nine Ferraris sections in `rec` (any units; gyr in rad/s, deg/s or raw). Fails when
 /// a position or rotation cannot be found, naming every missing one ("missing position x_a").

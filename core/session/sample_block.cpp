@@ -39,7 +39,8 @@ Result<void> checkSize(std::span<const unsigned char> blob, std::size_t n, std::
   if (blob.size() % per_sample == 0 && blob.size() / per_sample == n) return {};
   return fail(where + ": block at sample " + std::to_string(b.first_index) + ": track '" + track +
               "' has " + std::to_string(blob.size()) + " bytes, expected " +
-              std::to_string(per_sample) + " bytes per sample for " + std::to_string(n) + " samples");
+              std::to_string(per_sample) + " bytes per sample for " + std::to_string(n) +
+              " samples");
 }
 
 Result<void> checkPresence(bool present, bool expected, const char* track, const StoredBlock& b,

@@ -45,9 +45,9 @@ class SampleBlock {
               const TrackSet& tracks, std::uint32_t counter, const Eigen::Quaterniond* true_q,
               const Eigen::Vector3d* mag);
 
-  const std::vector<unsigned char>& t() const { return m_t; }          ///< encoded times
-  const std::vector<unsigned char>& acc() const { return m_acc; }      ///< encoded acc
-  const std::vector<unsigned char>& gyr() const { return m_gyr; }      ///< encoded gyr
+  const std::vector<unsigned char>& t() const { return m_t; }              ///< encoded times
+  const std::vector<unsigned char>& acc() const { return m_acc; }          ///< encoded acc
+  const std::vector<unsigned char>& gyr() const { return m_gyr; }          ///< encoded gyr
   const std::vector<unsigned char>& counter() const { return m_counter; }  ///< encoded counter
   const std::vector<unsigned char>& trueQ() const { return m_true_q; }     ///< encoded q_ES
   const std::vector<unsigned char>& mag() const { return m_mag; }          ///< encoded mag

@@ -242,8 +242,8 @@ Result<void> checkFileHeader(const std::string& path, std::string_view op) {
   if (count_valid && wal_empty) {
     const std::uintmax_t expected = std::uintmax_t{page_size} * page_count;
     if (size < expected)
-      return fail(where + "the file is truncated (" + std::to_string(size) + " bytes, its header says " +
-                  std::to_string(expected) + ")");
+      return fail(where + "the file is truncated (" + std::to_string(size) +
+                  " bytes, its header says " + std::to_string(expected) + ")");
   }
   return {};
 }

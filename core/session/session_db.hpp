@@ -38,10 +38,11 @@ class Statement {
 
   /// Binds a value to parameter `index` (1-based). Bind errors are reported by step().
   void bind(int index, std::int64_t value);
-  void bind(int index, double value);             ///< \copydoc bind(int, std::int64_t)
-  void bind(int index, std::string_view text);    ///< \copydoc bind(int, std::int64_t)
-  void bindBlob(int index, std::span<const unsigned char> bytes);  ///< \copydoc bind(int, std::int64_t)
-  void bindNull(int index);                       ///< \copydoc bind(int, std::int64_t)
+  void bind(int index, double value);           ///< \copydoc bind(int, std::int64_t)
+  void bind(int index, std::string_view text);  ///< \copydoc bind(int, std::int64_t)
+  void bindBlob(int index,
+                std::span<const unsigned char> bytes);  ///< \copydoc bind(int, std::int64_t)
+  void bindNull(int index);                             ///< \copydoc bind(int, std::int64_t)
 
   /// Runs one step: true if a row is available, false when done, or an error.
   Result<bool> step();
@@ -50,10 +51,10 @@ class Statement {
   /// Resets the statement and clears its bindings for the next use.
   void reset();
 
-  bool isNull(int col) const;              ///< column `col` (0-based) of the current row is NULL
-  std::int64_t int64(int col) const;       ///< integer column
-  double real(int col) const;              ///< real column
-  std::string text(int col) const;         ///< text column ("" for NULL)
+  bool isNull(int col) const;         ///< column `col` (0-based) of the current row is NULL
+  std::int64_t int64(int col) const;  ///< integer column
+  double real(int col) const;         ///< real column
+  std::string text(int col) const;    ///< text column ("" for NULL)
   std::span<const unsigned char> blob(int col) const;  ///< blob column (valid until next step)
 
  private:

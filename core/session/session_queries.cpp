@@ -110,7 +110,8 @@ Result<SampleExtent> loadSampleExtent(sqlite3* db, const std::string& path) {
 }
 
 Result<std::vector<StepRecord>> loadSteps(sqlite3* db, const std::string& path) {
-  auto st = Statement::prepare(db, path, "read step log", std::string(kStepColumns) + "ORDER BY id");
+  auto st =
+      Statement::prepare(db, path, "read step log", std::string(kStepColumns) + "ORDER BY id");
   if (!st) return std::unexpected(st.error());
   std::vector<StepRecord> out;
   for (;;) {

@@ -30,9 +30,8 @@ Result<SessionReader> SessionReader::open(const std::string& path) {
   auto opened = detail::openSessionDb(path, true, kReaderBusyTimeout_ms, "open session");
   if (!opened) return std::unexpected(opened.error());
   if (opened->schema_version != detail::kSchemaVersion)
-    return fail(path + ": open session: schema version " +
-                std::to_string(opened->schema_version) + " must be upgraded to " +
-                std::to_string(detail::kSchemaVersion) +
+    return fail(path + ": open session: schema version " + std::to_string(opened->schema_version) +
+                " must be upgraded to " + std::to_string(detail::kSchemaVersion) +
                 " first (SessionWriter::openForResume upgrades it)");
   auto impl = std::make_unique<Impl>();
   impl->path = path;

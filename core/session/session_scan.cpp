@@ -43,7 +43,8 @@ Result<SessionSummary> summarizeSession(const std::string& path) {
 Result<SessionScan> findIncompleteSessions(const std::string& dir) {
   std::error_code ec;
   std::filesystem::directory_iterator it(dir, ec);
-  if (ec) return fail(dir + ": find incomplete sessions: cannot list the directory: " + ec.message());
+  if (ec)
+    return fail(dir + ": find incomplete sessions: cannot list the directory: " + ec.message());
   SessionScan scan;
   for (const auto& entry : it) {
     if (entry.path().extension() != ".gimbal") continue;

@@ -14,12 +14,12 @@ namespace gimballab::core::session {
 
 /// What a session file holds, enough to offer recovery.
 struct SessionSummary {
-  std::string path;                  ///< the session file
-  SessionMeta meta;                  ///< its metadata
+  std::string path;                             ///< the session file
+  SessionMeta meta;                             ///< its metadata
   SessionStatus status = SessionStatus::kOpen;  ///< kOpen = not closed
-  std::size_t n_samples = 0;         ///< committed samples (the resume index)
-  std::optional<double> last_t_s;    ///< time of the last committed sample, s
-  std::optional<StepRecord> last_step;  ///< last step-log entry: where to resume
+  std::size_t n_samples = 0;                    ///< committed samples (the resume index)
+  std::optional<double> last_t_s;               ///< time of the last committed sample, s
+  std::optional<StepRecord> last_step;          ///< last step-log entry: where to resume
 };
 
 /// Result of scanning a directory.

@@ -13,11 +13,16 @@ std::string_view toString(SessionStatus status) {
 
 std::string_view toString(StepStatus status) {
   switch (status) {
-    case StepStatus::kPending: return "pending";
-    case StepStatus::kActive: return "active";
-    case StepStatus::kDone: return "done";
-    case StepStatus::kSkipped: return "skipped";
-    case StepStatus::kRedo: return "redo";
+    case StepStatus::kPending:
+      return "pending";
+    case StepStatus::kActive:
+      return "active";
+    case StepStatus::kDone:
+      return "done";
+    case StepStatus::kSkipped:
+      return "skipped";
+    case StepStatus::kRedo:
+      return "redo";
   }
   return "pending";
 }
@@ -39,8 +44,7 @@ std::string StepRecord::check() const {
            std::to_string(*start_sample);
   if (start_t_s && !std::isfinite(*start_t_s)) return who + ": start_t_s is not finite";
   if (end_t_s && !std::isfinite(*end_t_s)) return who + ": end_t_s is not finite";
-  if (start_t_s && end_t_s && *end_t_s < *start_t_s)
-    return who + ": end_t_s is before start_t_s";
+  if (start_t_s && end_t_s && *end_t_s < *start_t_s) return who + ": end_t_s is before start_t_s";
   return {};
 }
 

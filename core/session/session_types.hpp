@@ -42,12 +42,12 @@ std::string_view toString(SessionStatus status);
 
 /// One IMU sample, for appending samples one by one or from a live source.
 struct Sample {
-  double t_s = 0.0;                          ///< sample time, s (finite, non-decreasing)
+  double t_s = 0.0;                                     ///< sample time, s (finite, non-decreasing)
   Eigen::Vector3d acc_m_s2 = Eigen::Vector3d::Zero();   ///< specific force in S (session units)
   Eigen::Vector3d gyr_rad_s = Eigen::Vector3d::Zero();  ///< angular rate in S (session units)
-  std::optional<std::uint32_t> counter;      ///< device sample counter, if the source has one
+  std::optional<std::uint32_t> counter;         ///< device sample counter, if the source has one
   std::optional<Eigen::Quaterniond> true_q_ES;  ///< ground truth q_ES (simulator), if known
-  std::optional<Eigen::Vector3d> mag_uT;     ///< magnetometer, if the source has one
+  std::optional<Eigen::Vector3d> mag_uT;        ///< magnetometer, if the source has one
 };
 
 /// State of a protocol step in the step log.
@@ -67,15 +67,15 @@ std::optional<StepStatus> parseStepStatus(std::string_view text);
 /// One entry of the step log. The log is append-only: every status change of a step is a new
 /// entry, so the last entry tells where an interrupted session stands.
 struct StepRecord {
-  int step_index = 0;       ///< 0-based position of the step in the protocol (>= 0)
-  std::string step_id;      ///< step identifier from the protocol definition (non-empty)
-  int repetition = 0;       ///< 0-based repetition of the protocol (>= 0)
-  std::optional<std::size_t> start_sample;  ///< first sample of the step, if known
-  std::optional<std::size_t> end_sample;    ///< one past the last sample (exclusive), if known
-  std::optional<double> start_t_s;          ///< time of start_sample, s, if known
-  std::optional<double> end_t_s;            ///< time of the end of the step, s, if known
+  int step_index = 0;   ///< 0-based position of the step in the protocol (>= 0)
+  std::string step_id;  ///< step identifier from the protocol definition (non-empty)
+  int repetition = 0;   ///< 0-based repetition of the protocol (>= 0)
+  std::optional<std::size_t> start_sample;   ///< first sample of the step, if known
+  std::optional<std::size_t> end_sample;     ///< one past the last sample (exclusive), if known
+  std::optional<double> start_t_s;           ///< time of start_sample, s, if known
+  std::optional<double> end_t_s;             ///< time of the end of the step, s, if known
   StepStatus status = StepStatus::kPending;  ///< state this entry records
-  std::string note;         ///< free text, may be empty
+  std::string note;                          ///< free text, may be empty
   /// Wall-clock time of the entry, UTC, ISO 8601. Filled in by logStep() when empty.
   std::string logged_utc;
 
@@ -93,9 +93,9 @@ struct ResultRecord {
 
 /// A free-text note of the operator.
 struct NoteRecord {
-  std::string text;                ///< the note
-  std::optional<double> t_s;       ///< recording time the note refers to, s, if any
-  std::string created_utc;         ///< UTC, ISO 8601; filled in by addNote() when empty
+  std::string text;           ///< the note
+  std::optional<double> t_s;  ///< recording time the note refers to, s, if any
+  std::string created_utc;    ///< UTC, ISO 8601; filled in by addNote() when empty
 };
 
 /// Current time as UTC ISO 8601 with milliseconds, e.g. "2026-12-12T07:08:03.250Z".

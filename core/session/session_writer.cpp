@@ -155,12 +155,18 @@ struct SessionWriter::Impl {
           insert_block.bindBlob(5, b.t());
           insert_block.bindBlob(6, b.acc());
           insert_block.bindBlob(7, b.gyr());
-          if (tracks && tracks->counter) insert_block.bindBlob(8, b.counter());
-          else insert_block.bindNull(8);
-          if (tracks && tracks->true_q) insert_block.bindBlob(9, b.trueQ());
-          else insert_block.bindNull(9);
-          if (tracks && tracks->mag) insert_block.bindBlob(10, b.mag());
-          else insert_block.bindNull(10);
+          if (tracks && tracks->counter)
+            insert_block.bindBlob(8, b.counter());
+          else
+            insert_block.bindNull(8);
+          if (tracks && tracks->true_q)
+            insert_block.bindBlob(9, b.trueQ());
+          else
+            insert_block.bindNull(9);
+          if (tracks && tracks->mag)
+            insert_block.bindBlob(10, b.mag());
+          else
+            insert_block.bindNull(10);
           if (auto ok = insert_block.run(); !ok) return ok;
           index += b.size();
         }
@@ -241,8 +247,10 @@ Result<void> configureConnection(sqlite3* db, const std::string& path,
   auto row = mode->step();
   if (!row) return std::unexpected(row.error());
   if (!*row || mode->text(0) != "wal")
-    return fail(path + ": enable write-ahead logging: the file system does not support it "
-                       "(journal mode is '" + (*row ? mode->text(0) : std::string()) + "')");
+    return fail(path +
+                ": enable write-ahead logging: the file system does not support it "
+                "(journal mode is '" +
+                (*row ? mode->text(0) : std::string()) + "')");
   const char* sync = params.durability == Durability::kFull ? "PRAGMA synchronous=FULL"
                                                             : "PRAGMA synchronous=NORMAL";
   return detail::exec(db, path, "set durability", sync);
@@ -451,14 +459,22 @@ Result<void> SessionWriter::logStep(StepRecord step) {
     st.bind(1, static_cast<std::int64_t>(step.step_index));
     st.bind(2, step.step_id);
     st.bind(3, static_cast<std::int64_t>(step.repetition));
-    if (step.start_sample) st.bind(4, static_cast<std::int64_t>(*step.start_sample));
-    else st.bindNull(4);
-    if (step.end_sample) st.bind(5, static_cast<std::int64_t>(*step.end_sample));
-    else st.bindNull(5);
-    if (step.start_t_s) st.bind(6, *step.start_t_s);
-    else st.bindNull(6);
-    if (step.end_t_s) st.bind(7, *step.end_t_s);
-    else st.bindNull(7);
+    if (step.start_sample)
+      st.bind(4, static_cast<std::int64_t>(*step.start_sample));
+    else
+      st.bindNull(4);
+    if (step.end_sample)
+      st.bind(5, static_cast<std::int64_t>(*step.end_sample));
+    else
+      st.bindNull(5);
+    if (step.start_t_s)
+      st.bind(6, *step.start_t_s);
+    else
+      st.bindNull(6);
+    if (step.end_t_s)
+      st.bind(7, *step.end_t_s);
+    else
+      st.bindNull(7);
     st.bind(8, toString(step.status));
     st.bind(9, step.note);
     st.bind(10, step.logged_utc);
@@ -499,8 +515,10 @@ Result<void> SessionWriter::addNote(const std::string& text, std::optional<doubl
   w.sealCurrent();
   return w.commitPending(op, [&]() -> Result<void> {
     w.insert_note.bind(1, text);
-    if (t_s) w.insert_note.bind(2, *t_s);
-    else w.insert_note.bindNull(2);
+    if (t_s)
+      w.insert_note.bind(2, *t_s);
+    else
+      w.insert_note.bindNull(2);
     w.insert_note.bind(3, created);
     return w.insert_note.run();
   });
@@ -560,9 +578,7 @@ Result<void> SessionWriter::close() {
 const std::string& SessionWriter::path() const { return m_impl->path; }
 const SessionMeta& SessionWriter::meta() const { return m_impl->meta; }
 std::size_t SessionWriter::committedSamples() const { return m_impl->committed; }
-std::size_t SessionWriter::appendedSamples() const {
-  return m_impl->committed + m_impl->buffered;
-}
+std::size_t SessionWriter::appendedSamples() const { return m_impl->committed + m_impl->buffered; }
 std::optional<double> SessionWriter::lastTime_s() const { return m_impl->last_t; }
 std::optional<StepRecord> SessionWriter::lastStep() const { return m_impl->last_step; }
 

@@ -77,7 +77,10 @@ struct SessionWriterParams {
   /// row for very high rates). Must be >= 1.
   std::size_t max_block_samples = 4096;
   /// Disk synchronisation of commits. Default: Durability::kFull (one fsync per block, about
-  /// five per second at the default block length).
+  /// five per second at the default block length; measured on the development VM: ~6 ms per
+  /// commit, i.e. ~33 000 samples/s sustained, versus ~280 000 samples/s with kNormal; see
+  /// tests/bench/bench_session.cpp). Live recording keeps kFull; a bulk import of an existing
+  /// file, which can be repeated after a power loss, may use kNormal.
   Durability durability = Durability::kFull;
   /// How long to wait for a lock held by another connection, ms. Default: 5000. Must be >= 0.
   int busy_timeout_ms = 5000;

@@ -10,3 +10,4 @@ function(gimballab_add_bench name)
 endfunction()
 
 # benchmarks (one line per topic)
+gimballab_add_bench(bench_session SOURCES bench_session.cpp LINK gimballab_core_session SQLite::SQLite3)

@@ -64,8 +64,8 @@ inline core::session::Sample knownSample(std::size_t i, double rate_hz) {
   s.counter = static_cast<std::uint32_t>(mix(i * 16 + 6));
   s.true_q_ES = Eigen::Quaterniond(knownValue(i, 7, 1.0), knownValue(i, 8, 1.0),
                                    knownValue(i, 9, 1.0), knownValue(i, 10, 1.0));
-  s.mag_uT = Eigen::Vector3d(knownValue(i, 11, 50.0), knownValue(i, 12, 50.0),
-                             knownValue(i, 13, 50.0));
+  s.mag_uT =
+      Eigen::Vector3d(knownValue(i, 11, 50.0), knownValue(i, 12, 50.0), knownValue(i, 13, 50.0));
   return s;
 }
 

@@ -38,7 +38,7 @@ constexpr std::size_t kChunk = 25;  // samples per append, 25 ms of sample time
   if (!writer) _exit(10);
   std::size_t next = writer->appendedSamples();
   const StepRecord step{static_cast<int>(next / 1000), "step", 0, next, {}, {}, {},
-                        StepStatus::kActive, "", ""};
+                        StepStatus::kActive,           "",     ""};
   if (!writer->logStep(step)) _exit(11);
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (std::chrono::steady_clock::now() < give_up) {

@@ -58,8 +58,8 @@ void expectRefused(const std::string& path, std::initializer_list<std::string> w
   ASSERT_FALSE(loaded);
   auto writer = SessionWriter::openForResume(path);
   ASSERT_FALSE(writer);
-  for (const auto* msg : {&reader.error().message, &loaded.error().message,
-                          &writer.error().message}) {
+  for (const auto* msg :
+       {&reader.error().message, &loaded.error().message, &writer.error().message}) {
     EXPECT_NE(msg->find(path), std::string::npos) << *msg;
     for (const auto& w : words) EXPECT_NE(msg->find(w), std::string::npos) << *msg;
   }
@@ -92,8 +92,8 @@ TEST(SessionFiles, NewerSchemaIsRefusedNamingBothVersions) {
   const std::string path = makeClosedSession(dir, "newer.gimbal", 300);
   const std::string newer = std::to_string(detail::kSchemaVersion + 1);
   rawSql(path, ("PRAGMA user_version = " + newer).c_str());
-  expectRefused(path, {"schema version " + newer, "newer than version " +
-                                                      std::to_string(detail::kSchemaVersion)});
+  expectRefused(path, {"schema version " + newer,
+                       "newer than version " + std::to_string(detail::kSchemaVersion)});
   // The refusal did not change the file.
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
@@ -169,8 +169,9 @@ TEST(SessionSchema, MigrationsRunInOrderAndFailuresRollBack) {
   const int v = detail::kSchemaVersion;
   std::vector<detail::Migration> list(builtin.begin(), builtin.end());
   list.push_back({v + 1, "add author to notes", "ALTER TABLE note ADD COLUMN author TEXT;"});
-  list.push_back({v + 2, "copy authors", "UPDATE note SET author = 'lab';"
-                                         "CREATE TABLE author_log (name TEXT);"});
+  list.push_back({v + 2, "copy authors",
+                  "UPDATE note SET author = 'lab';"
+                  "CREATE TABLE author_log (name TEXT);"});
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
   auto version = [&] { return *detail::queryInt(db, path, "test", "PRAGMA user_version"); };
@@ -220,8 +221,10 @@ TEST(SessionSchema, CreatedFilesCarryIdAndVersion) {
   EXPECT_EQ(*detail::queryInt(db, path, "test", "PRAGMA user_version"), detail::kSchemaVersion);
   // 1000 samples at 1 kHz: five blocks of 0.2 s = 200 samples each.
   EXPECT_EQ(*detail::queryInt(db, path, "test", "SELECT count(*) FROM sample_block"), 5);
-  EXPECT_EQ(*detail::queryInt(db, path, "test", "SELECT count(*) FROM sample_block WHERE n = 200 "
-                              "AND first_index % 200 = 0 AND length(t_s) = 1600"), 5);
+  EXPECT_EQ(*detail::queryInt(db, path, "test",
+                              "SELECT count(*) FROM sample_block WHERE n = 200 "
+                              "AND first_index % 200 = 0 AND length(t_s) = 1600"),
+            5);
   sqlite3_close(db);
 }
 

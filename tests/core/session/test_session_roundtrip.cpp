@@ -49,11 +49,12 @@ TEST(SessionRoundTrip, EverythingWrittenIsReadBackUnchanged) {
 
   const std::size_t n = 2537;  // not a multiple of the chunk or block size
   for (std::size_t first = 0; first < n; first += 37)
-    ASSERT_TRUE(w->appendSamples(knownChunk(first, std::min<std::size_t>(37, n - first), kRate_hz)));
+    ASSERT_TRUE(
+        w->appendSamples(knownChunk(first, std::min<std::size_t>(37, n - first), kRate_hz)));
 
   StepRecord active{3, "x_p", 1, 100, std::nullopt, 0.1, std::nullopt, StepStatus::kActive, "", ""};
-  StepRecord done{3,   "x_p",        1, 100, 1100, 0.1, 1.1, StepStatus::kDone,
-                  "held 1 s", "2026-12-12T07:09:00.000Z"};
+  StepRecord done{
+      3, "x_p", 1, 100, 1100, 0.1, 1.1, StepStatus::kDone, "held 1 s", "2026-12-12T07:09:00.000Z"};
   StepRecord skipped{4, "x_a", 1, {}, {}, {}, {}, StepStatus::kSkipped, "sensor cable", ""};
   ASSERT_TRUE(w->logStep(active));
   ASSERT_TRUE(w->logStep(done));
@@ -446,8 +447,7 @@ TEST(SessionResume, SecondWriterOnTheSameFileIsDetected) {
 
 TEST(SessionScan, FindsUnclosedSessionsNewestFirst) {
   ScratchDir dir;
-  auto make = [&](const std::string& name, const std::string& created, std::size_t n,
-                  bool close) {
+  auto make = [&](const std::string& name, const std::string& created, std::size_t n, bool close) {
     SessionMeta m = exampleMeta();
     m.created_utc = created;
     auto w = SessionWriter::create(dir.file(name), m);

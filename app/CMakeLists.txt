@@ -1,12 +1,12 @@
 # gimballab-cli: headless commands (core only; ui's report writer for `report`).
 add_executable(gimballab-cli cli_main.cpp
   cli/cmd_protocols.cpp
-  cli/cmd_simulate.cpp)
+  cli/cmd_simulate.cpp
+  cli/cmd_info.cpp
+  cli/cmd_convert.cpp)
 target_include_directories(gimballab-cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gimballab-cli PRIVATE gimballab_core CLI11::CLI11 gimballab_warnings)
 if(GIMBALLAB_GUI)
-  target_link_libraries(gimballab-cli PRIVATE gimballab_ui)
-  target_compile_definitions(gimballab-cli PRIVATE GIMBALLAB_HAVE_UI=1)
   qt_add_executable(gimballab main.cpp)
   target_link_libraries(gimballab PRIVATE gimballab_ui gimballab_warnings)
 endif()

@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
   // commands: registered below in the order `--help` lists them
   addProtocols(app);
   addSimulate(app);
+  addInfo(app);
+  addConvert(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -29,5 +29,7 @@ std::string parseParams(const std::vector<std::string>& items, std::map<std::str
 // Command registrars (one per cmd_*.cpp).
 void addProtocols(CLI::App& app);
 void addSimulate(CLI::App& app);
+void addInfo(CLI::App& app);
+void addConvert(CLI::App& app);
 
 }  // namespace gimballab::cli

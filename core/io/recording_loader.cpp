@@ -76,7 +76,18 @@ void setSessionRecordingLoader(SessionRecordingLoader loader) {
 
 std::string detectFormat(const std::string& path) { return classify(path); }
 
+Result<LoadOptions> parseFromUnits(const std::string& value, LoadOptions base) {
+  const auto comma = value.find(',');
+  if (comma == std::string::npos || comma == 0 || comma + 1 >= value.size() ||
+      value.find(',', comma + 1) != std::string::npos)
+    return fail("--from-units '" + value + "': expected ACC,GYR (e.g. a.u.,a.u. or m/s^2,deg/s)");
+  base.from_acc_unit = value.substr(0, comma);
+  base.from_gyr_unit = value.substr(comma + 1);
+  return base;
+}
+
 Result<Recording> loadRecording(const std::string& path, const LoadOptions& options) {
+  if (auto size = fileSize(path); !size) return std::unexpected(size.error());
   const std::string format = classify(path);
   if (format == "hdf5-broad") return readBroadHdf5(path);
   if (format == "nilspod") return readNilsPod(path);

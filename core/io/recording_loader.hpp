@@ -26,6 +26,10 @@ Result<Recording> loadRecording(const std::string& path, const LoadOptions& opti
 /// (any HDF5 file), "session" (SQLite), or "unknown: <why>".
 std::string detectFormat(const std::string& path);
 
+/// Parses the CLI's `--from-units ACC,GYR` value ("a.u.,a.u.", "g,deg/s") into the two unit
+/// names of LoadOptions; the error explains the expected form.
+Result<LoadOptions> parseFromUnits(const std::string& acc_comma_gyr, LoadOptions base = {});
+
 /// Session files (SQLite) are read by core/session, which io does not link against. The
 /// session module registers its reader here; until then loadRecording returns an Error saying
 /// "session files are read through core/session".

@@ -1,0 +1,139 @@
+// `info FILE [--json] [--from-units ACC,GYR] [--rate-hz HZ]`: what a recording file is.
+#include <cmath>
+#include <iomanip>
+
+#include "cli/command.hpp"
+#include "core/io/recording_loader.hpp"
+
+namespace gimballab::cli {
+
+namespace {
+struct InfoOptions {
+  std::string file;
+  bool json = false;
+  std::string from_units;
+  double rate_hz = 0.0;
+};
+
+double metaNumber(const core::Recording& r, const std::string& key) {
+  auto it = r.metadata.find(key);
+  if (it == r.metadata.end()) return std::nan("");
+  try {
+    return std::stod(it->second);
+  } catch (const std::exception&) {
+    return std::nan("");
+  }
+}
+
+std::string meta(const core::Recording& r, const std::string& key) {
+  auto it = r.metadata.find(key);
+  return it == r.metadata.end() ? std::string() : it->second;
+}
+
+std::vector<std::string> sensorsOf(const core::Recording& r) {
+  std::vector<std::string> s;
+  if (r.format == "nilspod") {
+    std::string list = meta(r, "enabled_sensors");
+    std::size_t pos = 0;
+    while (pos < list.size()) {
+      std::size_t e = list.find(", ", pos);
+      if (e == std::string::npos) e = list.size();
+      s.push_back(list.substr(pos, e - pos));
+      pos = e + 2;
+    }
+    return s;
+  }
+  s = {"gyro", "acc"};
+  if (!r.mag_uT.empty()) s.push_back("mag");
+  if (!r.ref_q_ES.empty()) s.push_back(r.format == "hdf5-broad" ? "optical_reference" : "reference_orientation");
+  if (!r.true_q_ES.empty()) s.push_back("ground_truth");
+  for (const auto& [name, v] : r.extra) s.push_back(name);
+  return s;
+}
+
+int runInfo(const InfoOptions& o) {
+  core::io::LoadOptions lo;
+  lo.rate_hz = o.rate_hz;
+  if (!o.from_units.empty()) {
+    auto u = core::io::parseFromUnits(o.from_units, lo);
+    if (!u) return reportUsage(u.error().message);
+    lo = *u;
+  }
+  if (o.rate_hz < 0 || !std::isfinite(o.rate_hz)) return reportUsage("--rate-hz must be a positive number");
+  auto rec = core::io::loadRecording(o.file, lo);
+  if (!rec) return reportError(rec.error().message);
+  const core::Recording& r = *rec;
+  nlohmann::ordered_json j;
+  j["file"] = o.file;
+  j["format"] = r.format;
+  j["n_samples"] = r.n();
+  j["sampling_rate_hz"] = r.rate_hz;
+  j["duration_s"] = r.duration_s();
+  j["sensors"] = sensorsOf(r);
+  j["units"] = {{"acc", r.units.acc}, {"gyr", r.units.gyr}};
+  if (r.format == "nilspod") {
+    j["firmware"] = meta(r, "firmware");
+    j["sensor_id"] = r.sensor_id;
+    j["acc_range_g"] = metaNumber(r, "acc_range_g");
+    j["gyro_range_dps"] = metaNumber(r, "gyro_range_dps");
+    j["start_time_utc"] = meta(r, "start_time_utc");
+    j["hardware_version"] = meta(r, "hardware_version");
+    j["mac_address"] = meta(r, "mac_address");
+    j["header_n_samples"] = static_cast<long long>(metaNumber(r, "header_n_samples"));
+    j["lost_samples"] = static_cast<long long>(metaNumber(r, "lost_samples"));
+  } else if (!r.sensor_id.empty()) {
+    j["sensor_id"] = r.sensor_id;
+  }
+  if (r.format == "csv") j["csv_dialect"] = meta(r, "csv_dialect");
+  if (r.format == "hdf5-broad") {
+    j["reference_nan_rows"] = static_cast<long long>(metaNumber(r, "reference_nan_rows"));
+    std::size_t scored = 0;
+    for (auto m : r.movement) scored += m;
+    j["movement_samples"] = scored;
+    j["info"] = meta(r, "info");
+  }
+  if (auto it = r.metadata.find("imucal_sections"); it != r.metadata.end())
+    j["imucal_sections"] = nlohmann::ordered_json::parse(it->second, nullptr, false);
+  j["warnings"] = r.warnings;
+  if (o.json) {
+    printJson(j);
+    return kExitOk;
+  }
+  std::cout << o.file << "\n";
+  std::cout << "  format:         " << r.format;
+  if (r.format == "csv") std::cout << " (" << meta(r, "csv_dialect") << ")";
+  std::cout << "\n  samples:        " << r.n() << "\n";
+  std::cout << "  sampling rate:  " << r.rate_hz << " Hz\n";
+  std::cout << "  duration:       " << std::fixed << std::setprecision(3) << r.duration_s() << " s\n"
+            << std::defaultfloat;
+  std::cout << "  units:          acc " << r.units.acc << ", gyr " << r.units.gyr << "\n";
+  std::string sensors;
+  for (const auto& s : sensorsOf(r)) sensors += (sensors.empty() ? "" : ", ") + s;
+  std::cout << "  sensors:        " << sensors << "\n";
+  if (r.format == "nilspod") {
+    std::cout << "  firmware:       " << meta(r, "firmware") << "\n";
+    std::cout << "  sensor id:      " << r.sensor_id << " (MAC " << meta(r, "mac_address") << ")\n";
+    std::cout << "  ranges:         acc +-" << meta(r, "acc_range_g") << " g, gyro +-" << meta(r, "gyro_range_dps")
+              << " deg/s\n";
+    std::cout << "  start (UTC):    " << meta(r, "start_time_utc") << "\n";
+  }
+  if (auto it = r.metadata.find("imucal_sections"); it != r.metadata.end())
+    std::cout << "  sections:       " << it->second << "\n";
+  if (r.format == "hdf5-broad") std::cout << "  reference NaN rows: " << meta(r, "reference_nan_rows") << "\n";
+  if (r.warnings.empty()) std::cout << "  warnings:       none\n";
+  for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
+  return kExitOk;
+}
+}  // namespace
+
+void addInfo(CLI::App& app) {
+  auto o = std::make_shared<InfoOptions>();
+  auto* sub = app.add_subcommand("info", "What a recording file is: format, samples, rate, sensors, warnings");
+  sub->add_option("file", o->file, "Recording (NilsPod .bin, CSV, BROAD .hdf5, session)")->required();
+  sub->add_flag("--json", o->json, "Print one JSON object");
+  sub->add_option("--from-units", o->from_units, "Units of CSV columns without units, ACC,GYR (e.g. a.u.,a.u.)");
+  sub->add_option("--rate-hz", o->rate_hz, "Sampling rate for CSVs without a time column, Hz");
+  sub->callback([o] { exitCode() = runInfo(*o); });
+}
+
+}  // namespace gimballab::cli

@@ -1,0 +1,69 @@
+#pragma once
+/// \file calibration_store.hpp
+/// A folder of calibration files in imucal's suggested layout (FORMATS.md; imucal.management):
+///   {root}/{sensor_id}/{cal_type}/{sensor_id}_YYYY-MM-DD_HH-MM.json   (time in UTC)
+/// with the sensor id lower-case and alphanumeric. Finds the calibrations of a sensor and the one
+/// closest in time to a recording.
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/calibration/calibration_info.hpp"
+#include "core/recording.hpp"
+#include "core/result.hpp"
+
+namespace gimballab::core::calibration {
+
+/// Calibration time, minute resolution, UTC.
+using CalTime = std::chrono::sys_seconds;
+
+/// "YYYY-MM-DD_HH-MM" of a time (UTC), as used in the file names.
+std::string formatCalTime(CalTime t);
+/// Parses "YYYY-MM-DD_HH-MM" (file names) or an ISO time "YYYY-MM-DDTHH:MM[:SS[.fff]][Z]".
+Result<CalTime> parseCalTime(const std::string& text);
+
+/// One calibration file found in a store.
+struct StoredCalibration {
+  std::string path;       ///< file path
+  std::string sensor_id;  ///< lower-case id from the file name
+  CalType cal_type = CalType::Ferraris;  ///< from the file content
+  CalTime time;           ///< from the file name
+};
+
+/// Which side of the requested time a calibration may be on.
+enum class CalSearch {
+  Closest,  ///< either side; on a tie the earlier one (as imucal)
+  Before,   ///< at or before the time
+  After,    ///< at or after the time
+};
+
+/// A calibration folder tree. Cheap to copy; every call reads the file system.
+class CalibrationStore {
+ public:
+  /// Store rooted at `root` (created on the first save).
+  explicit CalibrationStore(std::string root);
+  /// Root folder.
+  const std::string& root() const { return m_root; }
+
+  /// Writes `info` to {root}/{id}/{cal_type}/{id}_{time}.json and returns the path. Error when
+  /// the id is not alphanumeric or the file cannot be written.
+  Result<std::string> save(const CalibrationInfo& info, const std::string& sensor_id, CalTime time) const;
+  /// Calibrations of a sensor (any sub-folder of {root}/{id}), oldest first, optionally of one
+  /// type; files that match the name pattern but cannot be read are listed in `skipped`.
+  Result<std::vector<StoredCalibration>> list(const std::string& sensor_id, std::optional<CalType> type = {},
+                                              std::vector<std::string>* skipped = nullptr) const;
+  /// The calibration of a sensor closest to `time` (see CalSearch). Error when there is none,
+  /// naming the sensor and the root.
+  Result<StoredCalibration> closest(const std::string& sensor_id, CalTime time, CalSearch search = CalSearch::Closest,
+                                    std::optional<CalType> type = {}) const;
+  /// closest() for a recording: its sensor_id and its start time (metadata "first_sample_time"
+  /// or "start_time_utc", ISO UTC). Error when either is unknown.
+  Result<StoredCalibration> closestForRecording(const Recording& rec, CalSearch search = CalSearch::Closest,
+                                                std::optional<CalType> type = {}) const;
+
+ private:
+  std::string m_root;
+};
+
+}  // namespace gimballab::core::calibration

@@ -76,7 +76,8 @@ TEST(CalibrationStore, SavesListsAndFindsClosest) {
   EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::After)->time, at(2019, 6, 20, 8, 15));
   EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::Before, CalType::Ferraris)->time, at(2019, 6, 1, 9, 0));
   // tie: the earlier one
-  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 11, 22) + std::chrono::seconds{30})->time, at(2019, 6, 10, 12, 30));
+  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 10, 22) + std::chrono::seconds{30})->time, at(2019, 6, 10, 12, 30));
+  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 10, 22) + std::chrono::seconds{31})->time, at(2019, 6, 20, 8, 15));
   const auto none = store.closest("4bfa", at(2019, 5, 1, 0, 0), CalSearch::Before);
   ASSERT_FALSE(none.has_value());
   EXPECT_NE(none.error().message.find("'4bfa'"), std::string::npos);

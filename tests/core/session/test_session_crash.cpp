@@ -25,8 +25,9 @@ constexpr double kRate_hz = 1000.0;
 constexpr std::size_t kChunk = 25;  // samples per append, 25 ms of sample time
 
 /// Body of the writer process: records the known sequence until it is killed. Never returns.
-/// Exit codes tell the parent what went wrong if it stops by itself.
-[[noreturn]] void recordUntilKilled(const std::string& path, bool resume) {
+/// After every append it writes appendedSamples() to `report_fd`. Exit codes tell the parent
+/// what went wrong if it stops by itself.
+[[noreturn]] void recordUntilKilled(const std::string& path, bool resume, int report_fd) {
   SessionWriterParams params;  // default durability and block length, as the app uses them
   auto writer = resume ? SessionWriter::openForResume(path, params) : [&] {
     SessionMeta meta;
@@ -44,6 +45,8 @@ constexpr std::size_t kChunk = 25;  // samples per append, 25 ms of sample time
   while (std::chrono::steady_clock::now() < give_up) {
     if (!writer->appendSamples(knownChunk(next, kChunk, kRate_hz))) _exit(12);
     next += kChunk;
+    const std::uint64_t appended = writer->appendedSamples();
+    if (::write(report_fd, &appended, sizeof appended) != sizeof appended) _exit(14);
     // About 10x real time: a block (200 samples) is committed every ~20 ms of wall time.
     std::this_thread::sleep_for(std::chrono::microseconds(2500));
   }
@@ -78,18 +81,33 @@ TEST(SessionCrash, KilledWriterLosesNoCommittedSampleAndResumes) {
   std::size_t total = 0;
   constexpr int kRounds = 3;
   for (int round = 0; round < kRounds; ++round) {
+    int report[2];
+    ASSERT_EQ(::pipe(report), 0);
     // No connection is open in this process while forking.
     const pid_t child = fork();
     ASSERT_GE(child, 0) << "fork failed";
-    if (child == 0) recordUntilKilled(path, round > 0);
+    if (child == 0) {
+      ::close(report[0]);
+      recordUntilKilled(path, round > 0, report[1]);
+    }
+    ::close(report[1]);
 
     // Wait for at least ~1000 new samples (five blocks) from this round, then kill at once.
     const std::size_t observed = waitForSamples(path, total + 1000, child);
+    // The poll sees data right after a commit; wait a little so that the kill lands at
+    // different points of the ~20 ms block cycle (mid-block, mid-commit, ...).
+    constexpr int kDelay_ms[kRounds] = {7, 16, 33};
+    std::this_thread::sleep_for(std::chrono::milliseconds(kDelay_ms[round]));
     ASSERT_EQ(kill(child, SIGKILL), 0);
     int status = 0;
     ASSERT_EQ(waitpid(child, &status, 0), child);
     ASSERT_GT(observed, 0u);
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "round " << round;
+    // The last count the writer reported before it died (the pipe keeps what was written).
+    std::uint64_t reported = 0, value = 0;
+    while (::read(report[0], &value, sizeof value) == sizeof value) reported = value;
+    ::close(report[0]);
+    ASSERT_GT(reported, 0u);
 
     auto reader = SessionReader::open(path);
     ASSERT_TRUE(reader) << "round " << round << ": " << reader.error().message;
@@ -99,6 +117,10 @@ TEST(SessionCrash, KilledWriterLosesNoCommittedSampleAndResumes) {
     const std::size_t n = rec->n();
     EXPECT_GE(n, observed) << "round " << round << ": committed samples were lost";
     EXPECT_GE(n, total + 1000);
+    // Only the open block was lost: a block holds at most 200 samples (0.2 s at 1 kHz), and
+    // at most one more chunk can have been appended (and committed) after the last report.
+    EXPECT_LE(reported, n + 200) << "round " << round << ": more than one block lost";
+    EXPECT_LE(n, reported + kChunk) << "round " << round;
     ASSERT_EQ(rec->counter.size(), n);
     ASSERT_EQ(rec->true_q_ES.size(), n);
     EXPECT_EQ(firstMismatch(*rec, 0, n, kRate_hz), n) << "round " << round;

@@ -8,6 +8,7 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -28,15 +29,24 @@ std::string scratchFile(const char* name) {
   return path.string();
 }
 
+/// Channel c of sample i: a smooth, never whole-numbered value like real sensor data (SQLite
+/// would store whole-numbered REALs in fewer bytes, which would flatter the row layout).
+double valueAt(std::size_t i, int c) {
+  return std::sin(0.001 * static_cast<double>(i) * (c + 1) + 0.3 * c) * 9.81 + 0.123456789;
+}
+Eigen::Quaterniond truthAt(std::size_t i) {
+  const double half = 0.0005 * static_cast<double>(i);
+  return {std::cos(half), std::sin(half) * 0.6, std::sin(half) * 0.8, 1e-3 * std::sin(half)};
+}
+
 Recording chunkAt(std::size_t first, bool with_truth) {
   Recording r;
   for (std::size_t i = first; i < first + kChunk; ++i) {
-    const double x = static_cast<double>(i);
-    r.t_s.push_back(x / kRate_hz);
-    r.acc_m_s2.emplace_back(0.01 * x, 9.81, -0.02 * x);
-    r.gyr_rad_s.emplace_back(0.001 * x, -0.002 * x, 0.003);
+    r.t_s.push_back(static_cast<double>(i) / kRate_hz);
+    r.acc_m_s2.emplace_back(valueAt(i, 0), valueAt(i, 1), valueAt(i, 2));
+    r.gyr_rad_s.emplace_back(valueAt(i, 3), valueAt(i, 4), valueAt(i, 5));
     r.counter.push_back(static_cast<std::uint32_t>(i));
-    if (with_truth) r.true_q_ES.push_back(Eigen::Quaterniond::Identity());
+    if (with_truth) r.true_q_ES.push_back(truthAt(i));
   }
   return r;
 }
@@ -68,6 +78,8 @@ void BM_SessionAppend(benchmark::State& state) {
   }
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
+  state.counters["file_bytes_per_sample"] =
+      static_cast<double>(std::filesystem::file_size(path)) / static_cast<double>(n);
   std::filesystem::remove(path);
 }
 BENCHMARK(BM_SessionAppend)
@@ -99,22 +111,27 @@ void BM_RowPerSampleAppend(benchmark::State& state) {
                        nullptr);
     for (std::size_t i = 0; i < n; ++i) {
       if (i % 200 == 0) sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
-      const double x = static_cast<double>(i);
       sqlite3_bind_int64(ins, 1, static_cast<sqlite3_int64>(i));
-      sqlite3_bind_double(ins, 2, x / kRate_hz);
-      for (int c = 3; c <= 8; ++c) sqlite3_bind_double(ins, c, 0.01 * x * c);
+      sqlite3_bind_double(ins, 2, static_cast<double>(i) / kRate_hz);
+      for (int c = 0; c < 6; ++c) sqlite3_bind_double(ins, 3 + c, valueAt(i, c));
       sqlite3_bind_int64(ins, 9, static_cast<sqlite3_int64>(i));
-      for (int c = 10; c <= 13; ++c) sqlite3_bind_double(ins, c, c == 10 ? 1.0 : 0.0);
+      const Eigen::Quaterniond q = truthAt(i);
+      sqlite3_bind_double(ins, 10, q.w());
+      sqlite3_bind_double(ins, 11, q.x());
+      sqlite3_bind_double(ins, 12, q.y());
+      sqlite3_bind_double(ins, 13, q.z());
       if (sqlite3_step(ins) != SQLITE_DONE) state.SkipWithError("insert failed");
       sqlite3_reset(ins);
       if (i % 200 == 199 || i + 1 == n) sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
     }
     sqlite3_finalize(ins);
-    sqlite3_close(db);
+    sqlite3_close(db);  // last connection: checkpoints the log into the main file
     total += n;
   }
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
+  state.counters["file_bytes_per_sample"] =
+      static_cast<double>(std::filesystem::file_size(path)) / static_cast<double>(n);
   std::error_code ec;
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix, ec);
 }

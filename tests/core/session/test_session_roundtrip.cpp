@@ -6,6 +6,7 @@
 #include "session_test_util.hpp"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <cmath>
 #include <filesystem>
@@ -443,6 +444,40 @@ TEST(SessionResume, SecondWriterOnTheSameFileIsDetected) {
   const Recording rec = readAll(path);
   ASSERT_EQ(rec.n(), 150u);
   EXPECT_EQ(firstMismatch(rec, 0, 150, kRate_hz), 150u);
+}
+
+// Another connection holds the write lock: commits fail after the busy timeout with a clear
+// message, the samples stay buffered, and the next flush after the lock is gone stores them.
+TEST(SessionBusy, LockedFileDelaysCommitsWithoutLosingSamples) {
+  ScratchDir dir;
+  const std::string path = dir.file("busy.gimbal");
+  SessionWriterParams params;
+  params.busy_timeout_ms = 20;
+  auto w = SessionWriter::create(path, exampleMeta(), params);
+  ASSERT_TRUE(w);
+  ASSERT_TRUE(w->appendSamples(knownChunk(0, 100, kRate_hz)));
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  // 100 + 500 samples: the blocks completed at 200 and 400 cannot be committed.
+  auto blocked = w->appendSamples(knownChunk(100, 500, kRate_hz));
+  ASSERT_FALSE(blocked);
+  EXPECT_NE(blocked.error().message.find(path), std::string::npos) << blocked.error().message;
+  EXPECT_NE(blocked.error().message.find("in use by another writer"), std::string::npos)
+      << blocked.error().message;
+  EXPECT_EQ(w->committedSamples(), 0u);
+  EXPECT_EQ(w->appendedSamples(), 600u);
+  EXPECT_FALSE(w->flush());
+  ASSERT_EQ(sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(other);
+
+  ASSERT_TRUE(w->flush());
+  EXPECT_EQ(w->committedSamples(), 600u);
+  ASSERT_TRUE(w->close());
+  const Recording rec = readAll(path);
+  ASSERT_EQ(rec.n(), 600u);
+  EXPECT_EQ(firstMismatch(rec, 0, 600, kRate_hz), 600u);
 }
 
 TEST(SessionScan, FindsUnclosedSessionsNewestFirst) {

@@ -128,14 +128,15 @@ inline Quat normalisedOr(const Quat& q, const Quat& fallback) {
 
 }  // namespace detail
 
-/// Input arrays of a batch run (all of equal length; dt_s either one entry for all samples or
-/// one per sample).
+/// Input arrays of a batch run (gyr and acc of equal length). The sample time is dt_const_s
+/// for every sample unless dt_s holds one entry per sample.
 struct BatchInput {
-  std::span<const Vec3> gyr_rad_s;  ///< angular rate in S, rad/s
-  std::span<const Vec3> acc;        ///< specific force in S, any unit
-  std::span<const double> dt_s;     ///< sample time(s), s: size 1 (constant) or gyr.size()
+  std::span<const Vec3> gyr_rad_s;    ///< angular rate in S, rad/s
+  std::span<const Vec3> acc;          ///< specific force in S, any unit (VQF: m/s^2)
+  double dt_const_s = 0.0;            ///< constant sample time, s (used when dt_s is empty)
+  std::span<const double> dt_s = {};  ///< optional per-sample sample times, s
   /// dt of sample i.
-  double dt(std::size_t i) const { return dt_s.size() == 1 ? dt_s[0] : dt_s[i]; }
+  double dt(std::size_t i) const { return dt_s.empty() ? dt_const_s : dt_s[i]; }
 };
 
 /// Per-sample cancel / progress callback of long batch runs: called with (samples done,

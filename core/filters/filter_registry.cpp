@@ -190,8 +190,11 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
   const std::size_t n = in.gyr_rad_s.size();
   if (in.acc.size() != n) return fail("filter '" + name + "': gyr and acc have different lengths");
   if (n == 0) return std::vector<Quat>{};
-  if (in.dt_s.size() != 1 && in.dt_s.size() != n)
-    return fail("filter '" + name + "': need one sample time or one per sample, got " + std::to_string(in.dt_s.size()));
+  if (!in.dt_s.empty() && in.dt_s.size() != n)
+    return fail("filter '" + name + "': " + std::to_string(in.dt_s.size()) + " sample times for " +
+                std::to_string(n) + " samples");
+  if (in.dt_s.empty() && !(in.dt_const_s > 0.0 && std::isfinite(in.dt_const_s)))
+    return fail("filter '" + name + "': sample time must be > 0 s, got " + std::to_string(in.dt_const_s));
   std::vector<Quat> out;
   if (name == "gyro") out = gyroIntegratorBatch({}, in, q0_ES, progress);
   else if (name == "madgwick") out = madgwickBatch(r->madgwick, in, q0_ES, progress);
@@ -211,8 +214,9 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
   if (const std::string c = rec.checkConsistent(); !c.empty()) return fail(where + ": " + c);
   if (rec.n() == 0) return fail(where + ": recording has no samples");
   std::vector<double> dt;
+  double dt_const = 0.0;
   if (rec.rate_hz > 0.0 && std::isfinite(rec.rate_hz)) {
-    dt.push_back(1.0 / rec.rate_hz);
+    dt_const = 1.0 / rec.rate_hz;
   } else {
     if (rec.n() < 2) return fail(where + ": sampling rate unknown and fewer than 2 samples");
     dt.resize(rec.n());
@@ -223,7 +227,7 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
         return fail(where + ": sampling rate unknown and t_s not increasing at sample " + std::to_string(i));
   }
   const Quat q0 = initialOrientation(rec.acc_m_s2, init);
-  BatchInput in{rec.gyr_rad_s, rec.acc_m_s2, dt};
+  BatchInput in{rec.gyr_rad_s, rec.acc_m_s2, dt_const, dt};
   return runFilter(name, params, in, q0, progress);
 }
 

@@ -268,7 +268,7 @@ FilterDiagnostics Vqf::diagnostics() const {
 
 std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                            const ProgressFn& progress) {
-  Vqf f(params, in.dt_s.empty() ? 0.01 : in.dt(0), q0_ES);
+  Vqf f(params, in.gyr_rad_s.empty() ? 0.01 : in.dt(0), q0_ES);
   std::vector<Quat> out;
   if (!runBatchLoop(f, in, out, progress)) out.clear();
   return out;
@@ -277,7 +277,7 @@ std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const 
 std::vector<Quat> vqfOfflineBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                                   const ProgressFn& progress) {
   const std::size_t n = std::min(in.gyr_rad_s.size(), in.acc.size());
-  const double ts0 = in.dt_s.empty() ? 0.01 : in.dt(0);
+  const double ts0 = n == 0 ? 0.01 : in.dt(0);
   // Pass 1 (forward) and pass 2 (reversed time: reversed order, negated rate) record the bias
   // estimate and its variance after each sample.
   std::vector<Vec3> bias_f(n), bias_b(n);

@@ -559,7 +559,6 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
     const double midnight = std::floor(h.utc_start / 86400.0) * 86400.0;
     rec.metadata["first_sample_time"] = isoUtc(midnight + rec.counter[0] / h.sampling_rate_hz, true);
   }
-  if (n == 0) rec.warnings.push_back(path + ": the recording holds no complete sample");
 }
 
 Result<NilsPodHeader> checkedHeader(std::span<const std::uint8_t> bytes, const std::string& path) {
@@ -572,6 +571,13 @@ Result<NilsPodHeader> checkedHeader(std::span<const std::uint8_t> bytes, const s
 struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
 };
+
+Result<void> needSamples(const NilsPodHeader& h, std::size_t n, std::uint64_t body, const std::string& path) {
+  if (n > 0) return {};
+  return fail(path + ": no complete sample after the " + std::to_string(h.header_size) + "-byte header (" +
+              std::to_string(body) + " bytes of " + std::to_string(h.sample_size) + "-byte samples; header says " +
+              std::to_string(h.n_samples) + " samples): truncated file");
+}
 
 }  // namespace
 
@@ -591,6 +597,7 @@ Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes, const s
   if (!h) return std::unexpected(h.error());
   const std::size_t body = bytes.size() - h->header_size;
   const std::size_t n = body / h->sample_size, trailing = body % h->sample_size;
+  if (auto ok = needSamples(*h, n, body, path); !ok) return std::unexpected(ok.error());
   Recording rec;
   SampleDecoder dec(*h, rec, n);
   dec.decode(bytes.data() + h->header_size, n, 0);
@@ -611,6 +618,7 @@ Result<Recording> readNilsPod(const std::string& path) {
   const std::size_t ss = h->sample_size;
   const auto n = static_cast<std::size_t>(body / ss);
   const auto trailing = static_cast<std::size_t>(body % ss);
+  if (auto ok = needSamples(*h, n, body, path); !ok) return std::unexpected(ok.error());
   Recording rec;
   SampleDecoder dec(*h, rec, n);
   // Stream the samples in blocks of about 1 MiB.

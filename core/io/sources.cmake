@@ -5,5 +5,6 @@ gimballab_core_module(io
     io/broad_reader.cpp
     io/nilspod_reader.cpp
     io/recording_loader.cpp
+    io/io_bench.cpp
   DEPS math
   LIBS hdf5::hdf5)

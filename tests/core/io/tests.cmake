@@ -1,0 +1,7 @@
+gimballab_add_gtest(test_io
+  SOURCES
+    core/io/test_nilspod_reader.cpp
+    core/io/test_recording_csv.cpp
+    core/io/test_broad_reader.cpp
+    core/io/test_recording_loader.cpp
+  LINK gimballab_core_io hdf5::hdf5)

@@ -48,7 +48,8 @@ if(GIMBALLAB_GUI)
   find_package(QCustomPlotQt6 REQUIRED)
   find_package(MPI COMPONENTS C)
   find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonTransforms RenderingCore
-    RenderingOpenGL2 InteractionStyle RenderingAnnotation RenderingFreeType FiltersSources FiltersCore)
+    RenderingOpenGL2 InteractionStyle RenderingAnnotation RenderingFreeType FiltersSources FiltersCore
+    FiltersGeneral CommonComputationalGeometry)
   qt_standard_project_setup()
   add_subdirectory(widgets)
   add_subdirectory(ui)

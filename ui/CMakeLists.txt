@@ -1,0 +1,10 @@
+# gimballab_ui: main window, pages and workflows. Depends on widgets and core.
+add_library(gimballab_ui STATIC
+  main_window.cpp main_window.hpp
+  interactive_gimbal_page.cpp interactive_gimbal_page.hpp
+  screenshot.cpp screenshot.hpp)
+target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gimballab_ui
+  PUBLIC gimballab_widgets Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network
+  PRIVATE gimballab_warnings)
+set_target_properties(gimballab_ui PROPERTIES AUTOMOC ON)

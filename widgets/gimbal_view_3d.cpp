@@ -1,0 +1,281 @@
+#include "widgets/gimbal_view_3d.hpp"
+
+#include <vtkActor.h>
+#include <vtkAxesActor.h>
+#include <vtkCamera.h>
+#include <vtkConeSource.h>
+#include <vtkCubeSource.h>
+#include <vtkCylinderSource.h>
+#include <vtkLineSource.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkParametricFunctionSource.h>
+#include <vtkParametricTorus.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+#include <vtkTransform.h>
+#include <vtkTransformPolyDataFilter.h>
+#include <vector>
+
+namespace gimballab::widgets {
+
+using core::math::Quat;
+using core::math::Vec3;
+
+namespace {
+
+struct Rgb {
+  double r, g, b;
+};
+constexpr Rgb kBase{0.35, 0.37, 0.40}, kBearing{0.55, 0.58, 0.62}, kYoke{0.30, 0.45, 0.70},
+    kInner{0.85, 0.55, 0.20}, kPlate{0.70, 0.70, 0.72}, kSensor{0.15, 0.15, 0.17},
+    kHighlight{1.0, 0.85, 0.10};
+
+vtkSmartPointer<vtkActor> actorFrom(vtkAlgorithm* source, const Rgb& c, vtkTransform* place = nullptr) {
+  vtkSmartPointer<vtkPolyDataMapper> mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  if (place) {
+    auto tf = vtkSmartPointer<vtkTransformPolyDataFilter>::New();
+    tf->SetInputConnection(source->GetOutputPort());
+    tf->SetTransform(place);
+    mapper->SetInputConnection(tf->GetOutputPort());
+  } else {
+    mapper->SetInputConnection(source->GetOutputPort());
+  }
+  auto actor = vtkSmartPointer<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetColor(c.r, c.g, c.b);
+  actor->GetProperty()->SetSpecular(0.3);
+  actor->GetProperty()->SetSpecularPower(20);
+  return actor;
+}
+
+vtkSmartPointer<vtkActor> box(double sx, double sy, double sz, const Vec3& center, const Rgb& c) {
+  auto cube = vtkSmartPointer<vtkCubeSource>::New();
+  cube->SetXLength(sx);
+  cube->SetYLength(sy);
+  cube->SetZLength(sz);
+  cube->SetCenter(center.x(), center.y(), center.z());
+  return actorFrom(cube, c);
+}
+
+/// A cylinder of radius r and height h along the given axis (0 x, 1 y, 2 z), centred at c.
+vtkSmartPointer<vtkActor> cylinder(double r, double h, int axis, const Vec3& c, const Rgb& color) {
+  auto cyl = vtkSmartPointer<vtkCylinderSource>::New();
+  cyl->SetRadius(r);
+  cyl->SetHeight(h);
+  cyl->SetResolution(48);
+  auto t = vtkSmartPointer<vtkTransform>::New();
+  t->Translate(c.x(), c.y(), c.z());
+  if (axis == 0) t->RotateZ(-90);  // vtkCylinderSource is along Y
+  if (axis == 2) t->RotateX(90);
+  return actorFrom(cyl, color, t);
+}
+
+/// An arrow from the origin along `dir` of length `len` (shaft + cone).
+std::vector<vtkSmartPointer<vtkActor>> arrow(const Vec3& origin, const Vec3& dir, double len, const Rgb& c) {
+  std::vector<vtkSmartPointer<vtkActor>> out;
+  const Vec3 d = dir.normalized();
+  const Vec3 tipBase = origin + d * (len * 0.8);
+  auto line = vtkSmartPointer<vtkLineSource>::New();
+  line->SetPoint1(origin.data());
+  line->SetPoint2(tipBase.data());
+  auto a = actorFrom(line, c);
+  a->GetProperty()->SetLineWidth(4);
+  a->GetProperty()->SetLighting(false);
+  out.push_back(a);
+  auto cone = vtkSmartPointer<vtkConeSource>::New();
+  cone->SetHeight(len * 0.2);
+  cone->SetRadius(len * 0.06);
+  cone->SetResolution(24);
+  const Vec3 cc = origin + d * (len * 0.9);
+  cone->SetCenter(cc.x(), cc.y(), cc.z());
+  cone->SetDirection(d.x(), d.y(), d.z());
+  out.push_back(actorFrom(cone, c));
+  return out;
+}
+
+void setPose(vtkProp3D* prop, const Quat& q) {
+  const Eigen::Matrix3d r = q.toRotationMatrix();
+  vtkNew<vtkMatrix4x4> m;
+  m->Identity();
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) m->SetElement(i, k, r(i, k));
+  prop->SetUserMatrix(m);
+}
+
+}  // namespace
+
+struct GimbalView3D::Parts {
+  std::vector<vtkSmartPointer<vtkActor>> yoke, inner, sensor, ghost;
+  std::vector<vtkSmartPointer<vtkActor>> bearingRing;
+  vtkSmartPointer<vtkActor> axisBearing, axisOuter, axisInner;
+  vtkSmartPointer<vtkLineSource> lineBearing, lineOuter, lineInner;
+};
+
+GimbalView3D::GimbalView3D(QWidget* parent) : VtkGlWidget(parent), m_parts(new Parts) { build(); }
+
+GimbalView3D::~GimbalView3D() { delete m_parts; }
+
+void GimbalView3D::build() {
+  vtkRenderer* ren = renderer();
+  ren->SetBackground(0.97, 0.97, 0.98);
+  ren->SetBackground2(0.80, 0.84, 0.90);
+  ren->GradientBackgroundOn();
+  Parts& p = *m_parts;
+
+  // Fixed base and bearing ring (the ring turns with the bearing: drawn with the yoke's pose).
+  ren->AddActor(box(0.62, 0.62, 0.03, Vec3(0, 0, -0.335), kBase));
+  auto ring = cylinder(0.20, 0.03, 2, Vec3(0, 0, -0.305), kBearing);
+  p.bearingRing.push_back(ring);
+  // Yoke: a turntable disc, two posts carrying the outer pivots at (0, +-0.26, 0).
+  p.yoke.push_back(cylinder(0.22, 0.02, 2, Vec3(0, 0, -0.28), kYoke));
+  p.yoke.push_back(box(0.05, 0.03, 0.30, Vec3(0, 0.275, -0.13), kYoke));
+  p.yoke.push_back(box(0.05, 0.03, 0.30, Vec3(0, -0.275, -0.13), kYoke));
+  p.yoke.push_back(cylinder(0.025, 0.04, 1, Vec3(0, 0.25, 0), kYoke));
+  p.yoke.push_back(cylinder(0.025, 0.04, 1, Vec3(0, -0.25, 0), kYoke));
+  // Inner frame: a ring in the X-Y plane on the outer pivots, with a cross-bar carrying the
+  // inner turning device below the sensor plate.
+  auto torus = vtkSmartPointer<vtkParametricTorus>::New();
+  torus->SetRingRadius(0.23);
+  torus->SetCrossSectionRadius(0.014);
+  auto torusSource = vtkSmartPointer<vtkParametricFunctionSource>::New();
+  torusSource->SetParametricFunction(torus);
+  torusSource->SetUResolution(72);
+  torusSource->SetVResolution(12);
+  p.inner.push_back(actorFrom(torusSource, kInner));
+  p.inner.push_back(box(0.03, 0.46, 0.02, Vec3(0, 0, -0.045), kInner));
+  // Sensor plate (inner turning device) and the sensor box with its axes.
+  p.sensor.push_back(cylinder(0.13, 0.015, 2, Vec3(0, 0, -0.025), kPlate));
+  p.sensor.push_back(box(0.14, 0.09, 0.03, Vec3(0, 0, 0.0), kSensor));
+  for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitX(), 0.20, {0.85, 0.15, 0.15})) p.sensor.push_back(a);
+  for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitY(), 0.20, {0.15, 0.65, 0.20})) p.sensor.push_back(a);
+  for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitZ(), 0.20, {0.15, 0.30, 0.90})) p.sensor.push_back(a);
+  // Ghost: a translucent copy of the sensor box and its axes.
+  p.ghost.push_back(box(0.14, 0.09, 0.03, Vec3(0, 0, 0.0), {0.2, 0.6, 0.9}));
+  for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitX(), 0.20, {0.85, 0.15, 0.15})) p.ghost.push_back(a);
+  for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitY(), 0.20, {0.15, 0.65, 0.20})) p.ghost.push_back(a);
+  for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitZ(), 0.20, {0.15, 0.30, 0.90})) p.ghost.push_back(a);
+  for (auto& a : p.ghost) {
+    a->GetProperty()->SetOpacity(0.35);
+    a->SetVisibility(false);
+  }
+  for (auto* group : {&p.bearingRing, &p.yoke, &p.inner, &p.sensor, &p.ghost})
+    for (auto& a : *group) ren->AddActor(a);
+
+  // Joint axes as long thin lines through the centre.
+  auto axisLine = [&](vtkSmartPointer<vtkLineSource>& src, const Rgb& c) {
+    src = vtkSmartPointer<vtkLineSource>::New();
+    auto a = actorFrom(src, c);
+    a->GetProperty()->SetLineWidth(2);
+    a->GetProperty()->SetLighting(false);
+    a->GetProperty()->SetLineStipplePattern(0xf0f0);
+    ren->AddActor(a);
+    return a;
+  };
+  p.axisBearing = axisLine(p.lineBearing, {0.3, 0.3, 0.3});
+  p.axisOuter = axisLine(p.lineOuter, kYoke);
+  p.axisInner = axisLine(p.lineInner, kInner);
+
+  // Earth axes in a corner of the base.
+  auto earth = vtkSmartPointer<vtkAxesActor>::New();
+  earth->SetTotalLength(0.12, 0.12, 0.12);
+  earth->SetXAxisLabelText("X_E");
+  earth->SetYAxisLabelText("Y_E");
+  earth->SetZAxisLabelText("Z_E");
+  earth->SetShaftTypeToCylinder();
+  earth->SetCylinderRadius(0.03);
+  earth->SetPosition(-0.27, -0.27, -0.32);
+  earth->AxisLabelsOff();
+  ren->AddActor(earth);
+
+  auto legend = vtkSmartPointer<vtkTextActor>::New();
+  legend->SetInput("sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes");
+  legend->GetTextProperty()->SetFontSize(14);
+  legend->GetTextProperty()->SetColor(0.2, 0.2, 0.25);
+  legend->SetDisplayPosition(10, 10);
+  ren->AddActor2D(legend);
+
+  resetCamera();
+  updatePoses();
+}
+
+void GimbalView3D::resetCamera() {
+  vtkCamera* cam = renderer()->GetActiveCamera();
+  cam->SetFocalPoint(0, 0, -0.05);
+  cam->SetPosition(1.25, -0.95, 0.75);
+  cam->SetViewUp(0, 0, 1);
+  cam->SetViewAngle(30);
+  renderer()->ResetCameraClippingRange();
+  render();
+}
+
+void GimbalView3D::setDials(const core::gimbal::DialAngles& d) {
+  m_dials = d;
+  updatePoses();
+}
+
+void GimbalView3D::setModel(const core::gimbal::GimbalModel& model) {
+  m_model = model;
+  updatePoses();
+}
+
+void GimbalView3D::setHighlight(std::optional<core::gimbal::Joint> joint) {
+  m_highlight = joint;
+  updatePoses();
+}
+
+void GimbalView3D::setGhost(std::optional<Quat> q_ES) {
+  m_ghost = q_ES;
+  updatePoses();
+}
+
+void GimbalView3D::setShowJointAxes(bool on) {
+  m_showAxes = on;
+  updatePoses();
+}
+
+void GimbalView3D::updatePoses() {
+  using core::gimbal::Joint;
+  Parts& p = *m_parts;
+  const auto poses = m_model.stagePoses(m_dials);
+  for (auto& a : p.bearingRing) setPose(a, poses.yoke_E);
+  for (auto& a : p.yoke) setPose(a, poses.yoke_E);
+  for (auto& a : p.inner) setPose(a, poses.innerFrame_E);
+  for (auto& a : p.sensor) setPose(a, poses.sensor_E);
+  for (auto& a : p.ghost) {
+    a->SetVisibility(m_ghost.has_value());
+    if (m_ghost) setPose(a, *m_ghost);
+  }
+  auto tint = [&](std::vector<vtkSmartPointer<vtkActor>>& parts, const Rgb& normal, bool on, std::size_t count) {
+    for (std::size_t i = 0; i < parts.size() && i < count; ++i) {
+      const Rgb c = on ? kHighlight : normal;
+      parts[i]->GetProperty()->SetColor(c.r, c.g, c.b);
+    }
+  };
+  tint(p.bearingRing, kBearing, m_highlight == Joint::Bearing, 1);
+  tint(p.yoke, kYoke, m_highlight == Joint::Bearing, p.yoke.size());
+  tint(p.inner, kInner, m_highlight == Joint::Outer, p.inner.size());
+  tint(p.sensor, kPlate, m_highlight == Joint::Inner, 1);
+
+  const auto axes = m_model.axes(m_dials);
+  const double lock = m_model.lockMargin_deg(m_dials);
+  auto setLine = [&](vtkLineSource* src, vtkActor* actor, const Vec3& dir, double len, bool locked) {
+    const Vec3 a = -dir * len, b = dir * len;
+    src->SetPoint1(a.data());
+    src->SetPoint2(b.data());
+    actor->SetVisibility(m_showAxes);
+    if (locked) actor->GetProperty()->SetColor(0.9, 0.1, 0.1);
+  };
+  const bool locked = lock < 5.0;
+  setLine(p.lineBearing, p.axisBearing, axes.bearing_E, 0.45, locked);
+  if (!locked) p.axisBearing->GetProperty()->SetColor(0.3, 0.3, 0.3);
+  setLine(p.lineOuter, p.axisOuter, axes.outer_E, 0.42, false);
+  setLine(p.lineInner, p.axisInner, axes.inner_E, 0.40, locked);
+  if (!locked) p.axisInner->GetProperty()->SetColor(kInner.r, kInner.g, kInner.b);
+  render();
+}
+
+}  // namespace gimballab::widgets

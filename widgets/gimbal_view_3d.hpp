@@ -1,0 +1,51 @@
+#pragma once
+/// \file gimbal_view_3d.hpp
+/// The 3D gimbal: base, bearing ring, yoke (turns on the bearing), inner frame (turns on the
+/// outer device), sensor plate and box with coloured X/Y/Z axes (turns on the inner device),
+/// earth axes. Poses come from core's kinematic chain, so a dial moves exactly the right parts.
+#include <optional>
+
+#include "core/gimbal/gimbal_model.hpp"
+#include "widgets/vtk_gl_widget.hpp"
+
+class vtkActor;
+class vtkAssembly;
+class vtkProp3D;
+class vtkTextActor;
+
+namespace gimballab::widgets {
+
+class GimbalView3D : public VtkGlWidget {
+  Q_OBJECT
+ public:
+  explicit GimbalView3D(QWidget* parent = nullptr);
+  ~GimbalView3D() override;
+
+  /// Poses the model at these dial readings.
+  void setDials(const core::gimbal::DialAngles& d);
+  const core::gimbal::DialAngles& dials() const { return m_dials; }
+  /// The construction errors the drawn gimbal has (default: ideal).
+  void setModel(const core::gimbal::GimbalModel& model);
+  /// Highlights the part the operator has to move (nullopt: none).
+  void setHighlight(std::optional<core::gimbal::Joint> joint);
+  /// Shows a translucent "ghost" sensor at a second orientation (e.g. the live estimate beside
+  /// the target); nullopt hides it.
+  void setGhost(std::optional<core::math::Quat> q_ES);
+  /// Draws the three joint axes as lines (red when two of them are parallel: gimbal lock).
+  void setShowJointAxes(bool on);
+  /// Resets the camera to the default oblique view.
+  void resetCamera();
+
+ private:
+  void build();
+  void updatePoses();
+  struct Parts;
+  Parts* m_parts;
+  core::gimbal::GimbalModel m_model;
+  core::gimbal::DialAngles m_dials;
+  std::optional<core::gimbal::Joint> m_highlight;
+  std::optional<core::math::Quat> m_ghost;
+  bool m_showAxes = true;
+};
+
+}  // namespace gimballab::widgets

@@ -6,6 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -258,6 +261,28 @@ Result<void> configureConnection(sqlite3* db, const std::string& path,
 
 }  // namespace
 
+namespace {
+
+/// Makes the directory entry of a newly created file durable (SQLite syncs the directory only
+/// for files it creates itself, such as the -wal file). File systems that cannot sync a
+/// directory (EINVAL) are accepted.
+Result<void> syncParentDirectory(const std::string& path) {
+  std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0)
+    return fail(path +
+                ": create session: cannot open the directory to sync it: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && err != EINVAL)
+    return fail(path + ": create session: cannot sync the directory: " + std::strerror(err));
+  return {};
+}
+
+}  // namespace
+
 Result<SessionWriter> SessionWriter::create(const std::string& path, SessionMeta meta,
                                             const SessionWriterParams& params) {
   const std::string op = path + ": create session";
@@ -323,6 +348,7 @@ Result<SessionWriter> SessionWriter::create(const std::string& path, SessionMeta
       (void)detail::exec(raw, path, "create session", "ROLLBACK");
       return body;
     }
+    if (auto ok = syncParentDirectory(path); !ok) return ok;
     return impl->prepareAll();
   }();
   if (!result) {

@@ -99,7 +99,8 @@ class SessionWriter {
   /// Opens an existing session (typically an interrupted one, status "open") to append more:
   /// migrates an older schema, sets the status to "open" and continues after the last
   /// committed sample. Samples that were buffered but not committed before a crash are lost;
-  /// the next sample gets index committedSamples().
+  /// the next sample gets index committedSamples(), and its time must not be before
+  /// lastTime_s() (a restarted source offsets its clock).
   static Result<SessionWriter> openForResume(const std::string& path,
                                              const SessionWriterParams& params = {});
 

@@ -117,6 +117,33 @@ TEST(SessionFiles, TruncatedFileIsRefused) {
   expectRefused(path, {"truncated", "100-byte"});
 }
 
+// When the header's page count cannot be trusted (its version-valid-for number differs from
+// the change counter, as in files of old SQLite writers), SQLite itself finds the damage when
+// it reads the missing pages: the error names the file and says so.
+TEST(SessionFiles, TruncatedFileWithoutTrustedSizeIsReportedWhenRead) {
+  ScratchDir dir;
+  const std::string path = makeClosedSession(dir, "cut.gimbal", 20000);
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, size / 2);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(92);
+    const char zero[4] = {0, 0, 0, 0};
+    f.write(zero, 4);
+  }
+  std::string message;
+  auto reader = SessionReader::open(path);
+  if (!reader) {
+    message = reader.error().message;
+  } else {
+    auto rec = reader->recording();
+    ASSERT_FALSE(rec) << "a recording of " << rec->n() << " samples was returned";
+    message = rec.error().message;
+  }
+  EXPECT_NE(message.find(path), std::string::npos) << message;
+  EXPECT_NE(message.find("damaged or truncated"), std::string::npos) << message;
+}
+
 TEST(SessionFiles, DamagedBlocksAreReportedNotReturned) {
   ScratchDir dir;
   {

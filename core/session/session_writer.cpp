@@ -208,17 +208,20 @@ struct SessionWriter::Impl {
     return status;
   }
 
-  /// Checks the track set and the time of sample `i` of a chunk of `n_chunk` samples.
+  /// Checks the track set and the time of sample `i` of a chunk (the message is built only
+  /// on failure: this runs for every sample).
   Result<void> checkSample(std::size_t i, double t, std::optional<double>& prev_t,
                            const TrackSet& chunk_tracks) const {
-    const std::string who = where("append samples") + ": chunk sample " + std::to_string(i) +
-                            " (session sample " + std::to_string(committed + buffered + i) + ")";
+    auto who = [&] {
+      return where("append samples") + ": chunk sample " + std::to_string(i) + " (session sample " +
+             std::to_string(committed + buffered + i) + ")";
+    };
     if (tracks && !(*tracks == chunk_tracks))
-      return fail(who + " has " + describe(chunk_tracks) + " but the session stores " +
+      return fail(who() + " has " + describe(chunk_tracks) + " but the session stores " +
                   describe(*tracks));
-    if (!std::isfinite(t)) return fail(who + ": time is not finite");
+    if (!std::isfinite(t)) return fail(who() + ": time is not finite");
     if (prev_t && t < *prev_t)
-      return fail(who + ": time " + std::to_string(t) + " s is before the previous sample's " +
+      return fail(who() + ": time " + std::to_string(t) + " s is before the previous sample's " +
                   std::to_string(*prev_t) + " s");
     prev_t = t;
     return {};

@@ -3,8 +3,8 @@
 /// Writing a session file (`*.gimbal`): the crash-safe session store of ARCHITECTURE.md.
 ///
 /// File: one SQLite database per session, PRAGMA application_id 0x474D424C ("GMBL"), schema
-/// version in PRAGMA user_version (see session_db.hpp; older files are migrated in order when
-/// opened, newer ones are refused). Tables:
+/// version in PRAGMA user_version (see session_db.hpp; openForResume() migrates older files
+/// in order, SessionReader asks for that; newer versions are refused by both). Tables:
 ///   session       one row: sensor_id, operator, protocol, app_version, created_utc, rate_hz,
 ///                 acc_unit, gyr_unit, status ('open' | 'closed'), closed_utc
 ///   meta          free key/value pairs (SessionMeta::values, setValue())
@@ -30,7 +30,8 @@
 /// - Process crash (exception, abort, SIGKILL, the app is killed): every committed
 ///   transaction survives, with either durability setting, because a commit has been
 ///   written to the -wal file (the kernel holds it) before commit returns. The loss is the
-///   samples still buffered: less than max_block_s of sample time.
+///   samples still buffered: less than max_block_s of sample time (plus blocks whose commit
+///   failed, which the append or flush that failed has reported).
 /// - Power loss or operating-system crash, Durability::kFull (default): the -wal file is
 ///   fsync()ed at every commit, so every committed transaction survives; the loss is the
 ///   buffered samples (< max_block_s) and at most the one transaction being committed.
@@ -47,7 +48,8 @@
 /// same file is detected at its next commit (the stored sample count no longer matches) and
 /// gets an error instead of interleaving samples. Busy locks are waited for up to
 /// busy_timeout_ms. A writer object is used from one thread at a time.
-/// No function throws; failures return an Error naming the file and the operation.
+/// No function throws (short of std::bad_alloc); failures return an Error naming the file and
+/// the operation.
 #include "core/recording.hpp"
 #include "core/result.hpp"
 #include "core/session/session_types.hpp"

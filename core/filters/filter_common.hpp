@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -66,12 +67,12 @@ inline bool allFinite(const Vec3& v) {
   return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
 }
 
+/// True when the squared norm of an accelerometer sample makes it usable as a gravity
+/// direction: > 0 and finite (a NaN or Inf component makes the squared norm NaN or Inf).
+inline bool usableAccNorm2(double n2) { return n2 > 0.0 && n2 < std::numeric_limits<double>::infinity(); }
+
 /// True when the accelerometer sample can be used as a gravity direction.
-inline bool usableAcc(const Vec3& a) {
-  if (!allFinite(a)) return false;
-  const double n2 = a.squaredNorm();
-  return n2 > 0.0 && std::isfinite(n2);
-}
+inline bool usableAcc(const Vec3& a) { return usableAccNorm2(a.squaredNorm()); }
 
 /// sin(x) and cos(x). For |x| < 0.1 a Taylor polynomial whose truncation error is below
 /// 1e-19 relative (far below double rounding), else std::sin / std::cos. Exact to machine

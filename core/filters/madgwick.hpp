@@ -52,8 +52,9 @@ class Madgwick {
     double dx = 0.5 * (w * g.x() + y * g.z() - z * g.y());
     double dy = 0.5 * (w * g.y() - x * g.z() + z * g.x());
     double dz = 0.5 * (w * g.z() + x * g.y() - y * g.x());
-    if (detail::usableAcc(acc)) {
-      const Vec3 a = acc / acc.norm();
+    const double an2 = acc.squaredNorm();
+    if (detail::usableAccNorm2(an2)) {
+      const Vec3 a = acc * (1.0 / std::sqrt(an2));
       m_state.last_acc_unit = a;
       // Objective: predicted up direction in S minus measured direction (Madgwick eq. 25).
       const double f1 = 2.0 * (x * z - w * y) - a.x();

@@ -50,8 +50,9 @@ class Mahony {
       g.setZero();
       invalid = true;
     }
-    if (detail::usableAcc(acc)) {
-      const Vec3 a = acc / acc.norm();
+    const double an2 = acc.squaredNorm();
+    if (detail::usableAccNorm2(an2)) {
+      const Vec3 a = acc * (1.0 / std::sqrt(an2));
       m_state.last_acc_unit = a;
       // Predicted up direction in S (third row of R(q)), with the unit-norm form of R33.
       const Vec3 v(2.0 * (x * z - w * y), 2.0 * (w * x + y * z), 2.0 * (w * w + z * z) - 1.0);

@@ -162,7 +162,7 @@ void Vqf::updateGyr(const Vec3& gyr) {
 void Vqf::updateAcc(const Vec3& acc) {
   VqfState& s = m_state;
   const double ts = m_coeffs.ts_s;
-  s.last_acc_unit = acc / acc.norm();
+  s.last_acc_raw = acc;
   if (m_params.rest_bias_est) {
     lowPass<3>(acc.data(), s.rest_last_acc_lp.data(), s.rest_acc_lp, m_coeffs.rest_lp_b, m_coeffs.rest_lp_a,
                m_params.rest_filter_tau_s, ts);
@@ -184,7 +184,7 @@ void Vqf::updateAcc(const Vec3& acc) {
   // Into the 6D earth frame, normalised.
   Vec3 a_e = s.acc_quat * s.last_acc_lp;
   const double n = a_e.norm();
-  if (n >= kEps) a_e /= n;
+  if (n >= kEps) a_e *= 1.0 / n;
 
   // Inclination correction: the smallest rotation that makes a_e vertical (eqs. 8-10).
   Quat corr;
@@ -244,7 +244,8 @@ void Vqf::updateBias(const Vec3& a_e) {
   if (!(std::abs(det) > kEps) || !std::isfinite(det)) return;
   const Eigen::Matrix3d k = prt * sm.inverse();
   s.bias_rad_s += k * e;
-  s.bias_p -= k * r * s.bias_p;
+  // K R P = K (P R^T)^T since P is symmetric.
+  s.bias_p -= k * prt.transpose();
   for (int i = 0; i < 3; ++i) s.bias_rad_s(i) = clampAbs(s.bias_rad_s(i), clip);
 }
 
@@ -254,7 +255,8 @@ double Vqf::lastAccCorrectionRate_rad_s() const {
 
 FilterDiagnostics Vqf::diagnostics() const {
   FilterDiagnostics d;
-  if (m_state.last_acc_unit.squaredNorm() > 0.0) d.acc_error_rad = detail::accErrorAngle(m_state.last_acc_unit, q_ES());
+  if (m_state.last_acc_raw.squaredNorm() > 0.0)
+    d.acc_error_rad = detail::accErrorAngle(m_state.last_acc_raw.normalized(), q_ES());
   d.has_bias = m_params.motion_bias_est || m_params.rest_bias_est;
   d.bias_rad_s = m_state.bias_rad_s;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(m_state.bias_p, Eigen::EigenvaluesOnly);

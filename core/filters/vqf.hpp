@@ -112,7 +112,7 @@ struct VqfState {
   double rest_gyr_sq_dev = 0.0;      ///< last squared gyro deviation, (rad/s)^2
   double rest_acc_sq_dev = 0.0;      ///< last squared acc deviation, (m/s^2)^2
   double last_acc_earth_z = 1.0;     ///< z of the normalised filtered acc in E before correction
-  Vec3 last_acc_unit = Vec3::Zero(); ///< last usable accelerometer direction in S
+  Vec3 last_acc_raw = Vec3::Zero();  ///< last usable accelerometer sample in S (diagnostics)
   std::size_t n_invalid_samples = 0; ///< samples with unusable gyr, acc or dt
 };
 

@@ -10,4 +10,6 @@ function(gimballab_add_bench name)
 endfunction()
 
 # benchmarks (one line per topic)
+gimballab_add_bench(bench_filters SOURCES bench_filters.cpp LINK gimballab_core_filters)
 gimballab_add_bench(bench_session SOURCES bench_session.cpp LINK gimballab_core_session SQLite::SQLite3)
+gimballab_add_bench(bench_parsers SOURCES bench_parsers.cpp LINK gimballab_core_io)

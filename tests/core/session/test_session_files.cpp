@@ -87,6 +87,13 @@ TEST(SessionFiles, ForeignSqliteDatabaseIsRefused) {
   expectRefused(lookalike, {"not a GimbalLab session", "0x000004d2"});
 }
 
+TEST(SessionFiles, IncompletelyCreatedSessionIsRefused) {
+  ScratchDir dir;
+  const std::string path = dir.file("half.gimbal");
+  rawSql(path, ("PRAGMA application_id = " + std::to_string(detail::kApplicationId)).c_str());
+  expectRefused(path, {"schema version 0", "never completely created"});
+}
+
 TEST(SessionFiles, NewerSchemaIsRefusedNamingBothVersions) {
   ScratchDir dir;
   const std::string path = makeClosedSession(dir, "newer.gimbal", 300);

@@ -6,6 +6,10 @@
 #include <filesystem>
 #include <memory>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace gimballab::core::io {
 
 namespace {
@@ -62,6 +66,19 @@ Result<void> writeFileText(const std::string& path, const std::string& text) {
     return fail(path + ": write error (" + sysError() + ")");
   if (std::fclose(f.release()) != 0) return fail(path + ": write error on close (" + sysError() + ")");
   return {};
+}
+
+void adviseHugePages(void* data, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  if (data == nullptr || bytes < 2 * kHuge) return;
+  const auto b = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t first = (b + kHuge - 1) & ~(kHuge - 1), last = (b + bytes) & ~(kHuge - 1);
+  if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
 }
 
 bool fileExists(const std::string& path) {

@@ -20,4 +20,16 @@ Result<void> writeFileText(const std::string& path, const std::string& text);
 /// True if a regular file exists at path.
 bool fileExists(const std::string& path);
 
+/// Hint to the OS that a large, not yet touched buffer should be backed by huge pages (Linux
+/// transparent huge pages; no-op elsewhere or below 4 MiB). Filling fresh memory page by page
+/// costs more than decoding into it on virtual machines, so big readers call this.
+void adviseHugePages(void* data, std::size_t bytes);
+
+/// v.reserve(n) with adviseHugePages on the new storage (call on an empty vector before filling).
+template <class T>
+void reserveLarge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  adviseHugePages(v.data(), v.capacity() * sizeof(T));
+}
+
 }  // namespace gimballab::core::io

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -292,15 +293,15 @@ class SampleDecoder {
   SampleDecoder(const NilsPodHeader& h, Recording& rec, std::size_t n) : m_h(h) {
     m_acc_scale = h.acc_range_g * math::kGravity_m_s2 / 32768.0;
     m_gyr_scale = h.gyro_range_dps / 32768.0 * math::kRadPerDeg;
-    rec.t_s.resize(n);
-    rec.acc_m_s2.resize(n);
-    rec.gyr_rad_s.resize(n);
-    rec.counter.resize(n);
+    reserveLarge(rec.t_s, n);  // filled in order by analyseCounter
+    sized(rec.acc_m_s2, n);
+    sized(rec.gyr_rad_s, n);
+    m_counter = &rec.counter;
+    reserveLarge(rec.counter, n);
     m_acc = rec.acc_m_s2.data();
     m_gyr = rec.gyr_rad_s.data();
-    m_counter = rec.counter.data();
     if (h.offsets[kMag] >= 0) {
-      rec.mag_uT.resize(n);
+      sized(rec.mag_uT, n);
       m_mag = rec.mag_uT.data();
     }
     if (h.offsets[kBaro] >= 0) m_baro = track(rec, "baro", n);
@@ -332,35 +333,39 @@ class SampleDecoder {
       else
         m_acc[i] = Eigen::Vector3d(kNaN, kNaN, kNaN);
       if (om >= 0) m_mag[i] = Eigen::Vector3d(le16s(p + om), le16s(p + om + 2), le16s(p + om + 4));
-      if (ob >= 0) m_baro[i] = (le16s(p + ob) + 101325.0) / 100.0;
+      if (ob >= 0) m_baro->push_back((le16s(p + ob) + 101325.0) / 100.0);
       if (oan >= 0) {
         for (int c = 0; c < 3; ++c)
-          m_analog[c][i] = an16 ? static_cast<double>(le16u(p + oan + 2 * c)) : static_cast<double>(p[oan + c]);
+          m_analog[c]->push_back(an16 ? static_cast<double>(le16u(p + oan + 2 * c)) : static_cast<double>(p[oan + c]));
       }
-      if (oe >= 0) m_ecg[i] = le32s(p + oe);
-      if (op >= 0) m_ppg[i] = le32s(p + op);
-      if (ot >= 0) m_temp[i] = le16s(p + ot) / 512.0 + 23.0;
-      m_counter[i] = be ? be32(p + oc) : le32(p + oc);
+      if (oe >= 0) m_ecg->push_back(le32s(p + oe));
+      if (op >= 0) m_ppg->push_back(le32s(p + op));
+      if (ot >= 0) m_temp->push_back(le16s(p + ot) / 512.0 + 23.0);
+      m_counter->push_back(be ? be32(p + oc) : le32(p + oc));
     }
   }
 
  private:
-  static double* track(Recording& rec, const std::string& name, std::size_t n) {
-    auto& v = rec.extra[name];
+  template <class T>
+  static void sized(std::vector<T>& v, std::size_t n) {
+    reserveLarge(v, n);
     v.resize(n);
-    return v.data();
+  }
+  static std::vector<double>* track(Recording& rec, const std::string& name, std::size_t n) {
+    auto& v = rec.extra[name];
+    reserveLarge(v, n);  // filled by push_back: no zero-fill pass
+    return &v;
   }
 
   const NilsPodHeader& m_h;
   double m_acc_scale = 0, m_gyr_scale = 0;
   Eigen::Vector3d *m_acc = nullptr, *m_gyr = nullptr, *m_mag = nullptr;
-  std::uint32_t* m_counter = nullptr;
-  double *m_baro = nullptr, *m_ecg = nullptr, *m_ppg = nullptr, *m_temp = nullptr;
-  double* m_analog[3] = {nullptr, nullptr, nullptr};
+  std::vector<std::uint32_t>* m_counter = nullptr;
+  std::vector<double>*m_baro = nullptr, *m_ecg = nullptr, *m_ppg = nullptr, *m_temp = nullptr;
+  std::vector<double>* m_analog[3] = {nullptr, nullptr, nullptr};
 };
 
 void truncateTracks(Recording& rec, std::size_t n) {
-  rec.t_s.resize(n);
   rec.acc_m_s2.resize(n);
   rec.gyr_rad_s.resize(n);
   rec.counter.resize(n);
@@ -395,7 +400,14 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
                            ") does not fit the following samples; its time is taken as one sample before sample 1");
   }
   const std::int64_t c0 = ref_val;
-  rec.t_s[0] = 0.0;
+  rec.t_s.clear();
+  // Times are produced strictly in sample order.
+  auto setT = [&rec](std::size_t idx, double t) {
+    assert(idx == rec.t_s.size());
+    (void)idx;
+    rec.t_s.push_back(t);
+  };
+  setT(0, 0.0);
   struct Jump { std::size_t index; std::int64_t lost; std::uint32_t from, to; };
   std::vector<Jump> jumps;
   std::int64_t lost_total = 0;
@@ -406,7 +418,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
     const std::int64_t expected = ref_val + static_cast<std::int64_t>(i - ref_idx);
     const std::int64_t ci = cv(i);
     if (ci == expected) {
-      rec.t_s[i] = static_cast<double>(ci - c0) / fs;
+      setT(i, static_cast<double>(ci - c0) / fs);
       ref_val = ci;
       ref_idx = i;
       ++i;
@@ -415,7 +427,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
     if (ci > expected && ci - expected <= max_gap && confirmed(i)) {
       jumps.push_back({i, ci - expected, c[i - 1], c[i]});
       lost_total += ci - expected;
-      rec.t_s[i] = static_cast<double>(ci - c0) / fs;
+      setT(i, static_cast<double>(ci - c0) / fs);
       ref_val = ci;
       ref_idx = i;
       ++i;
@@ -429,7 +441,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
       if (cj >= e && cj - e <= max_gap && confirmed(j)) break;
     }
     for (std::size_t k = i; k < j; ++k)
-      rec.t_s[k] = static_cast<double>(ref_val + static_cast<std::int64_t>(k - ref_idx) - c0) / fs;
+      setT(k, static_cast<double>(ref_val + static_cast<std::int64_t>(k - ref_idx) - c0) / fs);
     ++corrupted_runs;
     corrupted_total += j - i;
     std::string vals;
@@ -450,7 +462,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
         jumps.push_back({j, lost, c[j - 1], c[j]});
         lost_total += lost;
       }
-      rec.t_s[j] = static_cast<double>(cv(j) - c0) / fs;
+      setT(j, static_cast<double>(cv(j) - c0) / fs);
       ref_val = cv(j);
       ref_idx = j;
     } else {

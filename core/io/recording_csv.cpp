@@ -387,17 +387,17 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
     const std::size_t e = text.find('\n', pos);
     const std::size_t len = (e == std::string_view::npos ? text.size() : e) - pos + 1;
     const std::size_t est = (text.size() - pos) / std::max<std::size_t>(len, 8) + 16;
-    out.t.reserve(p.has_time ? est : 0);
-    out.index.reserve(p.has_index ? est : 0);
-    out.acc.reserve(est);
-    out.gyr.reserve(est);
-    if (p.has_mag) out.mag.reserve(est);
-    if (p.has_counter) out.counter.reserve(est);
-    if (p.has_true_q) out.true_q.reserve(est);
-    if (p.has_ref_q) out.ref_q.reserve(est);
+    if (p.has_time) reserveLarge(out.t, est);
+    if (p.has_index) reserveLarge(out.index, est);
+    reserveLarge(out.acc, est);
+    reserveLarge(out.gyr, est);
+    if (p.has_mag) reserveLarge(out.mag, est);
+    if (p.has_counter) reserveLarge(out.counter, est);
+    if (p.has_true_q) reserveLarge(out.true_q, est);
+    if (p.has_ref_q) reserveLarge(out.ref_q, est);
     if (p.has_label) out.label.reserve(est);
     out.extra.assign(p.extra_names.size(), {});
-    for (auto& e2 : out.extra) e2.reserve(est);
+    for (auto& e2 : out.extra) reserveLarge(e2, est);
   }
   std::vector<std::string_view> fields;
   fields.reserve(ncols + 1);

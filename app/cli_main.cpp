@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/command.hpp"
+#include "core/io/recording_loader.hpp"
+#include "core/session/session_reader.hpp"
 
 namespace gimballab::cli {
 
@@ -43,6 +45,8 @@ std::string parseParams(const std::vector<std::string>& items, std::map<std::str
 
 int main(int argc, char** argv) {
   using namespace gimballab::cli;
+  // Session files (*.gimbal) load through the session store.
+  gimballab::core::io::setSessionRecordingLoader(gimballab::core::session::loadSessionRecording);
   CLI::App app{"GimbalLab command line: IMU calibration and orientation evaluation on a 3-axis gimbal"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(GIMBALLAB_VERSION));
@@ -51,6 +55,11 @@ int main(int argc, char** argv) {
   addSimulate(app);
   addInfo(app);
   addConvert(app);
+  addOrient(app);
+  addBroad(app);
+  addBench(app);
+  addCalibrate(app);
+  addApplyCal(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -3,6 +3,7 @@
 #include <QCommandLineParser>
 #include <cstdio>
 
+#include "ui/interactive_gimbal_page.hpp"
 #include "ui/main_window.hpp"
 #include "ui/screenshot.hpp"
 #include "widgets/vtk_gl_widget.hpp"
@@ -24,7 +25,8 @@ int main(int argc, char** argv) {
   QCommandLineOption source(QStringLiteral("source"), QStringLiteral("simulator, serial:PORT or udp:PORT"), QStringLiteral("source"), QStringLiteral("simulator"));
   QCommandLineOption shot(QStringLiteral("screenshot"), QStringLiteral("Render the window to a PNG after start-up and exit"), QStringLiteral("out.png"));
   QCommandLineOption after(QStringLiteral("after-ms"), QStringLiteral("Delay before the screenshot, ms"), QStringLiteral("ms"), QStringLiteral("1500"));
-  parser.addOptions({mode, protocol, source, shot, after});
+  QCommandLineOption dials(QStringLiteral("dials"), QStringLiteral("Start the interactive gimbal at BEARING,OUTER,INNER degrees"), QStringLiteral("b,o,i"));
+  parser.addOptions({mode, protocol, source, shot, after, dials});
   parser.process(app);
 
   gimballab::ui::StartOptions opts;
@@ -38,6 +40,17 @@ int main(int argc, char** argv) {
   if (!parser.positionalArguments().isEmpty()) opts.file = parser.positionalArguments().first();
 
   gimballab::ui::MainWindow window(opts);
+  if (parser.isSet(dials)) {
+    const QStringList parts = parser.value(dials).split(QLatin1Char(','));
+    bool ok = parts.size() == 3;
+    double v[3] = {0, 0, 0};
+    for (int i = 0; ok && i < 3; ++i) v[i] = parts[i].toDouble(&ok);
+    if (!ok) {
+      std::fprintf(stderr, "error: --dials expects three numbers BEARING,OUTER,INNER in degrees\n");
+      return 2;
+    }
+    window.gimbalPage()->setDials({v[0], v[1], v[2]}, false);
+  }
   window.show();
   if (parser.isSet(shot)) {
     bool ok = false;

@@ -31,5 +31,10 @@ void addProtocols(CLI::App& app);
 void addSimulate(CLI::App& app);
 void addInfo(CLI::App& app);
 void addConvert(CLI::App& app);
+void addOrient(CLI::App& app);
+void addBroad(CLI::App& app);
+void addBench(CLI::App& app);
+void addCalibrate(CLI::App& app);
+void addApplyCal(CLI::App& app);
 
 }  // namespace gimballab::cli

@@ -11,21 +11,19 @@ namespace gimballab::core::calibration {
 
 namespace {
 
-/// Sum of vectors accumulated in long double, so means of ~10^4 integer samples are exact to
-/// the last double bit or close (numpy's pairwise sum is within a few ulp of it).
+/// Running sum of vectors, added in sample order in double precision: the same operations as
+/// numpy's reduction along axis 0 of an (n, 3) array, which imucal uses for every mean and sum
+/// (no pairwise summation along that axis), so integer raw data give bit-identical means.
 struct VecSum {
-  long double x = 0, y = 0, z = 0;
-  void add(const Eigen::Vector3d& v) {
-    x += v.x();
-    y += v.y();
-    z += v.z();
-  }
-  Eigen::Vector3d value() const { return {static_cast<double>(x), static_cast<double>(y), static_cast<double>(z)}; }
-  Eigen::Vector3d mean(std::size_t n) const {
-    const long double d = static_cast<long double>(n);
-    return {static_cast<double>(x / d), static_cast<double>(y / d), static_cast<double>(z / d)};
-  }
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  void add(const Eigen::Vector3d& v) { s += v; }
+  Eigen::Vector3d value() const { return s; }
+  Eigen::Vector3d mean(std::size_t n) const { return s / static_cast<double>(n); }
 };
+
+/// Inverse of a positive diagonal matrix as 1 / k (as LAPACK's inverse of a diagonal matrix;
+/// Eigen's 3x3 cofactor inverse rounds differently).
+Eigen::Matrix3d diagInverse(const Eigen::Matrix3d& k) { return k.diagonal().cwiseInverse().asDiagonal(); }
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;
@@ -129,18 +127,19 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   const Eigen::Matrix3d B_a = (U_p + U_n) / 2.0;
   cal.b_a = B_a.diagonal();
   const Eigen::Matrix3d U_d = U_p - U_n;
-  const Eigen::Vector3d k_a_sq = (U_d * U_d.transpose()).diagonal() / (4.0 * g * g);
+  const Eigen::Vector3d row_sq(U_d.row(0).squaredNorm(), U_d.row(1).squaredNorm(), U_d.row(2).squaredNorm());
+  const Eigen::Vector3d k_a_sq = (1.0 / (4.0 * (g * g))) * row_sq;
   cal.K_a = k_a_sq.cwiseSqrt().asDiagonal();
   if (!(cal.K_a.diagonal().minCoeff() > 0.0))
     return fail("Ferraris calibration: accelerometer scale is zero (static sections have identical means): check the sections");
-  cal.R_a = cal.K_a.inverse() * U_d / (2.0 * g);
+  cal.R_a = (diagInverse(cal.K_a) * U_d) / (2.0 * g);
 
   // Gyroscope bias, g-sensitivity (eq. 9).
   cal.b_g = gyr_all.mean(n_static);
   cal.K_ga = (G_p - G_n) / (2.0 * g);
 
   // Rotations (eq. 12-15).
-  const Eigen::Matrix3d acc_mat = cal.R_a.inverse() * cal.K_a.inverse();
+  const Eigen::Matrix3d acc_mat = cal.R_a.inverse() * diagInverse(cal.K_a);
   Eigen::Matrix3d W;
   for (std::size_t j = 0; j < 3; ++j) {
     const SampleRange r = *sections.ranges[kStaticSections + j];
@@ -151,11 +150,12 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     }
     W.col(static_cast<Eigen::Index>(j)) = w.value() / fs;
   }
-  const Eigen::Matrix3d M = W * (expected * Eigen::Matrix3d::Identity()).inverse();
-  cal.K_g = (M * M.transpose()).diagonal().cwiseSqrt().asDiagonal();
+  const Eigen::Matrix3d M = W * (1.0 / expected);
+  const Eigen::Vector3d m_sq(M.row(0).squaredNorm(), M.row(1).squaredNorm(), M.row(2).squaredNorm());
+  cal.K_g = m_sq.cwiseSqrt().asDiagonal();
   if (!(cal.K_g.diagonal().minCoeff() > 0.0))
     return fail("Ferraris calibration: gyroscope scale is zero (rotation sections integrate to nothing): check x_rot, y_rot, z_rot");
-  cal.R_g = cal.K_g.inverse() * M;
+  cal.R_g = diagInverse(cal.K_g) * M;
   if (const auto p = cal.validate(); !p.empty()) return fail("Ferraris calibration: result unusable: " + p.front());
 
   // ---- quality figures ----
@@ -207,7 +207,7 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
                      (sq.label[2] == 'p' ? "+" : "-") + std::string(1, sq.label[0]) + " axis: is the label right?");
   }
 
-  const Eigen::Matrix3d gyr_mat = cal.R_g.inverse() * cal.K_g.inverse();
+  const Eigen::Matrix3d gyr_mat = cal.R_g.inverse() * diagInverse(cal.K_g);
   for (std::size_t j = 0; j < 3; ++j) {
     RotationSectionQuality rq;
     rq.label = std::string(kFerrarisLabels[kStaticSections + j]);

@@ -3,6 +3,8 @@
 #include <QCommandLineParser>
 #include <cstdio>
 
+#include "core/io/recording_loader.hpp"
+#include "core/session/session_reader.hpp"
 #include "ui/interactive_gimbal_page.hpp"
 #include "ui/main_window.hpp"
 #include "ui/screenshot.hpp"
@@ -11,6 +13,7 @@
 int main(int argc, char** argv) {
   gimballab::widgets::VtkGlWidget::setDefaultSurfaceFormat();
   QApplication app(argc, argv);
+  gimballab::core::io::setSessionRecordingLoader(gimballab::core::session::loadSessionRecording);
   QApplication::setApplicationName(QStringLiteral("GimbalLab"));
   QApplication::setOrganizationName(QStringLiteral("GimbalLab"));
   QApplication::setApplicationVersion(QStringLiteral(GIMBALLAB_VERSION));
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
   opts.protocol = parser.value(protocol);
   opts.source = parser.value(source);
   if (!parser.positionalArguments().isEmpty()) opts.file = parser.positionalArguments().first();
+  opts.quiet_errors = parser.isSet(shot);
 
   gimballab::ui::MainWindow window(opts);
   if (parser.isSet(dials)) {

@@ -2,7 +2,8 @@
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
   interactive_gimbal_page.cpp interactive_gimbal_page.hpp
-  screenshot.cpp screenshot.hpp)
+  screenshot.cpp screenshot.hpp
+  recording_page.cpp recording_page.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
   PUBLIC gimballab_widgets Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network

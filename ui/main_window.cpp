@@ -1,29 +1,62 @@
 #include "ui/main_window.hpp"
 
 #include <QApplication>
+#include <QDragEnterEvent>
+#include <QFileDialog>
+#include <QFileInfo>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QMimeData>
+#include <QPointer>
+#include <QProgressDialog>
+#include <QSettings>
 #include <QStatusBar>
 #include <QTabWidget>
+#include <QThread>
+#include <QTimer>
+#include <cstdio>
+#include <memory>
 
+#include "core/io/recording_loader.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/recording_page.hpp"
 
 namespace gimballab::ui {
 
+namespace {
+constexpr int kMaxRecent = 8;
+const char* kRecentKey = "recentFiles";
+}  // namespace
+
 MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWindow(parent) {
   setWindowTitle(tr("GimbalLab"));
+  setAcceptDrops(true);
+  m_quietErrors = options.quiet_errors;
   m_tabs = new QTabWidget(this);
   m_tabs->setDocumentMode(true);
   m_gimbal = new InteractiveGimbalPage(this);
+  m_recording = new RecordingPage(this);
   m_tabs->addTab(m_gimbal, tr("Interactive gimbal"));
+  m_tabs->addTab(m_recording, tr("Recording"));
   setCentralWidget(m_tabs);
   buildMenus();
   statusBar()->showMessage(tr("Source: %1  ·  turn the dials or drag the view (left: orbit, wheel: zoom)").arg(options.source));
   resize(1280, 800);
+  if (options.mode == QLatin1String("replay")) m_tabs->setCurrentWidget(m_recording);
+  if (!options.file.isEmpty()) QTimer::singleShot(0, this, [this, f = options.file] { openFile(f); });
 }
 
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
+  file->addAction(tr("&Open recording…"), QKeySequence::Open, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(
+        this, tr("Open recording"), QString(),
+        tr("Recordings (*.bin *.csv *.hdf5 *.h5 *.gimbal);;All files (*)"));
+    if (!path.isEmpty()) openFile(path);
+  });
+  m_recentMenu = file->addMenu(tr("Open &recent"));
+  rebuildRecentMenu();
+  file->addSeparator();
   file->addAction(tr("&Quit"), QKeySequence::Quit, qApp, &QApplication::quit);
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About GimbalLab"), this, [this] {
@@ -32,6 +65,78 @@ void MainWindow::buildMenus() {
                           "evaluation on a manual 3-axis gimbal.</p>")
                            .arg(QStringLiteral(GIMBALLAB_VERSION)));
   });
+}
+
+void MainWindow::openFile(const QString& path) {
+  auto result = std::make_shared<core::Result<core::Recording>>(core::fail("not loaded"));
+  const std::string p = path.toStdString();
+  QThread* worker = QThread::create([result, p] { *result = core::io::loadRecording(p); });
+  auto cancelled = std::make_shared<bool>(false);
+  // Loads that take more than a second get a progress dialog with Cancel.
+  QPointer<QProgressDialog> progress = new QProgressDialog(tr("Loading %1…").arg(QFileInfo(path).fileName()),
+                                                           tr("Cancel"), 0, 0, this);
+  progress->setWindowModality(Qt::WindowModal);
+  progress->setMinimumDuration(1000);
+  progress->setAutoClose(false);
+  connect(progress, &QProgressDialog::canceled, this, [cancelled, this, path] {
+    *cancelled = true;
+    statusBar()->showMessage(tr("Loading %1 cancelled").arg(path), 5000);
+  });
+  connect(worker, &QThread::finished, this, [=, this] {
+    if (progress) progress->deleteLater();
+    worker->deleteLater();
+    if (*cancelled) return;
+    if (!result->has_value()) {
+      m_lastError = QString::fromStdString(result->error().message);
+      emit loadFailed(m_lastError);
+      if (m_quietErrors) {
+        std::fprintf(stderr, "error: %s\n", qPrintable(m_lastError));
+      } else {
+        QMessageBox::critical(this, tr("Cannot open recording"),
+                              tr("<b>%1</b><p>%2</p>").arg(path.toHtmlEscaped(), m_lastError.toHtmlEscaped()));
+      }
+      statusBar()->showMessage(tr("Could not open %1").arg(path), 8000);
+      return;
+    }
+    m_lastError.clear();
+    auto rec = std::make_shared<const core::Recording>(std::move(**result));
+    m_recording->setRecording(rec);
+    m_tabs->setCurrentWidget(m_recording);
+    addRecent(QFileInfo(path).absoluteFilePath());
+    statusBar()->showMessage(tr("Opened %1: %2 samples, %3 s")
+                                 .arg(path).arg(rec->n()).arg(rec->duration_s(), 0, 'f', 1));
+    emit recordingLoaded(path);
+  });
+  worker->start();
+}
+
+void MainWindow::addRecent(const QString& path) {
+  QSettings s;
+  QStringList recent = s.value(kRecentKey).toStringList();
+  recent.removeAll(path);
+  recent.prepend(path);
+  while (recent.size() > kMaxRecent) recent.removeLast();
+  s.setValue(kRecentKey, recent);
+  rebuildRecentMenu();
+}
+
+void MainWindow::rebuildRecentMenu() {
+  m_recentMenu->clear();
+  const QStringList recent = QSettings().value(kRecentKey).toStringList();
+  for (const QString& f : recent) m_recentMenu->addAction(f, this, [this, f] { openFile(f); });
+  if (recent.isEmpty()) m_recentMenu->addAction(tr("(none yet)"))->setEnabled(false);
+}
+
+void MainWindow::dragEnterEvent(QDragEnterEvent* e) {
+  if (e->mimeData()->hasUrls()) e->acceptProposedAction();
+}
+
+void MainWindow::dropEvent(QDropEvent* e) {
+  for (const QUrl& url : e->mimeData()->urls())
+    if (url.isLocalFile()) {
+      openFile(url.toLocalFile());
+      break;
+    }
 }
 
 }  // namespace gimballab::ui

@@ -8,6 +8,7 @@ class QTabWidget;
 namespace gimballab::ui {
 
 class InteractiveGimbalPage;
+class RecordingPage;
 
 /// Start-up choices from the command line.
 struct StartOptions {
@@ -15,6 +16,7 @@ struct StartOptions {
   QString mode = "teach";       ///< guided, replay or teach
   QString protocol;             ///< protocol for guided mode
   QString source = "simulator"; ///< simulator, serial:PORT or udp:PORT
+  bool quiet_errors = false;    ///< report load errors on stderr instead of a dialog (screenshots)
 };
 
 class MainWindow : public QMainWindow {
@@ -22,12 +24,32 @@ class MainWindow : public QMainWindow {
  public:
   explicit MainWindow(const StartOptions& options, QWidget* parent = nullptr);
   InteractiveGimbalPage* gimbalPage() const { return m_gimbal; }
+  RecordingPage* recordingPage() const { return m_recording; }
   QTabWidget* tabs() const { return m_tabs; }
+  /// Loads a recording in a worker thread (progress dialog with cancel after one second);
+  /// errors go to a dialog naming the file. Emits recordingLoaded on success.
+  void openFile(const QString& path);
+  /// Last error shown (empty if none), for tests and the status bar.
+  QString lastError() const { return m_lastError; }
+
+ signals:
+  void recordingLoaded(const QString& path);
+  void loadFailed(const QString& message);
+
+ protected:
+  void dragEnterEvent(QDragEnterEvent* e) override;
+  void dropEvent(QDropEvent* e) override;
 
  private:
   void buildMenus();
+  void addRecent(const QString& path);
+  void rebuildRecentMenu();
   QTabWidget* m_tabs;
   InteractiveGimbalPage* m_gimbal;
+  RecordingPage* m_recording;
+  QMenu* m_recentMenu = nullptr;
+  QString m_lastError;
+  bool m_quietErrors = false;
 };
 
 }  // namespace gimballab::ui

@@ -14,6 +14,7 @@
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
+#include <vtkCoordinate.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
 #include <vtkTransform.h>
@@ -195,7 +196,9 @@ void GimbalView3D::build() {
   legend->SetInput("sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes");
   legend->GetTextProperty()->SetFontSize(14);
   legend->GetTextProperty()->SetColor(0.2, 0.2, 0.25);
-  legend->SetDisplayPosition(10, 10);
+  legend->GetTextProperty()->SetVerticalJustificationToTop();
+  legend->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+  legend->SetPosition(0.015, 0.985);
   ren->AddActor2D(legend);
 
   resetCamera();

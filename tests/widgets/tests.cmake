@@ -19,3 +19,4 @@ function(gimballab_add_qtest name)
 endfunction()
 
 gimballab_add_qtest(test_gimbal_view SOURCES widgets/test_gimbal_view.cpp LINK gimballab_ui GL)
+gimballab_add_qtest(test_recording_page SOURCES ui/test_recording_page.cpp LINK gimballab_ui GL)

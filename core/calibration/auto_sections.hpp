@@ -25,7 +25,7 @@ struct AutoSectionParams {
   double window_s = 0.25;            ///< window of the activity measures, s. Default 0.25.
   double min_rest_s = 1.0;           ///< shortest rest segment kept, s. Default 1.0.
   double rest_margin_s = 0.25;       ///< trimmed off both ends of each static section, s. Default 0.25.
-  double rotation_margin_s = 0.25;   ///< added to both ends of each rotation section, s. Default 0.25.
+  double rotation_margin_s = 1.0;    ///< added to both ends of each rotation section, s. Default 1.0.
   double acc_std_limit = 0.02;       ///< max windowed acc STD at rest, in units of |g|. Default 0.02.
   /// Max angle between a rest segment's gravity direction and a sensor axis, deg. Default 20.
   double max_tilt_deg = 20.0;

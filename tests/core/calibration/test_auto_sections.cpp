@@ -64,8 +64,8 @@ TEST(AutoSections, CalibrationFromAutoSectionsIsCloseToImucals) {
   EXPECT_LT(k_a, 2e-4);   // 0.02 %
   EXPECT_LT(r_a, 1e-3);   // 0.06 deg
   EXPECT_LT(b_a, 0.5);    // of ~2050 a.u. per g
-  EXPECT_LT(k_g, 2e-3);
-  EXPECT_LT(r_g, 2e-3);
+  EXPECT_LT(k_g, 5e-4);
+  EXPECT_LT(r_g, 5e-4);
   EXPECT_LT(b_g, 0.1);    // of ~16.4 a.u. per deg/s
   EXPECT_TRUE(r->quality.reversed_rotation);
 }

@@ -1,9 +1,13 @@
 # gimballab_ui: main window, pages and workflows. Depends on widgets and core.
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
+  calibration_page.cpp calibration_page.hpp
+  calibration_grades.cpp calibration_grades.hpp
+  calibration_units_dialog.cpp calibration_units_dialog.hpp
   interactive_gimbal_page.cpp interactive_gimbal_page.hpp
   screenshot.cpp screenshot.hpp
-  recording_page.cpp recording_page.hpp)
+  recording_page.cpp recording_page.hpp
+  evaluation_page.cpp evaluation_page.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
   PUBLIC gimballab_widgets Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network

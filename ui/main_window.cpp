@@ -18,6 +18,8 @@
 #include <memory>
 
 #include "core/io/recording_loader.hpp"
+#include "ui/calibration_page.hpp"
+#include "ui/evaluation_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
 #include "ui/recording_page.hpp"
 
@@ -38,6 +40,10 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_recording = new RecordingPage(this);
   m_tabs->addTab(m_gimbal, tr("Interactive gimbal"));
   m_tabs->addTab(m_recording, tr("Recording"));
+  m_calibration = new CalibrationPage(this);
+  m_tabs->addTab(m_calibration, tr("Calibration"));
+  m_evaluation = new EvaluationPage(this);
+  m_tabs->addTab(m_evaluation, tr("Evaluation"));
   setCentralWidget(m_tabs);
   buildMenus();
   statusBar()->showMessage(tr("Source: %1  ·  turn the dials or drag the view (left: orbit, wheel: zoom)").arg(options.source));
@@ -55,6 +61,15 @@ void MainWindow::buildMenus() {
     if (!path.isEmpty()) openFile(path);
   });
   m_recentMenu = file->addMenu(tr("Open &recent"));
+  QMenu* calib = menuBar()->addMenu(tr("&Calibration"));
+  QAction* calibrate = calib->addAction(tr("&Calibrate this recording"), this, [this] {
+    if (!m_recording->recording()) return;
+    m_calibration->setRecording(m_recording->recording());
+    m_tabs->setCurrentWidget(m_calibration);
+  });
+  calibrate->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_K));
+  calibrate->setEnabled(false);
+  connect(this, &MainWindow::recordingLoaded, calibrate, [calibrate] { calibrate->setEnabled(true); });
   rebuildRecentMenu();
   file->addSeparator();
   file->addAction(tr("&Quit"), QKeySequence::Quit, qApp, &QApplication::quit);

@@ -9,6 +9,8 @@ namespace gimballab::ui {
 
 class InteractiveGimbalPage;
 class RecordingPage;
+class CalibrationPage;
+class EvaluationPage;
 
 /// Start-up choices from the command line.
 struct StartOptions {
@@ -25,6 +27,8 @@ class MainWindow : public QMainWindow {
   explicit MainWindow(const StartOptions& options, QWidget* parent = nullptr);
   InteractiveGimbalPage* gimbalPage() const { return m_gimbal; }
   RecordingPage* recordingPage() const { return m_recording; }
+  CalibrationPage* calibrationPage() const { return m_calibration; }
+  EvaluationPage* evaluationPage() const { return m_evaluation; }
   QTabWidget* tabs() const { return m_tabs; }
   /// Loads a recording in a worker thread (progress dialog with cancel after one second);
   /// errors go to a dialog naming the file. Emits recordingLoaded on success.
@@ -47,6 +51,8 @@ class MainWindow : public QMainWindow {
   QTabWidget* m_tabs;
   InteractiveGimbalPage* m_gimbal;
   RecordingPage* m_recording;
+  CalibrationPage* m_calibration;
+  EvaluationPage* m_evaluation;
   QMenu* m_recentMenu = nullptr;
   QString m_lastError;
   bool m_quietErrors = false;

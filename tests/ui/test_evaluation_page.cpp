@@ -1,0 +1,92 @@
+// The evaluation workspace runs the thesis-style evaluation on simulated sessions.
+#include <QDir>
+#include <QSignalSpy>
+#include <QTableWidget>
+#include <QTemporaryDir>
+#include <QtTest>
+
+#include "ui/evaluation_page.hpp"
+#include "widgets/vtk_gl_widget.hpp"
+
+using gimballab::ui::EvaluationPage;
+
+namespace {
+void maybeScreenshot(QWidget& w, const QString& name) {
+  const QByteArray dir = qgetenv("GIMBALLAB_SCREENSHOT_DIR");
+  if (!dir.isEmpty()) w.grab().save(QDir(QString::fromLocal8Bit(dir)).filePath(name));
+}
+}  // namespace
+
+class TestEvaluationPage : public QObject {
+  Q_OBJECT
+ private slots:
+  void evaluatesSimulatedRepetitions() {
+    EvaluationPage page;
+    page.resize(1400, 850);
+    page.show();
+    QVERIFY(page.setProtocol("steps18-pitch"));
+    page.addSimulated(2, 3);
+    QCOMPARE(page.recordingCount(), 6);
+    QSignalSpy done(&page, &EvaluationPage::finished);
+    page.run();
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 60000);
+    QVERIFY2(done.first().first().toBool(), qPrintable(page.lastError()));
+    const auto& r = *page.result();
+    QCOMPARE(static_cast<int>(r.table.size()), 2 * 3);  // 2 sensors x gyro, madgwick, mahony
+    QCOMPARE(page.resultTable()->rowCount(), 6);
+    // Madgwick and Mahony beat plain gyro integration on pitch, for both sensors.
+    for (const auto& sensor : r.sensors) {
+      double gyro = 0, madgwick = 0, mahony = 0;
+      for (const auto& row : r.table) {
+        if (row.sensor != sensor) continue;
+        if (row.filter == "gyro") gyro = row.pitch.rmse_mean_deg;
+        if (row.filter == "madgwick") madgwick = row.pitch.rmse_mean_deg;
+        if (row.filter == "mahony") mahony = row.pitch.rmse_mean_deg;
+        QCOMPARE(row.n_repetitions, 3);
+        QCOMPARE(static_cast<int>(row.pitch.per_step_rmse_deg.size()), 20);
+      }
+      QVERIFY(madgwick < 0.5);
+      QVERIFY(mahony < 0.5);
+      QVERIFY2(gyro > madgwick, qPrintable(QString("gyro %1 vs madgwick %2").arg(gyro).arg(madgwick)));
+    }
+    // Copy gives a header plus one line per row; export writes the three files.
+    QCOMPARE(page.tableText().count('\n'), 7);
+    QTemporaryDir dir;
+    QCOMPARE(page.exportCsv(dir.path()), QString());
+    for (const char* f : {"summary.csv", "steps.csv", "summary.json"}) QVERIFY(QFile::exists(dir.filePath(f)));
+    QFile summary(dir.filePath("summary.csv"));
+    QVERIFY(summary.open(QIODevice::ReadOnly));
+    QVERIFY(summary.readLine().startsWith("sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions"));
+    maybeScreenshot(page, "evaluation-page.png");
+
+    // Changing a parameter recomputes by itself.
+    page.setFilterParam("madgwick", "beta", 0.05);
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 60000);
+    QVERIFY(done.last().first().toBool());
+  }
+
+  void explainsWhatIsMissing() {
+    EvaluationPage page;
+    QSignalSpy done(&page, &EvaluationPage::finished);
+    page.run();
+    QCOMPARE(done.count(), 1);
+    QVERIFY(page.lastError().contains("no recordings"));
+    // Wrong protocol for the data: a clear count mismatch.
+    QVERIFY(page.setProtocol("defined-steps-pitch"));
+    page.addSimulated(1, 1);
+    QVERIFY(page.setProtocol("steps18-pitch"));
+    page.run();
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 60000);
+    QVERIFY(!done.last().first().toBool());
+    QVERIFY2(!page.lastError().isEmpty(), "no message for a protocol that does not fit");
+  }
+};
+
+int main(int argc, char** argv) {
+  gimballab::widgets::VtkGlWidget::setDefaultSurfaceFormat();
+  QApplication app(argc, argv);
+  TestEvaluationPage t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_evaluation_page.moc"

@@ -1,0 +1,550 @@
+#include "ui/evaluation_page.hpp"
+
+#include <QApplication>
+#include <QClipboard>
+#include <QComboBox>
+#include <QDir>
+#include <QFile>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QKeySequence>
+#include <QLabel>
+#include <QLineEdit>
+#include <QMessageBox>
+#include <QPointer>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QShortcut>
+#include <QSplitter>
+#include <QTabWidget>
+#include <QTableWidget>
+#include <QThread>
+#include <QTimer>
+#include <QTreeWidget>
+#include <QVBoxLayout>
+#include <qcustomplot.h>
+
+#include "core/calibration/calibration_info.hpp"
+#include "core/filters/filter_registry.hpp"
+#include "core/io/recording_loader.hpp"
+#include "core/protocols/protocol_simulator.hpp"
+#include "widgets/time_series_plot.hpp"
+
+namespace gimballab::ui {
+
+namespace ev = core::evaluation;
+
+namespace {
+const QColor kSeries[] = {QColor(214, 39, 40), QColor(31, 119, 180), QColor(44, 160, 44), QColor(255, 127, 14),
+                          QColor(148, 103, 189), QColor(140, 86, 75), QColor(227, 119, 194), QColor(127, 127, 127)};
+
+QCustomPlot* stepPlot(const QString& title, QWidget* parent) {
+  auto* p = new QCustomPlot(parent);
+  p->plotLayout()->insertRow(0);
+  p->plotLayout()->addElement(0, 0, new QCPTextElement(p, title, QFont(parent->font().family(), 10, QFont::Bold)));
+  p->xAxis->setLabel(QObject::tr("step"));
+  p->yAxis->setLabel(QObject::tr("RMSE over repetitions (°)"));
+  p->legend->setVisible(true);
+  p->legend->setFont(QFont(parent->font().family(), 8));
+  p->setInteractions(QCP::iRangeDrag | QCP::iRangeZoom);
+  p->setMinimumHeight(220);
+  return p;
+}
+
+QTableWidgetItem* cell(const QString& text, bool number = false) {
+  auto* it = new QTableWidgetItem(text);
+  it->setFlags(it->flags() & ~Qt::ItemIsEditable);
+  if (number) it->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+  return it;
+}
+}  // namespace
+
+EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
+  // --- inputs -------------------------------------------------------------------------
+  m_protocol = new QComboBox(this);
+  for (auto& p : core::protocols::loadAllProtocols())
+    if (p.purpose != "calibration") {
+      m_protocol->addItem(QStringLiteral("%1 — %2").arg(QString::fromStdString(p.name), QString::fromStdString(p.title)),
+                          QString::fromStdString(p.name));
+      m_protocols.push_back(std::move(p));
+    }
+  m_inputTable = new QTableWidget(0, 3, this);
+  m_inputTable->setHorizontalHeaderLabels({tr("Recording"), tr("Sensor"), tr("Rep.")});
+  m_inputTable->horizontalHeader()->setSectionResizeMode(0, QHeaderView::Stretch);
+  m_inputTable->verticalHeader()->hide();
+  m_inputTable->setSelectionBehavior(QAbstractItemView::SelectRows);
+  connect(m_inputTable, &QTableWidget::itemChanged, this, [this](QTableWidgetItem* it) {
+    if (it->column() == 1 && it->row() < static_cast<int>(m_inputs.size())) {
+      m_inputs[static_cast<std::size_t>(it->row())].sensor = it->text();
+      refreshInputTable();
+    }
+  });
+  auto* addFiles = new QPushButton(tr("Add recordings…"), this);
+  auto* simulate = new QPushButton(tr("Simulate 2 × 5"), this);
+  simulate->setToolTip(tr("Replace the list by five simulated repetitions of two sensors with typical errors"));
+  auto* remove = new QPushButton(tr("Remove"), this);
+  connect(addFiles, &QPushButton::clicked, this, [this] {
+    const QStringList files = QFileDialog::getOpenFileNames(this, tr("Add recordings"), QString(),
+                                                            tr("Recordings (*.bin *.csv *.hdf5 *.gimbal);;All files (*)"));
+    for (const QString& f : files) {
+      auto r = core::io::loadRecording(f.toStdString());
+      if (!r) {
+        QMessageBox::warning(this, tr("Cannot add recording"), QString::fromStdString(r.error().message));
+        continue;
+      }
+      addRecording(std::make_shared<const core::Recording>(std::move(*r)));
+    }
+  });
+  connect(simulate, &QPushButton::clicked, this, [this] { addSimulated(2, 5); });
+  connect(remove, &QPushButton::clicked, this, [this] {
+    const int row = m_inputTable->currentRow();
+    if (row >= 0 && row < static_cast<int>(m_inputs.size())) m_inputs.erase(m_inputs.begin() + row);
+    refreshInputTable();
+  });
+  m_calPath = new QLineEdit(this);
+  m_calPath->setPlaceholderText(tr("none (recordings in m/s², rad/s)"));
+  auto* calBrowse = new QPushButton(tr("…"), this);
+  connect(calBrowse, &QPushButton::clicked, this, [this] {
+    const QString f = QFileDialog::getOpenFileName(this, tr("Calibration"), QString(), tr("Calibration (*.json)"));
+    if (!f.isEmpty()) m_calPath->setText(f);
+  });
+  m_filters = new QTreeWidget(this);
+  m_filters->setHeaderLabels({tr("Filter / parameter"), tr("Value"), tr("Unit")});
+  m_filters->header()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
+  m_filters->setMinimumHeight(180);
+  buildFilterTree();
+  m_sections = new QComboBox(this);
+  m_sections->addItem(tr("rest detection (gyro + acc)"), QStringLiteral("rest"));
+  m_sections->addItem(tr("thesis (peaks of dw/dt)"), QStringLiteral("thesis"));
+  m_aggregation = new QComboBox(this);
+  m_aggregation->addItem(tr("RMSE per step over repetitions"), QStringLiteral("steps"));
+  m_aggregation->addItem(tr("RMSE per repetition over steps"), QStringLiteral("repetitions"));
+  m_runButton = new QPushButton(tr("Evaluate"), this);
+  m_runButton->setDefault(true);
+  m_cancelButton = new QPushButton(tr("Cancel"), this);
+  m_cancelButton->setEnabled(false);
+  m_progress = new QProgressBar(this);
+  m_progress->setRange(0, 1000);
+  m_progress->setValue(0);
+  m_status = new QLabel(this);
+  m_status->setWordWrap(true);
+  connect(m_runButton, &QPushButton::clicked, this, &EvaluationPage::run);
+  connect(m_cancelButton, &QPushButton::clicked, this, &EvaluationPage::cancel);
+  for (QComboBox* c : {m_sections, m_aggregation}) connect(c, &QComboBox::currentIndexChanged, this, &EvaluationPage::scheduleRerun);
+
+  auto* left = new QWidget(this);
+  auto* ll = new QVBoxLayout(left);
+  auto* form = new QFormLayout;
+  form->addRow(tr("Protocol"), m_protocol);
+  auto* calRow = new QHBoxLayout;
+  calRow->addWidget(m_calPath, 1);
+  calRow->addWidget(calBrowse);
+  form->addRow(tr("Calibration"), calRow);
+  form->addRow(tr("Static sections"), m_sections);
+  form->addRow(tr("Table"), m_aggregation);
+  ll->addLayout(form);
+  auto* recBox = new QGroupBox(tr("Recordings (repetitions)"), left);
+  auto* rl = new QVBoxLayout(recBox);
+  rl->addWidget(m_inputTable);
+  auto* recButtons = new QHBoxLayout;
+  recButtons->addWidget(addFiles);
+  recButtons->addWidget(simulate);
+  recButtons->addWidget(remove);
+  rl->addLayout(recButtons);
+  ll->addWidget(recBox, 2);
+  auto* filterBox = new QGroupBox(tr("Filters"), left);
+  auto* fl = new QVBoxLayout(filterBox);
+  fl->addWidget(m_filters);
+  ll->addWidget(filterBox, 2);
+  auto* runRow = new QHBoxLayout;
+  runRow->addWidget(m_runButton);
+  runRow->addWidget(m_cancelButton);
+  runRow->addWidget(m_progress, 1);
+  ll->addLayout(runRow);
+  ll->addWidget(m_status);
+  left->setMinimumWidth(380);
+  left->setMaximumWidth(520);
+
+  // --- results ------------------------------------------------------------------------
+  m_table = new QTableWidget(0, 9, this);
+  m_table->setHorizontalHeaderLabels({tr("Sensor"), tr("Filter"), tr("Reps"), tr("Roll RMSE (°)"), tr("Roll STD (°)"),
+                                      tr("Pitch RMSE (°)"), tr("Pitch STD (°)"), tr("Angle RMSE (°)"), tr("Angle STD (°)")});
+  m_table->verticalHeader()->hide();
+  m_table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  m_table->setSelectionMode(QAbstractItemView::ContiguousSelection);
+  m_tableNote = new QLabel(this);
+  m_tableNote->setWordWrap(true);
+  auto* copy = new QPushButton(tr("Copy table"), this);
+  auto* exportButton = new QPushButton(tr("Export CSV…"), this);
+  connect(copy, &QPushButton::clicked, this, [this] { QApplication::clipboard()->setText(tableText()); });
+  auto* copyShortcut = new QShortcut(QKeySequence::Copy, m_table);
+  connect(copyShortcut, &QShortcut::activated, this, [this] { QApplication::clipboard()->setText(tableText()); });
+  connect(exportButton, &QPushButton::clicked, this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Export evaluation to folder"));
+    if (dir.isEmpty()) return;
+    const QString err = exportCsv(dir);
+    if (!err.isEmpty()) QMessageBox::warning(this, tr("Export failed"), err);
+  });
+  auto* tablePage = new QWidget(this);
+  auto* tl = new QVBoxLayout(tablePage);
+  tl->addWidget(m_tableNote);
+  tl->addWidget(m_table, 1);
+  auto* tableButtons = new QHBoxLayout;
+  tableButtons->addStretch(1);
+  tableButtons->addWidget(copy);
+  tableButtons->addWidget(exportButton);
+  tl->addLayout(tableButtons);
+  m_rollPlot = stepPlot(tr("Roll error per step"), this);
+  m_pitchPlot = stepPlot(tr("Pitch error per step"), this);
+  auto* stepsPage = new QWidget(this);
+  auto* sp = new QVBoxLayout(stepsPage);
+  sp->addWidget(m_rollPlot);
+  sp->addWidget(m_pitchPlot);
+  m_sectionInput = new QComboBox(this);
+  m_sectionPlot = new widgets::TimeSeriesPlot(tr("Gyroscope with the static sections used"), tr("gyr (°/s)"), this);
+  connect(m_sectionInput, &QComboBox::currentIndexChanged, this, [this](int i) { showSections(i); });
+  auto* sectionsPage = new QWidget(this);
+  auto* secl = new QVBoxLayout(sectionsPage);
+  secl->addWidget(m_sectionInput);
+  secl->addWidget(m_sectionPlot, 1);
+  auto* results = new QTabWidget(this);
+  results->addTab(tablePage, tr("Table"));
+  results->addTab(stepsPage, tr("Per-step errors"));
+  results->addTab(sectionsPage, tr("Static sections"));
+
+  auto* layout = new QHBoxLayout(this);
+  layout->addWidget(left);
+  layout->addWidget(results, 1);
+
+  m_rerun = new QTimer(this);
+  m_rerun->setSingleShot(true);
+  m_rerun->setInterval(400);
+  connect(m_rerun, &QTimer::timeout, this, [this] {
+    if (m_result && !m_running) run();
+  });
+  m_status->setText(tr("Add recordings (or simulate some), choose the filters, then Evaluate."));
+}
+
+void EvaluationPage::buildFilterTree() {
+  m_filters->clear();
+  for (const auto& f : core::filters::listFilters()) {
+    auto* item = new QTreeWidgetItem(m_filters, {QString::fromStdString(f.name), QString(), QString()});
+    item->setToolTip(0, QString::fromStdString(f.description));
+    const bool thesis = f.name == "gyro" || f.name == "madgwick" || f.name == "mahony";
+    item->setCheckState(0, thesis ? Qt::Checked : Qt::Unchecked);
+    item->setData(0, Qt::UserRole, QString::fromStdString(f.name));
+    for (const auto& p : f.params) {
+      auto* child = new QTreeWidgetItem(item, {QString::fromStdString(p.name), QString::number(p.default_value, 'g', 8),
+                                               QString::fromStdString(p.unit)});
+      child->setFlags(child->flags() | Qt::ItemIsEditable);
+      child->setToolTip(0, QString::fromStdString(p.description));
+      child->setData(0, Qt::UserRole, QString::fromStdString(p.name));
+    }
+  }
+  connect(m_filters, &QTreeWidget::itemChanged, this, [this](QTreeWidgetItem*, int) { scheduleRerun(); });
+}
+
+void EvaluationPage::scheduleRerun() {
+  if (m_result) m_rerun->start();
+}
+
+bool EvaluationPage::setProtocol(const QString& name) {
+  const int i = m_protocol->findData(name);
+  if (i < 0) return false;
+  m_protocol->setCurrentIndex(i);
+  return true;
+}
+
+void EvaluationPage::setFilterEnabled(const QString& filter, bool on) {
+  for (int i = 0; i < m_filters->topLevelItemCount(); ++i) {
+    auto* it = m_filters->topLevelItem(i);
+    if (it->data(0, Qt::UserRole).toString() == filter) it->setCheckState(0, on ? Qt::Checked : Qt::Unchecked);
+  }
+}
+
+void EvaluationPage::setFilterParam(const QString& filter, const QString& param, double value) {
+  for (int i = 0; i < m_filters->topLevelItemCount(); ++i) {
+    auto* it = m_filters->topLevelItem(i);
+    if (it->data(0, Qt::UserRole).toString() != filter) continue;
+    for (int c = 0; c < it->childCount(); ++c)
+      if (it->child(c)->data(0, Qt::UserRole).toString() == param) it->child(c)->setText(1, QString::number(value, 'g', 10));
+  }
+}
+
+void EvaluationPage::addRecording(std::shared_ptr<const core::Recording> rec, const QString& sensor) {
+  QString label = sensor;
+  if (label.isEmpty()) label = rec->sensor_id.empty() ? QFileInfo(QString::fromStdString(rec->source_path)).baseName()
+                                                      : QString::fromStdString(rec->sensor_id);
+  m_inputs.push_back({std::move(rec), label, 1});
+  refreshInputTable();
+}
+
+void EvaluationPage::addSimulated(int sensors, int repetitions) {
+  const int pi = m_protocol->currentIndex();
+  if (pi < 0) return;
+  const auto& protocol = m_protocols[static_cast<std::size_t>(pi)];
+  m_inputs.clear();
+  for (int s = 0; s < sensors; ++s)
+    for (int r = 0; r < repetitions; ++r) {
+      core::gimbal::SimulationParams params;
+      params.imu = core::gimbal::ImuErrors::typical(static_cast<uint64_t>(100 + s));
+      // A calibrated sensor: what is left is noise, quantisation and small residuals.
+      params.imu.K_a.setIdentity();
+      params.imu.R_a.setIdentity();
+      params.imu.K_g.setIdentity();
+      params.imu.R_g.setIdentity();
+      params.imu.b_a.setZero();
+      params.imu.b_g *= 0.05;
+      params.seed = static_cast<uint64_t>(1000 * (s + 1) + r);
+      params.sensor_id = "sim-sensor-" + std::to_string(s + 1);
+      auto sim = core::protocols::simulateProtocol(protocol, params);
+      sim.recording.source_path = protocol.name + "-s" + std::to_string(s + 1) + "-r" + std::to_string(r + 1);
+      m_inputs.push_back({std::make_shared<const core::Recording>(std::move(sim.recording)),
+                          QStringLiteral("Sensor %1").arg(s + 1), r + 1});
+    }
+  refreshInputTable();
+  m_status->setText(tr("%1 simulated recordings of %2 (calibrated sensors: noise, quantisation and a small gyro bias "
+                       "remain).").arg(m_inputs.size()).arg(QString::fromStdString(protocol.name)));
+}
+
+void EvaluationPage::refreshInputTable() {
+  // Repetitions count per sensor in list order.
+  std::map<QString, int> count;
+  for (auto& in : m_inputs) in.repetition = ++count[in.sensor];
+  const QSignalBlocker block(m_inputTable);
+  m_inputTable->setRowCount(static_cast<int>(m_inputs.size()));
+  for (int i = 0; i < static_cast<int>(m_inputs.size()); ++i) {
+    const auto& in = m_inputs[static_cast<std::size_t>(i)];
+    m_inputTable->setItem(i, 0, cell(QFileInfo(QString::fromStdString(in.rec->source_path)).fileName()));
+    auto* s = new QTableWidgetItem(in.sensor);
+    m_inputTable->setItem(i, 1, s);
+    m_inputTable->setItem(i, 2, cell(QString::number(in.repetition), true));
+  }
+}
+
+ev::EvaluationOptions EvaluationPage::currentOptions(QString* error) const {
+  ev::EvaluationOptions o;
+  o.filters.clear();
+  for (int i = 0; i < m_filters->topLevelItemCount(); ++i) {
+    auto* it = m_filters->topLevelItem(i);
+    if (it->checkState(0) != Qt::Checked) continue;
+    ev::FilterSpec spec;
+    spec.name = it->data(0, Qt::UserRole).toString().toStdString();
+    const auto* info = core::filters::findFilter(spec.name);
+    for (int c = 0; c < it->childCount(); ++c) {
+      bool ok = false;
+      const double v = it->child(c)->text(1).toDouble(&ok);
+      const std::string pname = it->child(c)->data(0, Qt::UserRole).toString().toStdString();
+      if (!ok) {
+        *error = tr("%1: parameter %2 is not a number").arg(QString::fromStdString(spec.name), QString::fromStdString(pname));
+        return o;
+      }
+      double dflt = v;
+      if (info)
+        for (const auto& p : info->params)
+          if (p.name == pname) dflt = p.default_value;
+      if (v != dflt) spec.params[pname] = v;
+    }
+    o.filters.push_back(std::move(spec));
+  }
+  if (o.filters.empty()) *error = tr("choose at least one filter");
+  o.sections = m_sections->currentData().toString() == QLatin1String("thesis") ? ev::SectionMethod::Thesis : ev::SectionMethod::Rest;
+  o.aggregation = m_aggregation->currentData().toString() == QLatin1String("repetitions") ? ev::Aggregation::Repetitions
+                                                                                           : ev::Aggregation::Steps;
+  if (!m_calPath->text().trimmed().isEmpty()) {
+    auto cal = core::calibration::readCalibrationFile(m_calPath->text().trimmed().toStdString());
+    if (!cal) *error = QString::fromStdString(cal.error().message);
+    else o.calibration = cal->info;
+  }
+  if (error->isEmpty()) {
+    const auto problems = o.validate();
+    if (!problems.empty()) *error = QString::fromStdString(problems.front());
+  }
+  return o;
+}
+
+void EvaluationPage::run() {
+  if (m_running) return;
+  if (m_inputs.empty()) {
+    m_lastError = tr("no recordings: add some or simulate them first");
+    m_status->setText(m_lastError);
+    emit finished(false);
+    return;
+  }
+  QString error;
+  ev::EvaluationOptions options = currentOptions(&error);
+  if (!error.isEmpty()) {
+    m_lastError = error;
+    m_status->setText(tr("<span style='color:#c0392b'>%1</span>").arg(error.toHtmlEscaped()));
+    emit finished(false);
+    return;
+  }
+  const auto& protocol = m_protocols[static_cast<std::size_t>(m_protocol->currentIndex())];
+  auto inputs = std::make_shared<std::vector<ev::EvaluationInput>>();
+  for (const auto& in : m_inputs) inputs->push_back({*in.rec, in.sensor.toStdString(), in.repetition});
+  m_cancel = std::make_shared<std::atomic<bool>>(false);
+  auto cancelFlag = m_cancel;
+  QPointer<EvaluationPage> self(this);
+  options.progress = [cancelFlag, self](double fraction, const std::string& stage) {
+    const QString text = QString::fromStdString(stage);
+    QMetaObject::invokeMethod(qApp, [self, fraction, text] {
+      if (!self) return;
+      self->m_progress->setValue(static_cast<int>(fraction * 1000));
+      self->m_status->setText(text);
+    });
+    return !cancelFlag->load();
+  };
+  auto result = std::make_shared<core::Result<ev::EvaluationResult>>(core::fail("not run"));
+  QThread* worker = QThread::create([=] { *result = ev::evaluate(*inputs, protocol, options); });
+  m_running = true;
+  m_runButton->setEnabled(false);
+  m_cancelButton->setEnabled(true);
+  m_progress->setValue(0);
+  connect(worker, &QThread::finished, this, [this, worker, result, cancelFlag] {
+    worker->deleteLater();
+    m_running = false;
+    m_runButton->setEnabled(true);
+    m_cancelButton->setEnabled(false);
+    if (cancelFlag->load()) {
+      m_lastError = tr("cancelled");
+      m_status->setText(tr("Evaluation cancelled."));
+      emit finished(false);
+      return;
+    }
+    if (!result->has_value()) {
+      m_lastError = QString::fromStdString(result->error().message);
+      m_status->setText(tr("<span style='color:#c0392b'>%1</span>").arg(m_lastError.toHtmlEscaped()));
+      emit finished(false);
+      return;
+    }
+    m_lastError.clear();
+    m_result = std::move(**result);
+    m_progress->setValue(1000);
+    showResult();
+    emit finished(true);
+  });
+  worker->start();
+}
+
+void EvaluationPage::cancel() {
+  if (m_cancel) m_cancel->store(true);
+}
+
+void EvaluationPage::showResult() {
+  const auto& r = *m_result;
+  m_table->setRowCount(static_cast<int>(r.table.size()));
+  auto num = [](double v) { return cell(QString::number(v, 'f', 3), true); };
+  for (int i = 0; i < static_cast<int>(r.table.size()); ++i) {
+    const auto& row = r.table[static_cast<std::size_t>(i)];
+    m_table->setItem(i, 0, cell(QString::fromStdString(row.sensor)));
+    m_table->setItem(i, 1, cell(QString::fromStdString(row.filter)));
+    m_table->setItem(i, 2, cell(QString::number(row.n_repetitions), true));
+    m_table->setItem(i, 3, num(row.roll.rmse_mean_deg));
+    m_table->setItem(i, 4, num(row.roll.rmse_std_deg));
+    m_table->setItem(i, 5, num(row.pitch.rmse_mean_deg));
+    m_table->setItem(i, 6, num(row.pitch.rmse_std_deg));
+    m_table->setItem(i, 7, num(row.angle.rmse_mean_deg));
+    m_table->setItem(i, 8, num(row.angle.rmse_std_deg));
+  }
+  const QString how = r.aggregation == ev::Aggregation::Steps
+                          ? tr("per-step RMSE over the repetitions, then mean and STD (N-1) over the steps")
+                          : tr("RMSE over the steps of each repetition, then mean and STD (N-1) over the repetitions");
+  m_tableNote->setText(tr("<b>%1</b> (%2 about %3) · static sections: %4 · the numbers are the %5. Roll and pitch "
+                          "are the Euler ZYX angles of the error rotation; angle is its geodesic size.")
+                           .arg(QString::fromStdString(r.protocol), QString::fromStdString(r.method),
+                                QString::fromStdString(r.axis == "roll" ? "X_S" : "Y_S"),
+                                QString::fromUtf8(ev::sectionMethodName(r.section_method)), how));
+  for (auto [plot, which] : {std::pair{m_rollPlot, 0}, std::pair{m_pitchPlot, 1}}) {
+    plot->clearGraphs();
+    int colour = 0;
+    for (const auto& row : r.table) {
+      const auto& series = which == 0 ? row.roll.per_step_rmse_deg : row.pitch.per_step_rmse_deg;
+      QVector<double> x, y;
+      for (std::size_t s = 0; s < series.size(); ++s) {
+        x << static_cast<double>(s + 1);
+        y << series[s];
+      }
+      QCPGraph* g = plot->addGraph();
+      g->setName(QString::fromStdString(row.sensor + " · " + row.filter));
+      QPen pen(kSeries[colour % 8]);
+      pen.setWidthF(1.5);
+      if (row.sensor != r.table.front().sensor) pen.setStyle(Qt::DashLine);
+      g->setPen(pen);
+      g->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCircle, 4));
+      g->setData(x, y, true);
+      colour = (colour + 1) % static_cast<int>(r.filters.size() ? r.filters.size() : 1);
+    }
+    plot->xAxis->setLabel(r.method == "steps18" ? tr("18° step") : tr("position (defined steps)"));
+    plot->rescaleAxes();
+    plot->yAxis->setRangeLower(0);
+    plot->replot();
+  }
+  {
+    const QSignalBlocker block(m_sectionInput);
+    m_sectionInput->clear();
+    for (const auto& in : m_inputs)
+      m_sectionInput->addItem(QStringLiteral("%1 · rep %2 · %3").arg(in.sensor).arg(in.repetition)
+                                  .arg(QFileInfo(QString::fromStdString(in.rec->source_path)).fileName()));
+  }
+  showSections(0);
+  QString notes;
+  for (const auto& d : r.diagnostics) notes += QString::fromStdString(d) + "\n";
+  m_status->setText(tr("Done: %1 recordings, %2 filters.").arg(m_inputs.size()).arg(r.filters.size()) +
+                    (notes.isEmpty() ? QString() : QStringLiteral("\n") + notes.trimmed()));
+}
+
+void EvaluationPage::showSections(int input) {
+  if (!m_result || input < 0 || input >= static_cast<int>(m_inputs.size())) return;
+  const auto& rec = *m_inputs[static_cast<std::size_t>(input)].rec;
+  m_sectionPlot->setData(rec.t_s, rec.gyr_rad_s, rec.units.gyr == "rad/s" ? core::math::kDegPerRad : 1.0,
+                         {"gyr_x", "gyr_y", "gyr_z"});
+  m_sectionPlot->clearBands();
+  for (const auto& s : m_result->sections) {
+    if (s.input != static_cast<std::size_t>(input)) continue;
+    for (std::size_t k = 0; k < s.ranges.size(); ++k) {
+      const auto& range = s.ranges[k];
+      if (range.end == 0 || range.end > rec.n()) continue;
+      m_sectionPlot->addBand(rec.t_s[range.start], rec.t_s[range.end - 1], QString::number(k + 1), QColor(46, 134, 193));
+    }
+    break;  // thesis detector: the first filter's sections
+  }
+}
+
+QString EvaluationPage::tableText() const {
+  QStringList lines;
+  QStringList header;
+  for (int c = 0; c < m_table->columnCount(); ++c) header << m_table->horizontalHeaderItem(c)->text();
+  lines << header.join('\t');
+  for (int r = 0; r < m_table->rowCount(); ++r) {
+    QStringList row;
+    for (int c = 0; c < m_table->columnCount(); ++c) row << (m_table->item(r, c) ? m_table->item(r, c)->text() : QString());
+    lines << row.join('\t');
+  }
+  return lines.join('\n') + '\n';
+}
+
+QString EvaluationPage::exportCsv(const QString& dir) const {
+  if (!m_result) return tr("nothing to export yet: run the evaluation first");
+  QDir().mkpath(dir);
+  auto write = [&](const QString& name, const std::string& text) -> QString {
+    QFile f(QDir(dir).filePath(name));
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) return tr("%1: cannot write (%2)").arg(f.fileName(), f.errorString());
+    f.write(text.data(), static_cast<qint64>(text.size()));
+    return {};
+  };
+  std::vector<std::string> names;
+  for (const auto& in : m_inputs) names.push_back(in.rec->source_path);
+  for (const auto& [name, text] : {std::pair{QStringLiteral("summary.csv"), ev::summaryCsv(*m_result)},
+                                   std::pair{QStringLiteral("steps.csv"), ev::stepsCsv(*m_result)},
+                                   std::pair{QStringLiteral("summary.json"), ev::resultToJson(*m_result, names).dump(2) + "\n"}}) {
+    const QString err = write(name, text);
+    if (!err.isEmpty()) return err;
+  }
+  return {};
+}
+
+}  // namespace gimballab::ui

@@ -1,0 +1,102 @@
+#pragma once
+/// \file evaluation_page.hpp
+/// Evaluation workspace: pick recordings (repetitions, sensor labels), protocol, calibration,
+/// filters and their parameters; run the thesis-style evaluation in a worker thread with
+/// progress and cancel; show the result table in the thesis layout (copyable, CSV export),
+/// per-step error plots for roll and pitch, and the static sections on the recording's plot.
+#include <QWidget>
+#include <atomic>
+#include <memory>
+#include <optional>
+
+#include "core/evaluation/evaluation.hpp"
+
+class QComboBox;
+class QCustomPlot;
+class QLabel;
+class QProgressBar;
+class QPushButton;
+class QTableWidget;
+class QTreeWidget;
+class QTimer;
+class QSpinBox;
+class QLineEdit;
+
+namespace gimballab::widgets {
+class TimeSeriesPlot;
+}
+
+namespace gimballab::ui {
+
+class EvaluationPage : public QWidget {
+  Q_OBJECT
+ public:
+  explicit EvaluationPage(QWidget* parent = nullptr);
+
+  /// Adds a recording as a repetition of `sensor` (empty: sensor id or file name).
+  void addRecording(std::shared_ptr<const core::Recording> rec, const QString& sensor = {});
+  /// Replaces the list by simulated repetitions of the current protocol: `sensors` sensors with
+  /// their own typical IMU errors x `repetitions` runs (seeded, reproducible).
+  void addSimulated(int sensors, int repetitions);
+  /// Selects the protocol by name; returns false if it is unknown or not an evaluation protocol.
+  bool setProtocol(const QString& name);
+  /// Enables a filter and sets a parameter (the GUI's tree does the same).
+  void setFilterEnabled(const QString& filter, bool on);
+  void setFilterParam(const QString& filter, const QString& param, double value);
+  /// Starts the evaluation in a worker thread (no-op while one runs).
+  void run();
+  void cancel();
+  bool running() const { return m_running; }
+  /// The last result (empty before the first successful run).
+  const std::optional<core::evaluation::EvaluationResult>& result() const { return m_result; }
+  QString lastError() const { return m_lastError; }
+  QTableWidget* resultTable() const { return m_table; }
+  /// The table as tab-separated text (what Copy puts on the clipboard).
+  QString tableText() const;
+  /// Writes summary.csv, steps.csv and summary.json into `dir`; returns an error message or "".
+  QString exportCsv(const QString& dir) const;
+  int recordingCount() const { return static_cast<int>(m_inputs.size()); }
+
+ signals:
+  void finished(bool ok);
+
+ private:
+  void buildFilterTree();
+  void refreshInputTable();
+  void showResult();
+  void showSections(int input);
+  core::evaluation::EvaluationOptions currentOptions(QString* error) const;
+  void scheduleRerun();
+
+  struct Input {
+    std::shared_ptr<const core::Recording> rec;
+    QString sensor;
+    int repetition = 1;
+  };
+  std::vector<Input> m_inputs;
+  std::vector<core::protocols::Protocol> m_protocols;
+  std::optional<core::evaluation::EvaluationResult> m_result;
+  QString m_lastError;
+  bool m_running = false;
+  std::shared_ptr<std::atomic<bool>> m_cancel;
+
+  QComboBox* m_protocol;
+  QTableWidget* m_inputTable;
+  QTreeWidget* m_filters;
+  QComboBox* m_sections;
+  QComboBox* m_aggregation;
+  QLineEdit* m_calPath;
+  QPushButton* m_runButton;
+  QPushButton* m_cancelButton;
+  QProgressBar* m_progress;
+  QLabel* m_status;
+  QTableWidget* m_table;
+  QLabel* m_tableNote;
+  QCustomPlot* m_rollPlot;
+  QCustomPlot* m_pitchPlot;
+  QComboBox* m_sectionInput;
+  widgets::TimeSeriesPlot* m_sectionPlot;
+  QTimer* m_rerun;
+};
+
+}  // namespace gimballab::ui

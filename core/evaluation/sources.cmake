@@ -1,0 +1,7 @@
+gimballab_core_module(evaluation
+  SOURCES
+    evaluation/static_sections.cpp
+    evaluation/step_errors.cpp
+    evaluation/aggregation.cpp
+    evaluation/evaluation.cpp
+  DEPS math protocols filters io calibration)

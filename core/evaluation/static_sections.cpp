@@ -1,0 +1,209 @@
+#include "core/evaluation/static_sections.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace gimballab::core::evaluation {
+
+const char* sectionMethodName(SectionMethod m) { return m == SectionMethod::Thesis ? "thesis" : "rest"; }
+
+Result<SectionMethod> sectionMethodFromName(const std::string& name) {
+  if (name == "thesis") return SectionMethod::Thesis;
+  if (name == "rest") return SectionMethod::Rest;
+  return fail("section method '" + name + "': expected thesis or rest");
+}
+
+std::vector<std::string> ThesisSectionParams::validate() const {
+  std::vector<std::string> p;
+  if (!(min_peak_distance_s > 0.0) || !std::isfinite(min_peak_distance_s))
+    p.push_back("min_peak_distance_s must be a positive number of seconds");
+  if (!(smooth_s >= 0.0) || !std::isfinite(smooth_s)) p.push_back("smooth_s must be >= 0 s");
+  if (!(min_prominence_ratio >= 0.0) || !std::isfinite(min_prominence_ratio))
+    p.push_back("min_prominence_ratio must be >= 0");
+  if (!(min_height >= 0.0) || !std::isfinite(min_height)) p.push_back("min_height must be >= 0");
+  return p;
+}
+
+std::vector<std::string> RestSectionParams::validate() const {
+  std::vector<std::string> p;
+  if (!(window_s > 0.0) || !std::isfinite(window_s)) p.push_back("window_s must be > 0 s");
+  if (!(gyr_threshold_rad_s > 0.0) || !std::isfinite(gyr_threshold_rad_s))
+    p.push_back("gyr_threshold_rad_s must be > 0 rad/s");
+  if (!(acc_threshold_m_s2 > 0.0) || !std::isfinite(acc_threshold_m_s2))
+    p.push_back("acc_threshold_m_s2 must be > 0 m/s^2");
+  if (!(min_duration_s >= 0.0) || !std::isfinite(min_duration_s)) p.push_back("min_duration_s must be >= 0 s");
+  if (!(trim_s >= 0.0) || !std::isfinite(trim_s)) p.push_back("trim_s must be >= 0 s");
+  return p;
+}
+
+namespace {
+
+/// Centred moving average of x over `len` samples (len odd or even; the window is clipped at
+/// the ends), by a running sum.
+std::vector<double> movingAverage(const std::vector<double>& x, std::size_t len) {
+  const std::size_t n = x.size();
+  if (len <= 1 || n == 0) return x;
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + x[i];
+  const std::size_t half = len / 2;
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = i >= half ? i - half : 0;
+    const std::size_t b = std::min(n, i + (len - half));
+    out[i] = (prefix[b] - prefix[a]) / static_cast<double>(b - a);
+  }
+  return out;
+}
+
+/// Median of x[a, b) (copy; b > a).
+double medianOf(const std::vector<double>& x, std::size_t a, std::size_t b, std::vector<double>& scratch) {
+  scratch.assign(x.begin() + static_cast<std::ptrdiff_t>(a), x.begin() + static_cast<std::ptrdiff_t>(b));
+  const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
+  std::nth_element(scratch.begin(), mid, scratch.end());
+  return *mid;
+}
+
+}  // namespace
+
+ThesisSectionDetection detectSectionsThesis(std::span<const Quat> q_ES, double rate_hz,
+                                            const ThesisSectionParams& params, int protocol_margin) {
+  ThesisSectionDetection out;
+  const std::size_t n = q_ES.size();
+  const int margin_i = params.margin_samples >= 0 ? params.margin_samples : std::max(0, protocol_margin);
+  out.margin_samples = static_cast<std::size_t>(margin_i);
+  if (n < 2 || !(rate_hz > 0.0)) return out;
+
+  // Eq. 3.1: d[k] = w[k] - w[k-1]. The signed differences are averaged over smooth_s (which
+  // equals the difference of w across the window divided by its length: the chatter cancels,
+  // a rotation does not); |.| afterwards because rotations move w either way.
+  std::vector<double> d(n, 0.0);
+  for (std::size_t k = 1; k < n; ++k) {
+    const double v = q_ES[k].w() - q_ES[k - 1].w();
+    d[k] = std::isfinite(v) ? v : 0.0;
+  }
+  d[0] = d[1];
+  const auto smooth_len = static_cast<std::size_t>(std::llround(params.smooth_s * rate_hz));
+  std::vector<double> s = movingAverage(d, smooth_len);
+  for (double& v : s) v = std::abs(v);
+
+  // Local maxima (plateaus: first sample of the plateau).
+  std::vector<std::size_t> cand;
+  for (std::size_t k = 1; k + 1 < n; ++k)
+    if (s[k] > s[k - 1] && s[k] >= s[k + 1] && s[k] > params.min_height) cand.push_back(k);
+
+  // Distance rule as scipy's find_peaks(distance=...): highest first, drop neighbours.
+  const auto dist = static_cast<std::size_t>(std::llround(params.min_peak_distance_s * rate_hz));
+  std::vector<std::size_t> order(cand.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return s[cand[a]] > s[cand[b]]; });
+  std::vector<std::size_t> kept;
+  std::vector<char> taken(n, 0);
+  for (std::size_t oi : order) {
+    const std::size_t p = cand[oi];
+    const std::size_t a = p >= dist ? p - dist + 1 : 0;
+    const std::size_t b = std::min(n, p + dist);
+    bool near = false;
+    for (std::size_t k : kept)
+      if (k >= a && k < b) {
+        near = true;
+        break;
+      }
+    if (near) continue;
+    kept.push_back(p);
+  }
+  std::sort(kept.begin(), kept.end());
+
+  // Prominence over the local baseline: the hold around a rotation is mostly still.
+  std::vector<double> scratch;
+  for (std::size_t p : kept) {
+    const std::size_t a = p >= dist ? p - dist : 0;
+    const std::size_t b = std::min(n, p + dist + 1);
+    const double base = medianOf(s, a, b, scratch);
+    if (s[p] > params.min_prominence_ratio * base) out.peaks.push_back(p);
+  }
+
+  // Static sections between the peaks (and the recording ends), minus the margins.
+  std::vector<std::size_t> bounds;
+  bounds.push_back(0);
+  for (std::size_t p : out.peaks) bounds.push_back(p);
+  bounds.push_back(n);
+  for (std::size_t i = 0; i + 1 < bounds.size(); ++i) {
+    const std::size_t a = bounds[i] + out.margin_samples;
+    const std::size_t b = bounds[i + 1] >= out.margin_samples ? bounds[i + 1] - out.margin_samples : 0;
+    if (b > a) out.sections.push_back({a, b});
+    else ++out.n_dropped_short;
+  }
+  return out;
+}
+
+std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSectionParams& params) {
+  std::vector<SampleRange> out;
+  const std::size_t n = std::min(rec.acc_m_s2.size(), rec.gyr_rad_s.size());
+  double fs = rec.rate_hz;
+  if (!(fs > 0.0) && rec.duration_s() > 0.0) fs = static_cast<double>(rec.n() - 1) / rec.duration_s();
+  if (n == 0 || !(fs > 0.0)) return out;
+  const auto win = std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(params.window_s * fs)));
+
+  // Running sums over a trailing window: gyro norm, acc and acc squared.
+  std::vector<char> still(n, 0);
+  double gsum = 0.0;
+  Vec3 asum = Vec3::Zero(), a2sum = Vec3::Zero();
+  auto finiteOr0 = [](const Vec3& v) { return (std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z())) ? v : Vec3(Vec3::Zero()); };
+  // The mean acc is subtracted from each sample to keep the running variance well conditioned.
+  const Vec3 ref = finiteOr0(rec.acc_m_s2[0]);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3 g = rec.gyr_rad_s[k];
+    const Vec3 a = finiteOr0(rec.acc_m_s2[k]) - ref;
+    gsum += std::isfinite(g.squaredNorm()) ? g.norm() : 1e9;
+    asum += a;
+    a2sum += a.cwiseProduct(a);
+    if (k >= win) {
+      const Vec3 go = rec.gyr_rad_s[k - win];
+      const Vec3 ao = finiteOr0(rec.acc_m_s2[k - win]) - ref;
+      gsum -= std::isfinite(go.squaredNorm()) ? go.norm() : 1e9;
+      asum -= ao;
+      a2sum -= ao.cwiseProduct(ao);
+    }
+    const double m = static_cast<double>(std::min(k + 1, win));
+    if (k + 1 < win) continue;
+    const Vec3 mean = asum / m;
+    const double var = std::max(0.0, (a2sum / m - mean.cwiseProduct(mean)).sum());
+    // The window [k - win + 1, k] is still: mark its centre.
+    if (gsum / m < params.gyr_threshold_rad_s && std::sqrt(var) < params.acc_threshold_m_s2)
+      still[k - win / 2] = 1;
+  }
+  // Extend to the recording ends where the first / last full window was still.
+  if (n >= win) {
+    if (still[win - 1 - win / 2])
+      for (std::size_t k = 0; k < win - 1 - win / 2; ++k) still[k] = 1;
+    if (still[n - 1 - win / 2])
+      for (std::size_t k = n - win / 2; k < n; ++k) still[k] = 1;
+  }
+
+  const auto min_len = static_cast<std::size_t>(std::llround(params.min_duration_s * fs));
+  const auto trim = static_cast<std::size_t>(std::llround(params.trim_s * fs));
+  std::size_t k = 0;
+  while (k < n) {
+    if (!still[k]) {
+      ++k;
+      continue;
+    }
+    std::size_t e = k;
+    while (e < n && still[e]) ++e;
+    if (e - k >= min_len && e - k > 2 * trim) out.push_back({k + trim, e - trim});
+    k = e;
+  }
+  return out;
+}
+
+Result<void> checkSectionCount(const std::vector<SampleRange>& found, const protocols::Protocol& protocol,
+                               SectionMethod method, const std::string& where) {
+  const std::size_t expected = protocol.staticSteps().size();
+  if (found.size() == expected) return {};
+  return fail(where + ": found " + std::to_string(found.size()) + " static sections (" + sectionMethodName(method) +
+              " method), protocol '" + protocol.name + "' expects " + std::to_string(expected) +
+              " static steps; is it the right protocol for this recording?");
+}
+
+}  // namespace gimballab::core::evaluation

@@ -1,0 +1,4 @@
+gimballab_add_gtest(test_evaluation
+  SOURCES core/evaluation/test_static_sections.cpp core/evaluation/test_step_errors.cpp
+          core/evaluation/test_evaluation.cpp
+  LINK gimballab_core_evaluation)

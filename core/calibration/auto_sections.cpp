@@ -102,6 +102,9 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
   if (n < 2 * std::max<std::size_t>(1, samples(params.min_rest_s)))
     return fail(what + ": recording too short (" + std::to_string(n) + " samples) for a Ferraris session");
 
+  for (std::size_t i = 0; i < n; ++i)
+    if (!rec.acc_m_s2[i].allFinite() || !rec.gyr_rad_s[i].allFinite())
+      return fail(what + ": sample " + std::to_string(i) + " has a non-finite acc or gyr value (sensor not enabled or corrupt data)");
   AutoSectionResult out;
   // Gyro in deg/s when the unit is known, else raw.
   const bool gyr_si = rec.units.gyr == "rad/s";

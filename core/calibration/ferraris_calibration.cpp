@@ -75,6 +75,13 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     for (std::size_t i = 0; i < p.size(); ++i) msg += (i ? "; " : "") + p[i];
     return fail(msg);
   }
+  for (std::size_t k = 0; k < sections.ranges.size(); ++k) {
+    const SampleRange r = *sections.ranges[k];
+    for (std::size_t i = r.start; i < r.end; ++i)
+      if (!rec.acc_m_s2[i].allFinite() || !rec.gyr_rad_s[i].allFinite())
+        return fail("Ferraris calibration: section " + std::string(kFerrarisLabels[k]) + ": sample " + std::to_string(i) +
+                    " has a non-finite acc or gyr value (sensor not enabled or corrupt data)");
+  }
   FerrarisResult out;
   out.sections = sections;
   out.gravity_m_s2 = params.gravity_m_s2;

@@ -127,6 +127,19 @@ TEST(AutoSections, RejectsBadInput) {
   r = autoSections(tiny);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("sampling rate"), std::string::npos);
+  // NaN gyro (sensor disabled) and all-constant data: defined errors, no crash.
+  Recording nan = imucalSession().rec;
+  nan.gyr_rad_s[17] = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  r = autoSections(nan);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("sample 17"), std::string::npos);
+  Recording still = imucalSession().rec;
+  for (auto& a : still.acc_m_s2) a = Eigen::Vector3d(0.0, 0.0, 2048.0);
+  for (auto& g : still.gyr_rad_s) g = Eigen::Vector3d::Zero();
+  r = autoSections(still);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("missing position x_p"), std::string::npos) << r.error().message;
+  EXPECT_EQ(r.error().message.find("missing position z_p"), std::string::npos) << r.error().message;
   AutoSectionParams p;
   p.max_tilt_deg = 60.0;
   EXPECT_FALSE(autoSections(imucalSession().rec, p).has_value());

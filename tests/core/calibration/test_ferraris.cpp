@@ -222,6 +222,13 @@ TEST(Ferraris, MissingOrBadSectionsAreNamed) {
   p.expected_angle_deg = 0.0;
   EXPECT_FALSE(computeFerraris(s.rec, s.sections, p).has_value());
 
+  // Non-finite samples (gyro not enabled in a NilsPod file: NaN) are named, never propagated.
+  Recording nan = s.rec;
+  nan.gyr_rad_s[s.sections.get("z_rot")->start + 3].x() = std::numeric_limits<double>::quiet_NaN();
+  r = computeFerraris(nan, s.sections);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("section z_rot: sample"), std::string::npos) << r.error().message;
+
   // Identical static sections: degenerate, clear error rather than NaN.
   Recording flat = s.rec;
   for (auto& a : flat.acc_m_s2) a = Eigen::Vector3d(0.0, 0.0, 9.81);

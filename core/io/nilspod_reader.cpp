@@ -292,7 +292,9 @@ class SampleDecoder {
  public:
   SampleDecoder(const NilsPodHeader& h, Recording& rec, std::size_t n) : m_h(h) {
     m_acc_scale = h.acc_range_g * math::kGravity_m_s2 / 32768.0;
-    m_gyr_scale = h.gyro_range_dps / 32768.0 * math::kRadPerDeg;
+    // deg/s = raw * range / 32768 is exact in binary; dividing by deg-per-rad (as the CSV
+    // reader does for deg/s columns) makes a .bin and its deg/s CSV export decode identically.
+    m_gyr_scale_dps = h.gyro_range_dps / 32768.0;
     reserveLarge(rec.t_s, n);  // filled in order by analyseCounter
     sized(rec.acc_m_s2, n);
     sized(rec.gyr_rad_s, n);
@@ -323,8 +325,9 @@ class SampleDecoder {
     for (std::size_t k = 0; k < count; ++k, p += ss) {
       const std::size_t i = first + k;
       if (og >= 0)
-        m_gyr[i] = Eigen::Vector3d(le16s(p + og) * m_gyr_scale, le16s(p + og + 2) * m_gyr_scale,
-                                   le16s(p + og + 4) * m_gyr_scale);
+        m_gyr[i] = Eigen::Vector3d(le16s(p + og) * m_gyr_scale_dps, le16s(p + og + 2) * m_gyr_scale_dps,
+                                   le16s(p + og + 4) * m_gyr_scale_dps) /
+                   math::kDegPerRad;
       else
         m_gyr[i] = Eigen::Vector3d(kNaN, kNaN, kNaN);
       if (oa >= 0)
@@ -358,7 +361,7 @@ class SampleDecoder {
   }
 
   const NilsPodHeader& m_h;
-  double m_acc_scale = 0, m_gyr_scale = 0;
+  double m_acc_scale = 0, m_gyr_scale_dps = 0;
   Eigen::Vector3d *m_acc = nullptr, *m_gyr = nullptr, *m_mag = nullptr;
   std::vector<std::uint32_t>* m_counter = nullptr;
   std::vector<double>*m_baro = nullptr, *m_ecg = nullptr, *m_ppg = nullptr, *m_temp = nullptr;

@@ -384,9 +384,11 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
   const std::size_t ncols = p.columns.size();
   // Reserve from the length of the first data row.
   {
-    const std::size_t e = text.find('\n', pos);
-    const std::size_t len = (e == std::string_view::npos ? text.size() : e) - pos + 1;
-    const std::size_t est = (text.size() - pos) / std::max<std::size_t>(len, 8) + 16;
+    // pos is one past the end when the header row is the last line without a line break.
+    const std::size_t rest = pos < text.size() ? text.size() - pos : 0;
+    const std::size_t e = rest ? text.find('\n', pos) : std::string_view::npos;
+    const std::size_t len = rest ? (e == std::string_view::npos ? text.size() : e) - pos + 1 : 1;
+    const std::size_t est = rest / std::max<std::size_t>(len, 8) + 16;
     if (p.has_time) reserveLarge(out.t, est);
     if (p.has_index) reserveLarge(out.index, est);
     reserveLarge(out.acc, est);
@@ -661,6 +663,7 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   Columns cols;
   if (auto r = readRows(text, pos, line_no, delim, *plan, name, cols); !r) return std::unexpected(r.error());
 
+  if (cols.acc.empty()) return fail(name + ":" + std::to_string(line_no) + ": no data rows after the header row");
   Recording rec;
   rec.format = "csv";
   rec.source_path = name;

@@ -254,7 +254,7 @@ TEST_P(NilsPodLayouts, SyntheticFileDecodesToKnownValues) {
     int ch = 0;
     auto raw = [&](bool u8 = false) { return syntheticNilsPodRaw(i, ch++, u8); };
     if (c.bits & 0x02)
-      for (int k = 0; k < 3; ++k) { EXPECT_DOUBLE_EQ(rec->gyr_rad_s[i][k], raw() * 500.0 / 32768.0 * math::kRadPerDeg); }
+      for (int k = 0; k < 3; ++k) { EXPECT_DOUBLE_EQ(rec->gyr_rad_s[i][k] * math::kDegPerRad, raw() * 500.0 / 32768.0); }
     for (int k = 0; k < 3; ++k) { EXPECT_DOUBLE_EQ(rec->acc_m_s2[i][k], raw() * 8.0 * 9.81 / 32768.0); }
     if (c.bits & 0x04)
       for (int k = 0; k < 3; ++k) { EXPECT_EQ(rec->mag_uT[i][k], raw()); }

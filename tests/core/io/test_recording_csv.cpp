@@ -183,6 +183,10 @@ TEST(RecordingCsv, ErrorsNameLineAndColumn) {
   r = readRecordingCsvBuffer("time,ax,ay\n1,2,3\n", {}, "foreign.csv");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("foreign.csv:1: not a recording CSV"), std::string::npos);
+  // Header row only, without a final line break (found by fuzzing: reserve() underflow).
+  r = readRecordingCsvBuffer("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z", {}, "header_only.csv");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().message, "header_only.csv:1: no data rows after the header row");
   r = readRecordingCsvBuffer("", {}, "nothing.csv");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("empty file"), std::string::npos);
@@ -207,7 +211,7 @@ TEST(RecordingCsv, NilsPodLibCsvEqualsBinaryParse) {
   ASSERT_EQ(csv->mag_uT.size(), csv->n());
   for (std::size_t i = 0; i < csv->n(); ++i) {
     EXPECT_NEAR(csv->t_s[i], bin->t_s[i], 1e-12);
-    EXPECT_LT((csv->gyr_rad_s[i] - bin->gyr_rad_s[i]).norm(), 1e-12);
+    EXPECT_EQ(csv->gyr_rad_s[i], bin->gyr_rad_s[i]) << i;  // both are exact deg/s divided by deg-per-rad
     EXPECT_LT((csv->acc_m_s2[i] - bin->acc_m_s2[i]).norm(), 1e-12);
     EXPECT_EQ(csv->mag_uT[i], bin->mag_uT[i]);
     EXPECT_NEAR(csv->extra.at("temp")[i], bin->extra.at("temp")[i], 1e-12);

@@ -1,0 +1,18 @@
+# libFuzzer targets for the file readers (GIMBALLAB_FUZZ=ON, clang only). The readers' own code
+# must be instrumented too: configure with
+#   CMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address
+# as tests/fuzz/run_fuzz.sh does in its own build directory.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(WARNING "GIMBALLAB_FUZZ=ON needs clang (libFuzzer); fuzz targets are not built")
+  return()
+endif()
+
+function(gimballab_add_fuzzer name source)
+  add_executable(${name} ${source})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address -g)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
+  target_link_libraries(${name} PRIVATE gimballab_core_io)
+endfunction()
+
+gimballab_add_fuzzer(fuzz_nilspod fuzz_nilspod.cpp)
+gimballab_add_fuzzer(fuzz_csv fuzz_csv.cpp)

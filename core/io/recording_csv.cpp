@@ -776,6 +776,11 @@ Result<Recording> readRecordingCsv(const std::string& path, const CsvReadOptions
   if (rec->metadata["csv_dialect"] == "recording") {
     const double rate_from_t = rec->rate_hz;
     applySidecar(*rec, path);
+    // The sidecar carries the source's metadata; this file is a recording CSV.
+    if (const std::string src = rec->metadata["csv_dialect"]; src != "recording") {
+      rec->metadata["source_csv_dialect"] = src;
+      rec->metadata["csv_dialect"] = "recording";
+    }
     if (rate_from_t > 0 && std::abs(rate_from_t - rec->rate_hz) > 0.01 * rate_from_t)
       rec->warnings.push_back(path + ": sidecar rate " + std::to_string(rec->rate_hz) +
                               " Hz differs from the time column (" + std::to_string(rate_from_t) + " Hz)");

@@ -123,6 +123,7 @@ TEST(RecordingCsv, RoundTripIsBitExact) {
   EXPECT_EQ(back->rate_hz, 204.8);
   EXPECT_EQ(back->sensor_id, "6f13");
   EXPECT_EQ(back->metadata.at("note"), "synthetic");
+  EXPECT_EQ(back->metadata.at("csv_dialect"), "recording");
   EXPECT_TRUE(anyWarningHas(*back, "a warning that must survive"));
   const auto side = nlohmann::json::parse(slurp(path + ".json"));
   EXPECT_EQ(side["units"]["gyr"], "deg/s");
@@ -265,6 +266,20 @@ TEST(RecordingCsv, ImucalAnnotatedSessionSectionsAndUnits) {
     EXPECT_EQ(sec.at(label).at("end").get<int>(), se.second) << label;
   }
   EXPECT_TRUE(r->warnings.empty());
+
+  // Converted to the recording CSV, the raw numbers, units and sections survive.
+  const std::string dir = tempDir();
+  ASSERT_TRUE(writeRecordingCsv(*r, dir + "/imucal.csv"));
+  auto back = readRecordingCsv(dir + "/imucal.csv");
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->metadata.at("csv_dialect"), "recording");
+  EXPECT_EQ(back->metadata.at("source_csv_dialect"), "imucal");
+  EXPECT_EQ(back->metadata.at("imucal_sections"), r->metadata.at("imucal_sections"));
+  EXPECT_EQ(back->units.acc, "a.u.");
+  EXPECT_EQ(back->acc_m_s2, r->acc_m_s2);
+  EXPECT_EQ(back->gyr_rad_s, r->gyr_rad_s);
+  EXPECT_DOUBLE_EQ(back->rate_hz, 204.8);
+  fs::remove_all(dir);
 }
 
 TEST(RecordingCsv, ColumnMappingImportAndProfileRoundTrip) {

@@ -1,3 +1,4 @@
 gimballab_core_module(protocols
   SOURCES protocols/protocol.cpp protocols/protocol_simulator.cpp
-  DEPS math gimbal)
+          protocols/session_engine.cpp protocols/simulated_stream.cpp protocols/engine_step_log.cpp
+  DEPS math gimbal session)

@@ -6,6 +6,7 @@
 
 #include "cli/command.hpp"
 #include "core/calibration/auto_sections.hpp"
+#include "core/calibration/calibration_quality.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol.hpp"
@@ -28,6 +29,7 @@ struct CalibrateOptions {
   double gravity_m_s2 = 9.81;
   std::string type;
   std::string comment;
+  std::string previous;
   bool json = false;
 };
 
@@ -142,8 +144,26 @@ int runCalibrate(const CalibrateOptions& o) {
     }
   }
 
+  std::optional<cal::CalibrationInfo> previous;
+  if (!o.previous.empty()) {
+    auto p = cal::readCalibrationFile(o.previous);
+    if (!p) return reportError(p.error().message);
+    previous = p->info;
+  }
   auto r = cal::computeFerraris(*rec, sections, params);
   if (!r) return reportError(o.file + ": " + r.error().message);
+  nlohmann::json change = nullptr;
+  if (previous) {
+    auto c = cal::compareCalibrations(r->info, *previous);
+    if (!c) return reportError(o.previous + ": " + c.error().message);
+    change = {{"previous", o.previous},
+              {"R_a_column_angle_deg", vec(c->R_a_column_angle_deg)},
+              {"R_g_column_angle_deg", vec(c->R_g_column_angle_deg)},
+              {"K_a_relative", vec(c->K_a_relative)},
+              {"K_g_relative", vec(c->K_g_relative)},
+              {"b_a_change", vec(c->b_a_change)},
+              {"b_g_change", vec(c->b_g_change)}};
+  }
   if (auto w = cal::writeCalibrationFile(r->info, o.out); !w) return reportError(w.error().message);
 
   if (o.json) {
@@ -162,6 +182,7 @@ int runCalibrate(const CalibrateOptions& o) {
                         {"warnings", r->warnings},
                         {"notes", notes},
                         {"load_warnings", rec->warnings},
+                        {"change_vs_previous", change},
                         {"calibration", nlohmann::json::parse(cal::calibrationToJson(r->info).dump())}};
     printJson(j);
   } else {
@@ -176,6 +197,9 @@ int runCalibrate(const CalibrateOptions& o) {
       std::cout << "  " << q.label << " [" << q.range.start << ", " << q.range.end << ")  calibrated angle " << q.angle_cal_deg
                 << " deg, axis off by " << q.axis_offset_deg << " deg" << (q.sense_matches ? "" : "  REVERSED") << "\n";
     std::cout << "  confidence " << r->quality.confidence << "\n";
+    if (!change.is_null())
+      std::cout << "  change vs " << o.previous << ": R_a column angles " << change["R_a_column_angle_deg"].dump()
+                << " deg, R_g column angles " << change["R_g_column_angle_deg"].dump() << " deg\n";
     for (const auto& n : notes) std::cerr << "note: " << n << "\n";
     for (const auto& w : r->warnings) std::cerr << "warning: " << w << "\n";
   }
@@ -201,6 +225,8 @@ void addCalibrate(CLI::App& app) {
   sub->add_option("--gravity", o->gravity_m_s2, "Local gravity, m/s^2 (default 9.81)");
   sub->add_option("--type", o->type, "Calibration type: ferraris or turntable")->check(CLI::IsMember({"ferraris", "turntable", "Ferraris", "Turntable"}));
   sub->add_option("--comment", o->comment, "Comment written into the calibration");
+  sub->add_option("--previous", o->previous,
+                  "Earlier calibration of the same sensor: report the change (angles between R_a / R_g columns, deg)");
   sub->add_flag("--json", o->json, "Print sections and quality figures as one JSON object");
   sub->callback([o] { exitCode() = runCalibrate(*o); });
 }

@@ -106,6 +106,16 @@ TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
   EXPECT_FALSE(j["quality"]["reversed_rotation"].get<bool>());  // the turns were counter-clockwise
   EXPECT_GT(j["calibration"]["R_g"][0][0].get<double>(), 0.99);
 
+  // Change against the annotated-section calibration: the auto sections differ only slightly.
+  r = cli("calibrate " + in + " --out '" + path("auto2.json") + "' --auto --previous " + data("imucal/example_cal.json") + " --json");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto change = nlohmann::json::parse(r.out)["change_vs_previous"];
+  ASSERT_TRUE(change.is_object());
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(change["R_a_column_angle_deg"][i].get<double>(), 0.02);
+    EXPECT_LT(change["R_g_column_angle_deg"][i].get<double>(), 0.05);
+  }
+
   r = cli("calibrate " + in + " --out '" + path("x.json") + "' --auto --sections '" + path("sections.json") + "'");
   EXPECT_EQ(r.rc, 2);
   r = cli("calibrate " + in + " --out '" + path("x.json") + "' --type magic");

@@ -2,6 +2,7 @@
 add_executable(gimballab-cli cli_main.cpp
   cli/cmd_protocols.cpp
   cli/cmd_simulate.cpp
+  cli/cmd_demo.cpp
   cli/cmd_info.cpp
   cli/cmd_convert.cpp
   cli/cmd_calibrate.cpp
@@ -12,6 +13,9 @@ add_executable(gimballab-cli cli_main.cpp
 target_include_directories(gimballab-cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gimballab-cli PRIVATE gimballab_core CLI11::CLI11 gimballab_warnings)
 if(GIMBALLAB_GUI)
+  target_sources(gimballab-cli PRIVATE cli/cmd_report.cpp)
+  target_link_libraries(gimballab-cli PRIVATE gimballab_report)
+  target_compile_definitions(gimballab-cli PRIVATE GIMBALLAB_HAVE_REPORT=1)
   qt_add_executable(gimballab main.cpp)
   target_link_libraries(gimballab PRIVATE gimballab_ui gimballab_warnings)
 endif()

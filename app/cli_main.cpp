@@ -53,6 +53,8 @@ int main(int argc, char** argv) {
   // commands: registered below in the order `--help` lists them
   addProtocols(app);
   addSimulate(app);
+  addReport(app);
+  addDemo(app);
   addInfo(app);
   addConvert(app);
   addOrient(app);

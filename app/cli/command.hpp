@@ -29,6 +29,8 @@ std::string parseParams(const std::vector<std::string>& items, std::map<std::str
 // Command registrars (one per cmd_*.cpp).
 void addProtocols(CLI::App& app);
 void addSimulate(CLI::App& app);
+void addReport(CLI::App& app);
+void addDemo(CLI::App& app);
 void addInfo(CLI::App& app);
 void addConvert(CLI::App& app);
 void addOrient(CLI::App& app);

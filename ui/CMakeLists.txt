@@ -1,3 +1,9 @@
+# gimballab_report: the PDF / CSV report writer. QtGui only, so gimballab-cli can use it
+# with the offscreen platform.
+add_library(gimballab_report STATIC report_writer.cpp report_writer.hpp)
+target_include_directories(gimballab_report PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Gui PRIVATE gimballab_warnings)
+
 # gimballab_ui: main window, pages and workflows. Depends on widgets and core.
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
@@ -11,6 +17,6 @@ add_library(gimballab_ui STATIC
   evaluation_page.cpp evaluation_page.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
-  PUBLIC gimballab_widgets Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network
+  PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network
   PRIVATE gimballab_warnings)
 set_target_properties(gimballab_ui PROPERTIES AUTOMOC ON)

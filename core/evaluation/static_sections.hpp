@@ -81,8 +81,10 @@ struct RestSectionParams {
   double acc_threshold_m_s2 = 0.1;
   /// Least duration of a rest, s (shorter still phases inside moves are ignored). Default 3.
   double min_duration_s = 3.0;
-  /// Removed at both ends of each rest (the frame's swing fades there), s. Default 0.5.
-  double trim_s = 0.5;
+  /// Removed at both ends of each rest, s: the frame's swing after a move (about 0.25 deg,
+  /// 1.6 Hz, fading in about 0.7 s) is below the gyro threshold before it has died out.
+  /// Default 1.0.
+  double trim_s = 1.0;
   /// Problems (empty when valid).
   std::vector<std::string> validate() const;
 };

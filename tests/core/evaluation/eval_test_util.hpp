@@ -27,6 +27,23 @@ inline pr::ProtocolSimulation simulate(const pr::Protocol& p, uint64_t seed, boo
   return pr::simulateProtocol(p, sp);
 }
 
+/// The exact calibration of a simulated sensor (what a perfect turntable calibration would
+/// give): noise, quantisation and the gyro bias random walk remain.
+inline core::calibration::CalibrationInfo calibrationFromTruth(const gm::ImuErrors& e) {
+  core::calibration::CalibrationInfo c;
+  c.from_acc_unit = "m/s^2";
+  c.from_gyr_unit = "deg/s";
+  c.K_a = e.K_a;
+  c.R_a = e.R_a;
+  c.b_a = e.b_a;
+  c.K_g = e.K_g;
+  c.R_g = e.R_g;
+  c.K_ga = e.K_ga;
+  c.b_g = e.b_g;
+  c.cal_type = core::calibration::CalType::Turntable;
+  return c;
+}
+
 /// Sample ranges of the static steps of a simulation, in order.
 inline std::vector<ev::SampleRange> trueStaticSpans(const pr::ProtocolSimulation& sim) {
   std::vector<ev::SampleRange> out;

@@ -343,16 +343,22 @@ void SessionEngine::evaluate(std::size_t k, double t, const Eigen::Vector3d& acc
   }
   m_win.full = m_windowN > 1 && m_winAcc.size() >= m_windowN;
   if (m_win.full) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), gsum = Eigen::Vector3d::Zero();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), gsum = Eigen::Vector3d::Zero(), gfirst = Eigen::Vector3d::Zero();
     double gnorm = 0.0;
+    const std::size_t half = m_winAcc.size() / 2;
     for (std::size_t i = 0; i < m_winAcc.size(); ++i) {
       sum += m_winAcc[i];
       gsum += m_winGyr[i];
+      if (i < half) gfirst += m_winGyr[i];
       gnorm += m_winGyr[i].norm();
     }
     const double n = static_cast<double>(m_winAcc.size());
     m_win.acc_mean = sum / n;
     m_win.gyr_mean_vec = gsum / n;
+    // Difference of the mean rate between the two halves: a slow start of a motion shows as a
+    // trend long before it crosses the stillness threshold.
+    const double nh = static_cast<double>(half), n2 = n - nh;
+    m_win.gyr_trend = half > 0 ? (gfirst / nh - (gsum - gfirst) / n2).norm() : 0.0;
     m_win.gyr_mean = gnorm / n;
     double var = 0.0;
     for (const auto& a : m_winAcc) var += (a - m_win.acc_mean).squaredNorm();
@@ -366,7 +372,8 @@ void SessionEngine::evaluate(std::size_t k, double t, const Eigen::Vector3d& acc
   // the motion test and the rotation integration (an uncalibrated gyro has up to ~0.6 deg/s).
   const bool moving = (gyr - m_bias).norm() > m_params.motion_gyr_rad_s;
   const std::size_t winStart = k + 1 - std::min(k + 1, m_winAcc.size());
-  if (m_win.still && !moving && (!m_anyMoving || m_lastMoving < winStart)) m_bias = m_win.gyr_mean_vec;
+  if (m_win.still && !moving && m_win.gyr_trend < m_params.onset_gyr_rad_s && (!m_anyMoving || m_lastMoving < winStart))
+    m_bias = m_win.gyr_mean_vec;
   m_history.push_back({k, dt, gyr});
   const std::size_t historyN = 8 * std::max<std::size_t>(m_windowN, 2);
   while (m_history.size() > historyN) m_history.pop_front();

@@ -245,7 +245,7 @@ class SessionEngine {
     bool full = false, still = false;
     Eigen::Vector3d acc_mean = Eigen::Vector3d::Zero();
     Eigen::Vector3d gyr_mean_vec = Eigen::Vector3d::Zero();
-    double gyr_mean = 0.0, acc_std = 0.0;
+    double gyr_mean = 0.0, acc_std = 0.0, gyr_trend = 0.0;
   };
   enum class Phase { Waiting, Holding };  // static steps: before / during the countdown
 

@@ -613,3 +613,26 @@ TEST(SessionEngine, EventsGoIntoTheSessionStepLog) {
   EXPECT_FALSE(reader->notes().empty());  // rotation_started, span_final, finished
   std::filesystem::remove(path);
 }
+
+TEST(SessionEngine, EveryBundledProtocolCompletesOnTheSimulatedOperator) {
+  // Defined steps return to 0 and go to 360 (the same pose as 0, reached only by moving);
+  // the construction checks turn 1080 deg; cube and turntable protocols have no gimbal dials
+  // for the diagnosis. Every one must run through without a false report.
+  for (const char* name : {"ferraris-cube", "ferraris-turntable", "steps18-roll", "defined-steps-pitch",
+                           "defined-steps-roll", "construction-check-z", "construction-check-y"}) {
+    const Protocol p = load(name);
+    auto stream = SimulatedStream::autoOperator(p, realistic(41));
+    ASSERT_TRUE(stream.has_value()) << name;
+    EngineParams ep;
+    ep.repetitions = 1;
+    SessionEngine engine(p, ep);
+    const auto q = feedAll(*stream, engine, 9);
+    ASSERT_TRUE(engine.finished()) << name << "\n" << allMessages(engine);
+    for (auto kind : {EngineEventKind::WrongPose, EngineEventKind::HoldRestarted, EngineEventKind::WrongSense,
+                      EngineEventKind::WrongAxis, EngineEventKind::RotationIncomplete})
+      EXPECT_EQ(countEvents(engine, kind), 0u) << name << " " << toString(kind) << "\n" << allMessages(engine);
+    SpanDeviation dev;
+    checkAgainstTruth(engine, stream->spans()[0], q, 0, 204.8, kGyroScale * 1080.0, dev);
+    printDeviation(name, dev);
+  }
+}

@@ -14,3 +14,4 @@ gimballab_add_bench(bench_filters SOURCES bench_filters.cpp LINK gimballab_core_
 gimballab_add_bench(bench_session SOURCES bench_session.cpp LINK gimballab_core_session SQLite::SQLite3)
 gimballab_add_bench(bench_parsers SOURCES bench_parsers.cpp LINK gimballab_core_io)
 gimballab_add_bench(bench_calibration SOURCES bench_calibration.cpp LINK gimballab_core_calibration)
+gimballab_add_bench(bench_session_engine SOURCES bench_session_engine.cpp LINK gimballab_core_protocols)

@@ -223,6 +223,7 @@ Result<void> SessionEngine::redo(std::size_t index) {
   if (index > m_step) return fail("redo: step '" + m_protocol.steps[index].id + "' has not been reached yet");
   const std::size_t k = m_n == 0 ? 0 : m_n - 1;
   const double t = m_lastT.value_or(0.0);
+  if (m_trailingMarker) m_markers[*m_trailingMarker].span_final = true;
   m_trailingMarker.reset();
   // Discard the current attempt and the attempts of the steps from `index` on.
   for (auto& m : m_markers) {

@@ -636,3 +636,29 @@ TEST(SessionEngine, EveryBundledProtocolCompletesOnTheSimulatedOperator) {
     printDeviation(name, dev);
   }
 }
+
+TEST(SessionEngine, MoveStepWaitsForTheNewPoseAtRest) {
+  const char* json = R"({"name": "move-test", "purpose": "evaluation", "method": "test", "steps": [
+    {"id": "flat", "kind": "static", "dials": {"outer": 0}, "hold_s": 2, "instruction": "Hold flat."},
+    {"id": "tilt", "kind": "move", "dials": {"outer": 90}, "instruction": "Outer to 90 deg."},
+    {"id": "side", "kind": "static", "dials": {"outer": 90}, "hold_s": 2, "instruction": "Hold."}]})";
+  auto p = parseProtocol(json, "move-test.json");
+  ASSERT_TRUE(p.has_value()) << p.error().message;
+  SessionEngine engine(*p);
+  Operator op = manualOperator(engine, {0.0, 0.0, 0.0});
+  op.run(3.0);
+  ASSERT_EQ(engine.progress().step, 1u) << allMessages(engine);
+  op.run(2.0);  // still flat: the move is not done
+  EXPECT_EQ(engine.marker(1)->status, EngineStepStatus::Active);
+  op.dials({0.0, 90.0, 0.0});
+  op.run(3.0);
+  EXPECT_EQ(engine.marker(1)->status, EngineStepStatus::Done) << allMessages(engine);
+  op.run(3.0);
+  EXPECT_TRUE(engine.finished()) << allMessages(engine);
+  // The operator may also confirm a move by hand.
+  SessionEngine manual(*p);
+  ASSERT_TRUE(manual.skip("already held"));
+  ASSERT_TRUE(manual.next());
+  EXPECT_EQ(manual.marker(1)->status, EngineStepStatus::Done);
+  EXPECT_EQ(manual.progress().step, 2u);
+}

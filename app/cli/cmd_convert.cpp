@@ -26,23 +26,26 @@ int runConvert(const ConvertOptions& o) {
     if (!u) return reportUsage(u.error().message);
     lo = *u;
   }
-  if (o.rate_hz < 0 || !std::isfinite(o.rate_hz)) return reportUsage("--rate-hz must be a positive number");
+  if (o.rate_hz < 0 || !std::isfinite(o.rate_hz))
+    return reportUsage("--rate-hz must be a positive number");
   auto rec = core::io::loadRecording(o.file, lo);
   if (!rec) return reportError(rec.error().message);
   core::io::CsvWriteOptions wo;
   wo.truth = !o.no_truth;
-  if (auto w = core::io::writeRecordingCsv(*rec, o.out, wo); !w) return reportError(w.error().message);
+  if (auto w = core::io::writeRecordingCsv(*rec, o.out, wo); !w)
+    return reportError(w.error().message);
   if (o.json) {
     printJson({{"file", o.file},
                {"out", o.out},
                {"format", rec->format},
                {"n_samples", rec->n()},
                {"sampling_rate_hz", rec->rate_hz},
-               {"units", {{"acc", rec->units.acc}, {"gyr", rec->units.isSi() ? "deg/s" : rec->units.gyr}}},
+               {"units",
+                {{"acc", rec->units.acc}, {"gyr", rec->units.isSi() ? "deg/s" : rec->units.gyr}}},
                {"warnings", rec->warnings}});
   } else {
-    std::cout << o.out << ": " << rec->n() << " samples at " << rec->rate_hz << " Hz from " << rec->format
-              << " file " << o.file << " (metadata in " << o.out << ".json)\n";
+    std::cout << o.out << ": " << rec->n() << " samples at " << rec->rate_hz << " Hz from "
+              << rec->format << " file " << o.file << " (metadata in " << o.out << ".json)\n";
     for (const auto& w : rec->warnings) std::cerr << "warning: " << w << "\n";
   }
   return kExitOk;
@@ -51,10 +54,13 @@ int runConvert(const ConvertOptions& o) {
 
 void addConvert(CLI::App& app) {
   auto o = std::make_shared<ConvertOptions>();
-  auto* sub = app.add_subcommand("convert", "Any recording to the recording CSV (t_s, acc m/s^2, gyr deg/s)");
-  sub->add_option("file", o->file, "Recording (NilsPod .bin, CSV, BROAD .hdf5, session)")->required();
+  auto* sub = app.add_subcommand("convert",
+                                 "Any recording to the recording CSV (t_s, acc m/s^2, gyr deg/s)");
+  sub->add_option("file", o->file, "Recording (NilsPod .bin, CSV, BROAD .hdf5, session)")
+      ->required();
   sub->add_option("--out", o->out, "Output recording CSV (metadata goes to OUT.json)")->required();
-  sub->add_option("--from-units", o->from_units, "Units of CSV columns without units, ACC,GYR (e.g. a.u.,a.u.)");
+  sub->add_option("--from-units", o->from_units,
+                  "Units of CSV columns without units, ACC,GYR (e.g. a.u.,a.u.)");
   sub->add_option("--rate-hz", o->rate_hz, "Sampling rate for CSVs without a time column, Hz");
   sub->add_flag("--no-truth", o->no_truth, "Leave out the ground-truth quaternion columns");
   sub->add_flag("--json", o->json, "Print one JSON object");

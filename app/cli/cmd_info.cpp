@@ -1,4 +1,5 @@
 // `info FILE [--json] [--from-units ACC,GYR] [--rate-hz HZ]`: what a recording file is.
+#include <charconv>
 #include <cmath>
 #include <iomanip>
 
@@ -17,12 +18,11 @@ struct InfoOptions {
 
 double metaNumber(const core::Recording& r, const std::string& key) {
   auto it = r.metadata.find(key);
-  if (it == r.metadata.end()) return std::nan("");
-  try {
-    return std::stod(it->second);
-  } catch (const std::exception&) {
-    return std::nan("");
-  }
+  double v = std::nan("");
+  if (it == r.metadata.end()) return v;
+  const std::string& t = it->second;
+  const auto res = std::from_chars(t.data(), t.data() + t.size(), v);  // '.' decimal in any locale
+  return res.ec == std::errc() ? v : std::nan("");
 }
 
 std::string meta(const core::Recording& r, const std::string& key) {
@@ -45,7 +45,8 @@ std::vector<std::string> sensorsOf(const core::Recording& r) {
   }
   s = {"gyro", "acc"};
   if (!r.mag_uT.empty()) s.push_back("mag");
-  if (!r.ref_q_ES.empty()) s.push_back(r.format == "hdf5-broad" ? "optical_reference" : "reference_orientation");
+  if (!r.ref_q_ES.empty())
+    s.push_back(r.format == "hdf5-broad" ? "optical_reference" : "reference_orientation");
   if (!r.true_q_ES.empty()) s.push_back("ground_truth");
   for (const auto& [name, v] : r.extra) s.push_back(name);
   return s;
@@ -59,7 +60,8 @@ int runInfo(const InfoOptions& o) {
     if (!u) return reportUsage(u.error().message);
     lo = *u;
   }
-  if (o.rate_hz < 0 || !std::isfinite(o.rate_hz)) return reportUsage("--rate-hz must be a positive number");
+  if (o.rate_hz < 0 || !std::isfinite(o.rate_hz))
+    return reportUsage("--rate-hz must be a positive number");
   auto rec = core::io::loadRecording(o.file, lo);
   if (!rec) return reportError(rec.error().message);
   const core::Recording& r = *rec;
@@ -104,7 +106,8 @@ int runInfo(const InfoOptions& o) {
   if (r.format == "csv") std::cout << " (" << meta(r, "csv_dialect") << ")";
   std::cout << "\n  samples:        " << r.n() << "\n";
   std::cout << "  sampling rate:  " << r.rate_hz << " Hz\n";
-  std::cout << "  duration:       " << std::fixed << std::setprecision(3) << r.duration_s() << " s\n"
+  std::cout << "  duration:       " << std::fixed << std::setprecision(3) << r.duration_s()
+            << " s\n"
             << std::defaultfloat;
   std::cout << "  units:          acc " << r.units.acc << ", gyr " << r.units.gyr << "\n";
   std::string sensors;
@@ -113,13 +116,14 @@ int runInfo(const InfoOptions& o) {
   if (r.format == "nilspod") {
     std::cout << "  firmware:       " << meta(r, "firmware") << "\n";
     std::cout << "  sensor id:      " << r.sensor_id << " (MAC " << meta(r, "mac_address") << ")\n";
-    std::cout << "  ranges:         acc +-" << meta(r, "acc_range_g") << " g, gyro +-" << meta(r, "gyro_range_dps")
-              << " deg/s\n";
+    std::cout << "  ranges:         acc +-" << meta(r, "acc_range_g") << " g, gyro +-"
+              << meta(r, "gyro_range_dps") << " deg/s\n";
     std::cout << "  start (UTC):    " << meta(r, "start_time_utc") << "\n";
   }
   if (auto it = r.metadata.find("imucal_sections"); it != r.metadata.end())
     std::cout << "  sections:       " << it->second << "\n";
-  if (r.format == "hdf5-broad") std::cout << "  reference NaN rows: " << meta(r, "reference_nan_rows") << "\n";
+  if (r.format == "hdf5-broad")
+    std::cout << "  reference NaN rows: " << meta(r, "reference_nan_rows") << "\n";
   if (r.warnings.empty()) std::cout << "  warnings:       none\n";
   for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
   return kExitOk;
@@ -128,10 +132,13 @@ int runInfo(const InfoOptions& o) {
 
 void addInfo(CLI::App& app) {
   auto o = std::make_shared<InfoOptions>();
-  auto* sub = app.add_subcommand("info", "What a recording file is: format, samples, rate, sensors, warnings");
-  sub->add_option("file", o->file, "Recording (NilsPod .bin, CSV, BROAD .hdf5, session)")->required();
+  auto* sub = app.add_subcommand(
+      "info", "What a recording file is: format, samples, rate, sensors, warnings");
+  sub->add_option("file", o->file, "Recording (NilsPod .bin, CSV, BROAD .hdf5, session)")
+      ->required();
   sub->add_flag("--json", o->json, "Print one JSON object");
-  sub->add_option("--from-units", o->from_units, "Units of CSV columns without units, ACC,GYR (e.g. a.u.,a.u.)");
+  sub->add_option("--from-units", o->from_units,
+                  "Units of CSV columns without units, ACC,GYR (e.g. a.u.,a.u.)");
   sub->add_option("--rate-hz", o->rate_hz, "Sampling rate for CSVs without a time column, Hz");
   sub->callback([o] { exitCode() = runInfo(*o); });
 }

@@ -34,31 +34,36 @@ void silenceHdf5() {
 }
 
 /// Reads a 2D (rows, cols) or 1D dataset as doubles, row-major.
-Result<std::vector<double>> readMatrix(hid_t file, const char* name, std::size_t cols, std::size_t& rows,
-                                       const std::string& path) {
-  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) return fail(path + ": dataset '" + std::string(name) + "' is missing");
+Result<std::vector<double>> readMatrix(hid_t file, const char* name, std::size_t cols,
+                                       std::size_t& rows, const std::string& path) {
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0)
+    return fail(path + ": dataset '" + std::string(name) + "' is missing");
   Handle ds(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
   if (!ds.ok()) return fail(path + ": cannot open dataset '" + std::string(name) + "'");
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.get());
   hsize_t dims[2] = {0, 0};
-  if (rank < 1 || rank > 2) return fail(path + ": dataset '" + std::string(name) + "' has rank " + std::to_string(rank));
+  if (rank < 1 || rank > 2)
+    return fail(path + ": dataset '" + std::string(name) + "' has rank " + std::to_string(rank));
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
   const std::size_t c = rank == 1 ? 1 : static_cast<std::size_t>(dims[1]);
   if (c != cols)
-    return fail(path + ": dataset '" + std::string(name) + "' has " + std::to_string(c) + " columns, expected " +
-                std::to_string(cols));
+    return fail(path + ": dataset '" + std::string(name) + "' has " + std::to_string(c) +
+                " columns, expected " + std::to_string(cols));
   rows = static_cast<std::size_t>(dims[0]);
   std::vector<double> v(rows * cols);
-  if (!v.empty() && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+  if (!v.empty() &&
+      H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     return fail(path + ": cannot read dataset '" + std::string(name) + "' as numbers");
   return v;
 }
 
 /// Reads a 1D mask dataset (h5py stores bool as an 8-bit enum, which HDF5 does not convert to
 /// a number; read the raw bytes then).
-Result<std::vector<std::uint8_t>> readMask(hid_t file, const char* name, std::size_t& rows, const std::string& path) {
-  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) return fail(path + ": dataset '" + std::string(name) + "' is missing");
+Result<std::vector<std::uint8_t>> readMask(hid_t file, const char* name, std::size_t& rows,
+                                           const std::string& path) {
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0)
+    return fail(path + ": dataset '" + std::string(name) + "' is missing");
   Handle ds(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
   if (!ds.ok()) return fail(path + ": cannot open dataset '" + std::string(name) + "'");
   Handle type(H5Dget_type(ds.get()), H5Tclose);
@@ -73,11 +78,13 @@ Result<std::vector<std::uint8_t>> readMask(hid_t file, const char* name, std::si
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   const hssize_t npts = H5Sget_simple_extent_npoints(space.get());
   const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank != 1 || npts < 0) return fail(path + ": dataset '" + std::string(name) + "' is not a 1D mask");
+  if (rank != 1 || npts < 0)
+    return fail(path + ": dataset '" + std::string(name) + "' is not a 1D mask");
   rows = static_cast<std::size_t>(npts);
   Handle native(H5Tget_native_type(type.get(), H5T_DIR_ASCEND), H5Tclose);
   const std::size_t size = H5Tget_size(native.get());
-  if (size == 0 || size > 8) return fail(path + ": dataset '" + std::string(name) + "' has an unsupported element size");
+  if (size == 0 || size > 8)
+    return fail(path + ": dataset '" + std::string(name) + "' has an unsupported element size");
   std::vector<unsigned char> raw(rows * size);
   if (rows > 0 && H5Dread(ds.get(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
     return fail(path + ": cannot read dataset '" + std::string(name) + "'");
@@ -91,7 +98,8 @@ Result<std::vector<std::uint8_t>> readMask(hid_t file, const char* name, std::si
 }
 
 Result<double> readScalarAttr(hid_t file, const char* name, const std::string& path) {
-  if (H5Aexists(file, name) <= 0) return fail(path + ": root attribute '" + std::string(name) + "' is missing");
+  if (H5Aexists(file, name) <= 0)
+    return fail(path + ": root attribute '" + std::string(name) + "' is missing");
   Handle a(H5Aopen(file, name, H5P_DEFAULT), H5Aclose);
   if (!a.ok()) return fail(path + ": cannot open attribute '" + std::string(name) + "'");
   Handle space(H5Aget_space(a.get()), H5Sclose);
@@ -148,8 +156,8 @@ Result<Recording> readBroadHdf5(const std::string& path) {
   if (!gyr) return std::unexpected(gyr.error());
   auto checkRows = [&](const char* name) -> Result<void> {
     if (rows != n)
-      return fail(path + ": dataset '" + std::string(name) + "' has " + std::to_string(rows) + " rows, imu_gyr has " +
-                  std::to_string(n));
+      return fail(path + ": dataset '" + std::string(name) + "' has " + std::to_string(rows) +
+                  " rows, imu_gyr has " + std::to_string(n));
     return {};
   };
   auto acc = readMatrix(file.get(), "imu_acc", 3, rows, path);
@@ -167,7 +175,8 @@ Result<Recording> readBroadHdf5(const std::string& path) {
   auto rate = readScalarAttr(file.get(), "sampling_rate", path);
   if (!rate) return std::unexpected(rate.error());
   if (!(*rate > 0) || !std::isfinite(*rate))
-    return fail(path + ": attribute 'sampling_rate' is " + std::to_string(*rate) + ", need a positive rate");
+    return fail(path + ": attribute 'sampling_rate' is " + std::to_string(*rate) +
+                ", need a positive rate");
 
   Recording rec;
   rec.format = "hdf5-broad";
@@ -201,14 +210,16 @@ Result<Recording> readBroadHdf5(const std::string& path) {
         for (std::size_t i = 0; i < n; ++i) v[i] = (*pos)[3 * i + static_cast<std::size_t>(k)];
       }
     } else {
-      rec.warnings.push_back(pos ? path + ": dataset 'opt_pos' has a different length; ignored" : pos.error().message);
+      rec.warnings.push_back(pos ? path + ": dataset 'opt_pos' has a different length; ignored"
+                                 : pos.error().message);
     }
   }
   rec.metadata["info"] = readStringAttr(file.get(), "info");
   rec.metadata["reference"] = "opt_quat (optical, IMU to ENU)";
   rec.metadata["reference_nan_rows"] = std::to_string(nan_rows);
   rec.metadata["attribution"] =
-      "BROAD: D. Laidig, M. Caruso, A. Cereatti, T. Seel, Data 6(7):72, 2021, doi:10.3390/data6070072 (CC BY 4.0)";
+      "BROAD: D. Laidig, M. Caruso, A. Cereatti, T. Seel, Data 6(7):72, 2021, "
+      "doi:10.3390/data6070072 (CC BY 4.0)";
   return rec;
 }
 

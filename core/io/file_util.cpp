@@ -64,7 +64,8 @@ Result<void> writeFileText(const std::string& path, const std::string& text) {
   if (!f) return fail(path + ": cannot create (" + sysError() + ")");
   if (std::fwrite(text.data(), 1, text.size(), f.get()) != text.size())
     return fail(path + ": write error (" + sysError() + ")");
-  if (std::fclose(f.release()) != 0) return fail(path + ": write error on close (" + sysError() + ")");
+  if (std::fclose(f.release()) != 0)
+    return fail(path + ": write error on close (" + sysError() + ")");
   return {};
 }
 

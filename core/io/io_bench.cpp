@@ -15,7 +15,8 @@ void put16le(std::uint8_t* p, std::uint16_t v) { std::memcpy(p, &v, 2); }
 }  // namespace
 
 std::int32_t syntheticNilsPodRaw(std::size_t i, int channel, bool unsigned_byte) {
-  const auto v = static_cast<std::int32_t>((i * 37 + static_cast<std::size_t>(channel) * 101) % 4001) - 2000;
+  const auto v =
+      static_cast<std::int32_t>((i * 37 + static_cast<std::size_t>(channel) * 101) % 4001) - 2000;
   if (unsigned_byte) return (v + 2000) % 256;
   return v;
 }
@@ -23,7 +24,8 @@ std::int32_t syntheticNilsPodRaw(std::size_t i, int channel, bool unsigned_byte)
 std::vector<std::uint8_t> makeSyntheticNilsPod(const SyntheticNilsPodSpec& s) {
   const bool v11 = s.firmware_major == 0 && s.firmware_minor == 11;
   const bool v12 = s.firmware_major == 0 && (s.firmware_minor == 12 || s.firmware_minor == 13);
-  const int analog_bytes = s.analog_bytes ? s.analog_bytes : (s.firmware_major == 0 && s.firmware_minor < 18 ? 1 : 2);
+  const int analog_bytes =
+      s.analog_bytes ? s.analog_bytes : (s.firmware_major == 0 && s.firmware_minor < 18 ? 1 : 2);
   // Sample layout in block order gyro, acc, mag, baro, analog, ecg, ppg, temperature.
   static const std::uint8_t kBits[] = {0x02, 0x01, 0x04, 0x08, 0x10, 0x20, 0x40, 0x80};
   int sample_size = 4;
@@ -69,7 +71,8 @@ std::vector<std::uint8_t> makeSyntheticNilsPod(const SyntheticNilsPodSpec& s) {
   h[base + 3] = 0x80;
   put32le(h + base + 7, 1610206104u);
   put32le(h + base + 11, 1610206111u);
-  put32le(h + base + 15, static_cast<std::uint32_t>(s.header_n_samples ? s.header_n_samples : s.n_samples));
+  put32le(h + base + 15,
+          static_cast<std::uint32_t>(s.header_n_samples ? s.header_n_samples : s.n_samples));
   const std::uint8_t mac[6] = {0x13, 0x6f, 0x04, 0x51, 0x88, 0x6a};
   std::memcpy(h + base + 27, mac, 6);
   h[base + 38] = 27;
@@ -96,7 +99,8 @@ std::vector<std::uint8_t> makeSyntheticNilsPod(const SyntheticNilsPodSpec& s) {
           put16le(p, static_cast<std::uint16_t>(syntheticNilsPodRaw(i, ch) + 2000));
           p += 2;
         } else {
-          put16le(p, static_cast<std::uint16_t>(static_cast<std::int16_t>(syntheticNilsPodRaw(i, ch))));
+          put16le(
+              p, static_cast<std::uint16_t>(static_cast<std::int16_t>(syntheticNilsPodRaw(i, ch))));
           p += 2;
         }
       }
@@ -116,7 +120,9 @@ std::vector<std::uint8_t> makeSyntheticNilsPod(const SyntheticNilsPodSpec& s) {
 
 nlohmann::json measureParserSpeed() {
   using Clock = std::chrono::steady_clock;
-  auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  auto seconds = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
   nlohmann::json out;
   {
     SyntheticNilsPodSpec spec;
@@ -127,10 +133,12 @@ nlohmann::json measureParserSpeed() {
       const auto t0 = Clock::now();
       auto rec = readNilsPodBuffer(buf, "synthetic.bin");
       const auto t1 = Clock::now();
-      if (!rec || rec->n() != spec.n_samples) return {{"error", "synthetic NilsPod buffer did not parse"}};
+      if (!rec || rec->n() != spec.n_samples)
+        return {{"error", "synthetic NilsPod buffer did not parse"}};
       best = std::min(best, seconds(t0, t1));
     }
-    out["nilspod"] = {{"mb_per_s", static_cast<double>(buf.size()) / 1e6 / best}, {"bytes", buf.size()}};
+    out["nilspod"] = {{"mb_per_s", static_cast<double>(buf.size()) / 1e6 / best},
+                      {"bytes", buf.size()}};
   }
   {
     Recording rec;
@@ -142,8 +150,10 @@ nlohmann::json measureParserSpeed() {
     for (std::size_t i = 0; i < n; ++i) {
       const double x = static_cast<double>(i);
       rec.t_s[i] = x / rec.rate_hz;
-      rec.acc_m_s2[i] = Eigen::Vector3d(std::sin(x * 1e-3), 9.81 * std::cos(x * 1e-4), 0.1 * std::sin(x));
-      rec.gyr_rad_s[i] = Eigen::Vector3d(0.01 * std::cos(x * 1e-2), -0.5 * std::sin(x * 3e-3), 1e-3 * x / 1e5);
+      rec.acc_m_s2[i] =
+          Eigen::Vector3d(std::sin(x * 1e-3), 9.81 * std::cos(x * 1e-4), 0.1 * std::sin(x));
+      rec.gyr_rad_s[i] =
+          Eigen::Vector3d(0.01 * std::cos(x * 1e-2), -0.5 * std::sin(x * 3e-3), 1e-3 * x / 1e5);
     }
     const std::string text = formatRecordingCsv(rec);
     double best = 1e30;
@@ -154,7 +164,8 @@ nlohmann::json measureParserSpeed() {
       if (!back || back->n() != n) return {{"error", "synthetic CSV did not parse"}};
       best = std::min(best, seconds(t0, t1));
     }
-    out["csv"] = {{"mb_per_s", static_cast<double>(text.size()) / 1e6 / best}, {"bytes", text.size()}};
+    out["csv"] = {{"mb_per_s", static_cast<double>(text.size()) / 1e6 / best},
+                  {"bytes", text.size()}};
   }
   return out;
 }

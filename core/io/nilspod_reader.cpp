@@ -4,6 +4,7 @@
 #include <bit>
 #include <cassert>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,12 +17,14 @@
 
 namespace gimballab::core::io {
 
-static_assert(std::endian::native == std::endian::little, "the NilsPod decoder assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "the NilsPod decoder assumes a little-endian host");
 
 namespace {
 
 enum Block : int { kGyro = 0, kAcc, kMag, kBaro, kAnalog, kEcg, kPpg, kTemp, kCounter };
-constexpr const char* kBlockNames[] = {"gyro", "acc", "mag", "baro", "analog", "ecg", "ppg", "temperature"};
+constexpr const char* kBlockNames[] = {"gyro",   "acc", "mag", "baro",
+                                       "analog", "ecg", "ppg", "temperature"};
 // Bits of the current enabled-sensors byte, in block order.
 constexpr std::uint8_t kBlockBits[] = {0x02, 0x01, 0x04, 0x08, 0x10, 0x20, 0x40, 0x80};
 
@@ -31,7 +34,8 @@ std::uint32_t le32(const std::uint8_t* p) {
   return v;
 }
 std::uint32_t be32(const std::uint8_t* p) {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | std::uint32_t{p[3]};
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         std::uint32_t{p[3]};
 }
 std::int16_t le16s(const std::uint8_t* p) {
   std::int16_t v;
@@ -77,11 +81,11 @@ std::string isoUtc(double unix_s, bool fraction) {
   char buf[160];
   if (fraction) {
     const int ms = static_cast<int>(std::lround((unix_s - whole) * 1000.0));
-    std::snprintf(buf, sizeof buf, "%04lld-%02lld-%02lldT%02lld:%02lld:%02lld.%03dZ", y, m, d, rem / 3600,
-                  (rem / 60) % 60, rem % 60, std::min(ms, 999));
+    std::snprintf(buf, sizeof buf, "%04lld-%02lld-%02lldT%02lld:%02lld:%02lld.%03dZ", y, m, d,
+                  rem / 3600, (rem / 60) % 60, rem % 60, std::min(ms, 999));
   } else {
-    std::snprintf(buf, sizeof buf, "%04lld-%02lld-%02lldT%02lld:%02lld:%02lldZ", y, m, d, rem / 3600, (rem / 60) % 60,
-                  rem % 60);
+    std::snprintf(buf, sizeof buf, "%04lld-%02lld-%02lldT%02lld:%02lld:%02lldZ", y, m, d,
+                  rem / 3600, (rem / 60) % 60, rem % 60);
   }
   return buf;
 }
@@ -101,7 +105,8 @@ std::string terminationName(std::uint8_t bits) {
 }
 
 std::string positionName(std::uint8_t p) {
-  static const char* names[] = {"undefined", "left foot", "right foot", "hip", "left wrist", "right wrist", "chest"};
+  static const char* names[] = {"undefined",  "left foot",   "right foot", "hip",
+                                "left wrist", "right wrist", "chest"};
   if (p < 7) return names[p];
   return "custom (" + std::to_string(p) + ")";
 }
@@ -115,11 +120,20 @@ std::string syncRoleName(std::uint8_t r) {
 
 int blockSize(int block, int analog_bytes) {
   switch (block) {
-    case kGyro: case kAcc: case kMag: return 6;
-    case kBaro: case kTemp: return 2;
-    case kAnalog: return 3 * analog_bytes;
-    case kEcg: case kPpg: return 4;
-    default: return 0;
+    case kGyro:
+    case kAcc:
+    case kMag:
+      return 6;
+    case kBaro:
+    case kTemp:
+      return 2;
+    case kAnalog:
+      return 3 * analog_bytes;
+    case kEcg:
+    case kPpg:
+      return 4;
+    default:
+      return 0;
   }
 }
 
@@ -153,14 +167,15 @@ Result<NilsPodHeader> decodeHeader(std::span<const std::uint8_t> b, const std::s
     return fail(path + ": byte 0 (header size) is " + std::to_string(h.header_size) +
                 "; a NilsPod header is 52 bytes (49 for firmware 0.11.x)");
   if (b.size() < h.header_size)
-    return fail(path + ": " + std::to_string(b.size()) + " bytes, shorter than the " + std::to_string(h.header_size) +
+    return fail(path + ": " + std::to_string(b.size()) + " bytes, shorter than the " +
+                std::to_string(h.header_size) +
                 "-byte NilsPod header it announces (truncated file?)");
   const std::size_t hs = h.header_size;
   h.firmware_major = b[hs - 3];
   h.firmware_minor = b[hs - 2];
   h.firmware_patch = b[hs - 1];
-  h.version_firmware = std::to_string(h.firmware_major) + "." + std::to_string(h.firmware_minor) + "." +
-                       std::to_string(h.firmware_patch);
+  h.version_firmware = std::to_string(h.firmware_major) + "." + std::to_string(h.firmware_minor) +
+                       "." + std::to_string(h.firmware_patch);
   h.development_build = h.firmware_major == 255;
   if (h.development_build) {
     h.layout = NilsPodLayout::kV0_18;
@@ -168,7 +183,8 @@ Result<NilsPodHeader> decodeHeader(std::span<const std::uint8_t> b, const std::s
     return fail(path + ": firmware version field reads " + h.version_firmware +
                 ", not a NilsPod firmware (0.x or development build 255.x)");
   } else if (h.firmware_minor < 11 || (h.firmware_minor == 11 && h.firmware_patch < 2)) {
-    return fail(path + ": NilsPod firmware " + h.version_firmware + " is not supported (oldest supported: 0.11.2)");
+    return fail(path + ": NilsPod firmware " + h.version_firmware +
+                " is not supported (oldest supported: 0.11.2)");
   } else if (h.firmware_minor == 11) {
     h.layout = NilsPodLayout::kV0_11;
   } else if (h.firmware_minor <= 13) {
@@ -180,8 +196,8 @@ Result<NilsPodHeader> decodeHeader(std::span<const std::uint8_t> b, const std::s
   }
   const std::size_t want = h.layout == NilsPodLayout::kV0_11 ? 49 : 52;
   if (hs != want)
-    return fail(path + ": header size byte is " + std::to_string(hs) + " but firmware " + h.version_firmware +
-                " writes " + std::to_string(want) + "-byte headers");
+    return fail(path + ": header size byte is " + std::to_string(hs) + " but firmware " +
+                h.version_firmware + " writes " + std::to_string(want) + "-byte headers");
 
   h.sample_size = b[1];
   h.enabled_sensors_raw = b[2];
@@ -234,7 +250,8 @@ Result<NilsPodHeader> decodeHeader(std::span<const std::uint8_t> b, const std::s
   h.sync_index_start = le32(&b[base + 19]);
   h.sync_index_stop = le32(&b[base + 23]);
   const std::size_t mac = base + 27;
-  for (int i = 5; i >= 0; --i) h.mac_address += hex2(b[mac + static_cast<std::size_t>(i)]) + (i ? ":" : "");
+  for (int i = 5; i >= 0; --i)
+    h.mac_address += hex2(b[mac + static_cast<std::size_t>(i)]) + (i ? ":" : "");
   h.sensor_id = hex2(b[mac + 1]) + hex2(b[mac]);
   for (int i = 4; i >= 0; --i) h.sync_address += hex2(b[base + 33 + static_cast<std::size_t>(i)]);
   h.sync_channel = b[base + 38];
@@ -269,19 +286,24 @@ std::string headerProblem(const NilsPodHeader& h, const std::string& path, bool 
   for (int blk = 0; blk < 8; ++blk)
     if (h.enabled_sensor_bits & kBlockBits[blk]) need += blockSize(blk, h.analog_bytes);
   if (need != h.sample_size)
-    return path + ": sample size byte is " + std::to_string(h.sample_size) + " but the enabled sensors (" +
-           sensorList(h) + ") and the counter need " + std::to_string(need) + " bytes";
+    return path + ": sample size byte is " + std::to_string(h.sample_size) +
+           " but the enabled sensors (" + sensorList(h) + ") and the counter need " +
+           std::to_string(need) + " bytes";
   if (!validRateCode(h.rate_code))
     return path + ": rate code " + std::to_string(h.rate_code) +
            " is not a NilsPod rate (1, 2, 4, 5, 10, 20, 40, 80, 160 -> 1024 / code Hz)";
   if ((h.enabled_sensor_bits & 0x01) && !(h.acc_range_g > 0)) return path + ": acc range byte is 0";
-  if ((h.enabled_sensor_bits & 0x02) && !(h.gyro_range_dps > 0)) return path + ": gyro range byte is 0";
+  if ((h.enabled_sensor_bits & 0x02) && !(h.gyro_range_dps > 0))
+    return path + ": gyro range byte is 0";
   if (strict) {
     const double ar = h.acc_range_g, gr = h.gyro_range_dps;
     if ((h.enabled_sensor_bits & 0x01) && ar != 2 && ar != 4 && ar != 8 && ar != 16)
-      return path + ": acc range " + std::to_string(static_cast<int>(ar)) + " g is not 2, 4, 8 or 16";
-    if ((h.enabled_sensor_bits & 0x02) && gr != 125 && gr != 250 && gr != 500 && gr != 1000 && gr != 2000)
-      return path + ": gyro range " + std::to_string(static_cast<int>(gr)) + " deg/s is not 125 ... 2000";
+      return path + ": acc range " + std::to_string(static_cast<int>(ar)) +
+             " g is not 2, 4, 8 or 16";
+    if ((h.enabled_sensor_bits & 0x02) && gr != 125 && gr != 250 && gr != 500 && gr != 1000 &&
+        gr != 2000)
+      return path + ": gyro range " + std::to_string(static_cast<int>(gr)) +
+             " deg/s is not 125 ... 2000";
     if (h.sync_role_raw > 2) return path + ": sync role byte is " + std::to_string(h.sync_role_raw);
   }
   return {};
@@ -317,17 +339,18 @@ class SampleDecoder {
   /// Decodes `count` samples starting at `p` into indices [first, first + count).
   void decode(const std::uint8_t* p, std::size_t count, std::size_t first) const {
     const std::size_t ss = m_h.sample_size;
-    const int og = m_h.offsets[kGyro], oa = m_h.offsets[kAcc], om = m_h.offsets[kMag], ob = m_h.offsets[kBaro],
-              oan = m_h.offsets[kAnalog], oe = m_h.offsets[kEcg], op = m_h.offsets[kPpg], ot = m_h.offsets[kTemp],
-              oc = m_h.offsets[kCounter];
+    const int og = m_h.offsets[kGyro], oa = m_h.offsets[kAcc], om = m_h.offsets[kMag],
+              ob = m_h.offsets[kBaro], oan = m_h.offsets[kAnalog], oe = m_h.offsets[kEcg],
+              op = m_h.offsets[kPpg], ot = m_h.offsets[kTemp], oc = m_h.offsets[kCounter];
     const bool be = m_h.counter_big_endian, an16 = m_h.analog_bytes == 2;
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t k = 0; k < count; ++k, p += ss) {
       const std::size_t i = first + k;
       if (og >= 0)
-        m_gyr[i] = Eigen::Vector3d(le16s(p + og) * m_gyr_scale_dps, le16s(p + og + 2) * m_gyr_scale_dps,
-                                   le16s(p + og + 4) * m_gyr_scale_dps) /
-                   math::kDegPerRad;
+        m_gyr[i] =
+            Eigen::Vector3d(le16s(p + og) * m_gyr_scale_dps, le16s(p + og + 2) * m_gyr_scale_dps,
+                            le16s(p + og + 4) * m_gyr_scale_dps) /
+            math::kDegPerRad;
       else
         m_gyr[i] = Eigen::Vector3d(kNaN, kNaN, kNaN);
       if (oa >= 0)
@@ -339,7 +362,8 @@ class SampleDecoder {
       if (ob >= 0) m_baro->push_back((le16s(p + ob) + 101325.0) / 100.0);
       if (oan >= 0) {
         for (int c = 0; c < 3; ++c)
-          m_analog[c]->push_back(an16 ? static_cast<double>(le16u(p + oan + 2 * c)) : static_cast<double>(p[oan + c]));
+          m_analog[c]->push_back(an16 ? static_cast<double>(le16u(p + oan + 2 * c))
+                                      : static_cast<double>(p[oan + c]));
       }
       if (oe >= 0) m_ecg->push_back(le32s(p + oe));
       if (op >= 0) m_ppg->push_back(le32s(p + op));
@@ -399,8 +423,9 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
   if (n >= 3 && c[1] != c[0] + 1 && c[2] == c[1] + 1) {
     // The first value itself is off: anchor on sample 1.
     ref_val = cv(1) - 1;
-    rec.warnings.push_back(path + ": counter of sample 0 (" + hex32(c[0]) +
-                           ") does not fit the following samples; its time is taken as one sample before sample 1");
+    rec.warnings.push_back(
+        path + ": counter of sample 0 (" + hex32(c[0]) +
+        ") does not fit the following samples; its time is taken as one sample before sample 1");
   }
   const std::int64_t c0 = ref_val;
   rec.t_s.clear();
@@ -411,7 +436,11 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
     rec.t_s.push_back(t);
   };
   setT(0, 0.0);
-  struct Jump { std::size_t index; std::int64_t lost; std::uint32_t from, to; };
+  struct Jump {
+    std::size_t index;
+    std::int64_t lost;
+    std::uint32_t from, to;
+  };
   std::vector<Jump> jumps;
   std::int64_t lost_total = 0;
   std::size_t corrupted_total = 0, corrupted_runs = 0;
@@ -452,15 +481,17 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
     for (std::size_t k = i; k < j && shown.size() < 3; ++k)
       if (std::find(shown.begin(), shown.end(), c[k]) == shown.end()) shown.push_back(c[k]);
     for (auto v : shown) vals += (vals.empty() ? "" : ", ") + hex32(v);
-    std::string msg = path + ": counter values do not continue the sequence at samples " + std::to_string(i) + "-" +
-                      std::to_string(j - 1) + " (" + std::to_string(j - i) + " samples, values " + vals +
-                      "): corrupted data; their times are interpolated and their sensor values are unreliable";
+    std::string msg =
+        path + ": counter values do not continue the sequence at samples " + std::to_string(i) +
+        "-" + std::to_string(j - 1) + " (" + std::to_string(j - i) + " samples, values " + vals +
+        "): corrupted data; their times are interpolated and their sensor values are unreliable";
     if (j < n) {
       const std::int64_t e = ref_val + static_cast<std::int64_t>(j - ref_idx);
       const std::int64_t lost = cv(j) - e;
-      msg += lost == 0 ? "; the counter resumes as expected at sample " + std::to_string(j) + " (no samples lost)"
-                       : "; the counter resumes at sample " + std::to_string(j) + " with " + std::to_string(lost) +
-                             " samples lost";
+      msg += lost == 0 ? "; the counter resumes as expected at sample " + std::to_string(j) +
+                             " (no samples lost)"
+                       : "; the counter resumes at sample " + std::to_string(j) + " with " +
+                             std::to_string(lost) + " samples lost";
       if (lost > 0) {
         jumps.push_back({j, lost, c[j - 1], c[j]});
         lost_total += lost;
@@ -481,13 +512,15 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
   const std::size_t kShown = 20;
   for (std::size_t k = 0; k < jumps.size() && k < kShown; ++k) {
     const auto& jmp = jumps[k];
-    rec.warnings.push_back(path + ": counter jump " + std::to_string(jmp.from) + " -> " + std::to_string(jmp.to) +
-                           ": " + std::to_string(jmp.lost) + " samples lost between samples " +
-                           std::to_string(jmp.index - 1) + " and " + std::to_string(jmp.index));
+    rec.warnings.push_back(path + ": counter jump " + std::to_string(jmp.from) + " -> " +
+                           std::to_string(jmp.to) + ": " + std::to_string(jmp.lost) +
+                           " samples lost between samples " + std::to_string(jmp.index - 1) +
+                           " and " + std::to_string(jmp.index));
   }
   if (jumps.size() > kShown)
-    rec.warnings.push_back(path + ": " + std::to_string(jumps.size() - kShown) + " more counter jumps; " +
-                           std::to_string(lost_total) + " samples lost in total");
+    rec.warnings.push_back(path + ": " + std::to_string(jumps.size() - kShown) +
+                           " more counter jumps; " + std::to_string(lost_total) +
+                           " samples lost in total");
   nlohmann::json jj = nlohmann::json::array();
   for (const auto& jmp : jumps) jj.push_back({{"index", jmp.index}, {"lost", jmp.lost}});
   rec.metadata["counter_jumps"] = jj.dump();
@@ -495,10 +528,11 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
   rec.metadata["corrupted_counter_samples"] = std::to_string(corrupted_total);
 }
 
+/// Shortest round-trip text, '.' decimal whatever the C locale.
 std::string fmtNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 void fillMetadata(const NilsPodHeader& h, Recording& rec) {
@@ -527,7 +561,8 @@ void fillMetadata(const NilsPodHeader& h, Recording& rec) {
   m["sensor_position"] = h.sensor_position;
   m["motion_interrupt_enabled"] = h.motion_interrupt_enabled ? "true" : "false";
   m["dock_mode_enabled"] = h.dock_mode_enabled ? "true" : "false";
-  m["custom_meta_data"] = std::to_string(h.custom_meta_data[0]) + "," + std::to_string(h.custom_meta_data[1]) + "," +
+  m["custom_meta_data"] = std::to_string(h.custom_meta_data[0]) + "," +
+                          std::to_string(h.custom_meta_data[1]) + "," +
                           std::to_string(h.custom_meta_data[2]);
   if (h.offsets[kMag] >= 0) m["mag_unit"] = "a.u. (raw counts)";
   if (h.offsets[kAnalog] >= 0) m["analog_unit"] = "a.u. (raw counts)";
@@ -543,36 +578,44 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
   fillMetadata(h, rec);
   std::size_t n = n_complete;
   if (trailing > 0)
-    rec.warnings.push_back(path + ": file ends in a partial sample (" + std::to_string(trailing) + " of " +
-                           std::to_string(h.sample_size) + " bytes); the partial sample is ignored");
+    rec.warnings.push_back(path + ": file ends in a partial sample (" + std::to_string(trailing) +
+                           " of " + std::to_string(h.sample_size) +
+                           " bytes); the partial sample is ignored");
   if (h.n_samples == 0 && n > 0) {
-    rec.warnings.push_back(path + ": header sample count is 0 (session not closed properly?); all " +
+    rec.warnings.push_back(path +
+                           ": header sample count is 0 (session not closed properly?); all " +
                            std::to_string(n) + " complete samples are kept");
   } else if (n < h.n_samples) {
-    rec.warnings.push_back(path + ": header says " + std::to_string(h.n_samples) + " samples, the file holds " +
-                           std::to_string(n) + " complete samples (" + std::to_string(h.n_samples - n) + " missing)");
+    rec.warnings.push_back(path + ": header says " + std::to_string(h.n_samples) +
+                           " samples, the file holds " + std::to_string(n) + " complete samples (" +
+                           std::to_string(h.n_samples - n) + " missing)");
   } else if (n > h.n_samples) {
     const std::size_t k = h.n_samples;
     const bool continues = rec.counter[k] == rec.counter[k - 1] + 1;
     if (continues) {
-      rec.warnings.push_back(path + ": header says " + std::to_string(k) + " samples, the file holds " +
-                             std::to_string(n) + "; the extra samples continue the counter and are kept");
+      rec.warnings.push_back(path + ": header says " + std::to_string(k) +
+                             " samples, the file holds " + std::to_string(n) +
+                             "; the extra samples continue the counter and are kept");
     } else {
-      rec.warnings.push_back(path + ": header says " + std::to_string(k) + " samples, the file holds " +
-                             std::to_string(n) + "; the " + std::to_string(n - k) + " samples after sample " +
+      rec.warnings.push_back(path + ": header says " + std::to_string(k) +
+                             " samples, the file holds " + std::to_string(n) + "; the " +
+                             std::to_string(n - k) + " samples after sample " +
                              std::to_string(k - 1) + " do not continue the counter (" +
-                             std::to_string(rec.counter[k - 1]) + " -> " + std::to_string(rec.counter[k]) +
-                             "): stale flash data, dropped");
+                             std::to_string(rec.counter[k - 1]) + " -> " +
+                             std::to_string(rec.counter[k]) + "): stale flash data, dropped");
       n = k;
       truncateTracks(rec, n);
     }
   }
-  if (h.offsets[kGyro] < 0) rec.warnings.push_back(path + ": gyroscope not enabled in this recording (gyr is NaN)");
-  if (h.offsets[kAcc] < 0) rec.warnings.push_back(path + ": accelerometer not enabled in this recording (acc is NaN)");
+  if (h.offsets[kGyro] < 0)
+    rec.warnings.push_back(path + ": gyroscope not enabled in this recording (gyr is NaN)");
+  if (h.offsets[kAcc] < 0)
+    rec.warnings.push_back(path + ": accelerometer not enabled in this recording (acc is NaN)");
   analyseCounter(h, rec, path);
   if (n > 0) {
     const double midnight = std::floor(h.utc_start / 86400.0) * 86400.0;
-    rec.metadata["first_sample_time"] = isoUtc(midnight + rec.counter[0] / h.sampling_rate_hz, true);
+    rec.metadata["first_sample_time"] =
+        isoUtc(midnight + rec.counter[0] / h.sampling_rate_hz, true);
   }
 }
 
@@ -587,16 +630,19 @@ struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
 };
 
-Result<void> needSamples(const NilsPodHeader& h, std::size_t n, std::uint64_t body, const std::string& path) {
+Result<void> needSamples(const NilsPodHeader& h, std::size_t n, std::uint64_t body,
+                         const std::string& path) {
   if (n > 0) return {};
-  return fail(path + ": no complete sample after the " + std::to_string(h.header_size) + "-byte header (" +
-              std::to_string(body) + " bytes of " + std::to_string(h.sample_size) + "-byte samples; header says " +
+  return fail(path + ": no complete sample after the " + std::to_string(h.header_size) +
+              "-byte header (" + std::to_string(body) + " bytes of " +
+              std::to_string(h.sample_size) + "-byte samples; header says " +
               std::to_string(h.n_samples) + " samples): truncated file");
 }
 
 }  // namespace
 
-Result<NilsPodHeader> readNilsPodHeader(std::span<const std::uint8_t> bytes, const std::string& path) {
+Result<NilsPodHeader> readNilsPodHeader(std::span<const std::uint8_t> bytes,
+                                        const std::string& path) {
   return checkedHeader(bytes, path);
 }
 
@@ -639,13 +685,15 @@ Result<Recording> readNilsPod(const std::string& path) {
   // Stream the samples in blocks of about 1 MiB.
   const std::size_t per_block = std::max<std::size_t>(1, (1u << 20) / ss);
   std::vector<std::uint8_t> block(per_block * ss);
-  if (std::fseek(f.get(), h->header_size, SEEK_SET) != 0) return fail(path + ": cannot seek past the header");
+  if (std::fseek(f.get(), h->header_size, SEEK_SET) != 0)
+    return fail(path + ": cannot seek past the header");
   std::size_t done = 0;
   while (done < n) {
     const std::size_t want = std::min(per_block, n - done);
     const std::size_t read = std::fread(block.data(), 1, want * ss, f.get());
     if (read != want * ss)
-      return fail(path + ": read error at sample " + std::to_string(done + read / ss) + " (file changed while reading?)");
+      return fail(path + ": read error at sample " + std::to_string(done + read / ss) +
+                  " (file changed while reading?)");
     dec.decode(block.data(), want, done);
     done += want;
   }

@@ -40,7 +40,8 @@ std::string fileGyrUnit(const SampleUnits& u) { return isGyrRad(u.gyr) ? "deg/s"
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -75,7 +76,8 @@ void splitFields(std::string_view line, char delim, std::vector<std::string_view
       while (i < n && line[i] != delim) ++i;
     } else {
       const void* hit = i < n ? std::memchr(line.data() + i, delim, n - i) : nullptr;
-      const std::size_t j = hit ? static_cast<std::size_t>(static_cast<const char*>(hit) - line.data()) : n;
+      const std::size_t j =
+          hit ? static_cast<std::size_t>(static_cast<const char*>(hit) - line.data()) : n;
       fields.push_back(line.substr(i, j - i));
       i = j;
     }
@@ -145,7 +147,17 @@ std::string normaliseUnit(const std::string& u) {
 
 /// What one CSV column feeds.
 enum class Target : std::uint8_t {
-  kIgnore, kTime, kIndex, kAcc, kGyr, kMag, kCounter, kTrueQ, kRefQ, kExtra, kLabel
+  kIgnore,
+  kTime,
+  kIndex,
+  kAcc,
+  kGyr,
+  kMag,
+  kCounter,
+  kTrueQ,
+  kRefQ,
+  kExtra,
+  kLabel
 };
 struct ColumnUse {
   Target target = Target::kIgnore;
@@ -175,9 +187,12 @@ CsvDialect dialectOf(const std::vector<std::string>& names) {
   std::vector<std::string> l;
   for (const auto& n : names) l.push_back(lower(n));
   auto prefixed = [&](const std::string& p) {
-    return std::any_of(l.begin(), l.end(), [&](const std::string& s) { return s.rfind(p, 0) == 0 && s.size() > p.size(); });
+    return std::any_of(l.begin(), l.end(), [&](const std::string& s) {
+      return s.rfind(p, 0) == 0 && s.size() > p.size();
+    });
   };
-  if (!l.empty() && l[0] == "t_s" && prefixed("acc_x_") && prefixed("gyr_x_")) return CsvDialect::kRecording;
+  if (!l.empty() && l[0] == "t_s" && prefixed("acc_x_") && prefixed("gyr_x_"))
+    return CsvDialect::kRecording;
   if (hasName(l, "part") && hasName(l, "acc_x") && hasName(l, "gyr_x")) return CsvDialect::kImucal;
   if (hasName(l, "acc_x") && hasName(l, "gyr_x") && !l.empty() &&
       (l[0] == "t" || l[0] == "n_samples" || l[0].empty() || l[0] == "gyr_x"))
@@ -193,8 +208,8 @@ std::string joinNames(const std::vector<std::string>& names, std::size_t max_n =
 }
 
 /// Column plan of the three built-in dialects.
-Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names, const CsvReadOptions& opt,
-                            const std::string& name) {
+Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
+                            const CsvReadOptions& opt, const std::string& name) {
   Plan p;
   p.dialect = d;
   p.names = names;
@@ -218,25 +233,52 @@ Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
       return true;
     };
     if (d == CsvDialect::kRecording) {
-      if (n == "t_s") { u = {Target::kTime, 0}; p.has_time = true; continue; }
-      if (n == "counter") { u = {Target::kCounter, 0}; p.has_counter = true; continue; }
+      if (n == "t_s") {
+        u = {Target::kTime, 0};
+        p.has_time = true;
+        continue;
+      }
+      if (n == "counter") {
+        u = {Target::kCounter, 0};
+        p.has_counter = true;
+        continue;
+      }
       if (vec3("acc_", Target::kAcc, &acc_tok)) continue;
       if (vec3("gyr_", Target::kGyr, &gyr_tok)) continue;
       if (n.size() == 8 && n.rfind("true_q_", 0) == 0 && quatOf(n[7]) >= 0) {
-        u = {Target::kTrueQ, quatOf(n[7])}; p.has_true_q = true; continue;
+        u = {Target::kTrueQ, quatOf(n[7])};
+        p.has_true_q = true;
+        continue;
       }
       if (n.size() == 7 && n.rfind("ref_q_", 0) == 0 && quatOf(n[6]) >= 0) {
-        u = {Target::kRefQ, quatOf(n[6])}; p.has_ref_q = true; continue;
+        u = {Target::kRefQ, quatOf(n[6])};
+        p.has_ref_q = true;
+        continue;
       }
     } else {
-      if (c == 0 && d == CsvDialect::kNilsPodLib && n == "t") { u = {Target::kTime, 0}; p.has_time = true; continue; }
-      if ((n == "n_samples" || n == "samples" || (c == 0 && n.empty()))) { u = {Target::kIndex, 0}; p.has_index = true; continue; }
-      if (n == "part" && d == CsvDialect::kImucal) { u = {Target::kLabel, 0}; p.has_label = true; continue; }
+      if (c == 0 && d == CsvDialect::kNilsPodLib && n == "t") {
+        u = {Target::kTime, 0};
+        p.has_time = true;
+        continue;
+      }
+      if ((n == "n_samples" || n == "samples" || (c == 0 && n.empty()))) {
+        u = {Target::kIndex, 0};
+        p.has_index = true;
+        continue;
+      }
+      if (n == "part" && d == CsvDialect::kImucal) {
+        u = {Target::kLabel, 0};
+        p.has_label = true;
+        continue;
+      }
       if (vec3("acc_", Target::kAcc, nullptr)) continue;
       if (vec3("gyr_", Target::kGyr, nullptr)) continue;
     }
     std::string mag_tok;
-    if (vec3("mag_", Target::kMag, &mag_tok)) { p.has_mag = true; continue; }
+    if (vec3("mag_", Target::kMag, &mag_tok)) {
+      p.has_mag = true;
+      continue;
+    }
     u = {Target::kExtra, static_cast<int>(p.extra_names.size())};
     p.extra_names.push_back(names[c]);
   }
@@ -254,7 +296,8 @@ Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
       int mask = 0;
       for (const auto& u : p.columns)
         if (u.target == t) mask |= 1 << u.component;
-      if (mask != 0 && mask != 15) return fail(name + ": incomplete quaternion columns (need w,x,y,z)");
+      if (mask != 0 && mask != 15)
+        return fail(name + ": incomplete quaternion columns (need w,x,y,z)");
     }
   }
   if (p.has_mag) {
@@ -272,7 +315,8 @@ Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
     }
   }
   // Units: from the names (our dialect), the dialect's convention (NilsPodLib) or declared.
-  const std::string dacc = normaliseUnit(opt.from_acc_unit), dgyr = normaliseUnit(opt.from_gyr_unit);
+  const std::string dacc = normaliseUnit(opt.from_acc_unit),
+                    dgyr = normaliseUnit(opt.from_gyr_unit);
   if (d == CsvDialect::kRecording) {
     p.acc_unit = normaliseUnit(unitFromToken(acc_tok));
     p.gyr_unit = normaliseUnit(unitFromToken(gyr_tok));
@@ -281,8 +325,9 @@ Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
     p.gyr_unit = dgyr.empty() ? "deg/s" : dgyr;
   } else {
     if (dacc.empty() || dgyr.empty())
-      return fail(name + ": the acc_x/gyr_x columns of this imucal CSV carry no unit; declare them with "
-                         "--from-units ACC,GYR (e.g. --from-units a.u.,a.u.)");
+      return fail(name +
+                  ": the acc_x/gyr_x columns of this imucal CSV carry no unit; declare them with "
+                  "--from-units ACC,GYR (e.g. --from-units a.u.,a.u.)");
     p.acc_unit = dacc;
     p.gyr_unit = dgyr;
   }
@@ -290,8 +335,8 @@ Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
 }
 
 /// Column index of a mapping reference (name or 1-based number).
-Result<int> resolveColumn(const std::string& ref, const std::vector<std::string>& names, bool has_header,
-                          const std::string& what, const std::string& name) {
+Result<int> resolveColumn(const std::string& ref, const std::vector<std::string>& names,
+                          bool has_header, const std::string& what, const std::string& name) {
   if (has_header) {
     for (std::size_t c = 0; c < names.size(); ++c)
       if (names[c] == ref) return static_cast<int>(c);
@@ -303,8 +348,8 @@ Result<int> resolveColumn(const std::string& ref, const std::vector<std::string>
   if (r.ec == std::errc() && r.ptr == ref.data() + ref.size() && idx >= 1 &&
       static_cast<std::size_t>(idx) <= names.size())
     return idx - 1;
-  return fail(name + ": column mapping: " + what + " column '" + ref + "' not found (columns: " +
-              joinNames(names) + ")");
+  return fail(name + ": column mapping: " + what + " column '" + ref +
+              "' not found (columns: " + joinNames(names) + ")");
 }
 
 Result<Plan> planForMapping(const CsvColumnMapping& m, const std::vector<std::string>& names,
@@ -313,7 +358,8 @@ Result<Plan> planForMapping(const CsvColumnMapping& m, const std::vector<std::st
   p.dialect = CsvDialect::kUnknown;
   p.names = names;
   p.columns.resize(names.size());
-  auto assign = [&](const std::string& ref, Target t, int comp, const std::string& what) -> Result<void> {
+  auto assign = [&](const std::string& ref, Target t, int comp,
+                    const std::string& what) -> Result<void> {
     auto c = resolveColumn(ref, names, m.has_header, what, name);
     if (!c) return std::unexpected(c.error());
     if (p.columns[*c].target != Target::kIgnore)
@@ -330,12 +376,15 @@ Result<Plan> planForMapping(const CsvColumnMapping& m, const std::vector<std::st
   static const char* kAxes[] = {"x", "y", "z"};
   static const char* kQ[] = {"w", "x", "y", "z"};
   for (int i = 0; i < 3; ++i) {
-    if (auto r = assign(m.acc[i], Target::kAcc, i, std::string("acc_") + kAxes[i]); !r) return std::unexpected(r.error());
-    if (auto r = assign(m.gyr[i], Target::kGyr, i, std::string("gyr_") + kAxes[i]); !r) return std::unexpected(r.error());
+    if (auto r = assign(m.acc[i], Target::kAcc, i, std::string("acc_") + kAxes[i]); !r)
+      return std::unexpected(r.error());
+    if (auto r = assign(m.gyr[i], Target::kGyr, i, std::string("gyr_") + kAxes[i]); !r)
+      return std::unexpected(r.error());
   }
   if (!m.quat.empty()) {
     for (int i = 0; i < 4; ++i)
-      if (auto r = assign(m.quat[i], Target::kRefQ, i, std::string("q_") + kQ[i]); !r) return std::unexpected(r.error());
+      if (auto r = assign(m.quat[i], Target::kRefQ, i, std::string("q_") + kQ[i]); !r)
+        return std::unexpected(r.error());
     p.has_ref_q = true;
   }
   p.acc_unit = normaliseUnit(m.acc_unit);
@@ -375,12 +424,13 @@ struct Columns {
 };
 
 std::string colRef(const Plan& p, std::size_t c) {
-  return "column " + std::to_string(c + 1) + " (" + (c < p.names.size() ? p.names[c] : std::string("?")) + ")";
+  return "column " + std::to_string(c + 1) + " (" +
+         (c < p.names.size() ? p.names[c] : std::string("?")) + ")";
 }
 
 /// Reads the data rows of `text` from `pos` (just after the header row) through the plan.
-Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_no, char delim, const Plan& p,
-                      const std::string& name, Columns& out) {
+Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_no, char delim,
+                      const Plan& p, const std::string& name, Columns& out) {
   const std::size_t ncols = p.columns.size();
   // Reserve from the length of the first data row.
   {
@@ -406,7 +456,8 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
   const std::size_t n = text.size();
   while (pos < n) {
     const void* hit = std::memchr(text.data() + pos, '\n', n - pos);
-    const std::size_t end = hit ? static_cast<std::size_t>(static_cast<const char*>(hit) - text.data()) : n;
+    const std::size_t end =
+        hit ? static_cast<std::size_t>(static_cast<const char*>(hit) - text.data()) : n;
     std::string_view line = text.substr(pos, end - pos);
     pos = end + 1;
     ++line_no;
@@ -444,15 +495,32 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
         return fail(name + ":" + std::to_string(line_no) + ": " + colRef(p, c) + ": '" +
                     std::string(trim(fields[c])).substr(0, 40) + "': " + why);
       switch (u.target) {
-        case Target::kTime: out.t.push_back(v * p.time_scale_s); break;
-        case Target::kIndex: out.index.push_back(v); break;
-        case Target::kAcc: a[u.component] = v; break;
-        case Target::kGyr: g[u.component] = v; break;
-        case Target::kMag: m[u.component] = v; break;
-        case Target::kTrueQ: tq[u.component] = v; break;
-        case Target::kRefQ: rq[u.component] = v; break;
-        case Target::kExtra: out.extra[static_cast<std::size_t>(u.component)].push_back(v); break;
-        default: break;
+        case Target::kTime:
+          out.t.push_back(v * p.time_scale_s);
+          break;
+        case Target::kIndex:
+          out.index.push_back(v);
+          break;
+        case Target::kAcc:
+          a[u.component] = v;
+          break;
+        case Target::kGyr:
+          g[u.component] = v;
+          break;
+        case Target::kMag:
+          m[u.component] = v;
+          break;
+        case Target::kTrueQ:
+          tq[u.component] = v;
+          break;
+        case Target::kRefQ:
+          rq[u.component] = v;
+          break;
+        case Target::kExtra:
+          out.extra[static_cast<std::size_t>(u.component)].push_back(v);
+          break;
+        default:
+          break;
       }
     }
     out.acc.push_back(a);
@@ -493,10 +561,13 @@ void applySidecar(Recording& rec, const std::string& path) {
   }
   if (auto it = j.find("rate_hz"); it != j.end() && it->is_number() && it->get<double>() > 0)
     rec.rate_hz = it->get<double>();
-  if (auto it = j.find("sensor_id"); it != j.end() && it->is_string()) rec.sensor_id = it->get<std::string>();
+  if (auto it = j.find("sensor_id"); it != j.end() && it->is_string())
+    rec.sensor_id = it->get<std::string>();
   if (auto it = j.find("metadata"); it != j.end() && it->is_object())
-    for (const auto& [k, v] : it->items()) rec.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
-  if (auto it = j.find("source"); it != j.end() && it->is_string()) rec.metadata["source"] = it->get<std::string>();
+    for (const auto& [k, v] : it->items())
+      rec.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
+  if (auto it = j.find("source"); it != j.end() && it->is_string())
+    rec.metadata["source"] = it->get<std::string>();
   if (auto it = j.find("source_format"); it != j.end() && it->is_string())
     rec.metadata["source_format"] = it->get<std::string>();
   if (auto it = j.find("warnings"); it != j.end() && it->is_array())
@@ -528,11 +599,14 @@ std::string unitFromToken(const std::string& token) {
 
 std::vector<std::string> CsvColumnMapping::validate() const {
   std::vector<std::string> p;
-  if (acc.size() != 3) p.push_back("acc needs 3 columns (x, y, z), has " + std::to_string(acc.size()));
-  if (gyr.size() != 3) p.push_back("gyr needs 3 columns (x, y, z), has " + std::to_string(gyr.size()));
+  if (acc.size() != 3)
+    p.push_back("acc needs 3 columns (x, y, z), has " + std::to_string(acc.size()));
+  if (gyr.size() != 3)
+    p.push_back("gyr needs 3 columns (x, y, z), has " + std::to_string(gyr.size()));
   if (!quat.empty() && quat.size() != 4) p.push_back("quat needs 4 columns (w, x, y, z) or none");
   if (skip_rows < 0) p.push_back("skip_rows must be >= 0");
-  if (delimiter == '"' || delimiter == '\n' || delimiter == '\r') p.push_back("delimiter cannot be a quote or line break");
+  if (delimiter == '"' || delimiter == '\n' || delimiter == '\r')
+    p.push_back("delimiter cannot be a quote or line break");
   if (!(time_scale_s > 0) || !std::isfinite(time_scale_s)) p.push_back("time_scale_s must be > 0");
   if (!(rate_hz >= 0) || !std::isfinite(rate_hz)) p.push_back("rate_hz must be >= 0");
   if (time.empty() && rate_hz <= 0) p.push_back("no time column: rate_hz is needed");
@@ -592,7 +666,8 @@ std::string formatRecordingCsv(const Recording& rec, const CsvWriteOptions& opti
   return out;
 }
 
-Result<void> writeRecordingCsv(const Recording& rec, const std::string& path, const CsvWriteOptions& options) {
+Result<void> writeRecordingCsv(const Recording& rec, const std::string& path,
+                               const CsvWriteOptions& options) {
   if (const std::string bad = rec.checkConsistent(); !bad.empty())
     return fail(path + ": cannot write an inconsistent recording: " + bad);
   if (auto r = writeFileText(path, formatRecordingCsv(rec, options)); !r) return r;
@@ -611,7 +686,8 @@ Result<void> writeRecordingCsv(const Recording& rec, const std::string& path, co
   return writeFileText(path + ".json", j.dump(2) + "\n");
 }
 
-Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOptions& opt, const std::string& name) {
+Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOptions& opt,
+                                         const std::string& name) {
   const char delim = opt.mapping ? opt.mapping->delimiter : ',';
   if (opt.mapping) {
     const auto problems = opt.mapping->validate();
@@ -631,7 +707,8 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   std::string_view header;
   const int skip = opt.mapping ? opt.mapping->skip_rows : 0;
   for (int i = 0; i < skip; ++i)
-    if (!nextLine(header)) return fail(name + ": file ends within the " + std::to_string(skip) + " rows to skip");
+    if (!nextLine(header))
+      return fail(name + ": file ends within the " + std::to_string(skip) + " rows to skip");
   // The header row (first non-empty line), or for a headerless mapping the first data line.
   std::size_t header_pos = pos;
   do {
@@ -653,17 +730,20 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   } else {
     const CsvDialect d = dialectOf(names);
     if (d == CsvDialect::kUnknown)
-      return fail(name + ":" + std::to_string(line_no) + ": not a recording CSV: header row '" +
-                  std::string(header.substr(0, 120)) +
-                  "' has none of the known column sets (t_s,acc_x_m_s2,..; NilsPodLib t,gyr_x,..,acc_x; "
-                  "imucal part,samples,acc_x,..); use a column mapping for other layouts");
+      return fail(
+          name + ":" + std::to_string(line_no) + ": not a recording CSV: header row '" +
+          std::string(header.substr(0, 120)) +
+          "' has none of the known column sets (t_s,acc_x_m_s2,..; NilsPodLib t,gyr_x,..,acc_x; "
+          "imucal part,samples,acc_x,..); use a column mapping for other layouts");
     plan = planForDialect(d, names, opt, name);
   }
   if (!plan) return std::unexpected(plan.error());
   Columns cols;
-  if (auto r = readRows(text, pos, line_no, delim, *plan, name, cols); !r) return std::unexpected(r.error());
+  if (auto r = readRows(text, pos, line_no, delim, *plan, name, cols); !r)
+    return std::unexpected(r.error());
 
-  if (cols.acc.empty()) return fail(name + ":" + std::to_string(line_no) + ": no data rows after the header row");
+  if (cols.acc.empty())
+    return fail(name + ":" + std::to_string(line_no) + ": no data rows after the header row");
   Recording rec;
   rec.format = "csv";
   rec.source_path = name;
@@ -674,7 +754,8 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   rec.counter = std::move(cols.counter);
   rec.true_q_ES = std::move(cols.true_q);
   rec.ref_q_ES = std::move(cols.ref_q);
-  for (std::size_t e = 0; e < plan->extra_names.size(); ++e) rec.extra[plan->extra_names[e]] = std::move(cols.extra[e]);
+  for (std::size_t e = 0; e < plan->extra_names.size(); ++e)
+    rec.extra[plan->extra_names[e]] = std::move(cols.extra[e]);
   static const char* kDialectNames[] = {"mapped", "recording", "nilspodlib", "imucal"};
   rec.metadata["csv_dialect"] = kDialectNames[static_cast<int>(plan->dialect)];
 
@@ -682,7 +763,8 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   if (plan->dialect == CsvDialect::kImucal && plan->has_index && n > 0) {
     std::vector<std::size_t> order(n);
     for (std::size_t i = 0; i < n; ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cols.index[a] < cols.index[b]; });
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return cols.index[a] < cols.index[b]; });
     auto permute = [&](auto& v) {
       if (v.size() != n) return;
       auto copy = v;
@@ -696,7 +778,8 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     for (auto& [k, v] : rec.extra) permute(v);
     for (std::size_t i = 1; i < n; ++i) {
       if (cols.index[i] == cols.index[i - 1]) {
-        rec.warnings.push_back(name + ": sample index " + std::to_string(static_cast<long long>(cols.index[i])) +
+        rec.warnings.push_back(name + ": sample index " +
+                               std::to_string(static_cast<long long>(cols.index[i])) +
                                " appears twice");
         break;
       }
@@ -704,7 +787,8 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   }
   if (plan->dialect == CsvDialect::kImucal && plan->has_label) {
     nlohmann::ordered_json sec = nlohmann::ordered_json::object();
-    std::vector<std::size_t> first(cols.labels.size(), n), last(cols.labels.size(), 0), count(cols.labels.size(), 0);
+    std::vector<std::size_t> first(cols.labels.size(), n), last(cols.labels.size(), 0),
+        count(cols.labels.size(), 0);
     for (std::size_t i = 0; i < cols.label.size(); ++i) {
       const auto l = static_cast<std::size_t>(cols.label[i]);
       first[l] = std::min(first[l], i);
@@ -713,13 +797,14 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     }
     std::vector<std::size_t> lab_order(cols.labels.size());
     for (std::size_t i = 0; i < lab_order.size(); ++i) lab_order[i] = i;
-    std::sort(lab_order.begin(), lab_order.end(), [&](std::size_t a, std::size_t b) { return first[a] < first[b]; });
+    std::sort(lab_order.begin(), lab_order.end(),
+              [&](std::size_t a, std::size_t b) { return first[a] < first[b]; });
     for (std::size_t l : lab_order) {
       sec[cols.labels[l]] = {{"start", first[l]}, {"end", last[l] + 1}};
       if (count[l] != last[l] + 1 - first[l])
         rec.warnings.push_back(name + ": section '" + cols.labels[l] + "' is not contiguous (" +
-                               std::to_string(count[l]) + " rows spread over samples " + std::to_string(first[l]) +
-                               ".." + std::to_string(last[l]) + ")");
+                               std::to_string(count[l]) + " rows spread over samples " +
+                               std::to_string(first[l]) + ".." + std::to_string(last[l]) + ")");
     }
     rec.metadata["imucal_sections"] = sec.dump();
   }
@@ -733,26 +818,33 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     }
     for (std::size_t i = 1; i < rec.t_s.size(); ++i)
       if (!(rec.t_s[i] > rec.t_s[i - 1])) {
-        rec.warnings.push_back(name + ": time does not increase at data row " + std::to_string(i + 1) + " (" +
-                               std::to_string(rec.t_s[i - 1]) + " s -> " + std::to_string(rec.t_s[i]) + " s)");
+        rec.warnings.push_back(name + ": time does not increase at data row " +
+                               std::to_string(i + 1) + " (" + std::to_string(rec.t_s[i - 1]) +
+                               " s -> " + std::to_string(rec.t_s[i]) + " s)");
         break;
       }
     const double dt = medianPositiveStep(rec.t_s);
-    const double declared = opt.mapping && opt.mapping->rate_hz > 0 ? opt.mapping->rate_hz : opt.rate_hz;
+    const double declared =
+        opt.mapping && opt.mapping->rate_hz > 0 ? opt.mapping->rate_hz : opt.rate_hz;
     if (dt > 0) {
       rec.rate_hz = rateFromStep(dt);
       if (declared > 0 && std::abs(declared - rec.rate_hz) > 0.01 * declared)
-        rec.warnings.push_back(name + ": declared rate " + std::to_string(declared) + " Hz differs from the time column (" +
-                               std::to_string(rec.rate_hz) + " Hz); the time column is used");
+        rec.warnings.push_back(name + ": declared rate " + std::to_string(declared) +
+                               " Hz differs from the time column (" + std::to_string(rec.rate_hz) +
+                               " Hz); the time column is used");
     } else if (declared > 0) {
       rec.rate_hz = declared;
     } else if (n > 1) {
-      return fail(name + ": the time column does not increase; cannot determine the sampling rate (pass --rate-hz HZ)");
+      return fail(name +
+                  ": the time column does not increase; cannot determine the sampling rate (pass "
+                  "--rate-hz HZ)");
     }
   } else {
-    const double rate = opt.mapping && opt.mapping->rate_hz > 0 ? opt.mapping->rate_hz : opt.rate_hz;
+    const double rate =
+        opt.mapping && opt.mapping->rate_hz > 0 ? opt.mapping->rate_hz : opt.rate_hz;
     if (!(rate > 0))
-      return fail(name + ": no time column (" + (plan->has_index ? "only a sample index" : "no t column") +
+      return fail(name + ": no time column (" +
+                  (plan->has_index ? "only a sample index" : "no t column") +
                   "); pass the sampling rate with --rate-hz HZ");
     rec.rate_hz = rate;
     rec.t_s.resize(n);
@@ -783,7 +875,8 @@ Result<Recording> readRecordingCsv(const std::string& path, const CsvReadOptions
     }
     if (rate_from_t > 0 && std::abs(rate_from_t - rec->rate_hz) > 0.01 * rate_from_t)
       rec->warnings.push_back(path + ": sidecar rate " + std::to_string(rec->rate_hz) +
-                              " Hz differs from the time column (" + std::to_string(rate_from_t) + " Hz)");
+                              " Hz differs from the time column (" + std::to_string(rate_from_t) +
+                              " Hz)");
   }
   rec->source_path = path;
   return rec;
@@ -793,18 +886,23 @@ Result<CsvColumnMapping> loadCsvColumnMapping(const std::string& path) {
   auto text = readFileText(path);
   if (!text) return std::unexpected(text.error());
   const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return fail(path + ": column mapping is not a JSON object");
+  if (j.is_discarded() || !j.is_object())
+    return fail(path + ": column mapping is not a JSON object");
   CsvColumnMapping m;
   try {
     if (j.contains("delimiter")) {
       const std::string d = j.at("delimiter").get<std::string>();
-      if (d == "\\t" || d == "tab") m.delimiter = '\t';
-      else if (d.size() == 1) m.delimiter = d[0];
-      else return fail(path + ": field 'delimiter': expected one character, got '" + d + "'");
+      if (d == "\\t" || d == "tab")
+        m.delimiter = '\t';
+      else if (d.size() == 1)
+        m.delimiter = d[0];
+      else
+        return fail(path + ": field 'delimiter': expected one character, got '" + d + "'");
     }
     if (j.contains("skip_rows")) m.skip_rows = j.at("skip_rows").get<int>();
     if (j.contains("has_header")) m.has_header = j.at("has_header").get<bool>();
-    if (j.contains("time")) m.time = j.at("time").is_null() ? std::string() : j.at("time").get<std::string>();
+    if (j.contains("time"))
+      m.time = j.at("time").is_null() ? std::string() : j.at("time").get<std::string>();
     if (j.contains("time_scale_s")) m.time_scale_s = j.at("time_scale_s").get<double>();
     if (j.contains("acc")) m.acc = j.at("acc").get<std::vector<std::string>>();
     if (j.contains("gyr")) m.gyr = j.at("gyr").get<std::vector<std::string>>();

@@ -38,17 +38,17 @@ struct CsvWriteOptions {
 /// (see saveCsvColumnMapping). Column references are header names, or 1-based column numbers
 /// written as text ("1", "2", ...) when the file has no header row.
 struct CsvColumnMapping {
-  char delimiter = ',';          ///< field separator. Default: ','
-  int skip_rows = 0;             ///< lines to skip before the header row (or data). Default: 0
-  bool has_header = true;        ///< the first line after skip_rows names the columns. Default: true
-  std::string time;              ///< time column; empty = none (then rate_hz is needed)
-  double time_scale_s = 1.0;     ///< seconds per time unit (0.001 for ms). Default: 1
-  std::vector<std::string> acc;  ///< three acc columns x, y, z (required)
-  std::vector<std::string> gyr;  ///< three gyr columns x, y, z (required)
-  std::vector<std::string> quat; ///< optional four columns w, x, y, z (reference q_ES)
+  char delimiter = ',';       ///< field separator. Default: ','
+  int skip_rows = 0;          ///< lines to skip before the header row (or data). Default: 0
+  bool has_header = true;     ///< the first line after skip_rows names the columns. Default: true
+  std::string time;           ///< time column; empty = none (then rate_hz is needed)
+  double time_scale_s = 1.0;  ///< seconds per time unit (0.001 for ms). Default: 1
+  std::vector<std::string> acc;    ///< three acc columns x, y, z (required)
+  std::vector<std::string> gyr;    ///< three gyr columns x, y, z (required)
+  std::vector<std::string> quat;   ///< optional four columns w, x, y, z (reference q_ES)
   std::string acc_unit = "m/s^2";  ///< "m/s^2", "g" or a raw unit ("a.u."). Default: "m/s^2"
   std::string gyr_unit = "deg/s";  ///< "deg/s", "rad/s" or a raw unit. Default: "deg/s"
-  double rate_hz = 0.0;          ///< nominal rate, Hz; 0 = from the time column. Default: 0
+  double rate_hz = 0.0;            ///< nominal rate, Hz; 0 = from the time column. Default: 0
 
   /// Problems with the mapping (empty = usable).
   std::vector<std::string> validate() const;
@@ -69,10 +69,10 @@ struct CsvReadOptions {
 
 /// The CSV dialects recognised from the header row.
 enum class CsvDialect {
-  kUnknown,    ///< not a recording CSV
-  kRecording,  ///< GimbalLab recording CSV (t_s, acc_x_<unit>, gyr_x_<unit>, ...)
-  kNilsPodLib, ///< NilsPodLib export: t or n_samples, gyr_x.., acc_x.., [mag_x.., baro, ...]
-  kImucal,     ///< imucal annotated session: part, samples, acc_x.., gyr_x..
+  kUnknown,     ///< not a recording CSV
+  kRecording,   ///< GimbalLab recording CSV (t_s, acc_x_<unit>, gyr_x_<unit>, ...)
+  kNilsPodLib,  ///< NilsPodLib export: t or n_samples, gyr_x.., acc_x.., [mag_x.., baro, ...]
+  kImucal,      ///< imucal annotated session: part, samples, acc_x.., gyr_x..
 };
 
 /// Dialect of a CSV from its first line (the header row).

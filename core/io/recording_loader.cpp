@@ -23,7 +23,8 @@ SessionRecordingLoader& sessionLoader() {
 constexpr std::size_t kProbeBytes = 4096;
 
 bool hasSqliteSignature(const std::string& b) {
-  static const char kSig[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f', 'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
+  static const char kSig[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f',
+                                'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
   return b.size() >= 16 && std::memcmp(b.data(), kSig, 16) == 0;
 }
 
@@ -42,7 +43,8 @@ bool looksLikeText(const std::string& b) {
 
 std::string printable(const std::string& s, std::size_t max_n = 60) {
   std::string out;
-  for (unsigned char c : s.substr(0, max_n)) out.push_back(c >= 0x20 && c < 0x7f ? static_cast<char>(c) : '?');
+  for (unsigned char c : s.substr(0, max_n))
+    out.push_back(c >= 0x20 && c < 0x7f ? static_cast<char>(c) : '?');
   if (s.size() > max_n) out += "...";
   return out;
 }
@@ -63,8 +65,10 @@ std::string classify(const std::string& path) {
   if (why_not_nilspod.empty()) return "nilspod";
   if (looksLikeText(b.substr(0, 512)))
     return "unknown: a text file whose first line '" + printable(firstLine(b)) +
-           "' is not the header row of a known recording CSV (t_s,acc_x_m_s2,...; NilsPodLib; imucal)";
-  return "unknown: no HDF5 or SQLite signature, not a CSV, and not a NilsPod .bin (" + why_not_nilspod + ")";
+           "' is not the header row of a known recording CSV (t_s,acc_x_m_s2,...; NilsPodLib; "
+           "imucal)";
+  return "unknown: no HDF5 or SQLite signature, not a CSV, and not a NilsPod .bin (" +
+         why_not_nilspod + ")";
 }
 
 }  // namespace
@@ -105,7 +109,8 @@ Result<Recording> loadRecording(const std::string& path, const LoadOptions& opti
       loader = sessionLoader();
     }
     if (loader) return loader(path);
-    return fail(path + ": a GimbalLab session file (SQLite); session files are read through core/session");
+    return fail(path +
+                ": a GimbalLab session file (SQLite); session files are read through core/session");
   }
   const std::string why = format.rfind("unknown: ", 0) == 0 ? format.substr(9) : format;
   if (why.rfind(path, 0) == 0) return fail("not a recognised recording: " + why);

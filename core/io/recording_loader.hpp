@@ -15,7 +15,7 @@ namespace gimballab::core::io {
 struct LoadOptions {
   std::string from_acc_unit;  ///< declared acc unit for CSVs without units ("a.u."). Default: none
   std::string from_gyr_unit;  ///< declared gyr unit for CSVs without units ("a.u."). Default: none
-  double rate_hz = 0;         ///< sampling rate, Hz, for CSVs without a time column. Default: 0 (none)
+  double rate_hz = 0;  ///< sampling rate, Hz, for CSVs without a time column. Default: 0 (none)
 };
 
 /// Loads any supported recording. Errors say what the file is not:

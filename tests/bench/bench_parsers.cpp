@@ -21,10 +21,14 @@ static void BM_NilsPodBuffer(benchmark::State& state) {
     if (!rec) state.SkipWithError(rec.error().message.c_str());
     benchmark::DoNotOptimize(rec->acc_m_s2.data());
   }
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(buf.size()));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(buf.size()));
 }
 // 16-byte samples (acc + gyro, the thesis setup) and 32-byte samples (all sensors of 0.18).
-BENCHMARK(BM_NilsPodBuffer)->Args({2'000'000, 0x03})->Args({1'000'000, 0x9f})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NilsPodBuffer)
+    ->Args({2'000'000, 0x03})
+    ->Args({1'000'000, 0x9f})
+    ->Unit(benchmark::kMillisecond);
 
 static std::string syntheticCsv(std::size_t n) {
   Recording rec;
@@ -46,7 +50,8 @@ static void BM_RecordingCsvRead(benchmark::State& state) {
     if (!rec) state.SkipWithError(rec.error().message.c_str());
     benchmark::DoNotOptimize(rec->acc_m_s2.data());
   }
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(text.size()));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(text.size()));
 }
 BENCHMARK(BM_RecordingCsvRead)->Arg(300'000)->Unit(benchmark::kMillisecond);
 

@@ -25,8 +25,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     m.skip_rows = (mode >> 6) & 1;
     m.has_header = (mode & 128) == 0;
     m.time = m.has_header ? "t" : "1";
-    m.acc = m.has_header ? std::vector<std::string>{"ax", "ay", "az"} : std::vector<std::string>{"2", "3", "4"};
-    m.gyr = m.has_header ? std::vector<std::string>{"gx", "gy", "gz"} : std::vector<std::string>{"5", "6", "7"};
+    m.acc = m.has_header ? std::vector<std::string>{"ax", "ay", "az"}
+                         : std::vector<std::string>{"2", "3", "4"};
+    m.gyr = m.has_header ? std::vector<std::string>{"gx", "gy", "gz"}
+                         : std::vector<std::string>{"5", "6", "7"};
     m.rate_hz = 100;
     o.mapping = m;
   }

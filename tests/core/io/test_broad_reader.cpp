@@ -14,21 +14,22 @@ using namespace gimballab::core::io;
 namespace {
 struct Trial {
   const char* name;
+  std::size_t n_samples;  ///< golden value (regression)
 };
 }  // namespace
 
 class BroadTrial : public ::testing::TestWithParam<Trial> {};
 
 TEST_P(BroadTrial, LoadsWithConsistentTracks) {
-  const std::string path = gimballab::test::sharedData(std::string("broad/") + GetParam().name + ".hdf5");
+  const std::string path =
+      gimballab::test::sharedData(std::string("broad/") + GetParam().name + ".hdf5");
   auto r = readBroadHdf5(path);
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->format, "hdf5-broad");
   EXPECT_EQ(r->checkConsistent(), "");
   // BROAD records at 2000/7 Hz, 2.5 - 3.5 minutes per trial.
   EXPECT_DOUBLE_EQ(r->rate_hz, 2000.0 / 7.0);
-  EXPECT_GT(r->n(), 40000u);
-  EXPECT_LT(r->n(), 70000u);
+  EXPECT_EQ(r->n(), GetParam().n_samples);
   ASSERT_EQ(r->ref_q_ES.size(), r->n());
   ASSERT_EQ(r->mag_uT.size(), r->n());
   ASSERT_EQ(r->movement.size(), r->n());
@@ -57,21 +58,24 @@ TEST_P(BroadTrial, LoadsWithConsistentTracks) {
 }
 
 INSTANTIATE_TEST_SUITE_P(FiveTrials, BroadTrial,
-                         ::testing::Values(Trial{"02_undisturbed_slow_rotation_B"},
-                                           Trial{"16_undisturbed_fast_translation_B"}, Trial{"25_disturbed_tapping_B"},
-                                           Trial{"27_disturbed_phone_vibration_B"},
-                                           Trial{"32_disturbed_attached_magnet_1cm"}),
+                         ::testing::Values(Trial{"02_undisturbed_slow_rotation_B", 53240},
+                                           Trial{"16_undisturbed_fast_translation_B", 53392},
+                                           Trial{"25_disturbed_tapping_B", 56494},
+                                           Trial{"27_disturbed_phone_vibration_B", 54952},
+                                           Trial{"32_disturbed_attached_magnet_1cm", 47639}),
                          [](const auto& tp) { return std::string(tp.param.name); });
 
 TEST(BroadReader, MissingDatasetIsNamed) {
-  const std::string path = (std::filesystem::temp_directory_path() / "gimballab_broad_incomplete.hdf5").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "gimballab_broad_incomplete.hdf5").string();
   {
     const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     ASSERT_GE(f, 0);
     const hsize_t dims[2] = {4, 3};
     const hid_t space = H5Screate_simple(2, dims, nullptr);
     const double data[12] = {0};
-    const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t ds =
+        H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
     H5Dclose(ds);
     H5Sclose(space);

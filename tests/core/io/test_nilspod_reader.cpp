@@ -33,7 +33,9 @@ const std::vector<Sample> kSamples = {
     {"18_0_sample", "NilsPodX-6F13_20210109_162824", "0.18.0"},
 };
 
-std::string binPath(const Sample& s) { return gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + ".bin"); }
+std::string binPath(const Sample& s) {
+  return gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + ".bin");
+}
 
 std::vector<std::uint8_t> readBytes(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -42,7 +44,8 @@ std::vector<std::uint8_t> readBytes(const std::string& path) {
 
 void writeBytes(const std::string& path, const std::vector<std::uint8_t>& b, std::size_t n) {
   std::ofstream f(path, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(std::min(n, b.size())));
+  f.write(reinterpret_cast<const char*>(b.data()),
+          static_cast<std::streamsize>(std::min(n, b.size())));
 }
 
 /// The oracle CSV, parsed independently of core/io (iostreams in the classic locale).
@@ -68,7 +71,9 @@ Oracle readOracle(const std::string& path) {
   return o;
 }
 
-bool near(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)) + 1e-12; }
+bool near(double a, double b) {
+  return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)) + 1e-12;
+}
 
 bool anyWarningHas(const Recording& r, const std::string& needle) {
   for (const auto& w : r.warnings)
@@ -77,7 +82,8 @@ bool anyWarningHas(const Recording& r, const std::string& needle) {
 }
 
 std::string tempDir() {
-  const fs::path d = fs::temp_directory_path() / ("gimballab_io_test_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("gimballab_io_test_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d.string();
 }
@@ -91,7 +97,8 @@ TEST_P(NilsPodSample, DataEqualsNilsPodLibParse) {
   auto rec = readNilsPod(binPath(s));
   ASSERT_TRUE(rec) << rec.error().message;
   EXPECT_EQ(rec->checkConsistent(), "");
-  const Oracle o = readOracle(gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + "_data.csv"));
+  const Oracle o =
+      readOracle(gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + "_data.csv"));
   ASSERT_EQ(rec->n(), o.rows.size());
   ASSERT_GE(o.columns.size(), 7u);
   std::size_t checked = 0;
@@ -101,13 +108,18 @@ TEST_P(NilsPodSample, DataEqualsNilsPodLibParse) {
       const std::string& name = o.columns[c];
       double mine = std::nan("");
       const int ax = name.back() - 'x';
-      if (name == "t") mine = rec->t_s[i];
-      else if (name.rfind("gyr_", 0) == 0) mine = rec->gyr_rad_s[i][ax] * math::kDegPerRad;  // oracle in deg/s
-      else if (name.rfind("acc_", 0) == 0) mine = rec->acc_m_s2[i][ax];
-      else if (name.rfind("mag_", 0) == 0) mine = rec->mag_uT[i][ax];
-      else mine = rec->extra.at(name)[i];
-      ASSERT_TRUE(near(mine, row[c])) << s.folder << " sample " << i << " column " << name << ": " << mine << " vs "
-                                      << row[c];
+      if (name == "t")
+        mine = rec->t_s[i];
+      else if (name.rfind("gyr_", 0) == 0)
+        mine = rec->gyr_rad_s[i][ax] * math::kDegPerRad;  // oracle in deg/s
+      else if (name.rfind("acc_", 0) == 0)
+        mine = rec->acc_m_s2[i][ax];
+      else if (name.rfind("mag_", 0) == 0)
+        mine = rec->mag_uT[i][ax];
+      else
+        mine = rec->extra.at(name)[i];
+      ASSERT_TRUE(near(mine, row[c]))
+          << s.folder << " sample " << i << " column " << name << ": " << mine << " vs " << row[c];
       ++checked;
     }
   }
@@ -119,7 +131,8 @@ TEST_P(NilsPodSample, HeaderEqualsNilsPodLibHeader) {
   const auto bytes = readBytes(binPath(s));
   auto h = readNilsPodHeader(bytes, binPath(s));
   ASSERT_TRUE(h) << h.error().message;
-  std::ifstream jf(gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + "_header.json"));
+  std::ifstream jf(
+      gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + "_header.json"));
   const auto j = nlohmann::json::parse(jf);
   EXPECT_EQ(h->sample_size, j["sample_size"].get<int>());
   EXPECT_EQ(h->enabled_sensors, j["enabled_sensors"].get<std::vector<std::string>>());
@@ -133,7 +146,9 @@ TEST_P(NilsPodSample, HeaderEqualsNilsPodLibHeader) {
   EXPECT_EQ(h->motion_interrupt_enabled, j["motion_interrupt_enabled"].get<bool>());
   EXPECT_EQ(h->dock_mode_enabled, j["dock_mode_enabled"].get<bool>());
   const auto meta = j["custom_meta_data"].get<std::vector<double>>();
-  for (std::size_t k = 0; k < 3; ++k) { EXPECT_EQ(h->custom_meta_data[k], meta[k]); }
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(h->custom_meta_data[k], meta[k]);
+  }
   EXPECT_EQ(h->utc_start, j["utc_start"].get<std::uint32_t>());
   EXPECT_EQ(h->utc_stop, j["utc_stop"].get<std::uint32_t>());
   EXPECT_EQ(h->n_samples, j["n_samples"].get<std::uint32_t>());
@@ -145,8 +160,12 @@ TEST_P(NilsPodSample, HeaderEqualsNilsPodLibHeader) {
   // NilsPodLib reports converted legacy files as 0.17.255; the .bin holds the true version.
   EXPECT_EQ(h->version_firmware, s.true_firmware);
   const std::string oracle_fw = j["version_firmware"].get<std::string>();
-  if (oracle_fw != "v0.17.255") { EXPECT_EQ("v" + h->version_firmware, oracle_fw); }
-  if (h->layout != NilsPodLayout::kV0_11) { EXPECT_EQ(h->version_hardware, j["version_hardware"].get<std::string>()); }
+  if (oracle_fw != "v0.17.255") {
+    EXPECT_EQ("v" + h->version_firmware, oracle_fw);
+  }
+  if (h->layout != NilsPodLayout::kV0_11) {
+    EXPECT_EQ(h->version_hardware, j["version_hardware"].get<std::string>());
+  }
   // The sensor id is the last two MAC bytes, also in the file name (NilsPodX-8433_...).
   std::string id = s.stem.substr(9, 4);
   for (char& ch : id) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
@@ -162,7 +181,8 @@ TEST(NilsPodReader, MetadataAndWarnings) {
   EXPECT_EQ(r18->format, "nilspod");
   EXPECT_EQ(r18->sensor_id, "6f13");
   EXPECT_EQ(r18->metadata.at("firmware"), "0.18.0");
-  EXPECT_EQ(r18->metadata.at("start_time_utc"), "2021-01-09T15:28:24Z");  // 16:28:24 Berlin (file name)
+  EXPECT_EQ(r18->metadata.at("start_time_utc"),
+            "2021-01-09T15:28:24Z");  // 16:28:24 Berlin (file name)
   EXPECT_EQ(r18->metadata.at("acc_range_g"), "16");
   EXPECT_DOUBLE_EQ(r18->rate_hz, 102.4);
   EXPECT_TRUE(r18->warnings.empty());
@@ -185,7 +205,8 @@ TEST(NilsPodReader, MetadataAndWarnings) {
 }
 
 TEST(NilsPodReader, CorruptedCounterGivesWarningNotCrash) {
-  const std::string path = gimballab::test::sharedData("nilspod/corrupted/test_dataset_corrupted.bin");
+  const std::string path =
+      gimballab::test::sharedData("nilspod/corrupted/test_dataset_corrupted.bin");
   auto bad = readNilsPod(path);
   ASSERT_TRUE(bad) << bad.error().message;
   auto good = readNilsPod(binPath(kSamples[3]));
@@ -199,7 +220,9 @@ TEST(NilsPodReader, CorruptedCounterGivesWarningNotCrash) {
   // Times are interpolated over the damaged run, so they equal the intact file's times.
   for (std::size_t i = 0; i < bad->n(); ++i) ASSERT_DOUBLE_EQ(bad->t_s[i], good->t_s[i]) << i;
   // Samples outside the damaged byte range are identical.
-  for (std::size_t i : {0u, 34u, 53u, 634u}) { EXPECT_EQ(bad->acc_m_s2[i], good->acc_m_s2[i]) << i; }
+  for (std::size_t i : {0u, 34u, 53u, 634u}) {
+    EXPECT_EQ(bad->acc_m_s2[i], good->acc_m_s2[i]) << i;
+  }
 }
 
 TEST(NilsPodReader, CounterJumpReportsLostSampleIndices) {
@@ -254,18 +277,33 @@ TEST_P(NilsPodLayouts, SyntheticFileDecodesToKnownValues) {
     int ch = 0;
     auto raw = [&](bool u8 = false) { return syntheticNilsPodRaw(i, ch++, u8); };
     if (c.bits & 0x02)
-      for (int k = 0; k < 3; ++k) { EXPECT_DOUBLE_EQ(rec->gyr_rad_s[i][k] * math::kDegPerRad, raw() * 500.0 / 32768.0); }
-    for (int k = 0; k < 3; ++k) { EXPECT_DOUBLE_EQ(rec->acc_m_s2[i][k], raw() * 8.0 * 9.81 / 32768.0); }
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_DOUBLE_EQ(rec->gyr_rad_s[i][k] * math::kDegPerRad, raw() * 500.0 / 32768.0);
+      }
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_DOUBLE_EQ(rec->acc_m_s2[i][k], raw() * 8.0 * 9.81 / 32768.0);
+    }
     if (c.bits & 0x04)
-      for (int k = 0; k < 3; ++k) { EXPECT_EQ(rec->mag_uT[i][k], raw()); }
-    if (c.bits & 0x08) { EXPECT_DOUBLE_EQ(rec->extra.at("baro")[i], (raw() + 101325.0) / 100.0); }
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(rec->mag_uT[i][k], raw());
+      }
+    if (c.bits & 0x08) {
+      EXPECT_DOUBLE_EQ(rec->extra.at("baro")[i], (raw() + 101325.0) / 100.0);
+    }
     if (c.bits & 0x10)
       for (int k = 0; k < 3; ++k) {
-        EXPECT_EQ(rec->extra.at("analog_" + std::to_string(k))[i], analog8 ? raw(true) : raw() + 2000);
+        EXPECT_EQ(rec->extra.at("analog_" + std::to_string(k))[i],
+                  analog8 ? raw(true) : raw() + 2000);
       }
-    if (c.bits & 0x20) { EXPECT_EQ(rec->extra.at("ecg")[i], raw() * 1000); }
-    if (c.bits & 0x40) { EXPECT_EQ(rec->extra.at("ppg")[i], raw() * 1000); }
-    if (c.bits & 0x80) { EXPECT_DOUBLE_EQ(rec->extra.at("temp")[i], raw() / 512.0 + 23.0); }
+    if (c.bits & 0x20) {
+      EXPECT_EQ(rec->extra.at("ecg")[i], raw() * 1000);
+    }
+    if (c.bits & 0x40) {
+      EXPECT_EQ(rec->extra.at("ppg")[i], raw() * 1000);
+    }
+    if (c.bits & 0x80) {
+      EXPECT_DOUBLE_EQ(rec->extra.at("temp")[i], raw() / 512.0 + 23.0);
+    }
     EXPECT_EQ(rec->counter[i], 0x01020304u + i);
     EXPECT_DOUBLE_EQ(rec->t_s[i], static_cast<double>(i) / 204.8);
   }
@@ -273,9 +311,10 @@ TEST_P(NilsPodLayouts, SyntheticFileDecodesToKnownValues) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllLayouts, NilsPodLayouts,
-    ::testing::Values(LayoutCase{"v0_11_acc_gyro", 0, 11, 0x03}, LayoutCase{"v0_11_all_old", 0, 11, 0x9b},
-                      LayoutCase{"v0_12", 0, 12, 0x03}, LayoutCase{"v0_13_mag", 0, 13, 0x07},
-                      LayoutCase{"v0_14_all", 0, 14, 0xff}, LayoutCase{"v0_17_analog8", 0, 17, 0x13},
+    ::testing::Values(LayoutCase{"v0_11_acc_gyro", 0, 11, 0x03},
+                      LayoutCase{"v0_11_all_old", 0, 11, 0x9b}, LayoutCase{"v0_12", 0, 12, 0x03},
+                      LayoutCase{"v0_13_mag", 0, 13, 0x07}, LayoutCase{"v0_14_all", 0, 14, 0xff},
+                      LayoutCase{"v0_17_analog8", 0, 17, 0x13},
                       LayoutCase{"v0_18_all", 0, 18, 0xff}, LayoutCase{"v0_19", 0, 19, 0x9f},
                       LayoutCase{"dev_build", 255, 3, 0xff}, LayoutCase{"acc_only", 0, 18, 0x01}),
     [](const auto& tp) { return std::string(tp.param.name); });
@@ -303,18 +342,22 @@ TEST(NilsPodReader, UnsupportedAndForeignInputsGiveClearErrors) {
   old[51] = 3;
   auto r = readNilsPodBuffer(old, "old.bin");
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("0.10.3 is not supported (oldest supported: 0.11.2)"), std::string::npos);
+  EXPECT_NE(r.error().message.find("0.10.3 is not supported (oldest supported: 0.11.2)"),
+            std::string::npos);
 
   auto wrong_size = bytes;
   wrong_size[1] = 30;
   r = readNilsPodBuffer(wrong_size, "size.bin");
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("sample size byte is 30"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("sample size byte is 30"), std::string::npos)
+      << r.error().message;
 
   const std::string text = "hello, this is not a sensor recording\n";
-  r = readNilsPodBuffer({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()}, "text.txt");
+  r = readNilsPodBuffer({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()},
+                        "text.txt");
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("text.txt: byte 0 (header size)"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("text.txt: byte 0 (header size)"), std::string::npos)
+      << r.error().message;
 
   r = readNilsPodBuffer({}, "empty.bin");
   ASSERT_FALSE(r);
@@ -333,11 +376,13 @@ TEST(NilsPodReader, TruncatedCopies) {
 
   auto r = readNilsPod(header_only);
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("no complete sample after the 52-byte header"), std::string::npos)
+  EXPECT_NE(r.error().message.find("no complete sample after the 52-byte header"),
+            std::string::npos)
       << r.error().message;
   r = readNilsPod(half);
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("26 bytes, shorter than the 52-byte NilsPod header"), std::string::npos)
+  EXPECT_NE(r.error().message.find("26 bytes, shorter than the 52-byte NilsPod header"),
+            std::string::npos)
       << r.error().message;
   r = readNilsPod(mid);
   ASSERT_TRUE(r) << r.error().message;

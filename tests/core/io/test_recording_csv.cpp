@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string tempDir() {
-  const fs::path d = fs::temp_directory_path() / ("gimballab_csv_test_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("gimballab_csv_test_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d.string();
 }
@@ -51,7 +52,8 @@ Recording randomRecording(std::size_t n, bool truth, bool raw) {
     r.acc_m_s2.emplace_back(g(rng) * 9.81, g(rng) * 1e-7, g(rng) * 1e12);
     r.gyr_rad_s.emplace_back(g(rng), g(rng) * 1e-9, -g(rng) * 30.0);
     r.counter.push_back(static_cast<std::uint32_t>(4000000000u + i));
-    if (truth) r.true_q_ES.push_back(Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized());
+    if (truth)
+      r.true_q_ES.push_back(Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized());
   }
   // Edge values.
   r.acc_m_s2[0] = Eigen::Vector3d(0.1, -0.0, 5e-324);
@@ -59,9 +61,7 @@ Recording randomRecording(std::size_t n, bool truth, bool raw) {
   return r;
 }
 
-bool withinOneUlp(double a, double b) {
-  return a == b || std::nextafter(a, b) == b;
-}
+bool withinOneUlp(double a, double b) { return a == b || std::nextafter(a, b) == b; }
 
 bool anyWarningHas(const Recording& r, const std::string& needle) {
   for (const auto& w : r.warnings)
@@ -88,7 +88,8 @@ TEST(RecordingCsv, HeaderFollowsTheContract) {
   no_truth.truth = false;
   no_truth.counter = false;
   const std::string t2 = formatRecordingCsv(r, no_truth);
-  EXPECT_EQ(t2.substr(0, t2.find('\n')), "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s");
+  EXPECT_EQ(t2.substr(0, t2.find('\n')),
+            "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s");
   // gyr is written in deg/s.
   r.gyr_rad_s[1] = Eigen::Vector3d(math::kPi, 0, 0);
   const std::string t3 = formatRecordingCsv(r, no_truth);
@@ -138,7 +139,8 @@ TEST(RecordingCsv, RawUnitsRoundTripBitExactWithUnitColumnNames) {
   const Recording r = randomRecording(500, false, true);
   ASSERT_TRUE(writeRecordingCsv(r, path));
   const std::string text = slurp(path);
-  EXPECT_EQ(text.substr(0, text.find('\n')), "t_s,acc_x_au,acc_y_au,acc_z_au,gyr_x_au,gyr_y_au,gyr_z_au,counter");
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "t_s,acc_x_au,acc_y_au,acc_z_au,gyr_x_au,gyr_y_au,gyr_z_au,counter");
   auto back = readRecordingCsv(path);
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(back->units.acc, "a.u.");
@@ -155,10 +157,12 @@ TEST(RecordingCsv, RawUnitsRoundTripBitExactWithUnitColumnNames) {
 TEST(RecordingCsv, IndependentOfTheGlobalLocale) {
   const Recording r = randomRecording(50, false, false);
   const std::string expected = formatRecordingCsv(r);
-  const std::locale old = std::locale::global(std::locale(std::locale::classic(), new CommaDecimal));
+  const std::locale old =
+      std::locale::global(std::locale(std::locale::classic(), new CommaDecimal));
   // Also the C locale, where a German one is installed.
   const std::string old_c = std::setlocale(LC_ALL, nullptr);
-  const bool have_de = std::setlocale(LC_ALL, "de_DE.UTF-8") != nullptr || std::setlocale(LC_ALL, "de_DE") != nullptr;
+  const bool have_de = std::setlocale(LC_ALL, "de_DE.UTF-8") != nullptr ||
+                       std::setlocale(LC_ALL, "de_DE") != nullptr;
   const std::string text = formatRecordingCsv(r);
   auto back = readRecordingCsvBuffer(text, {}, "locale.csv");
   std::setlocale(LC_ALL, old_c.c_str());
@@ -170,7 +174,8 @@ TEST(RecordingCsv, IndependentOfTheGlobalLocale) {
 }
 
 TEST(RecordingCsv, ErrorsNameLineAndColumn) {
-  const std::string head = "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s\n";
+  const std::string head =
+      "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s\n";
   const std::string ok = "0,1,2,3,4,5,6\n";
   auto r = readRecordingCsvBuffer(head + ok + ok + "0.01,1,2x,3,4,5,6\n", {}, "bad.csv");
   ASSERT_FALSE(r);
@@ -192,9 +197,10 @@ TEST(RecordingCsv, ErrorsNameLineAndColumn) {
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("empty file"), std::string::npos);
   // Windows line ends, quoted names and a trailing blank line are fine.
-  auto crlf = readRecordingCsvBuffer("\"t_s\",acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s\r\n"
-                                     "0,1,2,3,4,5,6\r\n0.5,1,2,3,4,5,6\r\n\r\n",
-                                     {}, "crlf.csv");
+  auto crlf = readRecordingCsvBuffer(
+      "\"t_s\",acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s\r\n"
+      "0,1,2,3,4,5,6\r\n0.5,1,2,3,4,5,6\r\n\r\n",
+      {}, "crlf.csv");
   ASSERT_TRUE(crlf) << crlf.error().message;
   EXPECT_EQ(crlf->n(), 2u);
   EXPECT_EQ(crlf->rate_hz, 2.0);
@@ -212,7 +218,8 @@ TEST(RecordingCsv, NilsPodLibCsvEqualsBinaryParse) {
   ASSERT_EQ(csv->mag_uT.size(), csv->n());
   for (std::size_t i = 0; i < csv->n(); ++i) {
     EXPECT_NEAR(csv->t_s[i], bin->t_s[i], 1e-12);
-    EXPECT_EQ(csv->gyr_rad_s[i], bin->gyr_rad_s[i]) << i;  // both are exact deg/s divided by deg-per-rad
+    EXPECT_EQ(csv->gyr_rad_s[i], bin->gyr_rad_s[i])
+        << i;  // both are exact deg/s divided by deg-per-rad
     EXPECT_LT((csv->acc_m_s2[i] - bin->acc_m_s2[i]).norm(), 1e-12);
     EXPECT_EQ(csv->mag_uT[i], bin->mag_uT[i]);
     EXPECT_NEAR(csv->extra.at("temp")[i], bin->extra.at("temp")[i], 1e-12);
@@ -257,8 +264,8 @@ TEST(RecordingCsv, ImucalAnnotatedSessionSectionsAndUnits) {
   EXPECT_DOUBLE_EQ(r->t_s[1028], 1028 / 204.8);
   const auto sec = nlohmann::json::parse(r->metadata.at("imucal_sections"));
   const std::map<std::string, std::pair<int, int>> expected = {
-      {"x_p", {0, 1028}},    {"x_a", {1028, 2089}},  {"y_p", {2089, 2823}},
-      {"y_a", {2823, 3671}}, {"z_p", {3671, 4552}},  {"z_a", {4552, 5596}},
+      {"x_p", {0, 1028}},      {"x_a", {1028, 2089}},   {"y_p", {2089, 2823}},
+      {"y_a", {2823, 3671}},   {"z_p", {3671, 4552}},   {"z_a", {4552, 5596}},
       {"x_rot", {5596, 6901}}, {"y_rot", {6901, 7994}}, {"z_rot", {7994, 9414}}};
   ASSERT_EQ(sec.size(), expected.size());
   for (const auto& [label, se] : expected) {
@@ -355,12 +362,17 @@ TEST(RecordingCsv, ColumnMappingImportAndProfileRoundTrip) {
 }
 
 TEST(RecordingCsv, DialectDetection) {
-  EXPECT_EQ(detectCsvDialect("t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s"),
-            CsvDialect::kRecording);
-  EXPECT_EQ(detectCsvDialect("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,1"), CsvDialect::kNilsPodLib);
-  EXPECT_EQ(detectCsvDialect("n_samples,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z"), CsvDialect::kNilsPodLib);
-  EXPECT_EQ(detectCsvDialect("part,samples,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z"), CsvDialect::kImucal);
-  EXPECT_EQ(detectCsvDialect("t_s,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg"), CsvDialect::kUnknown);
+  EXPECT_EQ(
+      detectCsvDialect("t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s"),
+      CsvDialect::kRecording);
+  EXPECT_EQ(detectCsvDialect("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,1"),
+            CsvDialect::kNilsPodLib);
+  EXPECT_EQ(detectCsvDialect("n_samples,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z"),
+            CsvDialect::kNilsPodLib);
+  EXPECT_EQ(detectCsvDialect("part,samples,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z"),
+            CsvDialect::kImucal);
+  EXPECT_EQ(detectCsvDialect("t_s,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg"),
+            CsvDialect::kUnknown);
   EXPECT_EQ(detectCsvDialect("\x89PNG"), CsvDialect::kUnknown);
   EXPECT_EQ(unitToken("a.u."), "au");
   EXPECT_EQ(unitFromToken(unitToken("m/s^2")), "m/s^2");

@@ -13,7 +13,9 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string temp(const std::string& name) {
-  return (fs::temp_directory_path() / ("gimballab_loader_" + std::to_string(::getpid()) + "_" + name)).string();
+  return (fs::temp_directory_path() /
+          ("gimballab_loader_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 void spit(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary);
@@ -23,13 +25,18 @@ void spit(const std::string& path, const std::string& text) {
 
 TEST(RecordingLoader, RecognisesEveryDataFileByContent) {
   using gimballab::test::sharedData;
-  EXPECT_EQ(detectFormat(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")), "nilspod");
-  EXPECT_EQ(detectFormat(sharedData("nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin")), "nilspod");
+  EXPECT_EQ(detectFormat(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")),
+            "nilspod");
+  EXPECT_EQ(
+      detectFormat(sharedData("nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin")),
+      "nilspod");
   EXPECT_EQ(detectFormat(sharedData("nilspod/corrupted/test_dataset_corrupted.bin")), "nilspod");
-  EXPECT_EQ(detectFormat(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv")), "csv");
+  EXPECT_EQ(detectFormat(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv")),
+            "csv");
   EXPECT_EQ(detectFormat(sharedData("imucal/annotated_session.csv")), "csv");
   EXPECT_EQ(detectFormat(sharedData("broad/25_disturbed_tapping_B.hdf5")), "hdf5-broad");
-  EXPECT_EQ(detectFormat(sharedData("imucal/example_cal.json")).rfind("unknown: a text file", 0), 0u);
+  EXPECT_EQ(detectFormat(sharedData("imucal/example_cal.json")).rfind("unknown: a text file", 0),
+            0u);
   EXPECT_EQ(detectFormat(sharedData("nilspod/LICENSE-NilsPodLib-MIT")).rfind("unknown: ", 0), 0u);
 
   // A NilsPod file renamed to .csv is still a NilsPod file.
@@ -59,7 +66,8 @@ TEST(RecordingLoader, OptionsReachTheCsvReader) {
 }
 
 TEST(RecordingLoader, ForeignEmptyAndSessionFiles) {
-  const std::string empty = temp("empty.bin"), foreign = temp("foreign.png"), session = temp("s.gimbal");
+  const std::string empty = temp("empty.bin"), foreign = temp("foreign.png"),
+                    session = temp("s.gimbal");
   spit(empty, "");
   spit(foreign, std::string("\x89PNG\r\n\x1a\n", 8) + std::string(200, '\x01'));
   spit(session, std::string("SQLite format 3\0", 16) + std::string(100, '\0'));
@@ -68,12 +76,14 @@ TEST(RecordingLoader, ForeignEmptyAndSessionFiles) {
   EXPECT_EQ(r.error().message, empty + ": not a recognised recording: empty file (0 bytes)");
   r = loadRecording(foreign);
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("not a recognised recording: no HDF5 or SQLite signature"), std::string::npos)
+  EXPECT_NE(r.error().message.find("not a recognised recording: no HDF5 or SQLite signature"),
+            std::string::npos)
       << r.error().message;
   EXPECT_EQ(detectFormat(session), "session");
   r = loadRecording(session);
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("session files are read through core/session"), std::string::npos);
+  EXPECT_NE(r.error().message.find("session files are read through core/session"),
+            std::string::npos);
   // The session module's hook.
   setSessionRecordingLoader([](const std::string& p) -> Result<Recording> {
     Recording rec;

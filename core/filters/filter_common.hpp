@@ -62,10 +62,9 @@ struct FilterDiagnostics {
 
 namespace detail {
 
-/// True when all three components are finite.
-inline bool allFinite(const Vec3& v) {
-  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
-}
+/// True when all three components are finite (one test on the sum: a NaN or Inf component
+/// makes it non-finite; so does an overflowing sum of absurdly large values, which is wanted).
+inline bool allFinite(const Vec3& v) { return std::isfinite(v.x() + v.y() + v.z()); }
 
 /// True when the squared norm of an accelerometer sample makes it usable as a gravity
 /// direction: > 0 and finite (a NaN or Inf component makes the squared norm NaN or Inf).
@@ -119,13 +118,53 @@ inline double accErrorAngle(const Vec3& a_unit, const Quat& q) {
 /// Valid time step: finite and > 0, else 0 (no integration).
 inline double sanitiseDt(double dt_s) { return (std::isfinite(dt_s) && dt_s > 0.0) ? dt_s : 0.0; }
 
-/// q normalised; a non-finite or zero-norm q is replaced by `fallback`.
-inline Quat normalisedOr(const Quat& q, const Quat& fallback) {
-  const double n2 = q.coeffs().squaredNorm();
-  if (!(n2 > 0.0) || !std::isfinite(n2)) return fallback;
-  const double inv = 1.0 / std::sqrt(n2);
-  return Quat(q.w() * inv, q.x() * inv, q.y() * inv, q.z() * inv);
+/// 1 / sqrt(n2), exact to about one ulp like 1 / std::sqrt, or NaN when n2 is not finite and
+/// > 0. Filters renormalise every sample, so n2 = 1 + e with tiny e; there the Taylor series of
+/// (1 + e)^(-1/2) is used (degree 3 for |e| < 1e-4, degree 6 in Estrin form for |e| < 4e-3;
+/// truncation errors below 3e-17 and 4e-18), which keeps a square root and a division off
+/// the filters' loop-carried dependency chain; otherwise 1 / std::sqrt(n2).
+inline double invSqrtGeneral(double n2) {
+  if (n2 > 0.0 && n2 < std::numeric_limits<double>::infinity()) return 1.0 / std::sqrt(n2);
+  return std::numeric_limits<double>::quiet_NaN();
 }
+inline double invSqrt(double n2) {
+  const double e = n2 - 1.0;
+  const double ae = std::abs(e);
+  if (ae < 1e-4) return 1.0 + e * (-0.5 + e * (0.375 + e * -0.3125));
+  if (ae < 4e-3) {
+    const double e2 = e * e;
+    const double e4 = e2 * e2;
+    return (1.0 - 0.5 * e) + e2 * (0.375 - 0.3125 * e) + e4 * ((0.2734375 - 0.24609375 * e) + e2 * 0.2255859375);
+  }
+  return invSqrtGeneral(n2);
+}
+/// invSqrt without the degree-3 tier, for callers whose |n2 - 1| straddles 1e-4 from sample to
+/// sample (a data-dependent branch there would be mispredicted half of the time).
+inline double invSqrtMid(double n2) {
+  const double e = n2 - 1.0;
+  if (std::abs(e) < 4e-3) {
+    const double e2 = e * e;
+    const double e4 = e2 * e2;
+    return (1.0 - 0.5 * e) + e2 * (0.375 - 0.3125 * e) + e4 * ((0.2734375 - 0.24609375 * e) + e2 * 0.2255859375);
+  }
+  return invSqrtGeneral(n2);
+}
+
+/// (w, x, y, z) * inv as a quaternion, or `fallback` when inv is NaN.
+inline Quat scaledOr(double w, double x, double y, double z, double inv, const Quat& fallback) {
+  if (std::isnan(inv)) return fallback;
+  return Quat(w * inv, x * inv, y * inv, z * inv);
+}
+
+/// (w, x, y, z) normalised; a non-finite or zero-norm value gives `fallback`. Scalar arithmetic
+/// on purpose: packed Eigen access to a quaternion just built from scalars stalls on store
+/// forwarding, which costs more than the whole normalisation.
+inline Quat normalisedOr(double w, double x, double y, double z, const Quat& fallback) {
+  return scaledOr(w, x, y, z, invSqrt(w * w + x * x + y * y + z * z), fallback);
+}
+
+/// q normalised; a non-finite or zero-norm q is replaced by `fallback`.
+inline Quat normalisedOr(const Quat& q, const Quat& fallback) { return normalisedOr(q.w(), q.x(), q.y(), q.z(), fallback); }
 
 }  // namespace detail
 

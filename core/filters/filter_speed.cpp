@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <random>
 #include <vector>
 
@@ -38,18 +39,33 @@ SyntheticImu makeData(std::size_t n) {
   return d;
 }
 
+/// CPU time of the calling thread, ns (not inflated when other processes share the cores).
+double threadCpuNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
+}
+
+struct Timing {
+  double cpu_ns = 1e300;   ///< best thread CPU time per update
+  double wall_ns = 1e300;  ///< best wall-clock time per update
+};
+
 template <class F>
-double nsPerUpdate(F proto, const SyntheticImu& d) {
-  double best = 1e300;
+Timing nsPerUpdate(F proto, const SyntheticImu& d) {
+  Timing best;
   volatile double sink = 0.0;
+  const double n = static_cast<double>(d.gyr.size());
   for (int rep = 0; rep < 3; ++rep) {
     F f = proto;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = threadCpuNs();
     for (std::size_t i = 0; i < d.gyr.size(); ++i) f.update(d.gyr[i], d.acc[i], d.dt);
+    const double c1 = threadCpuNs();
     const auto t1 = std::chrono::steady_clock::now();
     sink = sink + f.q_ES().w();
-    const double ns = std::chrono::duration<double, std::nano>(t1 - t0).count();
-    best = std::min(best, ns / static_cast<double>(d.gyr.size()));
+    best.cpu_ns = std::min(best.cpu_ns, (c1 - c0) / n);
+    best.wall_ns = std::min(best.wall_ns, std::chrono::duration<double, std::nano>(t1 - t0).count() / n);
   }
   return best;
 }
@@ -66,8 +82,8 @@ nlohmann::json measureFilterSpeed(const std::string& only_filter, std::size_t sa
   const SyntheticImu d = makeData(std::max<std::size_t>(samples, 1000));
   const Quat q0 = math::orientationFromGravity(d.acc[0]);
   auto want = [&](const char* name) { return only_filter.empty() || only_filter == name; };
-  auto put = [&](const char* name, double ns) {
-    out[name] = {{"ns_per_update", ns}, {"samples", d.gyr.size()}};
+  auto put = [&](const char* name, const Timing& t) {
+    out[name] = {{"ns_per_update", t.cpu_ns}, {"wall_ns_per_update", t.wall_ns}, {"samples", d.gyr.size()}};
   };
   if (want("gyro")) put("gyro", nsPerUpdate(GyroIntegrator({}, q0), d));
   if (want("madgwick")) put("madgwick", nsPerUpdate(Madgwick({}, q0), d));

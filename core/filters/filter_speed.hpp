@@ -10,7 +10,9 @@ namespace gimballab::core::filters {
 
 /// Runs each streaming filter (or only `only_filter` when not empty) over `samples` synthetic
 /// IMU samples (a smoothly rotating sensor at 200 Hz with gravity, noise and a gyro bias), best
-/// of three runs, single thread. Returns {"madgwick": {"ns_per_update": 12.3, "samples": N}, ...};
+/// of three runs, single thread. Returns {"madgwick": {"ns_per_update": 12.3,
+/// "wall_ns_per_update": 12.5, "samples": N}, ...}: ns_per_update is thread CPU time (robust
+/// when other processes share the cores), wall_ns_per_update the elapsed time;
 /// an unknown or batch-only `only_filter` gives {"error": "..."}. samples is clamped to >= 1000.
 nlohmann::json measureFilterSpeed(const std::string& only_filter, std::size_t samples);
 

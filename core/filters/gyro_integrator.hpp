@@ -38,7 +38,15 @@ class GyroIntegrator {
       return;
     }
     const Quat step = detail::gyroStep(gyr_rad_s, dt);
-    m_state.q_ES = detail::normalisedOr(m_state.q_ES * step, m_state.q_ES);
+    const Quat& q = m_state.q_ES;
+    // |q * step| = |q| |step|: the normaliser is known before the product (off the chain).
+    const double n2 = (q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z()) *
+                      (step.w() * step.w() + step.x() * step.x() + step.y() * step.y() + step.z() * step.z());
+    const double w = q.w() * step.w() - q.x() * step.x() - q.y() * step.y() - q.z() * step.z();
+    const double x = q.w() * step.x() + q.x() * step.w() + q.y() * step.z() - q.z() * step.y();
+    const double y = q.w() * step.y() - q.x() * step.z() + q.y() * step.w() + q.z() * step.x();
+    const double z = q.w() * step.z() + q.x() * step.y() - q.y() * step.x() + q.z() * step.w();
+    m_state.q_ES = detail::scaledOr(w, x, y, z, detail::invSqrt(n2), m_state.q_ES);
   }
 
   /// Current estimate q_ES.

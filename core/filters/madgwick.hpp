@@ -47,11 +47,15 @@ class Madgwick {
       g.setZero();
       invalid = true;
     }
-    // qdot = 0.5 q (x) (0, g)
-    double dw = 0.5 * (-x * g.x() - y * g.y() - z * g.z());
-    double dx = 0.5 * (w * g.x() + y * g.z() - z * g.y());
-    double dy = 0.5 * (w * g.y() - x * g.z() + z * g.x());
-    double dz = 0.5 * (w * g.z() + x * g.y() - y * g.x());
+    // qdot = 0.5 q (x) (0, g); a = q + qdot dt is the gyro-only prediction.
+    const double h = 0.5 * dt;
+    const double aw = w + h * (-x * g.x() - y * g.y() - z * g.z());
+    const double ax = x + h * (w * g.x() + y * g.z() - z * g.y());
+    const double ay = y + h * (w * g.y() - x * g.z() + z * g.x());
+    const double az = z + h * (w * g.z() + x * g.y() - y * g.x());
+    // |a|^2 = |q|^2 (1 + |g h|^2): q (x) (0, g) is orthogonal to q.
+    const double a2 = (w * w + x * x + y * y + z * z) * (1.0 + h * h * g.squaredNorm());
+    double nw = aw, nx = ax, ny = ay, nz = az, n2 = a2;
     const double an2 = acc.squaredNorm();
     if (detail::usableAccNorm2(an2)) {
       const Vec3 a = acc * (1.0 / std::sqrt(an2));
@@ -65,19 +69,23 @@ class Madgwick {
       const double s1 = 2.0 * z * f1 + 2.0 * w * f2 - 4.0 * x * f3;
       const double s2 = -2.0 * w * f1 + 2.0 * z * f2 - 4.0 * y * f3;
       const double s3 = 2.0 * x * f1 + 2.0 * y * f2;
-      const double n2 = s0 * s0 + s1 * s1 + s2 * s2 + s3 * s3;
-      if (n2 > 0.0) {
-        const double k = m_params.beta / std::sqrt(n2);
-        dw -= k * s0;
-        dx -= k * s1;
-        dy -= k * s2;
-        dz -= k * s3;
+      const double s_n2 = s0 * s0 + s1 * s1 + s2 * s2 + s3 * s3;
+      if (s_n2 > 0.0) {
+        // q_new = a - k s with k = beta dt / |s|; |q_new|^2 = |a|^2 - 2 k (a . s) + (beta dt)^2.
+        const double bdt = m_params.beta * dt;
+        const double k = bdt / std::sqrt(s_n2);
+        const double as = aw * s0 + ax * s1 + ay * s2 + az * s3;
+        nw = aw - k * s0;
+        nx = ax - k * s1;
+        ny = ay - k * s2;
+        nz = az - k * s3;
+        n2 = (a2 + bdt * bdt) - k * (2.0 * as);
       }
     } else {
       invalid = true;
     }
     if (invalid) ++m_state.n_invalid_samples;
-    m_state.q_ES = detail::normalisedOr(Quat(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt), q);
+    m_state.q_ES = detail::scaledOr(nw, nx, ny, nz, detail::invSqrtMid(n2), q);
   }
 
   /// Current estimate q_ES.

@@ -50,6 +50,9 @@ class Mahony {
       g.setZero();
       invalid = true;
     }
+    const double h = 0.5 * dt;
+    // G = (omega + integral + Kp e) dt / 2, the half rotation vector of this sample.
+    double gx = g.x() * h, gy = g.y() * h, gz = g.z() * h;
     const double an2 = acc.squaredNorm();
     if (detail::usableAccNorm2(an2)) {
       const Vec3 a = acc * (1.0 / std::sqrt(an2));
@@ -57,22 +60,35 @@ class Mahony {
       // Predicted up direction in S (third row of R(q)), with the unit-norm form of R33.
       const Vec3 v(2.0 * (x * z - w * y), 2.0 * (w * x + y * z), 2.0 * (w * w + z * z) - 1.0);
       const Vec3 e = a.cross(v);
+      double c = m_params.kp;
       if (m_params.ki > 0.0) {
-        m_state.integral_rad_s += (m_params.ki * dt) * e;
-        g += m_state.integral_rad_s;
+        // omega + (integral + Ki e dt) + Kp e, grouped so that e enters through one product.
+        const double ki_dt = m_params.ki * dt;
+        const Vec3& in = m_state.integral_rad_s;
+        gx += in.x() * h;
+        gy += in.y() * h;
+        gz += in.z() * h;
+        m_state.integral_rad_s += ki_dt * e;
+        c += ki_dt;
       } else {
         m_state.integral_rad_s.setZero();
       }
-      g += m_params.kp * e;
+      const double ch = c * h;
+      gx += ch * e.x();
+      gy += ch * e.y();
+      gz += ch * e.z();
     } else {
       invalid = true;
     }
     if (invalid) ++m_state.n_invalid_samples;
-    const double h = 0.5 * dt;
-    const double gx = g.x() * h, gy = g.y() * h, gz = g.z() * h;
-    const Quat qn(w - x * gx - y * gy - z * gz, x + w * gx + y * gz - z * gy, y + w * gy - x * gz + z * gx,
-                  z + w * gz + x * gy - y * gx);
-    m_state.q_ES = detail::normalisedOr(qn, q);
+    // q + q (x) (0, G) has squared norm |q|^2 (1 + |G|^2) (the product is orthogonal to q), so
+    // the normaliser is a short series in u = |G|^2 times 1/|q| (known before this sample).
+    const double q2 = w * w + x * x + y * y + z * z;
+    const double u = gx * gx + gy * gy + gz * gz;
+    const double inv = u < 1e-4 ? detail::invSqrt(q2) * ((1.0 - 0.5 * u) + (u * u) * (0.375 - 0.3125 * u))
+                                : detail::invSqrt(q2 * (1.0 + u));
+    m_state.q_ES = detail::scaledOr(w - x * gx - y * gy - z * gz, x + w * gx + y * gz - z * gy,
+                                    y + w * gy - x * gz + z * gx, z + w * gz + x * gy - y * gx, inv, q);
   }
 
   /// Current estimate q_ES.

@@ -190,7 +190,8 @@ void Vqf::updateAcc(const Vec3& acc) {
   Quat corr;
   const double qw = std::sqrt(std::max(0.0, (a_e.z() + 1.0) * 0.5));
   if (qw > 1e-6) {
-    corr = Quat(qw, 0.5 * a_e.y() / qw, -0.5 * a_e.x() / qw, 0.0);
+    const double h = 0.5 / qw;
+    corr = Quat(qw, h * a_e.y(), -h * a_e.x(), 0.0);
   } else {
     // a_e within ~1e-4 deg of -Z: a 180 deg turn about X (any horizontal axis would do).
     corr = Quat(0.0, 1.0, 0.0, 0.0);
@@ -240,9 +241,12 @@ void Vqf::updateBias(const Vec3& a_e) {
   const Eigen::Matrix3d prt = s.bias_p * r.transpose();
   Eigen::Matrix3d sm = r * prt;
   sm.diagonal() += w;
-  const double det = sm.determinant();
-  if (!(std::abs(det) > kEps) || !std::isfinite(det)) return;
-  const Eigen::Matrix3d k = prt * sm.inverse();
+  Eigen::Matrix3d sm_inv;
+  double det = 0.0;
+  bool invertible = false;
+  sm.computeInverseAndDetWithCheck(sm_inv, det, invertible, kEps);
+  if (!invertible || !std::isfinite(det)) return;
+  const Eigen::Matrix3d k = prt * sm_inv;
   s.bias_rad_s += k * e;
   // K R P = K (P R^T)^T since P is symmetric.
   s.bias_p -= k * prt.transpose();

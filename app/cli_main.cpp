@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   addBench(app);
   addCalibrate(app);
   addApplyCal(app);
+  addEvaluate(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -38,5 +38,6 @@ void addBroad(CLI::App& app);
 void addBench(CLI::App& app);
 void addCalibrate(CLI::App& app);
 void addApplyCal(CLI::App& app);
+void addEvaluate(CLI::App& app);
 
 }  // namespace gimballab::cli

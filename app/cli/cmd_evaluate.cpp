@@ -1,0 +1,199 @@
+// `evaluate FILE... --protocol NAME [--filters gyro,madgwick,mahony] [--cal CAL.json]
+// [--sensor-label-from id|file] [--param filter.k=v ...] [--sections thesis|rest]
+// [--aggregate steps|repetitions] --out DIR [--json]`: the thesis-style evaluation of one or more
+// repetitions (CLI contract). Files with the same sensor label are the repetitions of that sensor,
+// in the order given. Writes DIR/steps.csv, DIR/summary.csv and DIR/summary.json.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "cli/command.hpp"
+#include "core/calibration/calibration_info.hpp"
+#include "core/evaluation/evaluation.hpp"
+#include "core/filters/filter_registry.hpp"
+#include "core/io/recording_loader.hpp"
+#include "core/protocols/protocol.hpp"
+
+namespace gimballab::cli {
+
+namespace {
+
+namespace ev = core::evaluation;
+namespace fs = std::filesystem;
+
+struct EvaluateOptions {
+  std::vector<std::string> files;
+  std::string protocol;
+  std::string filters = "gyro,madgwick,mahony";
+  std::string cal;
+  std::string label_from = "id";
+  std::vector<std::string> params;
+  std::string sections = "rest";
+  std::string aggregate = "steps";
+  std::string init = "median100";
+  std::string out;
+  unsigned threads = 0;
+  bool json = false;
+};
+
+std::vector<std::string> splitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  while (a <= s.size()) {
+    const std::size_t b = std::min(s.find(',', a), s.size());
+    if (b > a) out.push_back(s.substr(a, b - a));
+    a = b + 1;
+  }
+  return out;
+}
+
+bool writeText(const fs::path& path, const std::string& text, std::string& err) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (!f) {
+    err = path.string() + ": cannot open for writing";
+    return false;
+  }
+  f << text;
+  f.close();
+  if (!f) {
+    err = path.string() + ": write failed";
+    return false;
+  }
+  return true;
+}
+
+int runEvaluate(const EvaluateOptions& o) {
+  ev::EvaluationOptions eo;
+  eo.threads = o.threads;
+  if (auto m = ev::sectionMethodFromName(o.sections); m) eo.sections = *m;
+  else return reportUsage("--sections: " + m.error().message);
+  if (auto a = ev::aggregationFromName(o.aggregate); a) eo.aggregation = *a;
+  else return reportUsage("--aggregate: " + a.error().message);
+  if (o.init == "median100") eo.init = core::filters::InitMode::Median100;
+  else if (o.init == "first") eo.init = core::filters::InitMode::First;
+  else return reportUsage("--init '" + o.init + "': expected median100 or first");
+  if (o.label_from != "id" && o.label_from != "file")
+    return reportUsage("--sensor-label-from '" + o.label_from + "': expected id or file");
+
+  eo.filters.clear();
+  for (const auto& name : splitComma(o.filters)) eo.filters.push_back({name, {}});
+  if (eo.filters.empty()) return reportUsage("--filters: no filter given");
+  std::map<std::string, double> params;
+  if (const std::string e = parseParams(o.params, params); !e.empty()) return reportUsage(e);
+  for (const auto& [key, value] : params) {
+    const auto dot = key.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == key.size())
+      return reportUsage("--param '" + key + "': expected filter.k=v, e.g. madgwick.beta=0.1");
+    const std::string filter = key.substr(0, dot);
+    auto it = std::find_if(eo.filters.begin(), eo.filters.end(), [&](const auto& f) { return f.name == filter; });
+    if (it == eo.filters.end())
+      return reportUsage("--param '" + key + "': filter '" + filter + "' is not in --filters " + o.filters);
+    it->params[key.substr(dot + 1)] = value;
+  }
+  for (const auto& f : eo.filters)
+    if (auto c = core::filters::checkFilterParams(f.name, f.params); !c) return reportUsage(c.error().message);
+
+  auto protocol = core::protocols::findProtocol(o.protocol);
+  if (!protocol) return reportUsage("--protocol: " + protocol.error().message);
+
+  if (!o.cal.empty()) {
+    auto c = core::calibration::readCalibrationFile(o.cal);
+    if (!c) return reportError(c.error().message);
+    eo.calibration = c->info;
+  }
+
+  std::vector<ev::EvaluationInput> inputs;
+  std::map<std::string, int> reps;
+  std::vector<std::string> warnings;
+  for (const auto& file : o.files) {
+    auto rec = core::io::loadRecording(file);
+    if (!rec) return reportError(rec.error().message);
+    ev::EvaluationInput in;
+    in.recording = std::move(*rec);
+    if (in.recording.source_path.empty()) in.recording.source_path = file;
+    if (o.label_from == "file") {
+      in.sensor = fs::path(file).stem().string();
+    } else {
+      in.sensor = in.recording.sensor_id;
+      if (in.sensor.empty()) {
+        in.sensor = fs::path(file).stem().string();
+        warnings.push_back(file + ": no sensor id in the file, labelled by its name '" + in.sensor + "'");
+      }
+    }
+    in.repetition = ++reps[in.sensor];
+    inputs.push_back(std::move(in));
+  }
+
+  auto r = ev::evaluate(inputs, *protocol, eo);
+  if (!r) return reportError(r.error().message);
+  for (const auto& w : warnings) r->diagnostics.push_back(w);
+
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) return reportError(o.out + ": cannot create directory: " + ec.message());
+  const fs::path dir(o.out);
+  nlohmann::json j = ev::resultToJson(*r, o.files);
+  j["files"] = o.files;
+  nlohmann::json labels = nlohmann::json::array();
+  for (const auto& in : inputs) labels.push_back({{"sensor", in.sensor}, {"repetition", in.repetition}});
+  j["inputs"] = labels;
+  std::string err;
+  if (!writeText(dir / "steps.csv", ev::stepsCsv(*r), err) || !writeText(dir / "summary.csv", ev::summaryCsv(*r), err) ||
+      !writeText(dir / "summary.json", j.dump(2) + "\n", err))
+    return reportError(err);
+
+  if (o.json) {
+    j["out"] = o.out;
+    printJson(j);
+    return kExitOk;
+  }
+  std::cout << r->protocol << ": " << inputs.size() << " recording(s), " << r->sensors.size() << " sensor(s), sections "
+            << ev::sectionMethodName(r->section_method) << "\n";
+  if (!r->table.empty()) {
+    std::cout << (r->aggregation == ev::Aggregation::Steps
+                      ? "RMSE = mean over steps of the per-step RMSE over repetitions; STD (N-1) over steps\n"
+                      : "RMSE = mean over repetitions of the RMSE over steps; STD (N-1) over repetitions\n");
+    std::printf("%-16s %-12s %10s %10s %10s %10s %5s\n", "sensor", "filter", "rmse_roll", "rmse_pitch", "std_roll",
+                "std_pitch", "reps");
+    for (const auto& row : r->table)
+      std::printf("%-16s %-12s %10.3f %10.3f %10.3f %10.3f %5d\n", row.sensor.c_str(), row.filter.c_str(),
+                  row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg, row.roll.rmse_std_deg, row.pitch.rmse_std_deg,
+                  row.n_repetitions);
+  }
+  for (const auto& z : r->z_turns)
+    std::printf("%s #%d: acc_z inner %.4f g (STD %.4f), bearing %.4f g (STD %.4f)\n", z.sensor.c_str(), z.repetition,
+                z.inner_mean_g, z.inner_std_g, z.bearing_mean_g, z.bearing_std_g);
+  for (const auto& y : r->y_axis)
+    std::printf("%s #%d %s: max |q_x| %.4f, max |q_z| %.4f\n", y.sensor.c_str(), y.repetition, y.filter.c_str(),
+                y.max_abs_qx, y.max_abs_qz);
+  std::cout << "wrote " << (dir / "steps.csv").string() << ", " << (dir / "summary.csv").string() << ", "
+            << (dir / "summary.json").string() << "\n";
+  for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+void addEvaluate(CLI::App& app) {
+  auto o = std::make_shared<EvaluateOptions>();
+  auto* sub = app.add_subcommand("evaluate", "Thesis-style evaluation of repetitions of an evaluation protocol");
+  sub->add_option("files", o->files, "Recordings (repetitions; same sensor label = same sensor)")->required();
+  sub->add_option("--protocol", o->protocol, "Protocol name, e.g. steps18-pitch, defined-steps-roll")->required();
+  sub->add_option("--filters", o->filters, "Comma-separated filters. Default gyro,madgwick,mahony");
+  sub->add_option("--cal", o->cal, "imucal calibration JSON applied to every recording first");
+  sub->add_option("--sensor-label-from", o->label_from,
+                  "Sensor label from the file's sensor id (id, default) or the file name (file)");
+  sub->add_option("--param", o->params, "Filter parameter filter.k=v (repeatable), e.g. madgwick.beta=0.1");
+  sub->add_option("--sections", o->sections,
+                  "Static sections: rest (rest detector, default) or thesis (peaks of dw of each filter)");
+  sub->add_option("--aggregate", o->aggregate,
+                  "steps (RMSE over repetitions per step, default) or repetitions (RMSE over steps per repetition)");
+  sub->add_option("--init", o->init, "Initial orientation: median100 (thesis, default) or first");
+  sub->add_option("--threads", o->threads, "Worker threads for the filter runs (0 = all cores, default)");
+  sub->add_option("--out", o->out, "Output directory")->required();
+  sub->add_flag("--json", o->json, "Print summary.json on stdout");
+  sub->callback([o] { exitCode() = runEvaluate(*o); });
+}
+
+}  // namespace gimballab::cli

@@ -153,7 +153,7 @@ void Vqf::updateGyr(const Vec3& gyr) {
   }
   // Strapdown integration of the bias-corrected rate (paper eq. 4).
   const Vec3 w = gyr - s.bias_rad_s;
-  if (w.norm() > kEps) {
+  if (w.squaredNorm() > kEps * kEps) {
     const Quat q = s.gyr_quat * detail::gyroStep(w, ts);
     s.gyr_quat = detail::normalisedOr(q, s.gyr_quat);
   }
@@ -237,19 +237,34 @@ void Vqf::updateBias(const Vec3& a_e) {
   if (!do_update) return;
 
   for (int i = 0; i < 3; ++i) e(i) = clampAbs(e(i), clip);
-  // K = P R^T (W + R P R^T)^-1; b += K e; P -= K R P.
-  const Eigen::Matrix3d prt = s.bias_p * r.transpose();
-  Eigen::Matrix3d sm = r * prt;
-  sm.diagonal() += w;
-  Eigen::Matrix3d sm_inv;
-  double det = 0.0;
-  bool invertible = false;
-  sm.computeInverseAndDetWithCheck(sm_inv, det, invertible, kEps);
-  if (!invertible || !std::isfinite(det)) return;
-  const Eigen::Matrix3d k = prt * sm_inv;
+  // K = P R^T (W + R P R^T)^-1; b += K e; P -= K R P. Written out with the symmetry of P and
+  // of S = W + R P R^T (half the multiplications of general 3x3 products).
+  Eigen::Matrix3d& p = s.bias_p;
+  const Eigen::Matrix3d m = p * r.transpose();  // M = P R^T
+  const double s00 = r.row(0).dot(m.col(0)) + w(0), s01 = r.row(0).dot(m.col(1)), s02 = r.row(0).dot(m.col(2));
+  const double s11 = r.row(1).dot(m.col(1)) + w(1), s12 = r.row(1).dot(m.col(2));
+  const double s22 = r.row(2).dot(m.col(2)) + w(2);
+  const double c00 = s11 * s22 - s12 * s12, c01 = s02 * s12 - s01 * s22, c02 = s01 * s12 - s02 * s11;
+  const double c11 = s00 * s22 - s02 * s02, c12 = s01 * s02 - s00 * s12, c22 = s00 * s11 - s01 * s01;
+  const double det = s00 * c00 + s01 * c01 + s02 * c02;
+  if (!(std::abs(det) > kEps) || !std::isfinite(det)) return;
+  const double id = 1.0 / det;
+  Eigen::Matrix3d si;
+  si << c00 * id, c01 * id, c02 * id, c01 * id, c11 * id, c12 * id, c02 * id, c12 * id, c22 * id;
+  const Eigen::Matrix3d k = m * si;
   s.bias_rad_s += k * e;
-  // K R P = K (P R^T)^T since P is symmetric.
-  s.bias_p -= k * prt.transpose();
+  // P -= K M^T (= K R P, symmetric): six entries.
+  const double d00 = k.row(0).dot(m.row(0)), d01 = k.row(0).dot(m.row(1)), d02 = k.row(0).dot(m.row(2));
+  const double d11 = k.row(1).dot(m.row(1)), d12 = k.row(1).dot(m.row(2)), d22 = k.row(2).dot(m.row(2));
+  p(0, 0) -= d00;
+  p(1, 1) -= d11;
+  p(2, 2) -= d22;
+  p(0, 1) -= d01;
+  p(1, 0) = p(0, 1);
+  p(0, 2) -= d02;
+  p(2, 0) = p(0, 2);
+  p(1, 2) -= d12;
+  p(2, 1) = p(1, 2);
   for (int i = 0; i < 3; ++i) s.bias_rad_s(i) = clampAbs(s.bias_rad_s(i), clip);
 }
 

@@ -28,9 +28,10 @@ if "$cxx" -std=c++2b -dM -E -x c++ /dev/null | grep -q "__cpp_concepts 2019"; th
   flags="$flags -Wno-macro-redefined -D__cpp_concepts=202002L"
 fi
 
+mkdir -p "$build"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIMBALLAB_GUI=OFF -DGIMBALLAB_BENCH=OFF -DGIMBALLAB_FUZZ=ON \
-  -DCMAKE_CXX_FLAGS="$flags" >"$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+  -DCMAKE_CXX_FLAGS="$flags" >"$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 nice ninja -C "$build" -j"$jobs" fuzz_nilspod fuzz_csv
 
 corpus="$build/corpus"

@@ -3,7 +3,8 @@ add_library(gimballab_widgets STATIC
   vtk_gl_widget.cpp vtk_gl_widget.hpp
   gimbal_view_3d.cpp gimbal_view_3d.hpp
   dial_control.cpp dial_control.hpp
-  time_series_plot.cpp time_series_plot.hpp)
+  time_series_plot.cpp time_series_plot.hpp
+  section_band_editor.cpp section_band_editor.hpp)
 target_include_directories(gimballab_widgets PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_widgets
   PUBLIC gimballab_core Qt6::Widgets Qt6::OpenGLWidgets QCustomPlotQt6::QCustomPlotQt6 ${VTK_LIBRARIES}

@@ -29,6 +29,7 @@
 #include <QVBoxLayout>
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <qcustomplot.h>
 
@@ -198,6 +199,7 @@ void CalibrationPage::buildUi() {
   m_table->setHorizontalHeaderLabels(
       {tr("Section"), tr("Position"), tr("Start (s)"), tr("End (s)"), tr("Length (s)"), tr("Status"), tr("Quality")});
   m_table->verticalHeader()->hide();
+  m_table->verticalHeader()->setDefaultSectionSize(fontMetrics().height() + 8);
   m_table->setSelectionBehavior(QAbstractItemView::SelectRows);
   m_table->setSelectionMode(QAbstractItemView::SingleSelection);
   m_table->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed);
@@ -286,10 +288,10 @@ void CalibrationPage::buildUi() {
   m_results->setOpenLinks(false);
   m_results->setHtml(tr("<p style='color:#666'>Set or detect the nine sections, review them, then <b>Compute</b> "
                         "(Ctrl+Enter).</p>"));
-  m_history = new QTableWidget(0, 9, this);
-  m_history->setHorizontalHeaderLabels({tr("Time (UTC)"), tr("Type"), tr("K_a diag"), tr("b_a"), tr("K_g diag"),
-                                        tr("b_g"), tr("R_a change (°)"), tr("R_g change (°)"), tr("K change (%)")});
+  m_history = new QTableWidget(0, 0, this);
   m_history->verticalHeader()->hide();
+  m_history->verticalHeader()->setDefaultSectionSize(fontMetrics().height() + 6);
+  m_history->setToolTip(tr("The sensor's stored calibrations, oldest first (times in UTC); changes against the previous one"));
   m_history->setEditTriggers(QAbstractItemView::NoEditTriggers);
   m_history->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   m_history->setAlternatingRowColors(true);
@@ -351,7 +353,7 @@ void CalibrationPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   const core::Recording& r = *m_rec;
   plotRecording(r, false);
   const QString file = QFileInfo(QString::fromStdString(r.source_path)).fileName();
-  m_title->setText(tr("<b>%1</b> · %2 samples at %3 Hz, %4 s · units %5, %6")
+  m_title->setText(tr("<b>%1</b> · %2 samples at %3 Hz, %4 s · acc in %5, gyr in %6")
                        .arg(file.isEmpty() ? tr("(unnamed recording)") : file.toHtmlEscaped())
                        .arg(r.n())
                        .arg(r.rate_hz, 0, 'g', 6)
@@ -745,6 +747,14 @@ void CalibrationPage::selectSection(int index, bool zoom) {
     const double pad = std::max(2.0, 0.6 * (t1 - t0));
     m_acc->setTimeRange(t0 - pad, t1 + pad);
     m_gyr->setTimeRange(t0 - pad, t1 + pad);
+    // Fit the value axes to what is in view: at full scale a turn's 2000 deg/s hides the
+    // rest noise one wants to judge.
+    for (auto* p : {m_acc, m_gyr}) {
+      QCustomPlot* cp = p->plot();
+      for (int k = 0; k < cp->graphCount(); ++k) cp->graph(k)->rescaleValueAxis(k > 0, true);
+      cp->yAxis->scaleRange(1.15, cp->yAxis->range().center());
+      cp->replot(QCustomPlot::rpQueuedReplot);
+    }
   }
 }
 
@@ -834,6 +844,11 @@ bool CalibrationPage::compute() {
     return false;
   }
   m_result = std::move(*r);
+  // Raw gyro units have no known scale, but the calibration just computed gives one: the rest
+  // noise is then judged in deg/s as well (mean |K_g| diagonal, from-unit per deg/s).
+  const double kg = m_result->info.K_g.diagonal().cwiseAbs().mean();
+  for (auto& st : m_result->quality.statics)
+    if (!st.gyr_std_dps && kg > 0 && std::isfinite(kg)) st.gyr_std_dps = st.gyr_std / kg;
   m_calibrated.reset();
   showResult();
   refreshTable();
@@ -856,8 +871,8 @@ void CalibrationPage::showResult() {
                                                            : tr("%n point(s) to look at, listed under Checks", "", nwarn)));
   m_verdict->setStyleSheet(QStringLiteral("background:%1; color:%2; border-radius:4px").arg(gs.bg.name(), gs.fg.name()));
 
-  const QString ua = QString::fromStdString(c.from_acc_unit.value_or("?"));
-  const QString ug = QString::fromStdString(c.from_gyr_unit.value_or("?"));
+  const QString ua = unitText(c.from_acc_unit.value_or("?"));
+  const QString ug = unitText(c.from_gyr_unit.value_or("?"));
   auto cell = [](const QString& v, const QString& style = {}) {
     return QStringLiteral("<td align='right' style='padding:2px 8px; %1'>%2</td>").arg(style, v);
   };
@@ -1021,7 +1036,9 @@ bool CalibrationPage::saveToStore() {
 }
 
 void CalibrationPage::refreshHistory() {
+  m_history->clear();
   m_history->setRowCount(0);
+  m_history->setColumnCount(0);
   const QString id = sensorId();
   if (id.isEmpty() || storeRoot().isEmpty()) return;
   const cal::CalibrationStore store(storeRoot().toStdString());
@@ -1039,80 +1056,104 @@ void CalibrationPage::refreshHistory() {
     infos.push_back(r->info);
     entries.push_back(&s);
   }
-  auto v3 = [](const Eigen::Vector3d& v, int d) {
-    return QStringLiteral("%1  %2  %3").arg(num(v(0), d), num(v(1), d), num(v(2), d));
-  };
+  // One column per calibration (oldest first) and, for two or more, the spread: reads as
+  // "how did this sensor change over time".
+  const auto n = static_cast<int>(infos.size());
+  std::optional<cal::CalibrationRepeatability> rep;
+  if (n >= 2)
+    if (auto r = cal::calibrationRepeatability(infos); r.has_value()) rep = *r;
+  const int cols = 2 + n + (rep ? 1 : 0);
+  m_history->setColumnCount(cols);
+  QStringList headers{tr("Quantity"), tr("Unit")};
+  for (int i = 0; i < n; ++i)
+    headers << QDateTime::fromSecsSinceEpoch(entries[static_cast<std::size_t>(i)]->time.time_since_epoch().count(), QTimeZone::utc())
+                   .toString(QStringLiteral("yyyy-MM-dd HH:mm"));
+  if (rep) headers << tr("STD over %1").arg(rep->n);
+  m_history->setHorizontalHeaderLabels(headers);
+  for (int i = 0; i < n; ++i)
+    m_history->horizontalHeaderItem(2 + i)->setToolTip(QString::fromStdString(entries[static_cast<std::size_t>(i)]->path));
+
+  std::vector<std::optional<cal::CalibrationChange>> changes(infos.size());
+  std::vector<QString> changeErrors(infos.size());
+  for (std::size_t i = 1; i < infos.size(); ++i) {
+    auto ch = cal::compareCalibrations(infos[i], infos[i - 1]);
+    if (ch.has_value()) changes[i] = *ch;
+    else changeErrors[i] = QString::fromStdString(ch.error().message);
+  }
   const QFont mono = QFontDatabase::systemFont(QFontDatabase::FixedFont);
-  for (std::size_t i = 0; i < infos.size(); ++i) {
-    const auto& c = infos[i];
+  const QString ua = unitText(infos.front().from_acc_unit.value_or("?"));
+  const QString ug = unitText(infos.front().from_gyr_unit.value_or("?"));
+  auto addRow = [&](const QString& name, const QString& unit, const std::function<QString(std::size_t)>& value,
+                    const std::function<std::optional<Grade>(std::size_t)>& grade, const QString& spread) {
     const int row = m_history->rowCount();
     m_history->insertRow(row);
-    const QString ua = QString::fromStdString(c.from_acc_unit.value_or("?"));
-    const QString ug = QString::fromStdString(c.from_gyr_unit.value_or("?"));
-    const auto secs = entries[i]->time.time_since_epoch().count();
-    const QString when = QDateTime::fromSecsSinceEpoch(secs, QTimeZone::utc()).toString(QStringLiteral("yyyy-MM-dd HH:mm"));
-    QStringList cells{when,
-                      QString::fromStdString(std::string(cal::calTypeName(entries[i]->cal_type))),
-                      v3(c.K_a.diagonal(), 3) + QStringLiteral("  ") + ua + tr("/(m/s²)"),
-                      v3(c.b_a, 2) + QStringLiteral("  ") + ua,
-                      v3(c.K_g.diagonal(), 3) + QStringLiteral("  ") + ug + tr("/(°/s)"),
-                      v3(c.b_g, 2) + QStringLiteral("  ") + ug};
-    std::optional<cal::CalibrationChange> change;
-    QString changeError;
-    if (i > 0) {
-      auto ch = cal::compareCalibrations(c, infos[i - 1]);
-      if (ch.has_value()) change = *ch;
-      else changeError = QString::fromStdString(ch.error().message);
-    }
-    if (change) {
-      cells << v3(change->R_a_column_angle_deg, 3) << v3(change->R_g_column_angle_deg, 3)
-            << QStringLiteral("%1 / %2")
-                   .arg(num(change->K_a_relative.cwiseAbs().maxCoeff() * 100.0, 3),
-                        num(change->K_g_relative.cwiseAbs().maxCoeff() * 100.0, 3));
-    } else {
-      cells << (i == 0 ? tr("first") : tr("not comparable")) << QString() << QString();
-    }
-    for (int col = 0; col < cells.size(); ++col) {
-      auto* it = new QTableWidgetItem(cells[col]);
-      it->setToolTip(QString::fromStdString(entries[i]->path) + (changeError.isEmpty() ? QString() : QStringLiteral("\n") + changeError));
-      if (col >= 2) it->setFont(mono);
+    m_history->setItem(row, 0, new QTableWidgetItem(name));
+    m_history->setItem(row, 1, new QTableWidgetItem(unit));
+    for (std::size_t i = 0; i < infos.size(); ++i) {
+      auto* it = new QTableWidgetItem(value(i));
+      it->setFont(mono);
+      it->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
       if (QString::fromStdString(entries[i]->path) == m_lastSaved) {
-        QFont f = it->font();
+        QFont f = mono;
         f.setBold(true);
         it->setFont(f);
       }
-      if (col >= 6 && change) {
-        // Change against the previous calibration: a misalignment column that moved by more
-        // than 1 deg (fail: 3 deg), or a scale that changed by more than 0.5 % (fail: 2 %),
-        // deserves a look.
-        const Grade g =
-            col == 8 ? gradeValue(100.0 * std::max(change->K_a_relative.cwiseAbs().maxCoeff(), change->K_g_relative.cwiseAbs().maxCoeff()),
-                                  0.5, 2.0)
-                     : gradeValue((col == 6 ? change->R_a_column_angle_deg : change->R_g_column_angle_deg).maxCoeff(), 1.0, 3.0);
-        const GradeStyle gs = styleOf(g);
+      if (!changeErrors[i].isEmpty()) it->setToolTip(changeErrors[i]);
+      if (auto g = grade(i)) {
+        const GradeStyle gs = styleOf(*g);
         it->setBackground(gs.bg);
         it->setForeground(gs.fg);
       }
-      m_history->setItem(row, col, it);
+      m_history->setItem(row, 2 + static_cast<int>(i), it);
     }
-  }
-  if (infos.size() >= 2) {
-    auto rep = cal::calibrationRepeatability(infos);
-    if (rep.has_value()) {
-      const int row = m_history->rowCount();
-      m_history->insertRow(row);
-      const QStringList cells{tr("STD over %1").arg(rep->n), QString(), v3(rep->K_a_std.diagonal(), 4), v3(rep->b_a_std, 3),
-                              v3(rep->K_g_std.diagonal(), 4), v3(rep->b_g_std, 3), QString(), QString(), QString()};
-      for (int col = 0; col < cells.size(); ++col) {
-        auto* it = new QTableWidgetItem(cells[col]);
-        QFont f = col >= 2 ? mono : it->font();
-        f.setItalic(true);
-        it->setFont(f);
-        it->setBackground(QColor(238, 241, 245));
-        m_history->setItem(row, col, it);
-      }
+    if (rep) {
+      auto* it = new QTableWidgetItem(spread);
+      QFont f = mono;
+      f.setItalic(true);
+      it->setFont(f);
+      it->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+      it->setBackground(QColor(238, 241, 245));
+      m_history->setItem(row, cols - 1, it);
     }
-  }
+  };
+  auto none = [](std::size_t) { return std::optional<Grade>{}; };
+  addRow(tr("Type"), QString(), [&](std::size_t i) { return QString::fromStdString(std::string(cal::calTypeName(infos[i].cal_type))); },
+         none, QString());
+  addRow(tr("Raw units"), QString(), [&](std::size_t i) {
+    return QStringLiteral("%1, %2").arg(unitText(infos[i].from_acc_unit.value_or("?")), unitText(infos[i].from_gyr_unit.value_or("?")));
+  }, none, QString());
+  const char* axes[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+    addRow(tr("K_a %1").arg(QLatin1String(axes[k])), tr("%1 per m/s²").arg(ua), [&](std::size_t i) { return num(infos[i].K_a(k, k), 4); },
+           none, rep ? num(rep->K_a_std(k, k), 4) : QString());
+  for (int k = 0; k < 3; ++k)
+    addRow(tr("b_a %1").arg(QLatin1String(axes[k])), ua, [&](std::size_t i) { return num(infos[i].b_a(k), 3); }, none,
+           rep ? num(rep->b_a_std(k), 3) : QString());
+  for (int k = 0; k < 3; ++k)
+    addRow(tr("K_g %1").arg(QLatin1String(axes[k])), tr("%1 per °/s").arg(ug), [&](std::size_t i) { return num(infos[i].K_g(k, k), 4); },
+           none, rep ? num(rep->K_g_std(k, k), 4) : QString());
+  for (int k = 0; k < 3; ++k)
+    addRow(tr("b_g %1").arg(QLatin1String(axes[k])), ug, [&](std::size_t i) { return num(infos[i].b_g(k), 3); }, none,
+           rep ? num(rep->b_g_std(k), 3) : QString());
+  // Change against the previous calibration: a misalignment column that moved by more than
+  // 1 deg (fail: 3 deg), or a scale that changed by more than 0.5 % (fail: 2 %), deserves a look.
+  auto changeRow = [&](const QString& name, const QString& unit, const std::function<double(const cal::CalibrationChange&)>& f,
+                       double warn, double fail, int decimals) {
+    addRow(name, unit, [&](std::size_t i) {
+      if (i == 0) return tr("first");
+      return changes[i] ? num(f(*changes[i]), decimals) : tr("not comparable");
+    }, [&](std::size_t i) { return changes[i] ? std::optional<Grade>(gradeValue(f(*changes[i]), warn, fail)) : std::nullopt; },
+           QString());
+  };
+  changeRow(tr("R_a columns moved"), tr("° (max)"), [](const cal::CalibrationChange& c) { return c.R_a_column_angle_deg.maxCoeff(); },
+            1.0, 3.0, 3);
+  changeRow(tr("R_g columns moved"), tr("° (max)"), [](const cal::CalibrationChange& c) { return c.R_g_column_angle_deg.maxCoeff(); },
+            1.0, 3.0, 3);
+  changeRow(tr("K_a changed"), tr("% (max)"), [](const cal::CalibrationChange& c) { return 100.0 * c.K_a_relative.cwiseAbs().maxCoeff(); },
+            0.5, 2.0, 3);
+  changeRow(tr("K_g changed"), tr("% (max)"), [](const cal::CalibrationChange& c) { return 100.0 * c.K_g_relative.cwiseAbs().maxCoeff(); },
+            0.5, 2.0, 3);
+  m_history->resizeColumnsToContents();
   if (!skipped.empty()) showMessage(tr("%n stored file(s) could not be read: %1", "", static_cast<int>(skipped.size()))
                                         .arg(QString::fromStdString(skipped.front())),
                                     true);

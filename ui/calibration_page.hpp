@@ -90,7 +90,8 @@ class CalibrationPage : public QWidget {
   void setExpectedAngleDeg(double deg);
   /// Computes the calibration from the current sections and shows the results.
   bool compute();
-  /// The last computed result (nullopt before compute or after a section edit).
+  /// The last computed result (nullopt before compute or after a section edit). For raw gyro
+  /// units the static sections' gyr_std_dps is filled in with the computed K_g.
   const std::optional<core::calibration::FerrarisResult>& result() const { return m_result; }
 
   /// Root folder of the calibration store. Default: the setting "calibration/storeRoot", else

@@ -262,7 +262,11 @@ class TestCalibrationPage : public QObject {
     const auto back = cal::readCalibrationFile(first.toStdString());
     QVERIFY(back.has_value());
     QVERIFY(relErr(back->info.K_a, imucalResult().K_a) < 1e-12);
-    QCOMPARE(page.historyTable()->rowCount(), 1);
+    QCOMPARE(page.historyTable()->columnCount(), 3);  // quantity, unit, the calibration
+    QCOMPARE(page.historyTable()->item(2, 0)->text(), QStringLiteral("K_a x"));
+    QCOMPARE(page.historyTable()->item(2, 1)->text(), QStringLiteral("a.u. per m/s²"));
+    QCOMPARE(page.historyTable()->item(2, 2)->text(), QStringLiteral("208.5457"));
+    page.sideTabs()->setCurrentIndex(0);
     screenshot(&page, QStringLiteral("calibration_result"));
 
     // A second calibration with a shorter z_p, a week later: two rows, the change, the spread.
@@ -272,12 +276,25 @@ class TestCalibrationPage : public QObject {
     QVERIFY(page.compute());
     page.setCalibrationTime(QDateTime(QDate(2020, 3, 8), QTime(9, 0), QTimeZone::utc()));
     QVERIFY(page.saveToStore());
-    QCOMPARE(page.historyTable()->rowCount(), 3);  // two calibrations and their STD
-    QVERIFY(page.historyTable()->item(0, 0)->text().startsWith(QLatin1String("2020-03-01")));
-    QVERIFY(page.historyTable()->item(1, 0)->text().startsWith(QLatin1String("2020-03-08")));
-    QCOMPARE(page.historyTable()->item(0, 6)->text(), QStringLiteral("first"));
-    QVERIFY(!page.historyTable()->item(1, 6)->text().isEmpty());
-    QVERIFY(page.historyTable()->item(2, 0)->text().contains(QLatin1String("STD")));
+    QTableWidget* h = page.historyTable();
+    QCOMPARE(h->columnCount(), 5);  // quantity, unit, two calibrations and their STD
+    QVERIFY(h->horizontalHeaderItem(2)->text().startsWith(QLatin1String("2020-03-01")));
+    QVERIFY(h->horizontalHeaderItem(3)->text().startsWith(QLatin1String("2020-03-08")));
+    QVERIFY(h->horizontalHeaderItem(4)->text().contains(QLatin1String("STD")));
+    int moved = -1;
+    for (int row = 0; row < h->rowCount(); ++row)
+      if (h->item(row, 0)->text() == QStringLiteral("R_a columns moved")) moved = row;
+    QVERIFY(moved >= 0);
+    QCOMPARE(h->item(moved, 2)->text(), QStringLiteral("first"));
+    // Half of z_p gives a slightly different R_a: a real, small number of degrees.
+    bool ok = false;
+    const double deg = h->item(moved, 3)->text().toDouble(&ok);
+    QVERIFY2(ok && deg > 0.0 && deg < 1.0, qPrintable(h->item(moved, 3)->text()));
+    // The STD of K_a x over the two is |difference| / sqrt(2).
+    const auto second = cal::readCalibrationFile(page.lastSavedPath().toStdString());
+    QVERIFY(second.has_value());
+    const double sd = std::abs(second->info.K_a(0, 0) - back->info.K_a(0, 0)) / std::sqrt(2.0);
+    QCOMPARE(h->item(2, 4)->text(), QString::number(sd, 'f', 4));
     const cal::CalibrationStore st(store.path().toStdString());
     QCOMPARE(st.list("imucal01")->size(), std::size_t{2});
     page.sideTabs()->setCurrentIndex(1);

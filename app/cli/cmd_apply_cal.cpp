@@ -25,7 +25,8 @@ struct ApplyCalOptions {
 };
 
 int runApplyCal(const ApplyCalOptions& o) {
-  if (o.rate_hz < 0.0 || !std::isfinite(o.rate_hz)) return reportUsage("--rate-hz must be a positive number");
+  if (o.rate_hz < 0.0 || !std::isfinite(o.rate_hz))
+    return reportUsage("--rate-hz must be a positive number");
   auto c = cal::readCalibrationFile(o.cal);
   if (!c) return reportError(c.error().message);
   core::io::LoadOptions lo;
@@ -55,8 +56,8 @@ int runApplyCal(const ApplyCalOptions& o) {
                {"notices", c->notices},
                {"warnings", rec->warnings}});
   } else {
-    std::cout << o.out << ": " << out->n() << " calibrated samples (acc m/s^2, gyr deg/s) from " << o.file << " with "
-              << o.cal << "\n";
+    std::cout << o.out << ": " << out->n() << " calibrated samples (acc m/s^2, gyr deg/s) from "
+              << o.file << " with " << o.cal << "\n";
     for (const auto& n : c->notices) std::cerr << "note: " << n << "\n";
     for (const auto& w : rec->warnings) std::cerr << "warning: " << w << "\n";
   }
@@ -68,10 +69,13 @@ int runApplyCal(const ApplyCalOptions& o) {
 void addApplyCal(CLI::App& app) {
   auto o = std::make_shared<ApplyCalOptions>();
   auto* sub = app.add_subcommand("apply-cal", "Apply an imucal calibration JSON to a recording");
-  sub->add_option("file", o->file, "Recording (NilsPod .bin, CSV, ...), in the calibration's from-units")->required();
+  sub->add_option("file", o->file,
+                  "Recording (NilsPod .bin, CSV, ...), in the calibration's from-units")
+      ->required();
   sub->add_option("--cal", o->cal, "Calibration JSON (imucal format 2.0.0, 2.0 or 1)")->required();
   sub->add_option("--out", o->out, "Output recording CSV (metadata goes to OUT.json)")->required();
-  sub->add_option("--from-units", o->from_units, "Units of raw CSV columns, ACC,GYR (e.g. a.u.,a.u.)");
+  sub->add_option("--from-units", o->from_units,
+                  "Units of raw CSV columns, ACC,GYR (e.g. a.u.,a.u.)");
   sub->add_option("--rate-hz", o->rate_hz, "Sampling rate for CSVs without a time column, Hz");
   sub->add_flag("--allow-unknown-units", o->allow_unknown_units,
                 "Apply a calibration that does not state its from-units (format 1) anyway");

@@ -35,33 +35,37 @@ struct CalibrateOptions {
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
 
-nlohmann::json angles(const cal::ColumnAnglesDeg& a) { return {{"xy", a.xy}, {"xz", a.xz}, {"yz", a.yz}}; }
+nlohmann::json angles(const cal::ColumnAnglesDeg& a) {
+  return {{"xy", a.xy}, {"xz", a.xz}, {"yz", a.yz}};
+}
 
 nlohmann::json qualityJson(const cal::FerrarisResult& r) {
   nlohmann::json statics = nlohmann::json::array(), rotations = nlohmann::json::array();
   for (const auto& s : r.quality.statics)
-    statics.push_back({{"label", s.label},
-                       {"start", s.range.start},
-                       {"end", s.range.end},
-                       {"n_samples", s.range.size()},
-                       {"acc_mean", vec(s.acc_mean)},
-                       {"acc_norm_mean", s.acc_norm_mean},
-                       {"acc_norm_std_rel", s.acc_norm_std_rel},
-                       {"gyr_mean", vec(s.gyr_mean)},
-                       {"gyr_std", s.gyr_std},
-                       {"gyr_std_dps", s.gyr_std_dps ? nlohmann::json(*s.gyr_std_dps) : nlohmann::json(nullptr)},
-                       {"position_tilt_deg", s.position_tilt_deg},
-                       {"acc_cal_norm_m_s2", s.acc_cal_norm_m_s2},
-                       {"acc_cal_error_m_s2", s.acc_cal_error_m_s2},
-                       {"motion", s.motion},
-                       {"confidence", s.confidence}});
+    statics.push_back(
+        {{"label", s.label},
+         {"start", s.range.start},
+         {"end", s.range.end},
+         {"n_samples", s.range.size()},
+         {"acc_mean", vec(s.acc_mean)},
+         {"acc_norm_mean", s.acc_norm_mean},
+         {"acc_norm_std_rel", s.acc_norm_std_rel},
+         {"gyr_mean", vec(s.gyr_mean)},
+         {"gyr_std", s.gyr_std},
+         {"gyr_std_dps", s.gyr_std_dps ? nlohmann::json(*s.gyr_std_dps) : nlohmann::json(nullptr)},
+         {"position_tilt_deg", s.position_tilt_deg},
+         {"acc_cal_norm_m_s2", s.acc_cal_norm_m_s2},
+         {"acc_cal_error_m_s2", s.acc_cal_error_m_s2},
+         {"motion", s.motion},
+         {"confidence", s.confidence}});
   for (const auto& q : r.quality.rotations)
     rotations.push_back({{"label", q.label},
                          {"start", q.range.start},
                          {"end", q.range.end},
                          {"n_samples", q.range.size()},
                          {"integral_raw", vec(q.integral_raw)},
-                         {"angle_raw_deg", q.angle_raw_deg ? nlohmann::json(*q.angle_raw_deg) : nlohmann::json(nullptr)},
+                         {"angle_raw_deg", q.angle_raw_deg ? nlohmann::json(*q.angle_raw_deg)
+                                                           : nlohmann::json(nullptr)},
                          {"axis", vec(q.axis)},
                          {"axis_dominance", q.axis_dominance},
                          {"axis_offset_deg", q.axis_offset_deg},
@@ -78,9 +82,12 @@ nlohmann::json qualityJson(const cal::FerrarisResult& r) {
 }
 
 int runCalibrate(const CalibrateOptions& o) {
-  if (o.rate_hz < 0.0 || !std::isfinite(o.rate_hz)) return reportUsage("--rate-hz must be a positive number");
-  if (!(o.gravity_m_s2 > 0.0) || !std::isfinite(o.gravity_m_s2)) return reportUsage("--gravity must be a positive number of m/s^2");
-  if (o.expected_angle_deg && (*o.expected_angle_deg == 0.0 || !std::isfinite(*o.expected_angle_deg)))
+  if (o.rate_hz < 0.0 || !std::isfinite(o.rate_hz))
+    return reportUsage("--rate-hz must be a positive number");
+  if (!(o.gravity_m_s2 > 0.0) || !std::isfinite(o.gravity_m_s2))
+    return reportUsage("--gravity must be a positive number of m/s^2");
+  if (o.expected_angle_deg &&
+      (*o.expected_angle_deg == 0.0 || !std::isfinite(*o.expected_angle_deg)))
     return reportUsage("--expected-angle must be a non-zero number of degrees");
 
   cal::FerrarisParams params;
@@ -167,39 +174,44 @@ int runCalibrate(const CalibrateOptions& o) {
   if (auto w = cal::writeCalibrationFile(r->info, o.out); !w) return reportError(w.error().message);
 
   if (o.json) {
-    nlohmann::json j = {{"file", o.file},
-                        {"out", o.out},
-                        {"sections_source", source},
-                        {"sections", nlohmann::json::parse(cal::sectionsToJson(sections).dump())},
-                        {"n_samples", rec->n()},
-                        {"rate_hz", r->rate_hz},
-                        {"expected_angle_deg", r->expected_angle_deg},
-                        {"gravity_m_s2", r->gravity_m_s2},
-                        {"cal_type", std::string(cal::calTypeName(r->info.cal_type))},
-                        {"from_acc_unit", r->info.from_acc_unit.value_or("")},
-                        {"from_gyr_unit", r->info.from_gyr_unit.value_or("")},
-                        {"quality", qualityJson(*r)},
-                        {"warnings", r->warnings},
-                        {"notes", notes},
-                        {"load_warnings", rec->warnings},
-                        {"change_vs_previous", change},
-                        {"calibration", nlohmann::json::parse(cal::calibrationToJson(r->info).dump())}};
+    nlohmann::json j = {
+        {"file", o.file},
+        {"out", o.out},
+        {"sections_source", source},
+        {"sections", nlohmann::json::parse(cal::sectionsToJson(sections).dump())},
+        {"n_samples", rec->n()},
+        {"rate_hz", r->rate_hz},
+        {"expected_angle_deg", r->expected_angle_deg},
+        {"gravity_m_s2", r->gravity_m_s2},
+        {"cal_type", std::string(cal::calTypeName(r->info.cal_type))},
+        {"from_acc_unit", r->info.from_acc_unit.value_or("")},
+        {"from_gyr_unit", r->info.from_gyr_unit.value_or("")},
+        {"quality", qualityJson(*r)},
+        {"warnings", r->warnings},
+        {"notes", notes},
+        {"load_warnings", rec->warnings},
+        {"change_vs_previous", change},
+        {"calibration", nlohmann::json::parse(cal::calibrationToJson(r->info).dump())}};
     printJson(j);
   } else {
-    std::cout << o.out << ": " << cal::calTypeName(r->info.cal_type) << " calibration of " << o.file << " (" << rec->n()
-              << " samples at " << r->rate_hz << " Hz, sections " << source << ", from-units acc '"
-              << r->info.from_acc_unit.value_or("") << "', gyr '" << r->info.from_gyr_unit.value_or("") << "')\n";
+    std::cout << o.out << ": " << cal::calTypeName(r->info.cal_type) << " calibration of " << o.file
+              << " (" << rec->n() << " samples at " << r->rate_hz << " Hz, sections " << source
+              << ", from-units acc '" << r->info.from_acc_unit.value_or("") << "', gyr '"
+              << r->info.from_gyr_unit.value_or("") << "')\n";
     for (const auto& s : r->quality.statics)
-      std::cout << "  " << s.label << " [" << s.range.start << ", " << s.range.end << ")  |acc_cal| " << s.acc_cal_norm_m_s2
-                << " m/s^2, gyr STD " << s.gyr_std << (s.gyr_std_dps ? " deg/s" : " " + rec->units.gyr) << ", tilt "
+      std::cout << "  " << s.label << " [" << s.range.start << ", " << s.range.end
+                << ")  |acc_cal| " << s.acc_cal_norm_m_s2 << " m/s^2, gyr STD " << s.gyr_std
+                << (s.gyr_std_dps ? " deg/s" : " " + rec->units.gyr) << ", tilt "
                 << s.position_tilt_deg << " deg" << (s.motion ? "  MOTION" : "") << "\n";
     for (const auto& q : r->quality.rotations)
-      std::cout << "  " << q.label << " [" << q.range.start << ", " << q.range.end << ")  calibrated angle " << q.angle_cal_deg
-                << " deg, axis off by " << q.axis_offset_deg << " deg" << (q.sense_matches ? "" : "  REVERSED") << "\n";
+      std::cout << "  " << q.label << " [" << q.range.start << ", " << q.range.end
+                << ")  calibrated angle " << q.angle_cal_deg << " deg, axis off by "
+                << q.axis_offset_deg << " deg" << (q.sense_matches ? "" : "  REVERSED") << "\n";
     std::cout << "  confidence " << r->quality.confidence << "\n";
     if (!change.is_null())
-      std::cout << "  change vs " << o.previous << ": R_a column angles " << change["R_a_column_angle_deg"].dump()
-                << " deg, R_g column angles " << change["R_g_column_angle_deg"].dump() << " deg\n";
+      std::cout << "  change vs " << o.previous << ": R_a column angles "
+                << change["R_a_column_angle_deg"].dump() << " deg, R_g column angles "
+                << change["R_g_column_angle_deg"].dump() << " deg\n";
     for (const auto& n : notes) std::cerr << "note: " << n << "\n";
     for (const auto& w : r->warnings) std::cerr << "warning: " << w << "\n";
   }
@@ -210,23 +222,33 @@ int runCalibrate(const CalibrateOptions& o) {
 
 void addCalibrate(CLI::App& app) {
   auto o = std::make_shared<CalibrateOptions>();
-  auto* sub = app.add_subcommand("calibrate", "Ferraris calibration of a recording into imucal's calibration JSON");
-  sub->add_option("file", o->file, "Calibration session recording (NilsPod .bin, CSV, imucal annotated CSV, ...)")->required();
+  auto* sub = app.add_subcommand(
+      "calibrate", "Ferraris calibration of a recording into imucal's calibration JSON");
+  sub->add_option("file", o->file,
+                  "Calibration session recording (NilsPod .bin, CSV, imucal annotated CSV, ...)")
+      ->required();
   sub->add_option("--out", o->out, "Output calibration JSON (imucal format 2.0.0)")->required();
-  auto* sec = sub->add_option("--sections", o->sections, "imucal section list JSON {label: {start, end}}, end exclusive");
-  auto* aut = sub->add_flag("--auto", o->auto_sections, "Find the sections automatically (default when the file has none)");
+  auto* sec = sub->add_option("--sections", o->sections,
+                              "imucal section list JSON {label: {start, end}}, end exclusive");
+  auto* aut = sub->add_flag("--auto", o->auto_sections,
+                            "Find the sections automatically (default when the file has none)");
   sec->excludes(aut);
   aut->excludes(sec);
-  sub->add_option("--protocol", o->protocol, "Calibration protocol (ferraris-gimbal, ferraris-cube, ferraris-turntable)");
+  sub->add_option("--protocol", o->protocol,
+                  "Calibration protocol (ferraris-gimbal, ferraris-cube, ferraris-turntable)");
   sub->add_option("--rate-hz", o->rate_hz, "Sampling rate, Hz (default: from the file)");
-  sub->add_option("--from-units", o->from_units, "Units of raw CSV columns, ACC,GYR (e.g. a.u.,a.u.)");
+  sub->add_option("--from-units", o->from_units,
+                  "Units of raw CSV columns, ACC,GYR (e.g. a.u.,a.u.)");
   sub->add_option("--expected-angle", o->expected_angle_deg,
-                  "Angle of each rotation, deg; negative = clockwise about the axis pointing up (default -360, turntable -720)");
+                  "Angle of each rotation, deg; negative = clockwise about the axis pointing up "
+                  "(default -360, turntable -720)");
   sub->add_option("--gravity", o->gravity_m_s2, "Local gravity, m/s^2 (default 9.81)");
-  sub->add_option("--type", o->type, "Calibration type: ferraris or turntable")->check(CLI::IsMember({"ferraris", "turntable", "Ferraris", "Turntable"}));
+  sub->add_option("--type", o->type, "Calibration type: ferraris or turntable")
+      ->check(CLI::IsMember({"ferraris", "turntable", "Ferraris", "Turntable"}));
   sub->add_option("--comment", o->comment, "Comment written into the calibration");
   sub->add_option("--previous", o->previous,
-                  "Earlier calibration of the same sensor: report the change (angles between R_a / R_g columns, deg)");
+                  "Earlier calibration of the same sensor: report the change (angles between R_a / "
+                  "R_g columns, deg)");
   sub->add_flag("--json", o->json, "Print sections and quality figures as one JSON object");
   sub->callback([o] { exitCode() = runCalibrate(*o); });
 }

@@ -19,7 +19,9 @@ std::string fmt(double v, int precision = 1) {
   return os.str();
 }
 
-std::string rangeText(const SampleRange& r) { return "samples " + std::to_string(r.start) + "-" + std::to_string(r.end); }
+std::string rangeText(const SampleRange& r) {
+  return "samples " + std::to_string(r.start) + "-" + std::to_string(r.end);
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -85,26 +87,35 @@ std::vector<std::string> AutoSectionParams::validate() const {
   if (!(rest_margin_s >= 0.0) || !(rotation_margin_s >= 0.0)) p.push_back("margins must be >= 0");
   if (!(acc_std_limit > 0.0)) p.push_back("acc_std_limit must be > 0");
   if (!(max_tilt_deg > 0.0 && max_tilt_deg < 45.0)) p.push_back("max_tilt_deg must be in (0, 45)");
-  if (!(min_axis_dominance > 0.5 && min_axis_dominance <= 1.0)) p.push_back("min_axis_dominance must be in (0.5, 1]");
-  if (!(expected_turn_deg > 0.0)) p.push_back("expected_turn_deg must be > 0 (either sense is accepted)");
-  if (!(turn_tolerance > 0.0 && turn_tolerance < 1.0)) p.push_back("turn_tolerance must be in (0, 1)");
+  if (!(min_axis_dominance > 0.5 && min_axis_dominance <= 1.0))
+    p.push_back("min_axis_dominance must be in (0.5, 1]");
+  if (!(expected_turn_deg > 0.0))
+    p.push_back("expected_turn_deg must be > 0 (either sense is accepted)");
+  if (!(turn_tolerance > 0.0 && turn_tolerance < 1.0))
+    p.push_back("turn_tolerance must be in (0, 1)");
   return p;
 }
 
 Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSectionParams& params) {
-  if (const auto p = params.validate(); !p.empty()) return fail("automatic sectioning: " + p.front());
-  if (const auto bad = rec.checkConsistent(); !bad.empty()) return fail("automatic sectioning: recording: " + bad);
+  if (const auto p = params.validate(); !p.empty())
+    return fail("automatic sectioning: " + p.front());
+  if (const auto bad = rec.checkConsistent(); !bad.empty())
+    return fail("automatic sectioning: recording: " + bad);
   const double fs = params.rate_hz > 0.0 ? params.rate_hz : rec.rate_hz;
-  if (!(fs > 0.0)) return fail("automatic sectioning: the sampling rate is unknown; give it explicitly");
+  if (!(fs > 0.0))
+    return fail("automatic sectioning: the sampling rate is unknown; give it explicitly");
   const std::size_t n = rec.n();
   const auto samples = [&](double s) { return static_cast<std::size_t>(std::llround(s * fs)); };
-  const std::string what = "automatic sectioning" + (rec.source_path.empty() ? std::string() : " of " + rec.source_path);
+  const std::string what =
+      "automatic sectioning" + (rec.source_path.empty() ? std::string() : " of " + rec.source_path);
   if (n < 2 * std::max<std::size_t>(1, samples(params.min_rest_s)))
-    return fail(what + ": recording too short (" + std::to_string(n) + " samples) for a Ferraris session");
+    return fail(what + ": recording too short (" + std::to_string(n) +
+                " samples) for a Ferraris session");
 
   for (std::size_t i = 0; i < n; ++i)
     if (!rec.acc_m_s2[i].allFinite() || !rec.gyr_rad_s[i].allFinite())
-      return fail(what + ": sample " + std::to_string(i) + " has a non-finite acc or gyr value (sensor not enabled or corrupt data)");
+      return fail(what + ": sample " + std::to_string(i) +
+                  " has a non-finite acc or gyr value (sensor not enabled or corrupt data)");
   AutoSectionResult out;
   // Gyro in deg/s when the unit is known, else raw.
   const bool gyr_si = rec.units.gyr == "rad/s";
@@ -117,7 +128,8 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
   std::vector<double> norms(n);
   for (std::size_t i = 0; i < n; ++i) norms[i] = rec.acc_m_s2[i].norm();
   const double acc_scale = median(norms);
-  if (!(acc_scale > 0.0) || !std::isfinite(acc_scale)) return fail("automatic sectioning: acc is zero or not finite");
+  if (!(acc_scale > 0.0) || !std::isfinite(acc_scale))
+    return fail("automatic sectioning: acc is zero or not finite");
   const std::size_t h = std::max<std::size_t>(1, samples(params.window_s) / 2);
   std::vector<double> acc_var(n, 0.0);
   for (int c = 0; c < 3; ++c) {
@@ -158,7 +170,8 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
     std::vector<double> logs(n);
     for (std::size_t i = 0; i < n; ++i) logs[i] = std::log(act[i] + floor);
     threshold = std::exp(otsu(logs));
-    if (gyr_known) threshold = std::clamp(threshold, 1.0, 10.0);  // deg/s: rest noise ~0.1, turns ~50
+    if (gyr_known)
+      threshold = std::clamp(threshold, 1.0, 10.0);  // deg/s: rest noise ~0.1, turns ~50
     for (std::size_t i = 0; i < n; ++i) rest[i] = act[i] < threshold && acc_quiet[i];
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     std::size_t cnt = 0;
@@ -180,11 +193,14 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
   std::vector<bool> cut(n + 1, false);
   const double cos_cut = std::cos(30.0 * math::kRadPerDeg);
   const auto differ = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return a.norm() > 0.5 * acc_scale && b.norm() > 0.5 * acc_scale && a.dot(b) < cos_cut * a.norm() * b.norm();
+    return a.norm() > 0.5 * acc_scale && b.norm() > 0.5 * acc_scale &&
+           a.dot(b) < cos_cut * a.norm() * b.norm();
   };
   constexpr std::size_t kSide = 5;
   for (std::size_t i = kSide; i + kSide <= n; ++i) {
-    if (!differ(rec.acc_m_s2[i - 1], rec.acc_m_s2[i]) || act[i - 1] >= threshold || act[i] >= threshold) continue;
+    if (!differ(rec.acc_m_s2[i - 1], rec.acc_m_s2[i]) || act[i - 1] >= threshold ||
+        act[i] >= threshold)
+      continue;
     Eigen::Vector3d before = Eigen::Vector3d::Zero(), after = Eigen::Vector3d::Zero();
     for (std::size_t k = 0; k < kSide; ++k) {
       before += rec.acc_m_s2[i - 1 - k];
@@ -195,12 +211,13 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
   std::size_t n_cuts = 0;
   for (bool c : cut) n_cuts += c ? 1 : 0;
   if (n_cuts > 0 && n_cuts <= 20)
-    out.notes.push_back(std::to_string(n_cuts) + " abrupt jumps of the gravity direction (spliced recording?): segments are split there");
+    out.notes.push_back(
+        std::to_string(n_cuts) +
+        " abrupt jumps of the gravity direction (spliced recording?): segments are split there");
 
   // Runs; rest runs shorter than min_rest become motion.
   const std::size_t min_rest = std::max<std::size_t>(1, samples(params.min_rest_s));
   std::vector<AutoSegment> segs;
-  std::vector<bool> starts_at_cut;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i + 1;
     while (j < n && rest[j] == rest[i] && !cut[j]) ++j;
@@ -212,21 +229,23 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
       seg.range = {i, j};
       seg.rest = is_rest;
       segs.push_back(seg);
-      starts_at_cut.push_back(cut[i]);
     }
     i = j;
   }
-  const std::size_t rest_margin = samples(params.rest_margin_s), rot_margin = samples(params.rotation_margin_s);
+  const std::size_t rest_margin = samples(params.rest_margin_s),
+                    rot_margin = samples(params.rotation_margin_s);
   for (std::size_t k = 0; k < segs.size(); ++k) {
     AutoSegment& s = segs[k];
     if (s.rest) {
-      if (s.range.size() > 2 * rest_margin + min_rest / 2) s.range = {s.range.start + rest_margin, s.range.end - rest_margin};
+      if (s.range.size() > 2 * rest_margin + min_rest / 2)
+        s.range = {s.range.start + rest_margin, s.range.end - rest_margin};
       Eigen::Vector3d m = Eigen::Vector3d::Zero();
       for (std::size_t i = s.range.start; i < s.range.end; ++i) m += rec.acc_m_s2[i];
       s.acc_dir = m.normalized();
     } else {
       std::size_t active = 0;
-      for (std::size_t i = s.range.start; i < s.range.end; ++i) active += act[i] >= threshold ? 1 : 0;
+      for (std::size_t i = s.range.start; i < s.range.end; ++i)
+        active += act[i] >= threshold ? 1 : 0;
       s.gyro_active = static_cast<double>(active) / static_cast<double>(s.range.size());
       // Extend into the neighbouring rest (it integrates to ~0) so slow starts and stops of the
       // turn are inside, but never across a cut.
@@ -243,7 +262,6 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
       s.acc_dir = m.norm() > 0.0 ? Eigen::Vector3d(m.normalized()) : Eigen::Vector3d::Zero();
     }
   }
-  (void)starts_at_cut;
 
   // Gyro scale: known unit, or the turns between two different rest positions, whose angle
   // the accelerometer measures (deg per data unit * s).
@@ -254,7 +272,8 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
     for (std::size_t k = 1; k + 1 < segs.size(); ++k) {
       // Only real turns: an abrupt change of the acc without gyro activity (a cut in the
       // recording) says nothing about the gyro scale.
-      if (segs[k].rest || !segs[k - 1].rest || !segs[k + 1].rest || segs[k].gyro_active < 0.5) continue;
+      if (segs[k].rest || !segs[k - 1].rest || !segs[k + 1].rest || segs[k].gyro_active < 0.5)
+        continue;
       if (cut[segs[k].range.start] || cut[segs[k + 1].range.start]) continue;
       const double theta = angleDeg(segs[k - 1].acc_dir, segs[k + 1].acc_dir);
       const double mag = segs[k].integral.norm();
@@ -262,11 +281,13 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
     }
     if (!ratios.empty()) {
       out.gyr_deg_per_unit = median(ratios);
-      out.notes.push_back("gyro scale estimated from " + std::to_string(ratios.size()) + " turns between positions: " +
-                          fmt(1.0 / *out.gyr_deg_per_unit, 3) + " " + rec.units.gyr + " per deg/s");
+      out.notes.push_back("gyro scale estimated from " + std::to_string(ratios.size()) +
+                          " turns between positions: " + fmt(1.0 / *out.gyr_deg_per_unit, 3) + " " +
+                          rec.units.gyr + " per deg/s");
     } else {
       out.notes.push_back("gyro in '" + rec.units.gyr +
-                          "' and no turns between positions to estimate its scale: rotation angles are not checked, "
+                          "' and no turns between positions to estimate its scale: rotation angles "
+                          "are not checked, "
                           "the largest turn about each axis is used");
     }
   }
@@ -295,21 +316,31 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
     segs[k].acc_dir.cwiseAbs().maxCoeff(&axis);
     const double c = segs[k].acc_dir(axis);
     if (std::abs(c) < cos_tilt) {
-      out.notes.push_back("rest segment at " + rangeText(segs[k].range) + " matches no position (gravity " +
-                          fmt(std::acos(std::min(1.0, std::abs(c))) * math::kDegPerRad) + " deg from the nearest axis)");
+      out.notes.push_back("rest segment at " + rangeText(segs[k].range) +
+                          " matches no position (gravity " +
+                          fmt(std::acos(std::min(1.0, std::abs(c))) * math::kDegPerRad) +
+                          " deg from the nearest axis)");
       continue;
     }
-    rest_candidates[static_cast<std::size_t>(2 * axis + (c > 0 ? 0 : 1))].push_back(static_cast<int>(k));
+    rest_candidates[static_cast<std::size_t>(2 * axis + (c > 0 ? 0 : 1))].push_back(
+        static_cast<int>(k));
   }
   for (std::size_t p = 0; p < 6; ++p) {
     auto& c = rest_candidates[p];
     if (c.empty()) continue;
-    std::sort(c.begin(), c.end(), [&](int a, int b) { return segs[static_cast<std::size_t>(a)].range.size() > segs[static_cast<std::size_t>(b)].range.size(); });
+    std::sort(c.begin(), c.end(), [&](int a, int b) {
+      return segs[static_cast<std::size_t>(a)].range.size() >
+             segs[static_cast<std::size_t>(b)].range.size();
+    });
     chosen_rest[p] = c[0];
-    if (c.size() > 1 && static_cast<double>(segs[static_cast<std::size_t>(c[1])].range.size()) >= 0.8 * static_cast<double>(segs[static_cast<std::size_t>(c[0])].range.size()))
-      out.notes.push_back("ambiguous " + std::string(kFerrarisLabels[p]) + ": " + std::to_string(c.size()) +
-                          " rest segments of similar length match, chose " + rangeText(segs[static_cast<std::size_t>(c[0])].range) +
-                          " over " + rangeText(segs[static_cast<std::size_t>(c[1])].range));
+    if (c.size() > 1 &&
+        static_cast<double>(segs[static_cast<std::size_t>(c[1])].range.size()) >=
+            0.8 * static_cast<double>(segs[static_cast<std::size_t>(c[0])].range.size()))
+      out.notes.push_back("ambiguous " + std::string(kFerrarisLabels[p]) + ": " +
+                          std::to_string(c.size()) +
+                          " rest segments of similar length match, chose " +
+                          rangeText(segs[static_cast<std::size_t>(c[0])].range) + " over " +
+                          rangeText(segs[static_cast<std::size_t>(c[1])].range));
   }
 
   // Rotations.
@@ -322,7 +353,9 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
     s.integral.cwiseAbs().maxCoeff(&axis);
     const double dominance = std::abs(s.integral(axis)) / s.integral.norm();
     if (dominance < params.min_axis_dominance) continue;
-    if (s.turn_deg && std::abs(*s.turn_deg / params.expected_turn_deg - 1.0) > params.turn_tolerance) continue;
+    if (s.turn_deg &&
+        std::abs(*s.turn_deg / params.expected_turn_deg - 1.0) > params.turn_tolerance)
+      continue;
     rot_candidates[static_cast<std::size_t>(axis)].push_back(static_cast<int>(k));
   }
   for (std::size_t a = 0; a < 3; ++a) {
@@ -330,30 +363,39 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
     if (c.empty()) continue;
     const auto score = [&](int k) {
       const AutoSegment& s = segs[static_cast<std::size_t>(k)];
-      return s.turn_deg ? -std::abs(*s.turn_deg - params.expected_turn_deg) : std::abs(s.integral(static_cast<Eigen::Index>(a)));
+      return s.turn_deg ? -std::abs(*s.turn_deg - params.expected_turn_deg)
+                        : std::abs(s.integral(static_cast<Eigen::Index>(a)));
     };
     std::sort(c.begin(), c.end(), [&](int x, int y) { return score(x) > score(y); });
     chosen_rot[a] = c[0];
     if (c.size() > 1) {
       const AutoSegment& best = segs[static_cast<std::size_t>(c[0])];
       const AutoSegment& next = segs[static_cast<std::size_t>(c[1])];
-      const bool close = best.turn_deg ? true : std::abs(next.integral(static_cast<Eigen::Index>(a))) >= 0.8 * std::abs(best.integral(static_cast<Eigen::Index>(a)));
+      const bool close = best.turn_deg
+                             ? true
+                             : std::abs(next.integral(static_cast<Eigen::Index>(a))) >=
+                                   0.8 * std::abs(best.integral(static_cast<Eigen::Index>(a)));
       if (close)
-        out.notes.push_back("ambiguous " + std::string(kFerrarisLabels[6 + a]) + ": " + std::to_string(c.size()) +
-                            " turns about " + std::string(1, static_cast<char>('x' + a)) + " qualify, chose " + rangeText(best.range) +
-                            " over " + rangeText(next.range));
+        out.notes.push_back("ambiguous " + std::string(kFerrarisLabels[6 + a]) + ": " +
+                            std::to_string(c.size()) + " turns about " +
+                            std::string(1, static_cast<char>('x' + a)) + " qualify, chose " +
+                            rangeText(best.range) + " over " + rangeText(next.range));
     }
   }
   // Without a gyro scale, a "turn" far smaller than the others is suspicious.
   if (!out.gyr_deg_per_unit) {
     double biggest = 0.0;
     for (std::size_t a = 0; a < 3; ++a)
-      if (chosen_rot[a] >= 0) biggest = std::max(biggest, std::abs(segs[static_cast<std::size_t>(chosen_rot[a])].integral(static_cast<Eigen::Index>(a))));
+      if (chosen_rot[a] >= 0)
+        biggest = std::max(biggest, std::abs(segs[static_cast<std::size_t>(chosen_rot[a])].integral(
+                                        static_cast<Eigen::Index>(a))));
     for (std::size_t a = 0; a < 3; ++a)
       if (chosen_rot[a] >= 0) {
-        const double v = std::abs(segs[static_cast<std::size_t>(chosen_rot[a])].integral(static_cast<Eigen::Index>(a)));
+        const double v = std::abs(
+            segs[static_cast<std::size_t>(chosen_rot[a])].integral(static_cast<Eigen::Index>(a)));
         if (v < 0.7 * biggest)
-          out.notes.push_back(std::string(kFerrarisLabels[6 + a]) + ": this turn integrates to only " + fmt(100.0 * v / biggest, 0) +
+          out.notes.push_back(std::string(kFerrarisLabels[6 + a]) +
+                              ": this turn integrates to only " + fmt(100.0 * v / biggest, 0) +
                               " % of the largest one: incomplete turn?");
       }
   }
@@ -361,8 +403,9 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
   std::vector<std::string> missing;
   for (std::size_t p = 0; p < 6; ++p) {
     if (chosen_rest[p] < 0) {
-      missing.push_back("missing position " + std::string(kFerrarisLabels[p]) + " (" + (p % 2 == 0 ? "+" : "-") +
-                        std::string(1, static_cast<char>('X' + p / 2)) + " up)");
+      missing.push_back("missing position " + std::string(kFerrarisLabels[p]) + " (" +
+                        (p % 2 == 0 ? "+" : "-") + std::string(1, static_cast<char>('X' + p / 2)) +
+                        " up)");
       continue;
     }
     AutoSegment& s = segs[static_cast<std::size_t>(chosen_rest[p])];
@@ -371,8 +414,9 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
   }
   for (std::size_t a = 0; a < 3; ++a) {
     if (chosen_rot[a] < 0) {
-      missing.push_back("missing rotation " + std::string(kFerrarisLabels[6 + a]) + " (no near-full turn about " +
-                        std::string(1, static_cast<char>('x' + a)) + ")");
+      missing.push_back("missing rotation " + std::string(kFerrarisLabels[6 + a]) +
+                        " (no near-full turn about " + std::string(1, static_cast<char>('x' + a)) +
+                        ")");
       continue;
     }
     AutoSegment& s = segs[static_cast<std::size_t>(chosen_rot[a])];
@@ -387,7 +431,8 @@ Result<AutoSectionResult> autoSections(const Recording& rec, const AutoSectionPa
     if (!rec.source_path.empty()) msg += " of " + rec.source_path;
     msg += ": ";
     for (std::size_t i = 0; i < missing.size(); ++i) msg += (i ? "; " : "") + missing[i];
-    msg += " (found " + std::to_string(n_rest) + " rest and " + std::to_string(out.segments.size() - n_rest) +
+    msg += " (found " + std::to_string(n_rest) + " rest and " +
+           std::to_string(out.segments.size() - n_rest) +
            " motion segments; is this a Ferraris calibration session?)";
     return fail(msg);
   }

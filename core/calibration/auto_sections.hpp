@@ -21,12 +21,12 @@ namespace gimballab::core::calibration {
 
 /// Settings of the automatic sectioning.
 struct AutoSectionParams {
-  double rate_hz = 0.0;              ///< sampling rate, Hz. Default 0: Recording::rate_hz.
-  double window_s = 0.25;            ///< window of the activity measures, s. Default 0.25.
-  double min_rest_s = 1.0;           ///< shortest rest segment kept, s. Default 1.0.
-  double rest_margin_s = 0.25;       ///< trimmed off both ends of each static section, s. Default 0.25.
-  double rotation_margin_s = 1.0;    ///< added to both ends of each rotation section, s. Default 1.0.
-  double acc_std_limit = 0.02;       ///< max windowed acc STD at rest, in units of |g|. Default 0.02.
+  double rate_hz = 0.0;         ///< sampling rate, Hz. Default 0: Recording::rate_hz.
+  double window_s = 0.25;       ///< window of the activity measures, s. Default 0.25.
+  double min_rest_s = 1.0;      ///< shortest rest segment kept, s. Default 1.0.
+  double rest_margin_s = 0.25;  ///< trimmed off both ends of each static section, s. Default 0.25.
+  double rotation_margin_s = 1.0;  ///< added to both ends of each rotation section, s. Default 1.0.
+  double acc_std_limit = 0.02;     ///< max windowed acc STD at rest, in units of |g|. Default 0.02.
   /// Max angle between a rest segment's gravity direction and a sensor axis, deg. Default 20.
   double max_tilt_deg = 20.0;
   /// Min fraction of the integrated gyro vector on one sensor axis, for a rotation. Default 0.9.
@@ -43,13 +43,14 @@ struct AutoSectionParams {
 
 /// One segment found by the rest / motion segmentation.
 struct AutoSegment {
-  SampleRange range;                  ///< samples
-  bool rest = false;                  ///< rest (true) or motion
+  SampleRange range;                                   ///< samples
+  bool rest = false;                                   ///< rest (true) or motion
   Eigen::Vector3d acc_dir = Eigen::Vector3d::Zero();   ///< mean acc direction (unit)
   Eigen::Vector3d integral = Eigen::Vector3d::Zero();  ///< integrated bias-free gyro, data unit * s
-  std::optional<double> turn_deg;     ///< |integral| in deg when the gyro scale is known
-  double gyro_active = 0.0;           ///< fraction of a motion segment with gyro activity above the threshold
-  std::string label;                  ///< section it was chosen for, or ""
+  std::optional<double> turn_deg;  ///< |integral| in deg when the gyro scale is known
+  double gyro_active =
+      0.0;            ///< fraction of a motion segment with gyro activity above the threshold
+  std::string label;  ///< section it was chosen for, or ""
 };
 
 /// Result of autoSections.
@@ -60,12 +61,13 @@ struct AutoSectionResult {
   /// Gyro scale used to check the turns: deg per data unit * s (1 for deg/s data), if known.
   std::optional<double> gyr_deg_per_unit;
   Eigen::Vector3d gyr_bias = Eigen::Vector3d::Zero();  ///< rest gyro bias estimate, data unit
-  double gyr_threshold = 0.0;         ///< rest / motion threshold of the gyro activity, data unit
+  double gyr_threshold = 0.0;  ///< rest / motion threshold of the gyro activity, data unit
 };
 
 /// Step 1 only: the rest / motion segments with their gravity directions and gyro integrals,
 /// the bias, threshold and gyro scale (sections and labels left empty), for review and plots.
-Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSectionParams& params = {});
+Result<AutoSectionResult> segmentRestMotion(const Recording& rec,
+                                            const AutoSectionParams& params = {});
 
 /// Finds the nine Ferraris sections in `rec` (any units; gyr in rad/s, deg/s or raw). Fails when
 /// a position or rotation cannot be found, naming every missing one ("missing position x_a").

@@ -16,18 +16,21 @@ namespace {
 
 std::string lower(std::string_view s) {
   std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(out.begin(), out.end(), out.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return out;
 }
 
 Result<double> numberAt(const nlohmann::json& v, const std::string& where) {
-  if (!v.is_number()) return fail(where + ": expected a number, found " + std::string(v.type_name()));
+  if (!v.is_number())
+    return fail(where + ": expected a number, found " + std::string(v.type_name()));
   const double d = v.get<double>();
   if (!std::isfinite(d)) return fail(where + ": number is not finite");
   return d;
 }
 
-Result<Eigen::Matrix3d> readMatrix(const nlohmann::json& j, const char* key, const std::string& where) {
+Result<Eigen::Matrix3d> readMatrix(const nlohmann::json& j, const char* key,
+                                   const std::string& where) {
   const std::string field = where + ": field '" + key + "'";
   if (!j.contains(key)) return fail(field + " is missing");
   const auto& m = j.at(key);
@@ -35,9 +38,11 @@ Result<Eigen::Matrix3d> readMatrix(const nlohmann::json& j, const char* key, con
   Eigen::Matrix3d out;
   for (int r = 0; r < 3; ++r) {
     const auto& row = m.at(static_cast<std::size_t>(r));
-    if (!row.is_array() || row.size() != 3) return fail(field + ": row " + std::to_string(r) + " is not a list of 3 numbers");
+    if (!row.is_array() || row.size() != 3)
+      return fail(field + ": row " + std::to_string(r) + " is not a list of 3 numbers");
     for (int c = 0; c < 3; ++c) {
-      auto v = numberAt(row.at(static_cast<std::size_t>(c)), field + "[" + std::to_string(r) + "][" + std::to_string(c) + "]");
+      auto v = numberAt(row.at(static_cast<std::size_t>(c)),
+                        field + "[" + std::to_string(r) + "][" + std::to_string(c) + "]");
       if (!v) return std::unexpected(v.error());
       out(r, c) = *v;
     }
@@ -45,7 +50,8 @@ Result<Eigen::Matrix3d> readMatrix(const nlohmann::json& j, const char* key, con
   return out;
 }
 
-Result<Eigen::Vector3d> readVector(const nlohmann::json& j, const char* key, const std::string& where) {
+Result<Eigen::Vector3d> readVector(const nlohmann::json& j, const char* key,
+                                   const std::string& where) {
   const std::string field = where + ": field '" + key + "'";
   if (!j.contains(key)) return fail(field + " is missing");
   const auto& v = j.at(key);
@@ -60,7 +66,8 @@ Result<Eigen::Vector3d> readVector(const nlohmann::json& j, const char* key, con
 }
 
 /// Optional string field: absent or null -> nullopt; other non-strings are an error.
-Result<std::optional<std::string>> readOptString(const nlohmann::json& j, const char* key, const std::string& where) {
+Result<std::optional<std::string>> readOptString(const nlohmann::json& j, const char* key,
+                                                 const std::string& where) {
   if (!j.contains(key) || j.at(key).is_null()) return std::optional<std::string>{};
   if (!j.at(key).is_string()) return fail(where + ": field '" + key + "' must be a string or null");
   return std::optional<std::string>{j.at(key).get<std::string>()};
@@ -91,13 +98,16 @@ nlohmann::ordered_json optString(const std::optional<std::string>& s) {
 
 }  // namespace
 
-std::string_view calTypeName(CalType type) { return type == CalType::Turntable ? "Turntable" : "Ferraris"; }
+std::string_view calTypeName(CalType type) {
+  return type == CalType::Turntable ? "Turntable" : "Ferraris";
+}
 
 Result<CalType> calTypeFromName(std::string_view name) {
   const std::string l = lower(name);
   if (l == "ferraris") return CalType::Ferraris;
   if (l == "turntable") return CalType::Turntable;
-  return fail("unknown calibration type '" + std::string(name) + "' (expected Ferraris or Turntable)");
+  return fail("unknown calibration type '" + std::string(name) +
+              "' (expected Ferraris or Turntable)");
 }
 
 std::vector<std::string> CalibrationInfo::validate() const {
@@ -113,7 +123,8 @@ std::vector<std::string> CalibrationInfo::validate() const {
   check(K_ga, "K_ga");
   check(b_g, "b_g");
   const auto singular = [&](const Eigen::Matrix3d& m, const char* name) {
-    if (m.allFinite() && !(std::abs(m.determinant()) > 1e-300)) problems.push_back(std::string(name) + " is singular");
+    if (m.allFinite() && !(std::abs(m.determinant()) > 1e-300))
+      problems.push_back(std::string(name) + " is singular");
   };
   singular(K_a, "K_a");
   singular(R_a, "R_a");
@@ -126,7 +137,8 @@ Eigen::Vector3d CalibrationInfo::calibrateAcc(const Eigen::Vector3d& acc_raw) co
   return (R_a.inverse() * K_a.inverse()) * (acc_raw - b_a);
 }
 
-Eigen::Vector3d CalibrationInfo::calibrateGyr(const Eigen::Vector3d& gyr_raw, const Eigen::Vector3d& acc_cal) const {
+Eigen::Vector3d CalibrationInfo::calibrateGyr(const Eigen::Vector3d& gyr_raw,
+                                              const Eigen::Vector3d& acc_cal) const {
   return (R_g.inverse() * K_g.inverse()) * (gyr_raw - K_ga * acc_cal - b_g);
 }
 
@@ -136,29 +148,36 @@ Result<CalibrationRead> calibrationFromJson(const nlohmann::json& j, const std::
   CalibrationInfo& info = out.info;
 
   if (j.contains("_format_version") && !j.at("_format_version").is_null()) {
-    if (!j.at("_format_version").is_string()) return fail(where + ": _format_version must be a string");
+    if (!j.at("_format_version").is_string())
+      return fail(where + ": _format_version must be a string");
     out.format_version = j.at("_format_version").get<std::string>();
     auto major = majorOf(out.format_version, where);
     if (!major) return std::unexpected(major.error());
     if (*major > 2)
-      return fail(where + ": calibration format " + out.format_version + " is newer than the supported " +
-                  std::string(kCalFormatVersion) + "; update GimbalLab to read it");
-    if (*major < 1) return fail(where + ": calibration format " + out.format_version + " is not supported");
+      return fail(where + ": calibration format " + out.format_version +
+                  " is newer than the supported " + std::string(kCalFormatVersion) +
+                  "; update GimbalLab to read it");
+    if (*major < 1)
+      return fail(where + ": calibration format " + out.format_version + " is not supported");
     out.format_major = *major;
-    if (*major == 2 && out.format_version != "2" && out.format_version != "2.0" && out.format_version != "2.0.0")
+    if (*major == 2 && out.format_version != "2" && out.format_version != "2.0" &&
+        out.format_version != "2.0.0")
       out.notices.push_back(where + ": calibration format " + out.format_version +
-                            " is newer than " + std::string(kCalFormatVersion) + "; unknown fields are ignored");
+                            " is newer than " + std::string(kCalFormatVersion) +
+                            "; unknown fields are ignored");
   } else {
     out.format_major = 1;
   }
 
-  if (!j.contains("cal_type") || !j.at("cal_type").is_string()) return fail(where + ": field 'cal_type' is missing or not a string");
+  if (!j.contains("cal_type") || !j.at("cal_type").is_string())
+    return fail(where + ": field 'cal_type' is missing or not a string");
   auto type = calTypeFromName(j.at("cal_type").get<std::string>());
   if (!type) return fail(where + ": field 'cal_type': " + type.error().message);
   info.cal_type = *type;
 
   const char* gyr_key = out.format_major == 1 ? "gyro_unit" : "gyr_unit";
-  if (out.format_major == 1 && !j.contains("gyro_unit") && j.contains("gyr_unit")) gyr_key = "gyr_unit";
+  if (out.format_major == 1 && !j.contains("gyro_unit") && j.contains("gyr_unit"))
+    gyr_key = "gyr_unit";
   auto acc_unit = readOptString(j, "acc_unit", where);
   auto gyr_unit = readOptString(j, gyr_key, where);
   if (!acc_unit) return std::unexpected(acc_unit.error());
@@ -180,7 +199,8 @@ Result<CalibrationRead> calibrationFromJson(const nlohmann::json& j, const std::
     const char* key;
     Eigen::Matrix3d* m;
   };
-  for (const M& m : {M{"K_a", &info.K_a}, M{"R_a", &info.R_a}, M{"K_g", &info.K_g}, M{"R_g", &info.R_g}, M{"K_ga", &info.K_ga}}) {
+  for (const M& m : {M{"K_a", &info.K_a}, M{"R_a", &info.R_a}, M{"K_g", &info.K_g},
+                     M{"R_g", &info.R_g}, M{"K_ga", &info.K_ga}}) {
     auto v = readMatrix(j, m.key, where);
     if (!v) return std::unexpected(v.error());
     *m.m = *v;
@@ -193,10 +213,11 @@ Result<CalibrationRead> calibrationFromJson(const nlohmann::json& j, const std::
   info.b_g = *b_g;
 
   if (out.format_major == 1)
-    out.notices.push_back(where + ": calibration format 1 (no _format_version, 'gyro_unit') converted to format " +
-                          std::string(kCalFormatVersion) +
-                          "; it does not say which units it applies to (from_acc_unit / from_gyr_unit unknown): "
-                          "check them and save the calibration again");
+    out.notices.push_back(
+        where + ": calibration format 1 (no _format_version, 'gyro_unit') converted to format " +
+        std::string(kCalFormatVersion) +
+        "; it does not say which units it applies to (from_acc_unit / from_gyr_unit unknown): "
+        "check them and save the calibration again");
 
   const auto problems = info.validate();
   if (!problems.empty()) return fail(where + ": " + problems.front());
@@ -234,7 +255,8 @@ nlohmann::ordered_json calibrationToJson(const CalibrationInfo& info) {
 
 Result<std::string> calibrationToJsonString(const CalibrationInfo& info) {
   for (const auto& p : info.validate())
-    if (p.find("non-finite") != std::string::npos) return fail("calibration cannot be written: " + p);
+    if (p.find("non-finite") != std::string::npos)
+      return fail("calibration cannot be written: " + p);
   // nlohmann writes doubles as the shortest string that reads back to the same value, like
   // Python's json module, so the file round-trips bit for bit.
   return calibrationToJson(info).dump(4);
@@ -255,12 +277,14 @@ Result<double> gyrFactorToCalUnit(const std::string& recording_unit, const std::
   if (recording_unit == cal_unit) return 1.0;
   if (recording_unit == "rad/s" && cal_unit == "deg/s") return math::kDegPerRad;
   if (recording_unit == "deg/s" && cal_unit == "rad/s") return math::kRadPerDeg;
-  return fail("the calibration applies to gyr in '" + cal_unit + "' (from_gyr_unit) but the recording's gyr is in '" +
-              recording_unit + "'");
+  return fail("the calibration applies to gyr in '" + cal_unit +
+              "' (from_gyr_unit) but the recording's gyr is in '" + recording_unit + "'");
 }
 
-Result<Recording> applyCalibration(const Recording& rec, const CalibrationInfo& cal, const ApplyOptions& options) {
-  if (const auto problems = cal.validate(); !problems.empty()) return fail("calibration: " + problems.front());
+Result<Recording> applyCalibration(const Recording& rec, const CalibrationInfo& cal,
+                                   const ApplyOptions& options) {
+  if (const auto problems = cal.validate(); !problems.empty())
+    return fail("calibration: " + problems.front());
   if (const auto bad = rec.checkConsistent(); !bad.empty()) return fail("recording: " + bad);
   if (cal.acc_unit != "m/s^2" || cal.gyr_unit != "deg/s")
     return fail("calibration outputs acc in '" + cal.acc_unit + "' and gyr in '" + cal.gyr_unit +
@@ -268,9 +292,12 @@ Result<Recording> applyCalibration(const Recording& rec, const CalibrationInfo& 
   double gyr_factor = 1.0;
   if (!cal.from_acc_unit || !cal.from_gyr_unit) {
     if (!options.allow_unknown_from_units)
-      return fail("calibration does not state which units it applies to (from_acc_unit / from_gyr_unit are null, "
-                  "format-1 file); the recording is in acc '" + rec.units.acc + "', gyr '" + rec.units.gyr +
-                  "'; set the from-units in the calibration file");
+      return fail(
+          "calibration does not state which units it applies to (from_acc_unit / from_gyr_unit are "
+          "null, "
+          "format-1 file); the recording is in acc '" +
+          rec.units.acc + "', gyr '" + rec.units.gyr +
+          "'; set the from-units in the calibration file");
   } else {
     if (rec.units.acc != *cal.from_acc_unit)
       return fail("the calibration applies to acc in '" + *cal.from_acc_unit +
@@ -285,13 +312,15 @@ Result<Recording> applyCalibration(const Recording& rec, const CalibrationInfo& 
   const Eigen::Matrix3d gyr_mat = cal.R_g.inverse() * cal.K_g.inverse();
   for (std::size_t i = 0; i < rec.n(); ++i) {
     const Eigen::Vector3d acc = acc_mat * (rec.acc_m_s2[i] - cal.b_a);
-    const Eigen::Vector3d gyr_dps = gyr_mat * (rec.gyr_rad_s[i] * gyr_factor - cal.K_ga * acc - cal.b_g);
+    const Eigen::Vector3d gyr_dps =
+        gyr_mat * (rec.gyr_rad_s[i] * gyr_factor - cal.K_ga * acc - cal.b_g);
     out.acc_m_s2[i] = acc;
     out.gyr_rad_s[i] = gyr_dps * math::kRadPerDeg;
   }
   out.units = SampleUnits{};
-  out.metadata["calibration"] = std::string(calTypeName(cal.cal_type)) + " calibration applied (from acc '" +
-                                cal.from_acc_unit.value_or("?") + "', gyr '" + cal.from_gyr_unit.value_or("?") + "')";
+  out.metadata["calibration"] =
+      std::string(calTypeName(cal.cal_type)) + " calibration applied (from acc '" +
+      cal.from_acc_unit.value_or("?") + "', gyr '" + cal.from_gyr_unit.value_or("?") + "')";
   return out;
 }
 

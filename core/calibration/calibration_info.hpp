@@ -38,11 +38,11 @@ inline constexpr std::string_view kCalFormatVersion = "2.0.0";
 
 /// One IMU calibration, imucal calibration-info fields (FORMATS.md, "Calibration info JSON").
 struct CalibrationInfo {
-  std::string acc_unit = "m/s^2";             ///< unit of calibrated acc. Default "m/s^2".
-  std::string gyr_unit = "deg/s";             ///< unit of calibrated gyr. Default "deg/s".
-  std::optional<std::string> from_acc_unit;   ///< unit of the raw acc it applies to, e.g. "a.u."
-  std::optional<std::string> from_gyr_unit;   ///< unit of the raw gyr it applies to, e.g. "deg/s"
-  std::optional<std::string> comment;         ///< free text, null when absent
+  std::string acc_unit = "m/s^2";            ///< unit of calibrated acc. Default "m/s^2".
+  std::string gyr_unit = "deg/s";            ///< unit of calibrated gyr. Default "deg/s".
+  std::optional<std::string> from_acc_unit;  ///< unit of the raw acc it applies to, e.g. "a.u."
+  std::optional<std::string> from_gyr_unit;  ///< unit of the raw gyr it applies to, e.g. "deg/s"
+  std::optional<std::string> comment;        ///< free text, null when absent
   Eigen::Matrix3d K_a = Eigen::Matrix3d::Identity();  ///< acc scale, diagonal, from-unit per m/s^2
   Eigen::Matrix3d R_a = Eigen::Matrix3d::Identity();  ///< acc misalignment, unit-norm rows
   Eigen::Vector3d b_a = Eigen::Vector3d::Zero();      ///< acc bias, from-unit
@@ -59,15 +59,16 @@ struct CalibrationInfo {
   Eigen::Vector3d calibrateAcc(const Eigen::Vector3d& acc_raw) const;
   /// gyr = R_g^-1 K_g^-1 (gyr_raw - K_ga acc_cal - b_g), output in deg/s; acc_cal is the
   /// CALIBRATED acc of the same sample (m/s^2), gyr_raw in from_gyr_unit.
-  Eigen::Vector3d calibrateGyr(const Eigen::Vector3d& gyr_raw, const Eigen::Vector3d& acc_cal) const;
+  Eigen::Vector3d calibrateGyr(const Eigen::Vector3d& gyr_raw,
+                               const Eigen::Vector3d& acc_cal) const;
 };
 
 /// A calibration read from JSON, with what the reader had to do to get it.
 struct CalibrationRead {
   CalibrationInfo info;
-  std::string format_version;          ///< as found in the file ("" for format 1)
-  int format_major = 2;                ///< 1 or 2
-  std::vector<std::string> notices;    ///< conversions done (format 1), ignored keys, ...
+  std::string format_version;        ///< as found in the file ("" for format 1)
+  int format_major = 2;              ///< 1 or 2
+  std::vector<std::string> notices;  ///< conversions done (format 1), ignored keys, ...
 };
 
 /// Parses an imucal calibration-info JSON object. Format 2 ("_format_version" "2.0" or

@@ -21,7 +21,8 @@ bool sameFromUnits(const CalibrationInfo& a, const CalibrationInfo& b) {
 }
 
 std::string unitsText(const CalibrationInfo& c) {
-  return "acc '" + c.from_acc_unit.value_or("null") + "', gyr '" + c.from_gyr_unit.value_or("null") + "'";
+  return "acc '" + c.from_acc_unit.value_or("null") + "', gyr '" +
+         c.from_gyr_unit.value_or("null") + "'";
 }
 
 }  // namespace
@@ -35,27 +36,34 @@ ColumnAnglesDeg columnNonOrthogonalityDeg(const Eigen::Matrix3d& m) {
 }
 
 Eigen::Vector3d columnAnglesDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  return {angleBetweenDeg(a.col(0), b.col(0)), angleBetweenDeg(a.col(1), b.col(1)), angleBetweenDeg(a.col(2), b.col(2))};
+  return {angleBetweenDeg(a.col(0), b.col(0)), angleBetweenDeg(a.col(1), b.col(1)),
+          angleBetweenDeg(a.col(2), b.col(2))};
 }
 
-Result<CalibrationChange> compareCalibrations(const CalibrationInfo& now, const CalibrationInfo& before) {
+Result<CalibrationChange> compareCalibrations(const CalibrationInfo& now,
+                                              const CalibrationInfo& before) {
   if (!sameFromUnits(now, before))
-    return fail("cannot compare calibrations made for different units: " + unitsText(now) + " vs " + unitsText(before));
+    return fail("cannot compare calibrations made for different units: " + unitsText(now) + " vs " +
+                unitsText(before));
   CalibrationChange c;
   c.R_a_column_angle_deg = columnAnglesDeg(now.R_a, before.R_a);
   c.R_g_column_angle_deg = columnAnglesDeg(now.R_g, before.R_g);
-  c.K_a_relative = now.K_a.diagonal().cwiseQuotient(before.K_a.diagonal()) - Eigen::Vector3d::Ones();
-  c.K_g_relative = now.K_g.diagonal().cwiseQuotient(before.K_g.diagonal()) - Eigen::Vector3d::Ones();
+  c.K_a_relative =
+      now.K_a.diagonal().cwiseQuotient(before.K_a.diagonal()) - Eigen::Vector3d::Ones();
+  c.K_g_relative =
+      now.K_g.diagonal().cwiseQuotient(before.K_g.diagonal()) - Eigen::Vector3d::Ones();
   c.b_a_change = now.b_a - before.b_a;
   c.b_g_change = now.b_g - before.b_g;
   return c;
 }
 
 Result<CalibrationRepeatability> calibrationRepeatability(std::span<const CalibrationInfo> cals) {
-  if (cals.size() < 2) return fail("repeatability needs at least 2 calibrations, got " + std::to_string(cals.size()));
+  if (cals.size() < 2)
+    return fail("repeatability needs at least 2 calibrations, got " + std::to_string(cals.size()));
   for (std::size_t i = 1; i < cals.size(); ++i)
     if (!sameFromUnits(cals[i], cals[0]))
-      return fail("calibration " + std::to_string(i + 1) + " is for " + unitsText(cals[i]) + ", calibration 1 for " + unitsText(cals[0]));
+      return fail("calibration " + std::to_string(i + 1) + " is for " + unitsText(cals[i]) +
+                  ", calibration 1 for " + unitsText(cals[0]));
   CalibrationRepeatability r;
   r.n = cals.size();
   r.mean = cals[0];
@@ -79,7 +87,8 @@ Result<CalibrationRepeatability> calibrationRepeatability(std::span<const Calibr
   return r;
 }
 
-Result<ColumnAngleMae> columnAngleMae(std::span<const CalibrationInfo> cals, const CalibrationInfo& reference) {
+Result<ColumnAngleMae> columnAngleMae(std::span<const CalibrationInfo> cals,
+                                      const CalibrationInfo& reference) {
   if (cals.empty()) return fail("column-angle MAE needs at least one calibration");
   ColumnAngleMae m;
   for (const auto& c : cals) {

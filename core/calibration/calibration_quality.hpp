@@ -28,8 +28,10 @@ Eigen::Vector3d columnAnglesDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d&
 
 /// Change of a calibration against a previous one of the same sensor.
 struct CalibrationChange {
-  Eigen::Vector3d R_a_column_angle_deg = Eigen::Vector3d::Zero();  ///< angles between R_a columns X/Y/Z, deg
-  Eigen::Vector3d R_g_column_angle_deg = Eigen::Vector3d::Zero();  ///< angles between R_g columns X/Y/Z, deg
+  Eigen::Vector3d R_a_column_angle_deg =
+      Eigen::Vector3d::Zero();  ///< angles between R_a columns X/Y/Z, deg
+  Eigen::Vector3d R_g_column_angle_deg =
+      Eigen::Vector3d::Zero();  ///< angles between R_g columns X/Y/Z, deg
   Eigen::Vector3d K_a_relative = Eigen::Vector3d::Zero();  ///< K_a diagonal now / before - 1
   Eigen::Vector3d K_g_relative = Eigen::Vector3d::Zero();  ///< K_g diagonal now / before - 1
   Eigen::Vector3d b_a_change = Eigen::Vector3d::Zero();    ///< b_a now - before, from-unit
@@ -38,16 +40,20 @@ struct CalibrationChange {
 
 /// Compares `now` with `before`; error when their from-units differ (the numbers would not be
 /// comparable).
-Result<CalibrationChange> compareCalibrations(const CalibrationInfo& now, const CalibrationInfo& before);
+Result<CalibrationChange> compareCalibrations(const CalibrationInfo& now,
+                                              const CalibrationInfo& before);
 
 /// Repeatability over N calibrations of one sensor: mean and sample STD (N-1) of every entry.
 struct CalibrationRepeatability {
-  std::size_t n = 0;  ///< number of calibrations
+  std::size_t n = 0;     ///< number of calibrations
   CalibrationInfo mean;  ///< entry-wise mean (units from the first)
-  Eigen::Matrix3d K_a_std = Eigen::Matrix3d::Zero(), R_a_std = Eigen::Matrix3d::Zero();  ///< STD per entry
-  Eigen::Matrix3d K_g_std = Eigen::Matrix3d::Zero(), R_g_std = Eigen::Matrix3d::Zero();  ///< STD per entry
-  Eigen::Matrix3d K_ga_std = Eigen::Matrix3d::Zero();                                    ///< STD per entry
-  Eigen::Vector3d b_a_std = Eigen::Vector3d::Zero(), b_g_std = Eigen::Vector3d::Zero();  ///< STD per entry
+  Eigen::Matrix3d K_a_std = Eigen::Matrix3d::Zero(),
+                  R_a_std = Eigen::Matrix3d::Zero();  ///< STD per entry
+  Eigen::Matrix3d K_g_std = Eigen::Matrix3d::Zero(),
+                  R_g_std = Eigen::Matrix3d::Zero();   ///< STD per entry
+  Eigen::Matrix3d K_ga_std = Eigen::Matrix3d::Zero();  ///< STD per entry
+  Eigen::Vector3d b_a_std = Eigen::Vector3d::Zero(),
+                  b_g_std = Eigen::Vector3d::Zero();  ///< STD per entry
 };
 
 /// Entry-wise mean and STD (N-1) of at least two calibrations with equal from-units.
@@ -60,6 +66,7 @@ struct ColumnAngleMae {
   Eigen::Vector3d R_g_deg = Eigen::Vector3d::Zero();  ///< MAE of R_g column angles, deg
 };
 /// Error when `cals` is empty.
-Result<ColumnAngleMae> columnAngleMae(std::span<const CalibrationInfo> cals, const CalibrationInfo& reference);
+Result<ColumnAngleMae> columnAngleMae(std::span<const CalibrationInfo> cals,
+                                      const CalibrationInfo& reference);
 
 }  // namespace gimballab::core::calibration

@@ -25,10 +25,10 @@ Result<CalTime> parseCalTime(const std::string& text);
 
 /// One calibration file found in a store.
 struct StoredCalibration {
-  std::string path;       ///< file path
-  std::string sensor_id;  ///< lower-case id from the file name
+  std::string path;                      ///< file path
+  std::string sensor_id;                 ///< lower-case id from the file name
   CalType cal_type = CalType::Ferraris;  ///< from the file content
-  CalTime time;           ///< from the file name
+  CalTime time;                          ///< from the file name
 };
 
 /// Which side of the requested time a calibration may be on.
@@ -48,18 +48,22 @@ class CalibrationStore {
 
   /// Writes `info` to {root}/{id}/{cal_type}/{id}_{time}.json and returns the path. Error when
   /// the id is not alphanumeric or the file cannot be written.
-  Result<std::string> save(const CalibrationInfo& info, const std::string& sensor_id, CalTime time) const;
+  Result<std::string> save(const CalibrationInfo& info, const std::string& sensor_id,
+                           CalTime time) const;
   /// Calibrations of a sensor (any sub-folder of {root}/{id}), oldest first, optionally of one
   /// type; files that match the name pattern but cannot be read are listed in `skipped`.
-  Result<std::vector<StoredCalibration>> list(const std::string& sensor_id, std::optional<CalType> type = {},
+  Result<std::vector<StoredCalibration>> list(const std::string& sensor_id,
+                                              std::optional<CalType> type = {},
                                               std::vector<std::string>* skipped = nullptr) const;
   /// The calibration of a sensor closest to `time` (see CalSearch). Error when there is none,
   /// naming the sensor and the root.
-  Result<StoredCalibration> closest(const std::string& sensor_id, CalTime time, CalSearch search = CalSearch::Closest,
+  Result<StoredCalibration> closest(const std::string& sensor_id, CalTime time,
+                                    CalSearch search = CalSearch::Closest,
                                     std::optional<CalType> type = {}) const;
   /// closest() for a recording: its sensor_id and its start time (metadata "first_sample_time"
   /// or "start_time_utc", ISO UTC). Error when either is unknown.
-  Result<StoredCalibration> closestForRecording(const Recording& rec, CalSearch search = CalSearch::Closest,
+  Result<StoredCalibration> closestForRecording(const Recording& rec,
+                                                CalSearch search = CalSearch::Closest,
                                                 std::optional<CalType> type = {}) const;
 
  private:

@@ -23,7 +23,9 @@ struct VecSum {
 
 /// Inverse of a positive diagonal matrix as 1 / k (as LAPACK's inverse of a diagonal matrix;
 /// Eigen's 3x3 cofactor inverse rounds differently).
-Eigen::Matrix3d diagInverse(const Eigen::Matrix3d& k) { return k.diagonal().cwiseInverse().asDiagonal(); }
+Eigen::Matrix3d diagInverse(const Eigen::Matrix3d& k) {
+  return k.diagonal().cwiseInverse().asDiagonal();
+}
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;
@@ -33,7 +35,9 @@ std::string fmt(double v, int precision = 3) {
   return os.str();
 }
 
-Eigen::Vector3d axisOf(std::size_t i) { return Eigen::Vector3d::Unit(static_cast<Eigen::Index>(i)); }
+Eigen::Vector3d axisOf(std::size_t i) {
+  return Eigen::Vector3d::Unit(static_cast<Eigen::Index>(i));
+}
 
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   if (a.norm() == 0.0 || b.norm() == 0.0) return 180.0;
@@ -56,20 +60,27 @@ double FerrarisParams::expectedAngleDeg() const {
 
 std::vector<std::string> FerrarisParams::validate() const {
   std::vector<std::string> p;
-  if (!(std::isfinite(gravity_m_s2) && gravity_m_s2 != 0.0)) p.push_back("gravity must be a non-zero number of m/s^2");
-  if (!(std::isfinite(expectedAngleDeg()) && expectedAngleDeg() != 0.0)) p.push_back("expected angle must be a non-zero number of degrees");
-  if (!(std::isfinite(rate_hz) && rate_hz >= 0.0)) p.push_back("rate_hz must be >= 0 (0 = from the recording)");
+  if (!(std::isfinite(gravity_m_s2) && gravity_m_s2 != 0.0))
+    p.push_back("gravity must be a non-zero number of m/s^2");
+  if (!(std::isfinite(expectedAngleDeg()) && expectedAngleDeg() != 0.0))
+    p.push_back("expected angle must be a non-zero number of degrees");
+  if (!(std::isfinite(rate_hz) && rate_hz >= 0.0))
+    p.push_back("rate_hz must be >= 0 (0 = from the recording)");
   if (!(angle_tolerance > 0.0)) p.push_back("angle_tolerance must be > 0");
   if (!(static_gyro_std_limit_dps > 0.0)) p.push_back("static_gyro_std_limit_dps must be > 0");
   if (!(static_gyro_std_ratio > 1.0)) p.push_back("static_gyro_std_ratio must be > 1");
   if (!(static_acc_std_limit > 0.0)) p.push_back("static_acc_std_limit must be > 0");
-  if (!(max_position_tilt_deg > 0.0 && max_position_tilt_deg < 90.0)) p.push_back("max_position_tilt_deg must be in (0, 90)");
+  if (!(max_position_tilt_deg > 0.0 && max_position_tilt_deg < 90.0))
+    p.push_back("max_position_tilt_deg must be in (0, 90)");
   return p;
 }
 
-Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSections& sections, const FerrarisParams& params) {
-  if (const auto p = params.validate(); !p.empty()) return fail("Ferraris calibration: " + p.front());
-  if (const auto bad = rec.checkConsistent(); !bad.empty()) return fail("Ferraris calibration: recording: " + bad);
+Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSections& sections,
+                                       const FerrarisParams& params) {
+  if (const auto p = params.validate(); !p.empty())
+    return fail("Ferraris calibration: " + p.front());
+  if (const auto bad = rec.checkConsistent(); !bad.empty())
+    return fail("Ferraris calibration: recording: " + bad);
   if (const auto p = sections.validate(rec.n()); !p.empty()) {
     std::string msg = "Ferraris calibration: ";
     for (std::size_t i = 0; i < p.size(); ++i) msg += (i ? "; " : "") + p[i];
@@ -79,7 +90,8 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     const SampleRange r = *sections.ranges[k];
     for (std::size_t i = r.start; i < r.end; ++i)
       if (!rec.acc_m_s2[i].allFinite() || !rec.gyr_rad_s[i].allFinite())
-        return fail("Ferraris calibration: section " + std::string(kFerrarisLabels[k]) + ": sample " + std::to_string(i) +
+        return fail("Ferraris calibration: section " + std::string(kFerrarisLabels[k]) +
+                    ": sample " + std::to_string(i) +
                     " has a non-finite acc or gyr value (sensor not enabled or corrupt data)");
   }
   FerrarisResult out;
@@ -88,7 +100,9 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   out.expected_angle_deg = params.expectedAngleDeg();
   out.rate_hz = params.rate_hz > 0.0 ? params.rate_hz : rec.rate_hz;
   if (!(out.rate_hz > 0.0 && std::isfinite(out.rate_hz)))
-    return fail("Ferraris calibration: the sampling rate is unknown (recording has none); give it explicitly");
+    return fail(
+        "Ferraris calibration: the sampling rate is unknown (recording has none); give it "
+        "explicitly");
   const double g = params.gravity_m_s2;
   const double fs = out.rate_hz;
   const double expected = out.expected_angle_deg;
@@ -97,13 +111,14 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   const bool gyr_si = rec.units.gyr == "rad/s";
   out.gyr_factor = gyr_si ? math::kDegPerRad : 1.0;
   const bool gyr_known = gyr_si || rec.units.gyr == "deg/s";
-  const double to_dps = gyr_known ? 1.0 : 0.0;  // gyr (after factor) is deg/s when known
   CalibrationInfo& cal = out.info;
   cal.from_acc_unit = rec.units.acc;
   cal.from_gyr_unit = gyr_si ? std::string("deg/s") : rec.units.gyr;
   cal.comment = params.comment;
   cal.cal_type = params.cal_type;
-  const auto gyr = [&](std::size_t i) -> Eigen::Vector3d { return rec.gyr_rad_s[i] * out.gyr_factor; };
+  const auto gyr = [&](std::size_t i) -> Eigen::Vector3d {
+    return rec.gyr_rad_s[i] * out.gyr_factor;
+  };
 
   // Static means.
   std::array<Eigen::Vector3d, kStaticSections> acc_mean, gyr_mean;
@@ -134,11 +149,14 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   const Eigen::Matrix3d B_a = (U_p + U_n) / 2.0;
   cal.b_a = B_a.diagonal();
   const Eigen::Matrix3d U_d = U_p - U_n;
-  const Eigen::Vector3d row_sq(U_d.row(0).squaredNorm(), U_d.row(1).squaredNorm(), U_d.row(2).squaredNorm());
+  const Eigen::Vector3d row_sq(U_d.row(0).squaredNorm(), U_d.row(1).squaredNorm(),
+                               U_d.row(2).squaredNorm());
   const Eigen::Vector3d k_a_sq = (1.0 / (4.0 * (g * g))) * row_sq;
   cal.K_a = k_a_sq.cwiseSqrt().asDiagonal();
   if (!(cal.K_a.diagonal().minCoeff() > 0.0))
-    return fail("Ferraris calibration: accelerometer scale is zero (static sections have identical means): check the sections");
+    return fail(
+        "Ferraris calibration: accelerometer scale is zero (static sections have identical means): "
+        "check the sections");
   cal.R_a = (diagInverse(cal.K_a) * U_d) / (2.0 * g);
 
   // Gyroscope bias, g-sensitivity (eq. 9).
@@ -158,12 +176,16 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     W.col(static_cast<Eigen::Index>(j)) = w.value() / fs;
   }
   const Eigen::Matrix3d M = W * (1.0 / expected);
-  const Eigen::Vector3d m_sq(M.row(0).squaredNorm(), M.row(1).squaredNorm(), M.row(2).squaredNorm());
+  const Eigen::Vector3d m_sq(M.row(0).squaredNorm(), M.row(1).squaredNorm(),
+                             M.row(2).squaredNorm());
   cal.K_g = m_sq.cwiseSqrt().asDiagonal();
   if (!(cal.K_g.diagonal().minCoeff() > 0.0))
-    return fail("Ferraris calibration: gyroscope scale is zero (rotation sections integrate to nothing): check x_rot, y_rot, z_rot");
+    return fail(
+        "Ferraris calibration: gyroscope scale is zero (rotation sections integrate to nothing): "
+        "check x_rot, y_rot, z_rot");
   cal.R_g = diagInverse(cal.K_g) * M;
-  if (const auto p = cal.validate(); !p.empty()) return fail("Ferraris calibration: result unusable: " + p.front());
+  if (const auto p = cal.validate(); !p.empty())
+    return fail("Ferraris calibration: result unusable: " + p.front());
 
   // ---- quality figures ----
   FerrarisQuality& q = out.quality;
@@ -189,7 +211,7 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     const double acc_var = std::max(0.0, static_cast<double>(nsq / n - (nsum / n) * (nsum / n)));
     sq.acc_norm_std_rel = sq.acc_norm_mean > 0.0 ? std::sqrt(acc_var) / sq.acc_norm_mean : 0.0;
     sq.gyr_std = std::sqrt(var.mean(sq.range.size()).sum());
-    if (gyr_known) sq.gyr_std_dps = sq.gyr_std * to_dps;
+    if (gyr_known) sq.gyr_std_dps = sq.gyr_std;  // gyr is in deg/s after the factor
     const double sign = s % 2 == 0 ? 1.0 : -1.0;
     sq.position_tilt_deg = angleDeg(sq.acc_mean, sign * axisOf(s / 2));
     sq.acc_cal_norm_m_s2 = static_cast<double>(cal_norm / n);
@@ -199,19 +221,24 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   }
   const double gyr_std_median = median(gyr_stds);
   for (auto& sq : q.statics) {
-    const double gyr_limit = gyr_known ? params.static_gyro_std_limit_dps : params.static_gyro_std_ratio * gyr_std_median;
+    const double gyr_limit = gyr_known ? params.static_gyro_std_limit_dps
+                                       : params.static_gyro_std_ratio * gyr_std_median;
     const double gyr_ratio = gyr_limit > 0.0 ? sq.gyr_std / gyr_limit : 0.0;
     const double acc_ratio = sq.acc_norm_std_rel / params.static_acc_std_limit;
     const double tilt_ratio = sq.position_tilt_deg / params.max_position_tilt_deg;
     sq.motion = gyr_ratio > 1.0 || acc_ratio > 1.0;
-    sq.confidence = 1.0 / (1.0 + gyr_ratio * gyr_ratio + acc_ratio * acc_ratio + tilt_ratio * tilt_ratio);
+    sq.confidence =
+        1.0 / (1.0 + gyr_ratio * gyr_ratio + acc_ratio * acc_ratio + tilt_ratio * tilt_ratio);
     if (sq.motion)
-      warn.push_back("section " + sq.label + " (samples " + std::to_string(sq.range.start) + "-" + std::to_string(sq.range.end) +
-                     "): motion in a static section (gyr STD " + fmt(sq.gyr_std, 3) + (gyr_known ? " deg/s" : " " + rec.units.gyr) +
-                     ", |acc| STD " + fmt(100.0 * sq.acc_norm_std_rel, 2) + " % of its mean): shorten or move the section");
+      warn.push_back("section " + sq.label + " (samples " + std::to_string(sq.range.start) + "-" +
+                     std::to_string(sq.range.end) + "): motion in a static section (gyr STD " +
+                     fmt(sq.gyr_std, 3) + (gyr_known ? " deg/s" : " " + rec.units.gyr) +
+                     ", |acc| STD " + fmt(100.0 * sq.acc_norm_std_rel, 2) +
+                     " % of its mean): shorten or move the section");
     if (sq.position_tilt_deg > params.max_position_tilt_deg)
-      warn.push_back("section " + sq.label + ": gravity is " + fmt(sq.position_tilt_deg, 1) + " deg away from the " +
-                     (sq.label[2] == 'p' ? "+" : "-") + std::string(1, sq.label[0]) + " axis: is the label right?");
+      warn.push_back("section " + sq.label + ": gravity is " + fmt(sq.position_tilt_deg, 1) +
+                     " deg away from the " + (sq.label[2] == 'p' ? "+" : "-") +
+                     std::string(1, sq.label[0]) + " axis: is the label right?");
   }
 
   const Eigen::Matrix3d gyr_mat = cal.R_g.inverse() * diagInverse(cal.K_g);
@@ -224,7 +251,7 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     rq.axis = nrm > 0.0 ? Eigen::Vector3d(rq.integral_raw / nrm) : Eigen::Vector3d::Zero();
     rq.axis_dominance = std::abs(rq.axis(static_cast<Eigen::Index>(j)));
     rq.axis_offset_deg = std::acos(std::clamp(rq.axis_dominance, 0.0, 1.0)) * math::kDegPerRad;
-    if (gyr_known) rq.angle_raw_deg = rq.integral_raw(static_cast<Eigen::Index>(j)) * to_dps;
+    if (gyr_known) rq.angle_raw_deg = rq.integral_raw(static_cast<Eigen::Index>(j));
     VecSum wc;
     for (std::size_t i = rq.range.start; i < rq.range.end; ++i) {
       const Eigen::Vector3d acc_cal = acc_mat * (rec.acc_m_s2[i] - cal.b_a);
@@ -234,29 +261,42 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     rq.angle_cal_deg = rq.integral_cal_deg(static_cast<Eigen::Index>(j));
     rq.sense_matches = (rq.integral_raw(static_cast<Eigen::Index>(j)) > 0.0) == (expected > 0.0);
     double angle_ratio = 0.0;
-    if (rq.angle_raw_deg) angle_ratio = (std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0) / params.angle_tolerance;
+    if (rq.angle_raw_deg)
+      angle_ratio =
+          (std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0) / params.angle_tolerance;
     const double axis_ratio = rq.axis_offset_deg / 10.0;
-    rq.confidence = (rq.sense_matches ? 1.0 : 0.5) / (1.0 + angle_ratio * angle_ratio + axis_ratio * axis_ratio);
+    rq.confidence = (rq.sense_matches ? 1.0 : 0.5) /
+                    (1.0 + angle_ratio * angle_ratio + axis_ratio * axis_ratio);
     if (!rq.sense_matches)
       warn.push_back("section " + rq.label + ": turned the other way than expected (integral " +
-                     fmt(rq.integral_raw(static_cast<Eigen::Index>(j)), 1) + (gyr_known ? " deg" : " " + rec.units.gyr + "*s") +
-                     ", expected " + fmt(expected, 0) + " deg): R_g gets a negative diagonal; if the turn really went this way, "
-                     "use expected angle " + fmt(-expected, 0) + " deg");
-    if (rq.angle_raw_deg && std::abs(std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0) > params.angle_tolerance)
-      warn.push_back("section " + rq.label + ": integrates to " + fmt(std::abs(*rq.angle_raw_deg), 1) + " deg, expected " +
-                     fmt(std::abs(expected), 0) + " deg (" + fmt(100.0 * (std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0), 1) +
-                     " %): wrong sampling rate (" + fmt(fs, 3) + " Hz used), incomplete turn or wrong expected angle?");
+                     fmt(rq.integral_raw(static_cast<Eigen::Index>(j)), 1) +
+                     (gyr_known ? " deg" : " " + rec.units.gyr + "*s") + ", expected " +
+                     fmt(expected, 0) +
+                     " deg): R_g gets a negative diagonal; if the turn really went this way, "
+                     "use expected angle " +
+                     fmt(-expected, 0) + " deg");
+    if (rq.angle_raw_deg &&
+        std::abs(std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0) > params.angle_tolerance)
+      warn.push_back("section " + rq.label + ": integrates to " +
+                     fmt(std::abs(*rq.angle_raw_deg), 1) + " deg, expected " +
+                     fmt(std::abs(expected), 0) + " deg (" +
+                     fmt(100.0 * (std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0), 1) +
+                     " %): wrong sampling rate (" + fmt(fs, 3) +
+                     " Hz used), incomplete turn or wrong expected angle?");
     if (rq.axis_offset_deg > 10.0)
-      warn.push_back("section " + rq.label + ": the rotation axis is " + fmt(rq.axis_offset_deg, 1) + " deg off the sensor " +
+      warn.push_back("section " + rq.label + ": the rotation axis is " +
+                     fmt(rq.axis_offset_deg, 1) + " deg off the sensor " +
                      std::string(1, rq.label[0]) + " axis: is the label right?");
     q.rotations.push_back(rq);
   }
   if (!gyr_known) {
     const Eigen::Vector3d k = cal.K_g.diagonal();
     if (k.maxCoeff() / k.minCoeff() - 1.0 > 2.0 * params.angle_tolerance)
-      warn.push_back("gyro scale differs by " + fmt(100.0 * (k.maxCoeff() / k.minCoeff() - 1.0), 1) +
-                     " % between axes (K_g diagonal " + fmt(k(0), 4) + ", " + fmt(k(1), 4) + ", " + fmt(k(2), 4) +
-                     "): an incomplete or extra turn? (the angle itself cannot be checked in raw units)");
+      warn.push_back(
+          "gyro scale differs by " + fmt(100.0 * (k.maxCoeff() / k.minCoeff() - 1.0), 1) +
+          " % between axes (K_g diagonal " + fmt(k(0), 4) + ", " + fmt(k(1), 4) + ", " +
+          fmt(k(2), 4) +
+          "): an incomplete or extra turn? (the angle itself cannot be checked in raw units)");
   }
 
   q.R_a_non_orthogonality_deg = columnNonOrthogonalityDeg(cal.R_a);
@@ -264,10 +304,12 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   const double det_g = cal.R_g.determinant();
   q.reversed_rotation = cal.R_g.diagonal().minCoeff() < 0.0 || det_g < 0.0;
   if (q.reversed_rotation)
-    warn.push_back("reversed rotation: R_g diagonal (" + fmt(cal.R_g(0, 0), 4) + ", " + fmt(cal.R_g(1, 1), 4) + ", " +
-                   fmt(cal.R_g(2, 2), 4) + "), det " + fmt(det_g, 4) + ": the recording turned the other way than the expected angle " +
-                   fmt(expected, 0) + " deg; applying this calibration flips the gyro sign; recompute with expected angle " +
-                   fmt(-expected, 0) + " deg if the turns were meant that way");
+    warn.push_back(
+        "reversed rotation: R_g diagonal (" + fmt(cal.R_g(0, 0), 4) + ", " + fmt(cal.R_g(1, 1), 4) +
+        ", " + fmt(cal.R_g(2, 2), 4) + "), det " + fmt(det_g, 4) +
+        ": the recording turned the other way than the expected angle " + fmt(expected, 0) +
+        " deg; applying this calibration flips the gyro sign; recompute with expected angle " +
+        fmt(-expected, 0) + " deg if the turns were meant that way");
   q.confidence = 1.0;
   for (const auto& s : q.statics) q.confidence = std::min(q.confidence, s.confidence);
   for (const auto& r : q.rotations) q.confidence = std::min(q.confidence, r.confidence);

@@ -63,11 +63,11 @@ struct FerrarisParams {
 
 /// Quality figures of one static section (raw figures in the recording's units).
 struct StaticSectionQuality {
-  std::string label;                  ///< x_p ... z_a
-  SampleRange range;                  ///< samples used
+  std::string label;                                   ///< x_p ... z_a
+  SampleRange range;                                   ///< samples used
   Eigen::Vector3d acc_mean = Eigen::Vector3d::Zero();  ///< mean raw acc, from-unit
-  double acc_norm_mean = 0.0;         ///< mean |acc_raw|, from-unit
-  double acc_norm_std_rel = 0.0;      ///< STD of |acc_raw| / mean |acc_raw| (0.01 = 1 % of g)
+  double acc_norm_mean = 0.0;                          ///< mean |acc_raw|, from-unit
+  double acc_norm_std_rel = 0.0;  ///< STD of |acc_raw| / mean |acc_raw| (0.01 = 1 % of g)
   Eigen::Vector3d gyr_mean = Eigen::Vector3d::Zero();  ///< mean raw gyr, from-unit
   double gyr_std = 0.0;               ///< sqrt of the summed per-axis gyr variances, from-unit
   std::optional<double> gyr_std_dps;  ///< the same in deg/s when the unit is known
@@ -80,26 +80,29 @@ struct StaticSectionQuality {
 
 /// Quality figures of one rotation section.
 struct RotationSectionQuality {
-  std::string label;                  ///< x_rot, y_rot, z_rot
-  SampleRange range;                  ///< samples used
+  std::string label;  ///< x_rot, y_rot, z_rot
+  SampleRange range;  ///< samples used
   /// sum(gyr - K_ga acc_cal - b_g) / fs: the column of W, from-unit * s (deg for deg/s data).
   Eigen::Vector3d integral_raw = Eigen::Vector3d::Zero();
-  std::optional<double> angle_raw_deg;  ///< signed component of integral_raw along the axis, deg, when the unit is known
+  std::optional<double> angle_raw_deg;  ///< signed component of integral_raw along the axis, deg,
+                                        ///< when the unit is known
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();  ///< integral_raw / |integral_raw|
-  double axis_dominance = 0.0;        ///< |axis component of the labelled axis| (1 = pure turn)
-  double axis_offset_deg = 0.0;       ///< angle between axis and the labelled axis (or its negative), deg
-  Eigen::Vector3d integral_cal_deg = Eigen::Vector3d::Zero();  ///< integral of the calibrated gyr, deg
-  double angle_cal_deg = 0.0;         ///< signed component of integral_cal_deg along the axis, deg
-  bool sense_matches = true;          ///< turned in the sense of the expected angle
-  double confidence = 0.0;            ///< 0..1
+  double axis_dominance = 0.0;  ///< |axis component of the labelled axis| (1 = pure turn)
+  double axis_offset_deg =
+      0.0;  ///< angle between axis and the labelled axis (or its negative), deg
+  Eigen::Vector3d integral_cal_deg =
+      Eigen::Vector3d::Zero();  ///< integral of the calibrated gyr, deg
+  double angle_cal_deg = 0.0;   ///< signed component of integral_cal_deg along the axis, deg
+  bool sense_matches = true;    ///< turned in the sense of the expected angle
+  double confidence = 0.0;      ///< 0..1
 };
 
 /// All quality figures of a Ferraris calibration.
 struct FerrarisQuality {
-  std::vector<StaticSectionQuality> statics;       ///< x_p, x_a, y_p, y_a, z_p, z_a
-  std::vector<RotationSectionQuality> rotations;   ///< x_rot, y_rot, z_rot
-  ColumnAnglesDeg R_a_non_orthogonality_deg;       ///< 90 deg - angle between R_a columns
-  ColumnAnglesDeg R_g_non_orthogonality_deg;       ///< 90 deg - angle between R_g columns
+  std::vector<StaticSectionQuality> statics;      ///< x_p, x_a, y_p, y_a, z_p, z_a
+  std::vector<RotationSectionQuality> rotations;  ///< x_rot, y_rot, z_rot
+  ColumnAnglesDeg R_a_non_orthogonality_deg;      ///< 90 deg - angle between R_a columns
+  ColumnAnglesDeg R_g_non_orthogonality_deg;      ///< 90 deg - angle between R_g columns
   bool reversed_rotation = false;  ///< R_g has a negative diagonal entry or det(R_g) < 0
   double confidence = 0.0;         ///< minimum over the sections
 };
@@ -113,7 +116,7 @@ struct FerrarisResult {
   double rate_hz = 0.0;               ///< sampling rate used, Hz
   double expected_angle_deg = 0.0;    ///< expected angle used, deg
   double gravity_m_s2 = 0.0;          ///< gravity used, m/s^2
-  double gyr_factor = 1.0;            ///< factor applied to the recording's gyr to get from_gyr_unit
+  double gyr_factor = 1.0;  ///< factor applied to the recording's gyr to get from_gyr_unit
 };
 
 /// Ferraris calibration of `rec` from its nine sections. The from-units are the recording's

@@ -46,10 +46,11 @@ std::vector<std::string> FerrarisSections::validate(std::size_t n) const {
     }
     const SampleRange& r = *ranges[i];
     if (r.end <= r.start)
-      problems.push_back("section " + label + " is empty (start " + std::to_string(r.start) + ", end " + std::to_string(r.end) + ")");
+      problems.push_back("section " + label + " is empty (start " + std::to_string(r.start) +
+                         ", end " + std::to_string(r.end) + ")");
     else if (r.end > n)
-      problems.push_back("section " + label + " ends at sample " + std::to_string(r.end) + " but the recording has " +
-                         std::to_string(n) + " samples");
+      problems.push_back("section " + label + " ends at sample " + std::to_string(r.end) +
+                         " but the recording has " + std::to_string(n) + " samples");
   }
   return problems;
 }
@@ -57,9 +58,12 @@ std::vector<std::string> FerrarisSections::validate(std::size_t n) const {
 namespace {
 
 Result<std::size_t> index(const nlohmann::json& v, const std::string& where) {
-  if (!v.is_number_integer() && !(v.is_number_float() && v.get<double>() == static_cast<double>(static_cast<long long>(v.get<double>()))))
+  if (!v.is_number_integer() &&
+      !(v.is_number_float() &&
+        v.get<double>() == static_cast<double>(static_cast<long long>(v.get<double>()))))
     return fail(where + ": expected a sample index (integer)");
-  const long long i = v.is_number_integer() ? v.get<long long>() : static_cast<long long>(v.get<double>());
+  const long long i =
+      v.is_number_integer() ? v.get<long long>() : static_cast<long long>(v.get<double>());
   if (i < 0) return fail(where + ": negative sample index " + std::to_string(i));
   return static_cast<std::size_t>(i);
 }
@@ -67,10 +71,12 @@ Result<std::size_t> index(const nlohmann::json& v, const std::string& where) {
 }  // namespace
 
 Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) return fail(where + ": section list must be a JSON object {label: {start, end}}");
+  if (!j.is_object())
+    return fail(where + ": section list must be a JSON object {label: {start, end}}");
   nlohmann::json byLabel = j;
   // pandas' DataFrame.to_json() of imucal's section list is column-major.
-  if (j.size() == 2 && j.contains("start") && j.contains("end") && j.at("start").is_object() && j.at("end").is_object()) {
+  if (j.size() == 2 && j.contains("start") && j.contains("end") && j.at("start").is_object() &&
+      j.at("end").is_object()) {
     byLabel = nlohmann::json::object();
     for (const auto& [label, v] : j.at("start").items()) byLabel[label]["start"] = v;
     for (const auto& [label, v] : j.at("end").items()) byLabel[label]["end"] = v;
@@ -78,11 +84,14 @@ Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::st
   FerrarisSections out;
   for (const auto& [label, v] : byLabel.items()) {
     const auto i = ferrarisLabelIndex(label);
-    if (!i) return fail(where + ": unknown section label '" + label + "' (expected x_p, x_a, y_p, y_a, z_p, z_a, x_rot, y_rot, z_rot)");
+    if (!i)
+      return fail(where + ": unknown section label '" + label +
+                  "' (expected x_p, x_a, y_p, y_a, z_p, z_a, x_rot, y_rot, z_rot)");
     const std::string field = where + ": section " + label;
     SampleRange r;
     if (v.is_object()) {
-      if (!v.contains("start") || !v.contains("end")) return fail(field + ": needs 'start' and 'end'");
+      if (!v.contains("start") || !v.contains("end"))
+        return fail(field + ": needs 'start' and 'end'");
       auto s = index(v.at("start"), field + ".start");
       auto e = index(v.at("end"), field + ".end");
       if (!s) return std::unexpected(s.error());
@@ -98,7 +107,8 @@ Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::st
       return fail(field + ": expected {\"start\": i, \"end\": j}");
     }
     if (r.end <= r.start)
-      return fail(field + ": end " + std::to_string(r.end) + " is not after start " + std::to_string(r.start) + " (end is exclusive)");
+      return fail(field + ": end " + std::to_string(r.end) + " is not after start " +
+                  std::to_string(r.start) + " (end is exclusive)");
     out.ranges[*i] = r;
   }
   return out;
@@ -117,14 +127,17 @@ Result<FerrarisSections> readSectionsFile(const std::string& path) {
 nlohmann::ordered_json sectionsToJson(const FerrarisSections& s) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   for (std::size_t i = 0; i < s.ranges.size(); ++i)
-    if (s.ranges[i]) j[std::string(kFerrarisLabels[i])] = {{"start", s.ranges[i]->start}, {"end", s.ranges[i]->end}};
+    if (s.ranges[i])
+      j[std::string(kFerrarisLabels[i])] = {{"start", s.ranges[i]->start},
+                                            {"end", s.ranges[i]->end}};
   return j;
 }
 
 Result<std::optional<FerrarisSections>> sectionsFromRecording(const Recording& rec) {
   const auto it = rec.metadata.find(std::string(kSectionsMetadataKey));
   if (it == rec.metadata.end() || it->second.empty()) return std::optional<FerrarisSections>{};
-  const std::string where = (rec.source_path.empty() ? std::string("recording") : rec.source_path) + " (annotated sections)";
+  const std::string where = (rec.source_path.empty() ? std::string("recording") : rec.source_path) +
+                            " (annotated sections)";
   const nlohmann::json j = nlohmann::json::parse(it->second, nullptr, false);
   if (j.is_discarded()) return fail(where + ": not valid JSON");
   auto s = sectionsFromJson(j, where);

@@ -18,8 +18,8 @@
 namespace gimballab::core::calibration {
 
 /// Section labels in imucal's order: the six static positions, then the three rotations.
-inline constexpr std::array<std::string_view, 9> kFerrarisLabels = {"x_p", "x_a", "y_p",   "y_a",  "z_p",
-                                                                    "z_a", "x_rot", "y_rot", "z_rot"};
+inline constexpr std::array<std::string_view, 9> kFerrarisLabels = {
+    "x_p", "x_a", "y_p", "y_a", "z_p", "z_a", "x_rot", "y_rot", "z_rot"};
 /// Number of static sections (the first six labels).
 inline constexpr std::size_t kStaticSections = 6;
 
@@ -34,6 +34,7 @@ struct SampleRange {
   std::size_t size() const { return end > start ? end - start : 0; }
   /// Number of samples shared with `o`.
   std::size_t overlap(const SampleRange& o) const;
+  /// Same start and end.
   bool operator==(const SampleRange&) const = default;
 };
 

@@ -10,7 +10,8 @@
 namespace {
 
 const gimballab::test::AnnotatedSession& session() {
-  static const auto s = gimballab::test::readAnnotatedSession(gimballab::test::sharedData("imucal/annotated_session.csv"));
+  static const auto s = gimballab::test::readAnnotatedSession(
+      gimballab::test::sharedData("imucal/annotated_session.csv"));
   return s;
 }
 
@@ -24,7 +25,8 @@ void BM_FerrarisCompute(benchmark::State& state) {
     auto r = gimballab::core::calibration::computeFerraris(s.rec, s.sections);
     benchmark::DoNotOptimize(r);
   }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(s.rec.n()));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(s.rec.n()));
 }
 BENCHMARK(BM_FerrarisCompute);
 
@@ -38,7 +40,8 @@ void BM_AutoSections(benchmark::State& state) {
     auto r = gimballab::core::calibration::autoSections(s.rec);
     benchmark::DoNotOptimize(r);
   }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(s.rec.n()));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(s.rec.n()));
 }
 BENCHMARK(BM_AutoSections);
 

@@ -45,7 +45,8 @@ inline AnnotatedSession readAnnotatedSession(const std::string& path, double rat
     }
     rows.push_back(r);
   }
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.sample < b.sample; });
+  std::stable_sort(rows.begin(), rows.end(),
+                   [](const Row& a, const Row& b) { return a.sample < b.sample; });
   out.rec.units = {"a.u.", "a.u."};
   out.rec.rate_hz = rate_hz;
   out.rec.format = "csv";

@@ -14,7 +14,8 @@ using namespace gimballab::core::calibration;
 namespace {
 
 const gimballab::test::AnnotatedSession& imucalSession() {
-  static const auto s = gimballab::test::readAnnotatedSession(gimballab::test::sharedData("imucal/annotated_session.csv"));
+  static const auto s = gimballab::test::readAnnotatedSession(
+      gimballab::test::sharedData("imucal/annotated_session.csv"));
   return s;
 }
 
@@ -29,8 +30,9 @@ TEST(AutoSections, FindsTheAnnotatedSectionsOfTheImucalSession) {
     const SampleRange a = *r->sections.ranges[i], m = *session.sections.ranges[i];
     const double inside = static_cast<double>(a.overlap(m)) / static_cast<double>(a.size());
     const double covers = static_cast<double>(a.overlap(m)) / static_cast<double>(m.size());
-    std::cout << "[ auto ] " << kFerrarisLabels[i] << " auto " << a.start << "-" << a.end << " annotated " << m.start << "-" << m.end
-              << " inside " << inside << " covers " << covers << "\n";
+    std::cout << "[ auto ] " << kFerrarisLabels[i] << " auto " << a.start << "-" << a.end
+              << " annotated " << m.start << "-" << m.end << " inside " << inside << " covers "
+              << covers << "\n";
     // Every automatic section lies inside its annotated one (no sample of another section) and
     // covers most of it (static: minus the margins; x_rot: minus a rest lead-in).
     EXPECT_EQ(inside, 1.0) << kFerrarisLabels[i];
@@ -57,16 +59,18 @@ TEST(AutoSections, CalibrationFromAutoSectionsIsCloseToImucals) {
     return (x.diagonal() - y.diagonal()).cwiseQuotient(y.diagonal()).cwiseAbs().maxCoeff();
   };
   const double k_a = rel(a.K_a, e.K_a), k_g = rel(a.K_g, e.K_g);
-  const double r_a = (a.R_a - e.R_a).cwiseAbs().maxCoeff(), r_g = (a.R_g - e.R_g).cwiseAbs().maxCoeff();
-  const double b_a = (a.b_a - e.b_a).cwiseAbs().maxCoeff(), b_g = (a.b_g - e.b_g).cwiseAbs().maxCoeff();
-  std::cout << "[ auto vs imucal ] K_a rel " << k_a << ", R_a abs " << r_a << ", b_a " << b_a << " a.u., K_g rel " << k_g
-            << ", R_g abs " << r_g << ", b_g " << b_g << " a.u.\n";
-  EXPECT_LT(k_a, 2e-4);   // 0.02 %
-  EXPECT_LT(r_a, 1e-3);   // 0.06 deg
-  EXPECT_LT(b_a, 0.5);    // of ~2050 a.u. per g
+  const double r_a = (a.R_a - e.R_a).cwiseAbs().maxCoeff(),
+               r_g = (a.R_g - e.R_g).cwiseAbs().maxCoeff();
+  const double b_a = (a.b_a - e.b_a).cwiseAbs().maxCoeff(),
+               b_g = (a.b_g - e.b_g).cwiseAbs().maxCoeff();
+  std::cout << "[ auto vs imucal ] K_a rel " << k_a << ", R_a abs " << r_a << ", b_a " << b_a
+            << " a.u., K_g rel " << k_g << ", R_g abs " << r_g << ", b_g " << b_g << " a.u.\n";
+  EXPECT_LT(k_a, 2e-4);  // 0.02 %
+  EXPECT_LT(r_a, 1e-3);  // 0.06 deg
+  EXPECT_LT(b_a, 0.5);   // of ~2050 a.u. per g
   EXPECT_LT(k_g, 5e-4);
   EXPECT_LT(r_g, 5e-4);
-  EXPECT_LT(b_g, 0.1);    // of ~16.4 a.u. per deg/s
+  EXPECT_LT(b_g, 0.1);  // of ~16.4 a.u. per deg/s
   EXPECT_TRUE(r->quality.reversed_rotation);
 }
 
@@ -77,14 +81,16 @@ TEST(AutoSections, LoaderSectionsAgreeWithTheTestReader) {
   opt.from_acc_unit = "a.u.";
   opt.from_gyr_unit = "a.u.";
   opt.rate_hz = 204.8;
-  const auto rec = io::loadRecording(gimballab::test::sharedData("imucal/annotated_session.csv"), opt);
+  const auto rec =
+      io::loadRecording(gimballab::test::sharedData("imucal/annotated_session.csv"), opt);
   ASSERT_TRUE(rec.has_value()) << rec.error().message;
   EXPECT_EQ(rec->units.acc, "a.u.");
   EXPECT_EQ(rec->units.gyr, "a.u.");
   const auto sec = sectionsFromRecording(*rec);
   ASSERT_TRUE(sec.has_value()) << sec.error().message;
   ASSERT_TRUE(sec->has_value());
-  for (std::size_t i = 0; i < 9; ++i) EXPECT_EQ((*sec)->ranges[i], imucalSession().sections.ranges[i]) << kFerrarisLabels[i];
+  for (std::size_t i = 0; i < 9; ++i)
+    EXPECT_EQ((*sec)->ranges[i], imucalSession().sections.ranges[i]) << kFerrarisLabels[i];
   const auto r = computeFerraris(*rec, **sec);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   const auto expected = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));

@@ -21,7 +21,9 @@ std::string slurp(const std::string& path) {
 }
 
 std::string tempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("gimballab_cal_" + std::to_string(::getpid()) + "_" + name)).string();
+  return (std::filesystem::temp_directory_path() /
+          ("gimballab_cal_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 /// A calibration with every field distinct, for round trips and application tests.
@@ -66,7 +68,8 @@ TEST(CalibrationInfo, ReadsImucalExampleFileFormat20) {
 
 TEST(CalibrationInfo, WritesExactlyWhatImucalWrites) {
   // imucal >= 2.1 writes the same layout with "_format_version": "2.0.0"; everything else of the
-  // example file must come out byte for byte (key order, indent 4, numbers, null, no final newline).
+  // example file must come out byte for byte (key order, indent 4, numbers, null, no final
+  // newline).
   const std::string path = gimballab::test::sharedData("imucal/example_cal.json");
   const auto r = readCalibrationFile(path);
   ASSERT_TRUE(r.has_value()) << r.error().message;
@@ -84,9 +87,13 @@ TEST(CalibrationInfo, KeyOrderIsImucals) {
   const auto j = calibrationToJson(sampleCalibration());
   std::vector<std::string> keys;
   for (const auto& [k, v] : j.items()) keys.push_back(k);
-  const std::vector<std::string> expected = {"acc_unit", "gyr_unit", "from_acc_unit", "from_gyr_unit", "comment", "K_a", "R_a",
-                                             "b_a",      "K_g",      "R_g",           "K_ga",          "b_g",     "cal_type",
-                                             "_format_version"};
+  const std::vector<std::string> expected = {"acc_unit",      "gyr_unit",
+                                             "from_acc_unit", "from_gyr_unit",
+                                             "comment",       "K_a",
+                                             "R_a",           "b_a",
+                                             "K_g",           "R_g",
+                                             "K_ga",          "b_g",
+                                             "cal_type",      "_format_version"};
   EXPECT_EQ(keys, expected);
   EXPECT_EQ(j["_format_version"], "2.0.0");
   EXPECT_EQ(j["R_a"][1][2], sampleCalibration().R_a(1, 2));  // row-major
@@ -117,7 +124,8 @@ TEST(CalibrationInfo, FileRoundTripIsBitExact) {
 
 TEST(CalibrationInfo, Format1IsConvertedWithNotice) {
   // 2019-era layout: no _format_version, "gyro_unit", no from-units, keys in another order.
-  const auto j = nlohmann::json::parse(R"({"K_a": [[200.0, 0.0, 0.0], [0.0, 201.0, 0.0], [0.0, 0.0, 202.0]],
+  const auto j =
+      nlohmann::json::parse(R"({"K_a": [[200.0, 0.0, 0.0], [0.0, 201.0, 0.0], [0.0, 0.0, 202.0]],
     "R_a": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "b_a": [10.0, -20.0, 5.0],
     "K_g": [[16.0, 0.0, 0.0], [0.0, 16.5, 0.0], [0.0, 0.0, 17.0]],
     "R_g": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -145,7 +153,8 @@ TEST(CalibrationInfo, Format1IsConvertedWithNotice) {
   const auto refused = applyCalibration(rec, r->info);
   ASSERT_FALSE(refused.has_value());
   EXPECT_NE(refused.error().message.find("from_acc_unit"), std::string::npos);
-  const auto applied = applyCalibration(rec, r->info, ApplyOptions{.allow_unknown_from_units = true});
+  const auto applied =
+      applyCalibration(rec, r->info, ApplyOptions{.allow_unknown_from_units = true});
   ASSERT_TRUE(applied.has_value()) << applied.error().message;
   EXPECT_NEAR(applied->acc_m_s2[0].x(), 1.0, 1e-12);
   EXPECT_NEAR(applied->gyr_rad_s[0].x(), 1.0 * math::kRadPerDeg, 1e-12);
@@ -159,6 +168,13 @@ TEST(CalibrationInfo, RejectsNewerMajorAndBrokenFields) {
   EXPECT_NE(r.error().message.find("future.json"), std::string::npos);
   EXPECT_NE(r.error().message.find("3.0.0"), std::string::npos);
   EXPECT_NE(r.error().message.find("newer"), std::string::npos);
+
+  // a newer minor version of format 2 is read, with a notice
+  j["_format_version"] = "2.1.0";
+  r = calibrationFromJson(j, "minor.json");
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  ASSERT_EQ(r->notices.size(), 1u);
+  EXPECT_NE(r->notices[0].find("2.1.0"), std::string::npos);
 
   j["_format_version"] = "2.0.0";
   j.erase("K_ga");
@@ -209,7 +225,8 @@ TEST(ApplyCalibration, InvertsTheSensorModel) {
     gyr_true_dps.emplace_back(30.0 * std::cos(3 * t), -12.0 + i, 400.0 * std::sin(t));
     rec.t_s.push_back(t);
     rec.acc_m_s2.push_back(c.K_a * c.R_a * acc_true.back() + c.b_a);
-    const Eigen::Vector3d raw_dps = c.K_g * c.R_g * gyr_true_dps.back() + c.K_ga * acc_true.back() + c.b_g;
+    const Eigen::Vector3d raw_dps =
+        c.K_g * c.R_g * gyr_true_dps.back() + c.K_ga * acc_true.back() + c.b_g;
     rec.gyr_rad_s.push_back(raw_dps * math::kRadPerDeg);
   }
   const auto out = applyCalibration(rec, c);

@@ -2,11 +2,11 @@
 // codes 0 / 1 / 2, one-line `error:` messages, JSON keys).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -39,7 +39,8 @@ class CliCalibrate : public ::testing::Test {
 
   CliRun cli(const std::string& args) {
     const fs::path o = dir / "stdout.txt", e = dir / "stderr.txt";
-    const std::string cmd = std::string("'") + GIMBALLAB_CLI + "' " + args + " > '" + o.string() + "' 2> '" + e.string() + "'";
+    const std::string cmd = std::string("'") + GIMBALLAB_CLI + "' " + args + " > '" + o.string() +
+                            "' 2> '" + e.string() + "'";
     CliRun r;
     const int status = std::system(cmd.c_str());
     r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -48,24 +49,28 @@ class CliCalibrate : public ::testing::Test {
     return r;
   }
   std::string path(const std::string& name) const { return (dir / name).string(); }
-  static std::string data(const std::string& rel) { return "'" + gimballab::test::sharedData(rel) + "'"; }
+  static std::string data(const std::string& rel) {
+    return "'" + gimballab::test::sharedData(rel) + "'";
+  }
 };
 
 double maxRelDev(const calibration::CalibrationInfo& a, const calibration::CalibrationInfo& b) {
   double m = 0.0;
   const auto f = [&](const auto& x, const auto& y) {
     for (Eigen::Index i = 0; i < x.size(); ++i)
-      if (x.data()[i] != y.data()[i]) m = std::max(m, std::abs(x.data()[i] - y.data()[i]) / std::abs(y.data()[i]));
+      if (x.data()[i] != y.data()[i])
+        m = std::max(m, std::abs(x.data()[i] - y.data()[i]) / std::abs(y.data()[i]));
   };
-  f(a.K_a, b.K_a), f(a.R_a, b.R_a), f(a.b_a, b.b_a), f(a.K_g, b.K_g), f(a.R_g, b.R_g), f(a.K_ga, b.K_ga), f(a.b_g, b.b_g);
+  f(a.K_a, b.K_a), f(a.R_a, b.R_a), f(a.b_a, b.b_a), f(a.K_g, b.K_g), f(a.R_g, b.R_g),
+      f(a.K_ga, b.K_ga), f(a.b_g, b.b_g);
   return m;
 }
 
 }  // namespace
 
 TEST_F(CliCalibrate, AnnotatedImucalSessionReproducesExampleCalibration) {
-  const CliRun r = cli("calibrate " + data("imucal/annotated_session.csv") + " --out '" + path("cal.json") +
-                    "' --from-units a.u.,a.u. --rate-hz 204.8 --json");
+  const CliRun r = cli("calibrate " + data("imucal/annotated_session.csv") + " --out '" +
+                       path("cal.json") + "' --from-units a.u.,a.u. --rate-hz 204.8 --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["sections_source"], "annotated");
@@ -77,11 +82,13 @@ TEST_F(CliCalibrate, AnnotatedImucalSessionReproducesExampleCalibration) {
   EXPECT_TRUE(j["quality"]["reversed_rotation"].get<bool>());
   EXPECT_EQ(j["expected_angle_deg"], -360.0);
   bool reversed = false;
-  for (const auto& w : j["warnings"]) reversed |= w.get<std::string>().find("reversed rotation") != std::string::npos;
+  for (const auto& w : j["warnings"])
+    reversed |= w.get<std::string>().find("reversed rotation") != std::string::npos;
   EXPECT_TRUE(reversed);
 
   const auto got = calibration::readCalibrationFile(path("cal.json"));
-  const auto want = calibration::readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+  const auto want =
+      calibration::readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
   ASSERT_TRUE(got.has_value()) << got.error().message;
   ASSERT_TRUE(want.has_value());
   EXPECT_EQ(got->format_version, "2.0.0");
@@ -89,17 +96,19 @@ TEST_F(CliCalibrate, AnnotatedImucalSessionReproducesExampleCalibration) {
 }
 
 TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
-  const std::string in = data("imucal/annotated_session.csv") + " --from-units a.u.,a.u. --rate-hz 204.8";
+  const std::string in =
+      data("imucal/annotated_session.csv") + " --from-units a.u.,a.u. --rate-hz 204.8";
   CliRun r = cli("calibrate " + in + " --out '" + path("auto.json") + "' --auto --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["sections_source"], "auto");
 
-  std::ofstream(path("sections.json")) << R"({"x_p": {"start": 0, "end": 1028}, "x_a": {"start": 1028, "end": 2089},
+  std::ofstream(path("sections.json"))
+      << R"({"x_p": {"start": 0, "end": 1028}, "x_a": {"start": 1028, "end": 2089},
     "y_p": {"start": 2089, "end": 2823}, "y_a": {"start": 2823, "end": 3671}, "z_p": {"start": 3671, "end": 4552},
     "z_a": {"start": 4552, "end": 5596}, "x_rot": {"start": 5596, "end": 6901}, "y_rot": {"start": 6901, "end": 7994},
     "z_rot": {"start": 7994, "end": 9414}})";
-  r = cli("calibrate " + in + " --out '" + path("file.json") + "' --sections '" + path("sections.json") +
-          "' --expected-angle 360 --json");
+  r = cli("calibrate " + in + " --out '" + path("file.json") + "' --sections '" +
+          path("sections.json") + "' --expected-angle 360 --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["sections_source"], "file");
@@ -107,7 +116,8 @@ TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
   EXPECT_GT(j["calibration"]["R_g"][0][0].get<double>(), 0.99);
 
   // Change against the annotated-section calibration: the auto sections differ only slightly.
-  r = cli("calibrate " + in + " --out '" + path("auto2.json") + "' --auto --previous " + data("imucal/example_cal.json") + " --json");
+  r = cli("calibrate " + in + " --out '" + path("auto2.json") + "' --auto --previous " +
+          data("imucal/example_cal.json") + " --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto change = nlohmann::json::parse(r.out)["change_vs_previous"];
   ASSERT_TRUE(change.is_object());
@@ -116,7 +126,8 @@ TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
     EXPECT_LT(change["R_g_column_angle_deg"][i].get<double>(), 0.05);
   }
 
-  r = cli("calibrate " + in + " --out '" + path("x.json") + "' --auto --sections '" + path("sections.json") + "'");
+  r = cli("calibrate " + in + " --out '" + path("x.json") + "' --auto --sections '" +
+          path("sections.json") + "'");
   EXPECT_EQ(r.rc, 2);
   r = cli("calibrate " + in + " --out '" + path("x.json") + "' --type magic");
   EXPECT_EQ(r.rc, 2);
@@ -130,7 +141,9 @@ TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
 }
 
 TEST_F(CliCalibrate, NoCalibrationSessionFailsNamingMissingSections) {
-  const CliRun r = cli("calibrate " + data("nilspod/12_0_legacy_sample/NilsPodX-7FAD_20190430_0933.bin") + " --out '" + path("c.json") + "'");
+  const CliRun r =
+      cli("calibrate " + data("nilspod/12_0_legacy_sample/NilsPodX-7FAD_20190430_0933.bin") +
+          " --out '" + path("c.json") + "'");
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err.rfind("error: ", 0), 0u);
   EXPECT_NE(r.err.find("missing position x_p"), std::string::npos) << r.err;
@@ -139,8 +152,9 @@ TEST_F(CliCalibrate, NoCalibrationSessionFailsNamingMissingSections) {
 }
 
 TEST_F(CliCalibrate, ApplyCalAndUnitCheck) {
-  CliRun r = cli("apply-cal " + data("imucal/annotated_session.csv") + " --from-units a.u.,a.u. --rate-hz 204.8 --cal " +
-              data("imucal/example_cal.json") + " --out '" + path("calibrated.csv") + "'");
+  CliRun r = cli("apply-cal " + data("imucal/annotated_session.csv") +
+                 " --from-units a.u.,a.u. --rate-hz 204.8 --cal " +
+                 data("imucal/example_cal.json") + " --out '" + path("calibrated.csv") + "'");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto rec = io::readRecordingCsv(path("calibrated.csv"));
   ASSERT_TRUE(rec.has_value()) << rec.error().message;
@@ -151,23 +165,27 @@ TEST_F(CliCalibrate, ApplyCalAndUnitCheck) {
   EXPECT_LT(rec->gyr_rad_s[4000].norm(), 0.05);
 
   // The calibrated file is in m/s^2 / deg/s; the calibration wants a.u.: refused, naming both.
-  r = cli("apply-cal '" + path("calibrated.csv") + "' --cal " + data("imucal/example_cal.json") + " --out '" + path("twice.csv") + "'");
+  r = cli("apply-cal '" + path("calibrated.csv") + "' --cal " + data("imucal/example_cal.json") +
+          " --out '" + path("twice.csv") + "'");
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.err.find("'a.u.'"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("'m/s^2'"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(path("twice.csv")));
 
-  r = cli("apply-cal " + data("imucal/annotated_session.csv") + " --from-units a.u.,a.u. --rate-hz 204.8 --cal '" + path("none.json") +
-          "' --out '" + path("x.csv") + "'");
+  r = cli("apply-cal " + data("imucal/annotated_session.csv") +
+          " --from-units a.u.,a.u. --rate-hz 204.8 --cal '" + path("none.json") + "' --out '" +
+          path("x.csv") + "'");
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.err.find("none.json"), std::string::npos);
 }
 
 TEST_F(CliCalibrate, SimulatedSessionEndToEnd) {
-  CliRun r = cli("simulate --protocol ferraris-cube --imu-errors typical --seed 4 --truth --out '" + path("s.csv") + "' --json");
+  CliRun r = cli("simulate --protocol ferraris-cube --imu-errors typical --seed 4 --truth --out '" +
+                 path("s.csv") + "' --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto truth = nlohmann::json::parse(r.out)["imu_errors"];
-  r = cli("calibrate '" + path("s.csv") + "' --protocol ferraris-cube --out '" + path("c.json") + "' --json");
+  r = cli("calibrate '" + path("s.csv") + "' --protocol ferraris-cube --out '" + path("c.json") +
+          "' --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["sections_source"], "auto");
@@ -180,7 +198,9 @@ TEST_F(CliCalibrate, SimulatedSessionEndToEnd) {
     EXPECT_NEAR(c["b_a"][i].get<double>(), truth["b_a"][i].get<double>(), 0.01);
     EXPECT_NEAR(c["b_g"][i].get<double>(), truth["b_g"][i].get<double>(), 0.05);
   }
-  r = cli("apply-cal '" + path("s.csv") + "' --cal '" + path("c.json") + "' --out '" + path("cal.csv") + "' --json");
+  r = cli("apply-cal '" + path("s.csv") + "' --cal '" + path("c.json") + "' --out '" +
+          path("cal.csv") + "' --json");
   ASSERT_EQ(r.rc, 0) << r.err;
-  EXPECT_EQ(nlohmann::json::parse(r.out)["n_samples"], nlohmann::json::parse(slurp(dir / "s.csv.json"))["n_samples"]);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["n_samples"],
+            nlohmann::json::parse(slurp(dir / "s.csv.json"))["n_samples"]);
 }

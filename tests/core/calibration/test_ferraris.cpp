@@ -25,8 +25,9 @@ double maxRelDev(const M& a, const M& b) {
 }
 
 double maxRelDev(const CalibrationInfo& a, const CalibrationInfo& b) {
-  return std::max({maxRelDev(a.K_a, b.K_a), maxRelDev(a.R_a, b.R_a), maxRelDev(a.b_a, b.b_a), maxRelDev(a.K_g, b.K_g),
-                   maxRelDev(a.R_g, b.R_g), maxRelDev(a.K_ga, b.K_ga), maxRelDev(a.b_g, b.b_g)});
+  return std::max({maxRelDev(a.K_a, b.K_a), maxRelDev(a.R_a, b.R_a), maxRelDev(a.b_a, b.b_a),
+                   maxRelDev(a.K_g, b.K_g), maxRelDev(a.R_g, b.R_g), maxRelDev(a.K_ga, b.K_ga),
+                   maxRelDev(a.b_g, b.b_g)});
 }
 
 bool hasWarning(const FerrarisResult& r, const std::string& part) {
@@ -62,14 +63,17 @@ Synthetic makeSynthetic(double turn_deg = -360.0, double rate_hz = 100.0, double
   const auto push = [&](const Eigen::Vector3d& acc_true, const Eigen::Vector3d& gyr_true_dps) {
     r.t_s.push_back(static_cast<double>(r.n()) / rate_hz);
     r.acc_m_s2.push_back(c.K_a * c.R_a * acc_true + c.b_a);
-    r.gyr_rad_s.push_back((c.K_g * c.R_g * gyr_true_dps + c.K_ga * acc_true + c.b_g) * math::kRadPerDeg);
+    r.gyr_rad_s.push_back((c.K_g * c.R_g * gyr_true_dps + c.K_ga * acc_true + c.b_g) *
+                          math::kRadPerDeg);
   };
   // Equal lengths within each +-pair: imucal's b_g is the length-weighted mean over the six
   // static sections, which contains K_ga times the mean gravity, zero only for balanced pairs.
   for (std::size_t p = 0; p < 6; ++p) {
     const std::size_t start = r.n();
     const double sign = p % 2 == 0 ? 1.0 : -1.0;
-    for (int i = 0; i < 300 + 17 * static_cast<int>(p / 2); ++i) push(sign * g * Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p / 2)), Eigen::Vector3d::Zero());
+    for (int i = 0; i < 300 + 17 * static_cast<int>(p / 2); ++i)
+      push(sign * g * Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p / 2)),
+           Eigen::Vector3d::Zero());
     s.sections.set(kFerrarisLabels[p], {start, r.n()});
   }
   for (std::size_t a = 0; a < 3; ++a) {
@@ -85,7 +89,8 @@ Synthetic makeSynthetic(double turn_deg = -360.0, double rate_hz = 100.0, double
 }  // namespace
 
 TEST(Ferraris, ReproducesImucalExampleCalibration) {
-  const auto session = gimballab::test::readAnnotatedSession(gimballab::test::sharedData("imucal/annotated_session.csv"));
+  const auto session = gimballab::test::readAnnotatedSession(
+      gimballab::test::sharedData("imucal/annotated_session.csv"));
   ASSERT_TRUE(session.ok);
   ASSERT_EQ(session.rec.n(), 9414u);
   const auto expected = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
@@ -173,7 +178,8 @@ TEST(Ferraris, WarnsAboutWrongSamplingRate) {
   ASSERT_TRUE(r.has_value());
   EXPECT_TRUE(hasWarning(*r, "section x_rot: integrates to 7"));
   EXPECT_TRUE(hasWarning(*r, "wrong sampling rate"));
-  EXPECT_NEAR(*r->quality.rotations[1].angle_raw_deg, -720.0 * s.truth.K_g(1, 1) * s.truth.R_g(1, 1), 1e-6);
+  EXPECT_NEAR(*r->quality.rotations[1].angle_raw_deg,
+              -720.0 * s.truth.K_g(1, 1) * s.truth.R_g(1, 1), 1e-6);
 }
 
 TEST(Ferraris, WarnsAboutOppositeSenseAndMotionAtRest) {
@@ -227,7 +233,8 @@ TEST(Ferraris, MissingOrBadSectionsAreNamed) {
   nan.gyr_rad_s[s.sections.get("z_rot")->start + 3].x() = std::numeric_limits<double>::quiet_NaN();
   r = computeFerraris(nan, s.sections);
   ASSERT_FALSE(r.has_value());
-  EXPECT_NE(r.error().message.find("section z_rot: sample"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("section z_rot: sample"), std::string::npos)
+      << r.error().message;
 
   // Identical static sections: degenerate, clear error rather than NaN.
   Recording flat = s.rec;
@@ -238,21 +245,25 @@ TEST(Ferraris, MissingOrBadSectionsAreNamed) {
 }
 
 TEST(FerrarisSections, JsonFormsAndValidation) {
-  const auto j = nlohmann::json::parse(R"({"x_p": {"start": 0, "end": 10}, "x_rot": {"start": 20, "end": 40}})");
+  const auto j = nlohmann::json::parse(
+      R"({"x_p": {"start": 0, "end": 10}, "x_rot": {"start": 20, "end": 40}})");
   auto s = sectionsFromJson(j, "s.json");
   ASSERT_TRUE(s.has_value()) << s.error().message;
   EXPECT_EQ(s->get("x_p"), (SampleRange{0, 10}));
   EXPECT_EQ(s->get("x_rot")->size(), 20u);
   EXPECT_EQ(s->missing().size(), 7u);
-  EXPECT_EQ(sectionsToJson(*s).dump(), R"({"x_p":{"start":0,"end":10},"x_rot":{"start":20,"end":40}})");
+  EXPECT_EQ(sectionsToJson(*s).dump(),
+            R"({"x_p":{"start":0,"end":10},"x_rot":{"start":20,"end":40}})");
 
   // pandas column-major form of imucal's section list
-  const auto pj = nlohmann::json::parse(R"({"start": {"x_p": 5, "y_a": 100}, "end": {"x_p": 50, "y_a": 180}})");
+  const auto pj =
+      nlohmann::json::parse(R"({"start": {"x_p": 5, "y_a": 100}, "end": {"x_p": 50, "y_a": 180}})");
   s = sectionsFromJson(pj, "list.json");
   ASSERT_TRUE(s.has_value()) << s.error().message;
   EXPECT_EQ(s->get("y_a"), (SampleRange{100, 180}));
 
-  auto bad = sectionsFromJson(nlohmann::json::parse(R"({"x_up": {"start": 0, "end": 1}})"), "s.json");
+  auto bad =
+      sectionsFromJson(nlohmann::json::parse(R"({"x_up": {"start": 0, "end": 1}})"), "s.json");
   ASSERT_FALSE(bad.has_value());
   EXPECT_NE(bad.error().message.find("x_up"), std::string::npos);
   bad = sectionsFromJson(nlohmann::json::parse(R"({"x_p": {"start": 10, "end": 10}})"), "s.json");

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "core/calibration/calibration_quality.hpp"
 #include "core/calibration/calibration_store.hpp"
@@ -15,7 +15,8 @@ namespace fs = std::filesystem;
 namespace {
 
 CalTime at(int y, unsigned mo, unsigned d, int h, int mi) {
-  return CalTime{std::chrono::sys_days{std::chrono::year{y} / mo / d}} + std::chrono::hours{h} + std::chrono::minutes{mi};
+  return CalTime{std::chrono::sys_days{std::chrono::year{y} / mo / d}} + std::chrono::hours{h} +
+         std::chrono::minutes{mi};
 }
 
 CalibrationInfo cal(double k) {
@@ -72,12 +73,16 @@ TEST(CalibrationStore, SavesListsAndFindsClosest) {
 
   const CalTime rec_time = at(2019, 6, 11, 13, 48);
   EXPECT_EQ(store.closest("4bfa", rec_time)->time, at(2019, 6, 10, 12, 30));
-  EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::Closest, CalType::Ferraris)->time, at(2019, 6, 20, 8, 15));
+  EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::Closest, CalType::Ferraris)->time,
+            at(2019, 6, 20, 8, 15));
   EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::After)->time, at(2019, 6, 20, 8, 15));
-  EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::Before, CalType::Ferraris)->time, at(2019, 6, 1, 9, 0));
+  EXPECT_EQ(store.closest("4bfa", rec_time, CalSearch::Before, CalType::Ferraris)->time,
+            at(2019, 6, 1, 9, 0));
   // tie: the earlier one
-  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 10, 22) + std::chrono::seconds{30})->time, at(2019, 6, 10, 12, 30));
-  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 10, 22) + std::chrono::seconds{31})->time, at(2019, 6, 20, 8, 15));
+  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 10, 22) + std::chrono::seconds{30})->time,
+            at(2019, 6, 10, 12, 30));
+  EXPECT_EQ(store.closest("4bfa", at(2019, 6, 15, 10, 22) + std::chrono::seconds{31})->time,
+            at(2019, 6, 20, 8, 15));
   const auto none = store.closest("4bfa", at(2019, 5, 1, 0, 0), CalSearch::Before);
   ASSERT_FALSE(none.has_value());
   EXPECT_NE(none.error().message.find("'4bfa'"), std::string::npos);

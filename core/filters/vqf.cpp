@@ -53,6 +53,27 @@ inline void lowPass(const double* x, double* out, VqfLowPassState<N>& st, const 
 
 inline double clampAbs(double v, double lim) { return std::clamp(v, -lim, lim); }
 
+// Small fixed-size products written out: Eigen leaves these out of line at -O2, and the call
+// overhead is a large share of the bias update.
+inline Vec3 mulVec(const Eigen::Matrix3d& a, const Vec3& v) {
+  return Vec3(a(0, 0) * v.x() + a(0, 1) * v.y() + a(0, 2) * v.z(), a(1, 0) * v.x() + a(1, 1) * v.y() + a(1, 2) * v.z(),
+              a(2, 0) * v.x() + a(2, 1) * v.y() + a(2, 2) * v.z());
+}
+/// a * b^T.
+inline Eigen::Matrix3d mulTransposed(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = a(i, 0) * b(j, 0) + a(i, 1) * b(j, 1) + a(i, 2) * b(j, 2);
+  return m;
+}
+/// a * b.
+inline Eigen::Matrix3d mul(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = a(i, 0) * b(0, j) + a(i, 1) * b(1, j) + a(i, 2) * b(2, j);
+  return m;
+}
+
 /// Rotation matrix of a unit quaternion (maps S into E for q_ES).
 inline Eigen::Matrix3d rotMat(const Quat& q) {
   const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
@@ -211,7 +232,7 @@ void Vqf::updateBias(const Vec3& a_e) {
   // R = R(q_ES) and the xy part of R b, both low-passed like the acc (paper Sec. 3.4): the
   // motion measurement compares the correction rate with the low-passed bias in E.
   Eigen::Matrix3d r = rotMat(s.acc_quat * s.gyr_quat);
-  const Vec3 rb = r * s.bias_rad_s;
+  const Vec3 rb = mulVec(r, s.bias_rad_s);
   double bias_lp[2] = {rb.x(), rb.y()};
   lowPass<9>(r.data(), r.data(), s.motion_r_lp, c.acc_lp_b, c.acc_lp_a, m_params.tau_acc_s, ts);
   lowPass<2>(bias_lp, bias_lp, s.motion_bias_lp, c.acc_lp_b, c.acc_lp_a, m_params.tau_acc_s, ts);
@@ -224,7 +245,7 @@ void Vqf::updateBias(const Vec3& a_e) {
     r.setIdentity();
     w.setConstant(c.bias_rest_w);
   } else if (m_params.motion_bias_est) {
-    const Vec3 rb_lp = r * s.bias_rad_s;
+    const Vec3 rb_lp = mulVec(r, s.bias_rad_s);
     e = Vec3(-a_e.y() / ts + bias_lp[0] - rb_lp.x(), a_e.x() / ts + bias_lp[1] - rb_lp.y(), -rb_lp.z());
     w = Vec3(c.bias_motion_w, c.bias_motion_w, c.bias_vertical_w);
   } else {
@@ -240,7 +261,7 @@ void Vqf::updateBias(const Vec3& a_e) {
   // K = P R^T (W + R P R^T)^-1; b += K e; P -= K R P. Written out with the symmetry of P and
   // of S = W + R P R^T (half the multiplications of general 3x3 products).
   Eigen::Matrix3d& p = s.bias_p;
-  const Eigen::Matrix3d m = p * r.transpose();  // M = P R^T
+  const Eigen::Matrix3d m = mulTransposed(p, r);  // M = P R^T
   const double s00 = r.row(0).dot(m.col(0)) + w(0), s01 = r.row(0).dot(m.col(1)), s02 = r.row(0).dot(m.col(2));
   const double s11 = r.row(1).dot(m.col(1)) + w(1), s12 = r.row(1).dot(m.col(2));
   const double s22 = r.row(2).dot(m.col(2)) + w(2);
@@ -251,8 +272,8 @@ void Vqf::updateBias(const Vec3& a_e) {
   const double id = 1.0 / det;
   Eigen::Matrix3d si;
   si << c00 * id, c01 * id, c02 * id, c01 * id, c11 * id, c12 * id, c02 * id, c12 * id, c22 * id;
-  const Eigen::Matrix3d k = m * si;
-  s.bias_rad_s += k * e;
+  const Eigen::Matrix3d k = mul(m, si);
+  s.bias_rad_s += mulVec(k, e);
   // P -= K M^T (= K R P, symmetric): six entries.
   const double d00 = k.row(0).dot(m.row(0)), d01 = k.row(0).dot(m.row(1)), d02 = k.row(0).dot(m.row(2));
   const double d11 = k.row(1).dot(m.row(1)), d12 = k.row(1).dot(m.row(2)), d22 = k.row(2).dot(m.row(2));

@@ -666,7 +666,7 @@ Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes, const s
   return rec;
 }
 
-Result<Recording> readNilsPod(const std::string& path) {
+Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progress) {
   auto size = fileSize(path);
   if (!size) return std::unexpected(size.error());
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "rb"));
@@ -688,6 +688,7 @@ Result<Recording> readNilsPod(const std::string& path) {
   if (std::fseek(f.get(), h->header_size, SEEK_SET) != 0)
     return fail(path + ": cannot seek past the header");
   std::size_t done = 0;
+  if (progress && !progress(0.0)) return fail(std::string(kCancelledMessage));
   while (done < n) {
     const std::size_t want = std::min(per_block, n - done);
     const std::size_t read = std::fread(block.data(), 1, want * ss, f.get());
@@ -696,8 +697,13 @@ Result<Recording> readNilsPod(const std::string& path) {
                   " (file changed while reading?)");
     dec.decode(block.data(), want, done);
     done += want;
+    // The last block's 1.0 comes after finish().
+    if (progress && done < n &&
+        !progress(static_cast<double>(done) / static_cast<double>(n)))
+      return fail(std::string(kCancelledMessage));
   }
   finish(*h, rec, n, trailing, path);
+  if (progress && !progress(1.0)) return fail(std::string(kCancelledMessage));
   return rec;
 }
 

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/io/load_progress.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
 
@@ -95,7 +96,9 @@ Result<NilsPodHeader> readNilsPodHeader(std::span<const std::uint8_t> bytes,
 /// (deg C); metadata (firmware, sensor_id, start_time_utc, acc_range_g, gyro_range_dps, ...);
 /// warnings for sample-count mismatch, partial trailing sample, counter jumps (with the sample
 /// indices where samples were lost) and corrupted counter values.
-Result<Recording> readNilsPod(const std::string& path);
+/// `progress` (optional) is called after every block with the fraction of samples decoded and
+/// with 1.0 at the end; returning false stops the read with the Error "cancelled".
+Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progress = {});
 
 /// Same as readNilsPod from a buffer holding a whole file.
 Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes,

@@ -430,7 +430,8 @@ std::string colRef(const Plan& p, std::size_t c) {
 
 /// Reads the data rows of `text` from `pos` (just after the header row) through the plan.
 Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_no, char delim,
-                      const Plan& p, const std::string& name, Columns& out) {
+                      const Plan& p, const std::string& name, const ProgressFn& progress,
+                      Columns& out) {
   const std::size_t ncols = p.columns.size();
   // Reserve from the length of the first data row.
   {
@@ -454,7 +455,13 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
   std::vector<std::string_view> fields;
   fields.reserve(ncols + 1);
   const std::size_t n = text.size();
+  std::size_t next_report = pos + kProgressStepBytes;
   while (pos < n) {
+    if (progress && pos >= next_report) {
+      next_report = pos + kProgressStepBytes;
+      if (!progress(static_cast<double>(pos) / static_cast<double>(n)))
+        return fail(std::string(kCancelledMessage));
+    }
     const void* hit = std::memchr(text.data() + pos, '\n', n - pos);
     const std::size_t end =
         hit ? static_cast<std::size_t>(static_cast<const char*>(hit) - text.data()) : n;
@@ -739,7 +746,8 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   }
   if (!plan) return std::unexpected(plan.error());
   Columns cols;
-  if (auto r = readRows(text, pos, line_no, delim, *plan, name, cols); !r)
+  if (opt.progress && !opt.progress(0.0)) return fail(std::string(kCancelledMessage));
+  if (auto r = readRows(text, pos, line_no, delim, *plan, name, opt.progress, cols); !r)
     return std::unexpected(r.error());
 
   if (cols.acc.empty())
@@ -857,6 +865,7 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   }
   applyUnits(rec, plan->acc_unit, plan->gyr_unit);
   if (const std::string bad = rec.checkConsistent(); !bad.empty()) return fail(name + ": " + bad);
+  if (opt.progress && !opt.progress(1.0)) return fail(std::string(kCancelledMessage));
   return rec;
 }
 

@@ -22,6 +22,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/io/load_progress.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
 
@@ -65,6 +66,10 @@ struct CsvReadOptions {
   double rate_hz = 0.0;
   /// Generic import: when set, the file is read through this mapping instead of by dialect.
   std::optional<CsvColumnMapping> mapping;
+  /// Progress and cancellation (load_progress.hpp): called with the fraction of the text
+  /// parsed about every MiB and with 1.0 at the end; false stops the read with the Error
+  /// "cancelled". Default: none.
+  ProgressFn progress;
 };
 
 /// The CSV dialects recognised from the header row.

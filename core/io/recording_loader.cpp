@@ -93,13 +93,22 @@ Result<LoadOptions> parseFromUnits(const std::string& value, LoadOptions base) {
 Result<Recording> loadRecording(const std::string& path, const LoadOptions& options) {
   if (auto size = fileSize(path); !size) return std::unexpected(size.error());
   const std::string format = classify(path);
-  if (format == "hdf5-broad") return readBroadHdf5(path);
-  if (format == "nilspod") return readNilsPod(path);
+  const ProgressFn& progress = options.progress;
+  // Readers without their own reporting: a call at start and one at the end.
+  auto whole = [&](auto&& read) -> Result<Recording> {
+    if (progress && !progress(0.0)) return fail(std::string(kCancelledMessage));
+    auto rec = read();
+    if (rec && progress && !progress(1.0)) return fail(std::string(kCancelledMessage));
+    return rec;
+  };
+  if (format == "hdf5-broad") return whole([&] { return readBroadHdf5(path); });
+  if (format == "nilspod") return readNilsPod(path, progress);
   if (format == "csv") {
     CsvReadOptions csv;
     csv.from_acc_unit = options.from_acc_unit;
     csv.from_gyr_unit = options.from_gyr_unit;
     csv.rate_hz = options.rate_hz;
+    csv.progress = progress;
     return readRecordingCsv(path, csv);
   }
   if (format == "session") {
@@ -108,7 +117,7 @@ Result<Recording> loadRecording(const std::string& path, const LoadOptions& opti
       std::lock_guard lock(g_session_mutex);
       loader = sessionLoader();
     }
-    if (loader) return loader(path);
+    if (loader) return whole([&] { return loader(path); });
     return fail(path +
                 ": a GimbalLab session file (SQLite); session files are read through core/session");
   }

@@ -6,6 +6,7 @@
 #include <functional>
 #include <string>
 
+#include "core/io/load_progress.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
 
@@ -16,6 +17,10 @@ struct LoadOptions {
   std::string from_acc_unit;  ///< declared acc unit for CSVs without units ("a.u."). Default: none
   std::string from_gyr_unit;  ///< declared gyr unit for CSVs without units ("a.u."). Default: none
   double rate_hz = 0;  ///< sampling rate, Hz, for CSVs without a time column. Default: 0 (none)
+  /// Progress and cancellation (load_progress.hpp): the NilsPod and CSV readers call it about
+  /// every MiB of input, HDF5 and session files at start and end. Returning false cancels:
+  /// loadRecording returns the Error "cancelled". Default: none.
+  ProgressFn progress;
 };
 
 /// Loads any supported recording. Errors say what the file is not:

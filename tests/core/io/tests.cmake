@@ -4,4 +4,5 @@ gimballab_add_gtest(test_io
     core/io/test_recording_csv.cpp
     core/io/test_broad_reader.cpp
     core/io/test_recording_loader.cpp
+    core/io/test_load_progress.cpp
   LINK gimballab_core_io hdf5::hdf5)

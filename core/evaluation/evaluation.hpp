@@ -9,6 +9,28 @@
 /// Methods by Protocol::method: "steps18" and "defined-steps" give step errors and tables;
 /// "construction-z" gives the Z acceleration of the turns (inner device, bearing) and
 /// "construction-y" the largest |q_x|, |q_z| of each filter's output (thesis 3.2.2, 4.1).
+///
+/// Design notes:
+/// - Section detectors: SectionMethod::Thesis is the thesis' procedure (peaks of the
+///   differentiated w of each filter's output, protocol margins) and reproduces its numbers;
+///   the default SectionMethod::Rest finds the holds from the sensor data once per recording,
+///   so every filter is averaged over the same samples and a filter that moves during a hold
+///   cannot move the sections. On simulated sessions both find every hold and give errors that
+///   agree to a few thousandths of a degree.
+/// - Heading: 6D filters start from gravity with an arbitrary heading. The 18 deg method uses
+///   relative rotations in the sensor frame, which do not depend on it; defined steps align the
+///   estimate in heading to the expected orientation with the first static section
+///   (step_errors.hpp).
+/// - Euler singularity: errors are the Euler angles of the small error rotation, so pitch
+///   +-90 / 270 deg poses of the defined steps are no special case.
+/// - Ideal data: gyro integration of an ideal IMU reproduces the truth, so its errors (below
+///   0.01 deg) measure the pipeline. Madgwick and Mahony keep discretisation errors of their
+///   own on ideal data: Madgwick's normalised gradient step keeps q in a limit cycle of
+///   +-beta dt about the truth (0.05 deg at beta 0.18, 204.8 Hz), and both compare acc_k with
+///   the orientation before the gyro update, which shifts Mahony's estimate during large turns
+///   (up to about 0.12 deg after the 270 / 360 deg turns, fading with 1 / Kp = 3.6 s).
+/// - Threads: the recording x filter runs are spread over `threads` std::threads; results do
+///   not depend on the thread count.
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>

@@ -19,8 +19,7 @@ std::vector<std::string> ThesisSectionParams::validate() const {
   if (!(min_peak_distance_s > 0.0) || !std::isfinite(min_peak_distance_s))
     p.push_back("min_peak_distance_s must be a positive number of seconds");
   if (!(smooth_s >= 0.0) || !std::isfinite(smooth_s)) p.push_back("smooth_s must be >= 0 s");
-  if (!(min_prominence_ratio >= 0.0) || !std::isfinite(min_prominence_ratio))
-    p.push_back("min_prominence_ratio must be >= 0");
+  if (!(noise_factor >= 0.0) || !std::isfinite(noise_factor)) p.push_back("noise_factor must be >= 0");
   if (!(min_height >= 0.0) || !std::isfinite(min_height)) p.push_back("min_height must be >= 0");
   return p;
 }
@@ -114,13 +113,18 @@ ThesisSectionDetection detectSectionsThesis(std::span<const Quat> q_ES, double r
   }
   std::sort(kept.begin(), kept.end());
 
-  // Prominence over the local baseline: the hold around a rotation is mostly still.
+  // Height over the local baseline in units of its spread: the hold around a rotation is mostly
+  // still, so median and MAD of the window describe the still samples.
   std::vector<double> scratch;
   for (std::size_t p : kept) {
     const std::size_t a = p >= dist ? p - dist : 0;
     const std::size_t b = std::min(n, p + dist + 1);
     const double base = medianOf(s, a, b, scratch);
-    if (s[p] > params.min_prominence_ratio * base) out.peaks.push_back(p);
+    for (double& v : scratch) v = std::abs(v - base);
+    const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
+    std::nth_element(scratch.begin(), mid, scratch.end());
+    const double mad = *mid;
+    if (s[p] > base + params.noise_factor * mad) out.peaks.push_back(p);
   }
 
   // Static sections between the peaks (and the recording ends), minus the margins.

@@ -57,11 +57,12 @@ struct ThesisSectionParams {
   /// moves q by beta * dt every sample); averaging over a fraction of a rotation keeps the
   /// rotation peaks and removes the chatter. 0 = raw differences as in eq. 3.1. Default 0.5.
   double smooth_s = 0.5;
-  /// A peak counts as a rotation when its height exceeds this multiple of the local baseline
-  /// (median of the smoothed d over +-min_peak_distance_s around it); this rejects the small
-  /// maxima inside long holds at the recording ends, which the distance rule alone keeps.
-  /// Default 5.
-  double min_prominence_ratio = 5.0;
+  /// A peak counts as a rotation when it exceeds the local baseline (median of the smoothed d
+  /// over +-min_peak_distance_s around it) by this many local median absolute deviations. This
+  /// rejects the largest noise maxima inside long holds (which the distance rule alone keeps)
+  /// and still accepts turns over a steadily drifting baseline (gyro integration with a bias).
+  /// Default 12.
+  double noise_factor = 12.0;
   /// Least peak height, per-sample change of w, so that exactly constant data gives no peaks.
   /// Default 1e-9.
   double min_height = 1e-9;

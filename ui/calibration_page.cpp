@@ -709,15 +709,16 @@ void CalibrationPage::refreshTable() {
       text = tr("|a| σ %1 %  ·  gyr σ %2  ·  tilt %3°  ·  |a_cal|−g %4 m/s²")
                  .arg(num(s.acc_norm_std_rel * 100.0, 2))
                  .arg(s.gyr_std_dps ? tr("%1 °/s").arg(num(*s.gyr_std_dps, 2))
-                                    : tr("%1 %2").arg(num(s.gyr_std, 2), QString::fromStdString(gu)))
+                                    : tr("%1 %2").arg(num(s.gyr_std, 2), unitText(gu)))
                  .arg(num(s.position_tilt_deg, 1))
                  .arg(QString::number(s.acc_cal_error_m_s2, 'f', 3));
     } else {
       const auto& s = m_result->quality.rotations[i - cal::kStaticSections];
       g = gradeRotation(s, m_result->expected_angle_deg);
-      text = s.angle_raw_deg ? tr("turned %1°").arg(num(*s.angle_raw_deg, 1))
-                             : tr("∫ %1 %2·s").arg(num(s.integral_raw.norm(), 0), QString::fromStdString(gu));
-      text += tr("  ·  axis %1° off  ·  calibrated %2°").arg(num(s.axis_offset_deg, 2), num(s.angle_cal_deg, 1));
+      if (!s.sense_matches) text = tr("turned the other way  ·  ");
+      text += tr("axis %1° off  ·  ").arg(num(s.axis_offset_deg, 2));
+      text += s.angle_raw_deg ? tr("turned %1°").arg(num(*s.angle_raw_deg, 1))
+                              : tr("∫ %1 %2·s").arg(num(s.integral_raw.norm(), 0), unitText(gu));
     }
     const GradeStyle gs = styleOf(g.grade);
     q->setText(QStringLiteral("%1 %2  ·  %3").arg(QString::fromUtf8(gs.symbol), gradeLabel(g.grade), text));

@@ -124,6 +124,15 @@ class TestCalibrationPage : public QObject {
     QVERIFY2(html.contains(QLatin1String("negative diagonal")), qPrintable(html));
     QVERIFY(html.contains(QStringLiteral("a.u. per m/s²")));
     QVERIFY(page.sectionTable()->item(0, 6)->text().contains(QLatin1String("pass")));
+    QVERIFY(page.sectionTable()->item(6, 6)->text().contains(QLatin1String("other way")));
+    if (!qEnvironmentVariableIsEmpty("GIMBALLAB_SCREENSHOT_DIR")) {
+      // The whole results panel, unscrolled.
+      QTextBrowser full;
+      full.setHtml(page.resultsView()->toHtml());
+      full.resize(page.resultsView()->width(), 1500);
+      full.show();
+      screenshot(&full, QStringLiteral("calibration_result_panel"));
+    }
 
     // Applying it: at rest the calibrated |acc| is g.
     QVERIFY2(page.showCalibrated(true), qPrintable(page.lastMessage()));

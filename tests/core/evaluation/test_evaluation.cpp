@@ -374,3 +374,35 @@ TEST(Evaluation, ThreadCountDoesNotChangeResults) {
 
 }  // namespace
 }  // namespace gimballab::test
+
+namespace gimballab::test {
+namespace {
+
+// Regression: holds much longer than the peak distance (operators who wait 15-20 s) gave noise
+// maxima inside the hold that passed a plain height-ratio test; the thesis detector must still
+// find exactly one section per hold, also for uncalibrated sensors (drifting gyro integration).
+TEST(Evaluation, ThesisDetectorWithLongHolds) {
+  const auto p = protocolNamed("steps18-pitch");
+  pr::OperatorTiming timing;
+  timing.hold_extra_min_s = 4.0;
+  timing.hold_extra_max_s = 12.0;
+  std::vector<ev::EvaluationInput> in;
+  for (int sensor = 1; sensor <= 2; ++sensor) {
+    gm::SimulationParams sp;
+    sp.seed = static_cast<uint64_t>(100 * sensor + 1);
+    sp.imu = gm::ImuErrors::typical(static_cast<uint64_t>(sensor));
+    ev::EvaluationInput e;
+    e.recording = pr::simulateProtocol(p, sp, timing).recording;
+    e.sensor = "S" + std::to_string(sensor);
+    in.push_back(std::move(e));
+  }
+  ev::EvaluationOptions o;
+  o.sections = ev::SectionMethod::Thesis;
+  const auto r = ev::evaluate(in, p, o);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->sections.size(), 6u);
+  for (const auto& s : r->sections) EXPECT_EQ(s.ranges.size(), 21u);
+}
+
+}  // namespace
+}  // namespace gimballab::test

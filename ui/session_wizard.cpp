@@ -1,0 +1,1058 @@
+// First: the engine has a member named like Qt's `emit` macro.
+#include "core/protocols/session_engine.hpp"
+//
+#include "ui/session_wizard.hpp"
+
+#include <QCheckBox>
+#include <QComboBox>
+#include <QDateTime>
+#include <QDir>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QFrame>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QInputDialog>
+#include <QKeyEvent>
+#include <QLabel>
+#include <QLineEdit>
+#include <QListWidget>
+#include <QMessageBox>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSettings>
+#include <QSpinBox>
+#include <QSplitter>
+#include <QStackedWidget>
+#include <QTableWidget>
+#include <QTextEdit>
+#include <QVBoxLayout>
+#include <chrono>
+#include <cmath>
+
+#include "core/calibration/calibration_info.hpp"
+#include "core/calibration/calibration_store.hpp"
+#include "core/calibration/auto_sections.hpp"
+#include "core/calibration/ferraris_sections.hpp"
+#include "core/math/rotation.hpp"
+#include "core/protocols/engine_step_log.hpp"
+#include "core/protocols/simulated_stream.hpp"
+#include "core/session/session_reader.hpp"
+#include "core/session/session_scan.hpp"
+#include "ui/device_source.hpp"
+#include "widgets/dial_control.hpp"
+#include "widgets/gimbal_view_3d.hpp"
+#include "widgets/time_series_plot.hpp"
+
+namespace gimballab::ui {
+
+namespace proto = core::protocols;
+namespace cal = core::calibration;
+namespace ev = core::evaluation;
+namespace ses = core::session;
+
+namespace {
+
+QString q(const std::string& s) { return QString::fromStdString(s); }
+
+/// Background / text colour of a step status: red, yellow, green, grey.
+QString statusStyle(proto::EngineStepStatus s) {
+  switch (s) {
+    case proto::EngineStepStatus::Active: return QStringLiteral("background:#c62828; color:white;");
+    case proto::EngineStepStatus::Settling: return QStringLiteral("background:#f9a825; color:black;");
+    case proto::EngineStepStatus::Done: return QStringLiteral("background:#2e7d32; color:white;");
+    case proto::EngineStepStatus::Skipped: return QStringLiteral("background:#6d4c41; color:white;");
+    case proto::EngineStepStatus::Redo: return QStringLiteral("background:#ad1457; color:white;");
+    case proto::EngineStepStatus::Pending: break;
+  }
+  return QStringLiteral("background:#9e9e9e; color:white;");
+}
+
+QColor statusColor(proto::EngineStepStatus s) {
+  switch (s) {
+    case proto::EngineStepStatus::Active: return QColor(0xef, 0x9a, 0x9a);
+    case proto::EngineStepStatus::Settling: return QColor(0xff, 0xe0, 0x82);
+    case proto::EngineStepStatus::Done: return QColor(0xa5, 0xd6, 0xa7);
+    case proto::EngineStepStatus::Skipped: return QColor(0xbc, 0xaa, 0xa4);
+    case proto::EngineStepStatus::Redo: return QColor(0xf4, 0x8f, 0xb1);
+    case proto::EngineStepStatus::Pending: break;
+  }
+  return QColor(Qt::white);
+}
+
+QString statusWord(proto::EngineStepStatus s) {
+  switch (s) {
+    case proto::EngineStepStatus::Active: return SessionWizard::tr("NOT YET");
+    case proto::EngineStepStatus::Settling: return SessionWizard::tr("HOLD ON");
+    case proto::EngineStepStatus::Done: return SessionWizard::tr("DONE");
+    case proto::EngineStepStatus::Skipped: return SessionWizard::tr("SKIPPED");
+    case proto::EngineStepStatus::Redo: return SessionWizard::tr("REDO");
+    case proto::EngineStepStatus::Pending: break;
+  }
+  return SessionWizard::tr("WAITING");
+}
+
+/// Appends the samples of `chunk` to `all` (same tracks assumed; ground truth kept only while
+/// every chunk has it).
+void appendRecording(core::Recording& all, const core::Recording& chunk) {
+  if (all.n() == 0 && all.t_s.empty()) {
+    all = chunk;
+    return;
+  }
+  all.t_s.insert(all.t_s.end(), chunk.t_s.begin(), chunk.t_s.end());
+  all.acc_m_s2.insert(all.acc_m_s2.end(), chunk.acc_m_s2.begin(), chunk.acc_m_s2.end());
+  all.gyr_rad_s.insert(all.gyr_rad_s.end(), chunk.gyr_rad_s.begin(), chunk.gyr_rad_s.end());
+  if (all.true_q_ES.size() + chunk.n() == all.n() && chunk.true_q_ES.size() == chunk.n())
+    all.true_q_ES.insert(all.true_q_ES.end(), chunk.true_q_ES.begin(), chunk.true_q_ES.end());
+  else
+    all.true_q_ES.clear();
+  if (all.counter.size() + chunk.n() == all.n() && chunk.counter.size() == chunk.n())
+    all.counter.insert(all.counter.end(), chunk.counter.begin(), chunk.counter.end());
+  else
+    all.counter.clear();
+  if (all.mag_uT.size() + chunk.n() == all.n() && chunk.mag_uT.size() == chunk.n())
+    all.mag_uT.insert(all.mag_uT.end(), chunk.mag_uT.begin(), chunk.mag_uT.end());
+  else
+    all.mag_uT.clear();
+}
+
+/// The part of a session's recording a session file can store (no reference / movement /
+/// extra tracks).
+core::Recording storable(const core::Recording& chunk) {
+  core::Recording r = chunk;
+  r.ref_q_ES.clear();
+  r.movement.clear();
+  r.extra.clear();
+  return r;
+}
+
+QString dialText(const char* name, double deg) {
+  return QStringLiteral("<div style='font-size:15pt'>%1</div><div style='font-size:40pt; font-weight:bold'>%2°</div>")
+      .arg(QString::fromLatin1(name))
+      .arg(deg, 0, 'f', 0);
+}
+
+}  // namespace
+
+SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
+  m_sim.imu = core::gimbal::ImuErrors::none();
+  m_stack = new QStackedWidget(this);
+  auto* lay = new QVBoxLayout(this);
+  lay->setContentsMargins(0, 0, 0, 0);
+  lay->addWidget(m_stack);
+  m_stack->addWidget(buildSetupPage());
+  m_stack->addWidget(m_stepPage = buildStepPage());
+  m_stack->addWidget(buildResultPage());
+  setFocusPolicy(Qt::StrongFocus);
+}
+
+SessionWizard::~SessionWizard() {
+  if (m_sourceObj) m_sourceObj->stop();
+  // The writer's destructor commits what is buffered and leaves the session open (resumable)
+  // unless it was closed at the end.
+}
+
+QWidget* SessionWizard::buildSetupPage() {
+  auto* page = new QWidget(this);
+  auto* outer = new QVBoxLayout(page);
+  auto* title = new QLabel(tr("<h1>Guided session</h1>"), page);
+  outer->addWidget(title);
+  auto* form = new QFormLayout;
+  QSettings settings;
+  m_sensor = new QLineEdit(settings.value(QStringLiteral("session/sensor")).toString(), page);
+  m_sensor->setPlaceholderText(tr("e.g. 6f13"));
+  m_operator = new QLineEdit(settings.value(QStringLiteral("session/operator")).toString(), page);
+  m_protocol = new QComboBox(page);
+  for (const auto& p : proto::loadAllProtocols())
+    m_protocol->addItem(QStringLiteral("%1 — %2").arg(q(p.name), q(p.title)), q(p.name));
+  m_protocolInfo = new QLabel(page);
+  m_protocolInfo->setWordWrap(true);
+  m_reps = new QSpinBox(page);
+  m_reps->setRange(1, 50);
+  m_source = new QComboBox(page);
+  m_source->addItem(tr("Simulator, automatic operator, 1x"), 1.0);
+  m_source->addItem(tr("Simulator, automatic operator, 10x"), 10.0);
+  m_source->addItem(tr("Simulator, driven by hand through dials"), 0.0);
+  m_source->addItem(tr("Serial port"), -1.0);
+  m_source->addItem(tr("UDP port"), -2.0);
+  m_serialPort = new QLineEdit(QStringLiteral("/dev/ttyUSB0"), page);
+  m_baud = new QSpinBox(page);
+  m_baud->setRange(1200, 4000000);
+  m_baud->setValue(115200);
+  m_profile = new QLineEdit(page);
+  m_profile->setPlaceholderText(tr("device profile JSON (empty: generic, g and deg/s)"));
+  m_udpPort = new QSpinBox(page);
+  m_udpPort->setRange(1, 65535);
+  m_udpPort->setValue(5005);
+  m_calibration = new QComboBox(page);
+  m_sessionDir = new QLineEdit(
+      settings.value(QStringLiteral("session/dir"), QDir::home().filePath(QStringLiteral("GimbalLab/sessions"))).toString(),
+      page);
+  m_storeRoot = new QLineEdit(settings
+                                  .value(QStringLiteral("calibration/storeRoot"),
+                                         QDir::home().filePath(QStringLiteral("GimbalLab/calibrations")))
+                                  .toString(),
+                              page);
+  form->addRow(tr("Sensor id"), m_sensor);
+  form->addRow(tr("Operator"), m_operator);
+  form->addRow(tr("Protocol"), m_protocol);
+  form->addRow(QString(), m_protocolInfo);
+  form->addRow(tr("Repetitions"), m_reps);
+  form->addRow(tr("Data source"), m_source);
+  form->addRow(tr("Serial port"), m_serialPort);
+  form->addRow(tr("Baud rate"), m_baud);
+  form->addRow(tr("Device profile"), m_profile);
+  form->addRow(tr("UDP port"), m_udpPort);
+  form->addRow(tr("Calibration to apply"), m_calibration);
+  form->addRow(tr("Calibration store"), m_storeRoot);
+  form->addRow(tr("Session folder"), m_sessionDir);
+  outer->addLayout(form);
+  m_start = new QPushButton(tr("Start session"), page);
+  m_start->setStyleSheet(QStringLiteral("font-size:16pt; padding:10px;"));
+  auto* resume = new QPushButton(tr("Resume last interrupted session…"), page);
+  auto* row = new QHBoxLayout;
+  row->addWidget(m_start);
+  row->addWidget(resume);
+  row->addStretch();
+  outer->addLayout(row);
+  outer->addStretch();
+  page->setStyleSheet(QStringLiteral("QLabel, QLineEdit, QComboBox, QSpinBox { font-size:12pt; }"));
+
+  auto protoChanged = [this] {
+    const auto p = proto::findProtocol(protocolName().toStdString());
+    if (!p) return;
+    m_protocolInfo->setText(q(p->description));
+    m_reps->setValue(std::max(1, p->repetitions));
+  };
+  connect(m_protocol, &QComboBox::currentIndexChanged, this, protoChanged);
+  protoChanged();
+  connect(m_source, &QComboBox::currentIndexChanged, this, [this] { updateSourceFields(); });
+  connect(m_sensor, &QLineEdit::editingFinished, this, [this] { reloadCalibrations(); });
+  connect(m_storeRoot, &QLineEdit::editingFinished, this, [this] { reloadCalibrations(); });
+  connect(m_start, &QPushButton::clicked, this, [this] { start(); });
+  connect(resume, &QPushButton::clicked, this, [this] {
+    if (offerResume(true).isEmpty() && m_lastError.isEmpty())
+      QMessageBox::information(this, tr("Resume"), tr("No interrupted session in %1.").arg(sessionDir()));
+  });
+  updateSourceFields();
+  reloadCalibrations();
+  return page;
+}
+
+QWidget* SessionWizard::buildStepPage() {
+  auto* page = new QWidget(this);
+  auto* grid = new QHBoxLayout(page);
+
+  // Left: step list.
+  auto* left = new QVBoxLayout;
+  m_repLabel = new QLabel(page);
+  m_repLabel->setStyleSheet(QStringLiteral("font-size:16pt; font-weight:bold;"));
+  left->addWidget(m_repLabel);
+  m_stepList = new QListWidget(page);
+  m_stepList->setStyleSheet(QStringLiteral("font-size:12pt;"));
+  m_stepList->setMaximumWidth(300);
+  m_stepList->setFocusPolicy(Qt::NoFocus);
+  left->addWidget(m_stepList, 1);
+  grid->addLayout(left);
+
+  // Centre: what to do.
+  auto* centre = new QVBoxLayout;
+  m_stepTitle = new QLabel(page);
+  m_stepTitle->setStyleSheet(QStringLiteral("font-size:20pt; font-weight:bold;"));
+  centre->addWidget(m_stepTitle);
+  auto* dials = new QHBoxLayout;
+  for (auto*& d : m_dials) {
+    d = new QLabel(page);
+    d->setAlignment(Qt::AlignCenter);
+    d->setFrameShape(QFrame::StyledPanel);
+    d->setMinimumWidth(160);
+    dials->addWidget(d);
+  }
+  centre->addLayout(dials);
+  m_instruction = new QLabel(page);
+  m_instruction->setWordWrap(true);
+  m_instruction->setStyleSheet(QStringLiteral("font-size:18pt;"));
+  centre->addWidget(m_instruction);
+  m_statusFrame = new QFrame(page);
+  auto* sf = new QHBoxLayout(m_statusFrame);
+  m_statusLabel = new QLabel(m_statusFrame);
+  m_statusLabel->setStyleSheet(QStringLiteral("font-size:28pt; font-weight:bold; background:transparent; color:inherit;"));
+  m_still = new QLabel(m_statusFrame);
+  m_still->setStyleSheet(QStringLiteral("font-size:16pt; background:transparent;"));
+  sf->addWidget(m_statusLabel, 1);
+  sf->addWidget(m_still);
+  centre->addWidget(m_statusFrame);
+  m_progress = new QProgressBar(page);
+  m_progress->setRange(0, 1000);
+  m_progress->setMinimumHeight(40);
+  m_progress->setStyleSheet(QStringLiteral("QProgressBar { font-size:16pt; }"));
+  centre->addWidget(m_progress);
+  m_messageLabel = new QLabel(page);
+  m_messageLabel->setWordWrap(true);
+  m_messageLabel->setMinimumHeight(60);
+  m_messageLabel->setStyleSheet(QStringLiteral("font-size:15pt;"));
+  centre->addWidget(m_messageLabel);
+  auto* buttons = new QHBoxLayout;
+  m_next = new QPushButton(tr("Next  [Space]"), page);
+  m_redo = new QPushButton(tr("Redo  [R]"), page);
+  m_skip = new QPushButton(tr("Skip…"), page);
+  m_pause = new QPushButton(tr("Pause  [Esc]"), page);
+  for (auto* b : {m_next, m_redo, m_skip, m_pause}) {
+    b->setStyleSheet(QStringLiteral("font-size:15pt; padding:8px;"));
+    b->setFocusPolicy(Qt::NoFocus);
+    buttons->addWidget(b);
+  }
+  centre->addLayout(buttons);
+  m_accPlot = new widgets::TimeSeriesPlot(tr("Accelerometer"), tr("m/s²"), page);
+  m_gyrPlot = new widgets::TimeSeriesPlot(tr("Gyroscope"), tr("deg/s"), page);
+  m_accPlot->setMinimumHeight(150);
+  m_gyrPlot->setMinimumHeight(150);
+  centre->addWidget(m_accPlot, 1);
+  centre->addWidget(m_gyrPlot, 1);
+  grid->addLayout(centre, 3);
+
+  // Right: the gimbal and (manual simulator) the dials.
+  auto* right = new QVBoxLayout;
+  m_view = new widgets::GimbalView3D(page);
+  m_view->setMinimumSize(360, 360);
+  right->addWidget(m_view, 1);
+  m_manualBox = new QGroupBox(tr("Simulated gimbal dials"), page);
+  auto* ml = new QHBoxLayout(m_manualBox);
+  const char* names[3] = {"Bearing", "Outer", "Inner"};
+  for (int i = 0; i < 3; ++i) {
+    m_manualDials[i] = new widgets::DialControl(tr(names[i]), m_manualBox);
+    ml->addWidget(m_manualDials[i]);
+    connect(m_manualDials[i], &widgets::DialControl::valueChanged, this, [this] {
+      auto* sim = qobject_cast<SimulatorSource*>(m_sourceObj.data());
+      if (!sim) return;
+      core::gimbal::DialAngles d;
+      d.bearing_deg = m_manualDials[0]->value();
+      d.outer_deg = m_manualDials[1]->value();
+      d.inner_deg = m_manualDials[2]->value();
+      sim->setTargetDials(d);
+    });
+  }
+  right->addWidget(m_manualBox);
+  grid->addLayout(right, 2);
+
+  connect(m_next, &QPushButton::clicked, this, [this] { next(); });
+  connect(m_redo, &QPushButton::clicked, this, [this] { redo(); });
+  connect(m_pause, &QPushButton::clicked, this, [this] { togglePause(); });
+  connect(m_skip, &QPushButton::clicked, this, [this] {
+    bool ok = false;
+    const QString reason = QInputDialog::getText(this, tr("Skip step"), tr("Why is this step skipped?"),
+                                                 QLineEdit::Normal, QString(), &ok);
+    if (ok) skip(reason);
+  });
+  return page;
+}
+
+QWidget* SessionWizard::buildResultPage() {
+  auto* page = new QWidget(this);
+  auto* lay = new QVBoxLayout(page);
+  m_resultTitle = new QLabel(page);
+  m_resultTitle->setStyleSheet(QStringLiteral("font-size:20pt; font-weight:bold;"));
+  m_resultText = new QTextEdit(page);
+  m_resultText->setReadOnly(true);
+  m_resultText->setStyleSheet(QStringLiteral("font-size:12pt;"));
+  m_resultTable = new QTableWidget(page);
+  auto* again = new QPushButton(tr("New session"), page);
+  lay->addWidget(m_resultTitle);
+  lay->addWidget(m_resultText, 1);
+  lay->addWidget(m_resultTable, 1);
+  lay->addWidget(again);
+  connect(again, &QPushButton::clicked, this, [this] { m_stack->setCurrentIndex(0); });
+  return page;
+}
+
+bool SessionWizard::setProtocol(const QString& name) {
+  const int i = m_protocol->findData(name);
+  if (i < 0) return false;
+  m_protocol->setCurrentIndex(i);
+  return true;
+}
+
+QString SessionWizard::protocolName() const { return m_protocol->currentData().toString(); }
+void SessionWizard::setSensorId(const QString& id) {
+  m_sensor->setText(id);
+  reloadCalibrations();
+}
+void SessionWizard::setOperatorName(const QString& name) { m_operator->setText(name); }
+void SessionWizard::setRepetitions(int n) { m_reps->setValue(n); }
+void SessionWizard::setSimulation(const core::gimbal::SimulationParams& params) { m_sim = params; }
+void SessionWizard::setSessionDir(const QString& dir) { m_sessionDir->setText(dir); }
+QString SessionWizard::sessionDir() const { return m_sessionDir->text(); }
+void SessionWizard::setCalibrationStoreRoot(const QString& root) {
+  m_storeRoot->setText(root);
+  reloadCalibrations();
+}
+QString SessionWizard::calibrationStoreRoot() const { return m_storeRoot->text(); }
+
+void SessionWizard::setSource(WizardSource source, double speed) {
+  switch (source) {
+    case WizardSource::SimulatorAuto: m_source->setCurrentIndex(speed >= 10.0 ? 1 : 0); break;
+    case WizardSource::SimulatorManual: m_source->setCurrentIndex(2); break;
+    case WizardSource::Serial: m_source->setCurrentIndex(3); break;
+    case WizardSource::Udp: m_source->setCurrentIndex(4); break;
+  }
+  if (source == WizardSource::SimulatorAuto && speed > 0.0 && std::isfinite(speed)) m_speed = speed;
+}
+
+bool SessionWizard::setSourceSpec(const QString& spec) {
+  if (spec == QLatin1String("simulator")) {
+    m_source->setCurrentIndex(0);
+    return true;
+  }
+  const qsizetype colon = spec.indexOf(QLatin1Char(':'));
+  if (colon < 0) return false;
+  const QString kind = spec.left(colon), arg = spec.mid(colon + 1);
+  if (kind == QLatin1String("serial") && !arg.isEmpty()) {
+    m_source->setCurrentIndex(3);
+    m_serialPort->setText(arg);
+    return true;
+  }
+  bool ok = false;
+  const int port = arg.toInt(&ok);
+  if (kind == QLatin1String("udp") && ok && port > 0 && port < 65536) {
+    m_source->setCurrentIndex(4);
+    m_udpPort->setValue(port);
+    return true;
+  }
+  return false;
+}
+
+void SessionWizard::updateSourceFields() {
+  const double v = m_source->currentData().toDouble();
+  m_serialPort->setEnabled(v == -1.0);
+  m_baud->setEnabled(v == -1.0);
+  m_profile->setEnabled(v < 0.0);
+  m_udpPort->setEnabled(v == -2.0);
+  if (v > 0.0) m_speed = v;
+}
+
+void SessionWizard::reloadCalibrations() {
+  m_calibration->clear();
+  m_calibration->addItem(tr("none (data as it comes)"), QString());
+  const QString id = m_sensor->text().trimmed();
+  if (id.isEmpty() || m_storeRoot->text().isEmpty()) return;
+  const cal::CalibrationStore store(m_storeRoot->text().toStdString());
+  const auto list = store.list(id.toLower().toStdString());
+  if (!list) return;
+  for (const auto& c : *list)
+    m_calibration->addItem(tr("%1 (%2)").arg(q(cal::formatCalTime(c.time)), q(std::string(cal::calTypeName(c.cal_type)))),
+                           q(c.path));
+  // Propose the newest one (list is in time order).
+  if (m_calibration->count() > 1) m_calibration->setCurrentIndex(m_calibration->count() - 1);
+}
+
+std::size_t SessionWizard::samplesWritten() const { return m_writer ? m_writer->appendedSamples() : 0; }
+
+void SessionWizard::fail(const QString& msg) {
+  m_lastError = msg;
+  showMessage(msg, true);
+}
+
+void SessionWizard::showMessage(const QString& text, bool alarm) {
+  m_messageLabel->setText(text);
+  m_messageLabel->setStyleSheet(alarm ? QStringLiteral("font-size:15pt; font-weight:bold; color:white; background:#b71c1c; padding:6px;")
+                                      : QStringLiteral("font-size:15pt; padding:6px;"));
+  emit message(text);
+}
+
+bool SessionWizard::start() {
+  m_lastError.clear();
+  const auto p = proto::findProtocol(protocolName().toStdString());
+  if (!p) {
+    fail(q(p.error().message));
+    return false;
+  }
+  m_applyCal.reset();
+  const QString calPath = m_calibration->currentData().toString();
+  if (!calPath.isEmpty()) {
+    auto c = cal::readCalibrationFile(calPath.toStdString());
+    if (!c) {
+      fail(q(c.error().message));
+      return false;
+    }
+    m_applyCal = c->info;
+  }
+  if (!QDir().mkpath(sessionDir())) {
+    fail(tr("cannot create the session folder %1").arg(sessionDir()));
+    return false;
+  }
+  const QString sensor = m_sensor->text().trimmed();
+  const QString stamp = QDateTime::currentDateTimeUtc().toString(QStringLiteral("yyyyMMdd-HHmmss-zzz"));
+  m_sessionPath = QDir(sessionDir()).filePath(
+      QStringLiteral("%1_%2_%3.gimbal").arg(sensor.isEmpty() ? QStringLiteral("sensor") : sensor, q(p->name), stamp));
+  ses::SessionMeta meta;
+  meta.sensor_id = sensor.toStdString();
+  meta.operator_name = m_operator->text().toStdString();
+  meta.protocol = p->name;
+  meta.values["repetitions"] = std::to_string(m_reps->value());
+  meta.values["source"] = m_source->currentText().toStdString();
+  meta.values["source_index"] = std::to_string(m_source->currentIndex());
+  meta.values["speed"] = std::to_string(m_speed);
+  if (!calPath.isEmpty()) meta.values["calibration_applied"] = calPath.toStdString();
+  ses::SessionWriterParams wp;
+  // A simulated session can be produced again; live data gets one fsync per block.
+  if (m_source->currentData().toDouble() >= 0.0) wp.durability = ses::Durability::kNormal;
+  const bool simulated = m_source->currentData().toDouble() >= 0.0;
+  meta.rate_hz = simulated ? m_sim.rate_hz : 0.0;
+  auto w = ses::SessionWriter::create(m_sessionPath.toStdString(), meta, wp);
+  if (!w) {
+    fail(q(w.error().message));
+    return false;
+  }
+  m_writer.emplace(std::move(*w));
+  proto::EngineParams ep;
+  ep.repetitions = m_reps->value();
+  m_engine = std::make_unique<proto::SessionEngine>(*p, ep);
+  m_rec = core::Recording{};
+  m_timeOffset_s = 0.0;
+  m_calResult.reset();
+  m_evalResult.reset();
+  m_savedCalPath.clear();
+  QSettings s;
+  s.setValue(QStringLiteral("session/sensor"), sensor);
+  s.setValue(QStringLiteral("session/operator"), m_operator->text());
+  s.setValue(QStringLiteral("session/dir"), sessionDir());
+  m_accPlot->clear();
+  m_gyrPlot->clear();
+  m_viewStep.reset();
+  handleEvents();
+  rebuildStepList();
+  m_stack->setCurrentIndex(1);
+  setFocus();
+  if (!startSource(0)) return false;
+  m_running = true;
+  refreshStepView();
+  return true;
+}
+
+bool SessionWizard::startSource(std::size_t skipSamples) {
+  const double v = m_source->currentData().toDouble();
+  SampleSource* src = nullptr;
+  m_manualBox->setVisible(v == 0.0);
+  if (v >= 0.0) {
+    core::Result<proto::SimulatedStream> stream =
+        v == 0.0 ? proto::SimulatedStream::manual(m_sim)
+                 : proto::SimulatedStream::autoOperator(m_engine->protocol(), m_sim, {}, m_reps->value());
+    if (!stream) {
+      fail(q(stream.error().message));
+      return false;
+    }
+    if (skipSamples > 0) (void)stream->nextSamples(skipSamples);  // the operator continues from there
+    if (v > 0.0) stream->setSpeed(m_speed);
+    src = new SimulatorSource(std::move(*stream), 20, this);
+  } else {
+    DeviceProfile profile;
+    if (!m_profile->text().isEmpty()) {
+      auto pr = loadDeviceProfile(m_profile->text());
+      if (!pr) {
+        fail(q(pr.error().message));
+        return false;
+      }
+      profile = *pr;
+    }
+    if (v == -1.0) {
+      profile.baud = m_baud->value();
+      src = new SerialSource(m_serialPort->text(), profile, this);
+    } else {
+      src = new UdpSource(static_cast<quint16>(m_udpPort->value()), profile, QHostAddress::Any, this);
+    }
+  }
+  m_sourceObj = src;
+  connect(src, &SampleSource::samplesArrived, this, [this](const SampleChunk& c) { onSamples(c); });
+  connect(src, &SampleSource::error, this, [this](const QString& m) { fail(m); });
+  connect(src, &SampleSource::stalled, this, [this](double silent_s) {
+    if (!m_engine) return;
+    m_engine->dataTimeout(silent_s);
+    if (m_writer) (void)m_writer->flush();
+    handleEvents();
+    refreshStepView();
+  });
+  if (!src->start()) {
+    fail(tr("the data source did not start: %1").arg(src->status()));
+    return false;
+  }
+  return true;
+}
+
+void SessionWizard::onSamples(const core::Recording& chunkIn) {
+  if (!m_running || !m_engine || !m_writer || chunkIn.n() == 0) return;
+  core::Recording chunk = storable(chunkIn);
+  // A resumed live source restarts its clock: shift it after the samples already stored.
+  if (m_rec.n() > 0 && chunk.t_s.front() + m_timeOffset_s <= m_rec.t_s.back()) {
+    const double dt = m_rec.rate_hz > 0.0 ? 1.0 / m_rec.rate_hz : 0.01;
+    m_timeOffset_s = m_rec.t_s.back() + dt - chunk.t_s.front();
+  }
+  if (m_timeOffset_s != 0.0)
+    for (double& t : chunk.t_s) t += m_timeOffset_s;
+  if (auto r = m_writer->appendSamples(chunk); !r) fail(q(r.error().message));
+  appendRecording(m_rec, chunk);
+  if (auto r = m_engine->push(chunk); !r) fail(q(r.error().message));
+  handleEvents();
+  std::vector<Eigen::Vector3d> gyrDeg(chunk.gyr_rad_s.size());
+  for (std::size_t i = 0; i < gyrDeg.size(); ++i) gyrDeg[i] = chunk.gyr_rad_s[i] * core::math::kDegPerRad;
+  m_accPlot->appendData(chunk.t_s, chunk.acc_m_s2, 1.0, 15.0);
+  m_gyrPlot->appendData(chunk.t_s, gyrDeg, 1.0, 15.0);
+  refreshStepView();
+  if (m_engine->finished()) finish();
+}
+
+void SessionWizard::handleEvents() {
+  if (!m_engine) return;
+  const auto events = m_engine->takeEvents();
+  if (events.empty()) return;
+  if (m_writer)
+    if (auto r = proto::logEngineEvents(*m_writer, *m_engine, events); !r) m_lastError = q(r.error().message);
+  bool rebuild = false;
+  for (const auto& e : events) {
+    using K = proto::EngineEventKind;
+    switch (e.kind) {
+      case K::HoldRestarted:
+      case K::WrongPose:
+      case K::RotationIncomplete:
+      case K::WrongSense:
+      case K::WrongAxis:
+        showMessage(q(e.message), true);
+        break;
+      case K::Paused:
+        showMessage(q(e.message), true);
+        break;
+      case K::StepStatus:
+        rebuild = true;
+        if (e.status == proto::EngineStepStatus::Done || e.status == proto::EngineStepStatus::Skipped)
+          showMessage(q(e.message), false);
+        break;
+      case K::RepetitionStarted:
+      case K::Resumed:
+      case K::RotationStarted:
+        showMessage(q(e.message), false);
+        rebuild = true;
+        break;
+      case K::SpanFinal:
+      case K::Finished:
+        break;
+    }
+  }
+  if (rebuild) rebuildStepList();
+}
+
+void SessionWizard::rebuildStepList() {
+  if (!m_engine) return;
+  const auto& p = m_engine->protocol();
+  const auto pr = m_engine->progress();
+  m_stepList->clear();
+  for (std::size_t i = 0; i < p.steps.size(); ++i) {
+    const auto* mk = m_engine->marker(i, pr.repetition);
+    proto::EngineStepStatus s = mk ? mk->status : proto::EngineStepStatus::Pending;
+    if (i == pr.step && !pr.finished) s = pr.status;
+    auto* item = new QListWidgetItem(QStringLiteral("%1. %2  —  %3").arg(i + 1).arg(q(p.steps[i].id), statusWord(s).toLower()));
+    item->setBackground(statusColor(s));
+    if (mk && !mk->note.empty()) item->setToolTip(q(mk->note));
+    m_stepList->addItem(item);
+  }
+  if (pr.step < p.steps.size()) m_stepList->setCurrentRow(static_cast<int>(pr.step));
+}
+
+void SessionWizard::refreshStepView() {
+  if (!m_engine) return;
+  const auto pr = m_engine->progress();
+  const auto& p = m_engine->protocol();
+  m_repLabel->setText(tr("Repetition %1 of %2").arg(std::min(pr.repetition + 1, pr.repetitions)).arg(pr.repetitions));
+  if (pr.finished || pr.step >= p.steps.size()) {
+    m_stepTitle->setText(tr("All steps done"));
+    return;
+  }
+  const auto& st = p.steps[pr.step];
+  m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
+                           .arg(pr.step + 1)
+                           .arg(p.steps.size())
+                           .arg(q(st.id), q(proto::stepKindName(st.kind))));
+  m_dials[0]->setText(dialText("Bearing", st.dials.bearing_deg));
+  m_dials[1]->setText(dialText("Outer", st.dials.outer_deg));
+  m_dials[2]->setText(dialText("Inner", st.dials.inner_deg));
+  for (int i = 0; i < 3; ++i) {
+    const bool turned = st.joint && static_cast<int>(*st.joint) == i;
+    m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; border:3px solid #f57f17;") : QString());
+  }
+  QString instr = q(st.instruction);
+  if (st.kind == proto::StepKind::Rotation && st.joint)
+    instr += tr("<br><b>Turn the %1 by %2°.</b>").arg(q(core::gimbal::jointName(*st.joint))).arg(st.angle_deg, 0, 'f', 0);
+  if (st.kind == proto::StepKind::Static) instr += tr("<br><b>Hold still for %1 s.</b>").arg(st.hold_s, 0, 'f', 0);
+  m_instruction->setText(instr);
+  if (m_viewStep != pr.step) {  // the 3D view renders only when the step changes
+    m_viewStep = pr.step;
+    m_view->setDials(st.dials);
+    m_view->setHighlight(st.joint);
+  }
+  m_statusFrame->setStyleSheet(QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(pr.status)));
+  m_statusLabel->setText(pr.paused ? tr("PAUSED") : statusWord(pr.status));
+  m_still->setText(pr.still ? tr("● still") : tr("○ moving"));
+  if (st.kind == proto::StepKind::Static) {
+    m_progress->setFormat(tr("hold: %1 s left").arg(pr.hold_remaining_s, 0, 'f', 1));
+  } else if (st.kind == proto::StepKind::Rotation) {
+    m_progress->setFormat(tr("turned %1° of %2°").arg(pr.angle_deg, 0, 'f', 0).arg(pr.target_deg, 0, 'f', 0));
+  } else {
+    m_progress->setFormat(tr("move the gimbal, then press Next"));
+  }
+  m_progress->setValue(static_cast<int>(std::lround(std::clamp(pr.fraction, 0.0, 1.0) * 1000.0)));
+  const bool moveStep = st.kind == proto::StepKind::Move;
+  m_next->setEnabled(moveStep || pr.status == proto::EngineStepStatus::Done);
+  m_pause->setText(pr.paused ? tr("Resume  [Esc]") : tr("Pause  [Esc]"));
+}
+
+bool SessionWizard::next() {
+  if (!m_engine || !m_running) return false;
+  auto r = m_engine->next();
+  if (!r) showMessage(q(r.error().message), false);
+  handleEvents();
+  refreshStepView();
+  if (m_engine->finished()) finish();
+  return r.has_value();
+}
+
+void SessionWizard::redo() {
+  if (!m_engine || !m_running) return;
+  m_engine->redo();
+  handleEvents();
+  rebuildStepList();
+  refreshStepView();
+}
+
+bool SessionWizard::skip(const QString& reason) {
+  if (!m_engine || !m_running) return false;
+  auto r = m_engine->skip(reason.toStdString());
+  if (!r) showMessage(q(r.error().message), true);
+  handleEvents();
+  rebuildStepList();
+  refreshStepView();
+  if (m_engine->finished()) finish();
+  return r.has_value();
+}
+
+void SessionWizard::togglePause() {
+  if (!m_engine || !m_running) return;
+  if (m_engine->progress().paused)
+    m_engine->resume();
+  else
+    m_engine->pause();
+  if (m_writer) (void)m_writer->flush();
+  handleEvents();
+  refreshStepView();
+}
+
+void SessionWizard::keyPressEvent(QKeyEvent* e) {
+  if (m_stack->currentIndex() == 1) {
+    switch (e->key()) {
+      case Qt::Key_Space:
+      case Qt::Key_Return:
+      case Qt::Key_Enter: next(); return;
+      case Qt::Key_R: redo(); return;
+      case Qt::Key_Escape: togglePause(); return;
+      default: break;
+    }
+  }
+  QWidget::keyPressEvent(e);
+}
+
+void SessionWizard::showEvent(QShowEvent* e) {
+  QWidget::showEvent(e);
+  if (m_resumeOffered || m_running) return;
+  m_resumeOffered = true;
+  if (qEnvironmentVariableIsSet("GIMBALLAB_NO_RESUME_PROMPT")) return;
+  offerResume(true);
+}
+
+QString SessionWizard::offerResume(bool ask) {
+  m_lastError.clear();
+  const auto last = ses::findLastIncompleteSession(sessionDir().toStdString());
+  if (!last || !*last) return {};
+  const auto& s = **last;
+  const QString path = q(s.path);
+  if (ask) {
+    const QString where = s.last_step ? tr("step %1 (%2) of repetition %3")
+                                            .arg(s.last_step->step_index + 1)
+                                            .arg(q(s.last_step->step_id))
+                                            .arg(s.last_step->repetition + 1)
+                                      : tr("the first step");
+    const auto answer = QMessageBox::question(
+        this, tr("Resume session"),
+        tr("The session %1 (%2, sensor %3) was not finished; it stopped at %4 after %5 samples.\nResume it?")
+            .arg(QFileInfo(path).fileName(), q(s.meta.protocol), q(s.meta.sensor_id), where)
+            .arg(s.n_samples));
+    if (answer != QMessageBox::Yes) return path;
+  }
+  resumeSession(path);
+  return path;
+}
+
+bool SessionWizard::resumeSession(const QString& path) {
+  m_lastError.clear();
+  core::Recording stored;
+  ses::SessionMeta meta;
+  {
+    auto reader = ses::SessionReader::open(path.toStdString());
+    if (!reader) {
+      fail(q(reader.error().message));
+      return false;
+    }
+    meta = reader->meta();
+    auto rec = reader->recording();
+    if (!rec) {
+      fail(q(rec.error().message));
+      return false;
+    }
+    stored = std::move(*rec);
+  }
+  if (!setProtocol(q(meta.protocol))) {
+    fail(tr("%1: protocol '%2' is not known").arg(path, q(meta.protocol)));
+    return false;
+  }
+  m_sensor->setText(q(meta.sensor_id));
+  m_operator->setText(q(meta.operator_name));
+  if (auto it = meta.values.find("repetitions"); it != meta.values.end()) m_reps->setValue(std::atoi(it->second.c_str()));
+  if (auto it = meta.values.find("source_index"); it != meta.values.end()) {
+    const int i = std::atoi(it->second.c_str());
+    if (i >= 0 && i < m_source->count()) m_source->setCurrentIndex(i);
+  }
+  if (auto it = meta.values.find("speed"); it != meta.values.end()) {
+    const double sp = std::atof(it->second.c_str());
+    if (sp > 0.0) m_speed = sp;
+  }
+  m_applyCal.reset();
+  if (auto it = meta.values.find("calibration_applied"); it != meta.values.end())
+    if (auto c = cal::readCalibrationFile(it->second)) m_applyCal = c->info;
+  const auto p = proto::findProtocol(meta.protocol);
+  if (!p) {
+    fail(q(p.error().message));
+    return false;
+  }
+  ses::SessionWriterParams wp;
+  if (m_source->currentData().toDouble() >= 0.0) wp.durability = ses::Durability::kNormal;
+  auto w = ses::SessionWriter::openForResume(path.toStdString(), wp);
+  if (!w) {
+    fail(q(w.error().message));
+    return false;
+  }
+  m_writer.emplace(std::move(*w));
+  m_sessionPath = path;
+  proto::EngineParams ep;
+  ep.repetitions = m_reps->value();
+  m_engine = std::make_unique<proto::SessionEngine>(*p, ep);
+  // Replaying the stored samples brings the engine to where it stood; its events are already
+  // in the step log.
+  core::Recording replay = storable(stored);
+  replay.metadata.clear();
+  replay.warnings.clear();
+  if (replay.n() > 0) (void)m_engine->push(replay);
+  (void)m_engine->takeEvents();
+  m_rec = replay;
+  if (m_rec.rate_hz <= 0.0) m_rec.rate_hz = meta.rate_hz;
+  m_timeOffset_s = 0.0;
+  m_calResult.reset();
+  m_evalResult.reset();
+  m_savedCalPath.clear();
+  (void)m_writer->addNote("session resumed", m_rec.n() > 0 ? std::optional<double>(m_rec.t_s.back()) : std::nullopt);
+  m_accPlot->clear();
+  m_gyrPlot->clear();
+  m_viewStep.reset();
+  rebuildStepList();
+  m_stack->setCurrentIndex(1);
+  setFocus();
+  if (!startSource(stored.n())) return false;
+  m_running = true;
+  refreshStepView();
+  showMessage(tr("Session resumed at %1").arg(q(m_engine->progress().text)), false);
+  return true;
+}
+
+void SessionWizard::abandonForTest() {
+  m_running = false;
+  if (m_sourceObj) {
+    m_sourceObj->stop();
+    m_sourceObj->deleteLater();
+  }
+  m_writer.reset();  // commits what is buffered, leaves the session open
+  m_stack->setCurrentIndex(0);
+}
+
+void SessionWizard::finish() {
+  if (!m_running) return;
+  m_running = false;
+  if (m_sourceObj) {
+    m_sourceObj->stop();
+    m_sourceObj->deleteLater();
+  }
+  m_engine->endOfData();
+  handleEvents();
+  rebuildStepList();
+  QString summary;
+  const auto& p = m_engine->protocol();
+  bool ok = true;
+  m_resultTable->clear();
+  m_resultTable->setRowCount(0);
+  m_resultTable->setColumnCount(0);
+  if (p.method == "ferraris") {
+    m_resultTitle->setText(tr("Calibration of sensor %1").arg(m_sensor->text()));
+    ok = computeCalibration(&summary);
+  } else if (p.purpose == "evaluation" || p.method.rfind("construction", 0) == 0) {
+    m_resultTitle->setText(tr("Evaluation: %1").arg(q(p.title)));
+    ok = computeEvaluation(&summary);
+  } else {
+    summary = tr("Session recorded.");
+  }
+  if (m_writer) {
+    if (auto r = m_writer->close(); !r) {
+      ok = false;
+      summary += tr("\nSession file: %1").arg(q(r.error().message));
+    }
+    m_writer.reset();
+  }
+  if (!ok) m_lastError = summary;
+  m_resultText->setPlainText(summary + tr("\n\nSession file: %1").arg(m_sessionPath));
+  m_stack->setCurrentIndex(2);
+  emit finished(ok);
+}
+
+bool SessionWizard::computeCalibration(QString* summary) {
+  const auto& p = m_engine->protocol();
+  cal::FerrarisSections sections;
+  QString how;
+  auto j = m_engine->imucalSections(0, m_rec.rate_hz);
+  std::optional<cal::FerrarisSections> fromEngine;
+  if (j) {
+    if (auto s = cal::sectionsFromJson(*j, "session engine")) fromEngine = *s;
+  }
+  if (fromEngine) {
+    sections = *fromEngine;
+    how = tr("sections from the guided steps");
+  } else {
+    cal::AutoSectionParams ap;
+    ap.expected_turn_deg = std::abs(p.expected_angle_deg);
+    auto a = cal::autoSections(m_rec, ap);
+    if (!a) {
+      *summary = tr("No calibration: %1; automatic sections: %2")
+                     .arg(j ? QString() : q(j.error().message), q(a.error().message));
+      return false;
+    }
+    sections = a->sections;
+    how = tr("sections detected automatically (%1)").arg(j ? QString() : q(j.error().message));
+  }
+  cal::FerrarisParams fp;
+  fp.expected_angle_deg = p.expected_angle_deg;
+  fp.rate_hz = m_rec.rate_hz;
+  fp.comment = "guided session " + QFileInfo(m_sessionPath).fileName().toStdString();
+  auto r = cal::computeFerraris(m_rec, sections, fp);
+  if (!r) {
+    *summary = tr("Calibration failed: %1").arg(q(r.error().message));
+    return false;
+  }
+  m_calResult = *r;
+  const auto& c = r->info;
+  auto vec = [](const Eigen::Vector3d& v, int prec) {
+    return QStringLiteral("(%1, %2, %3)").arg(v.x(), 0, 'f', prec).arg(v.y(), 0, 'f', prec).arg(v.z(), 0, 'f', prec);
+  };
+  QString s;
+  s += tr("Computed from %1.\n").arg(how);
+  s += tr("Accelerometer bias b_a: %1 %2\n").arg(vec(c.b_a, 4), q(c.from_acc_unit.value_or(c.acc_unit)));
+  s += tr("Accelerometer scale diag(K_a): %1\n").arg(vec(c.K_a.diagonal(), 5));
+  s += tr("Gyroscope bias b_g: %1 %2\n").arg(vec(c.b_g, 4), q(c.from_gyr_unit.value_or(c.gyr_unit)));
+  s += tr("Gyroscope scale diag(K_g): %1\n").arg(vec(c.K_g.diagonal(), 5));
+  s += tr("Non-orthogonality R_a: %1 deg, R_g: %2 deg\n")
+           .arg(r->quality.R_a_non_orthogonality_deg.xy, 0, 'f', 3)
+           .arg(r->quality.R_g_non_orthogonality_deg.xy, 0, 'f', 3);
+  s += tr("Confidence: %1\n").arg(r->quality.confidence, 0, 'f', 2);
+  for (const auto& w : r->warnings) s += tr("Warning: %1\n").arg(q(w));
+  const auto json = cal::calibrationToJsonString(c);
+  bool ok = true;
+  if (json && m_writer) {
+    if (auto a = m_writer->addResult({"calibration", "ferraris", *json, {}}); !a) {
+      s += tr("Not stored in the session: %1\n").arg(q(a.error().message));
+      ok = false;
+    }
+  }
+  const QString sensor = m_sensor->text().trimmed().toLower();
+  if (!sensor.isEmpty() && !m_storeRoot->text().isEmpty()) {
+    const cal::CalibrationStore store(m_storeRoot->text().toStdString());
+    const auto now = std::chrono::time_point_cast<std::chrono::seconds>(std::chrono::system_clock::now());
+    auto saved = store.save(c, sensor.toStdString(), now);
+    if (saved) {
+      m_savedCalPath = q(*saved);
+      s += tr("Saved to the calibration store: %1\n").arg(m_savedCalPath);
+    } else {
+      s += tr("Not saved to the store: %1\n").arg(q(saved.error().message));
+      ok = false;
+    }
+  } else {
+    s += tr("No sensor id: not saved to the calibration store.\n");
+  }
+  *summary = s;
+  return ok;
+}
+
+bool SessionWizard::computeEvaluation(QString* summary) {
+  const auto& p = m_engine->protocol();
+  const int reps = m_engine->progress().repetitions;
+  std::vector<ev::EvaluationInput> inputs;
+  for (int r = 0; r < reps; ++r) {
+    std::optional<std::size_t> b, e;
+    for (const auto& mk : m_engine->markers()) {
+      if (mk.repetition != r || mk.status == proto::EngineStepStatus::Redo || !mk.start || !mk.end) continue;
+      b = b ? std::min(*b, *mk.start) : *mk.start;
+      e = e ? std::max(*e, *mk.end) : *mk.end;
+    }
+    if (!b || !e || *e <= *b || *e > m_rec.n()) continue;
+    ev::EvaluationInput in;
+    in.recording = m_rec.slice(*b, *e);
+    in.sensor = m_sensor->text().isEmpty() ? std::string("sensor") : m_sensor->text().toStdString();
+    in.repetition = r + 1;
+    inputs.push_back(std::move(in));
+  }
+  if (inputs.empty()) {
+    *summary = tr("No complete repetition to evaluate.");
+    return false;
+  }
+  ev::EvaluationOptions o;
+  o.calibration = m_applyCal;
+  auto res = ev::evaluate(inputs, p, o);
+  if (!res) {
+    *summary = tr("Evaluation failed: %1").arg(q(res.error().message));
+    return false;
+  }
+  m_evalResult = *res;
+  QString s = tr("%1 repetition(s) evaluated.\n").arg(inputs.size());
+  for (const auto& d : res->diagnostics) s += q(d) + QLatin1Char('\n');
+  const QStringList headers = {tr("Sensor"), tr("Filter"), tr("Repetitions"), tr("Steps"), tr("RMSE roll (deg)"),
+                               tr("RMSE pitch (deg)"), tr("Worst |error| (deg)")};
+  m_resultTable->setColumnCount(static_cast<int>(headers.size()));
+  m_resultTable->setHorizontalHeaderLabels(headers);
+  m_resultTable->setRowCount(static_cast<int>(res->table.size()));
+  int row = 0;
+  for (const auto& t : res->table) {
+    const QStringList cells = {q(t.sensor),
+                               q(t.filter),
+                               QString::number(t.n_repetitions),
+                               QString::number(t.n_steps),
+                               QString::number(t.roll.rmse_mean_deg, 'f', 3),
+                               QString::number(t.pitch.rmse_mean_deg, 'f', 3),
+                               QString::number(t.angle.max_abs_deg, 'f', 3)};
+    for (int c = 0; c < cells.size(); ++c) m_resultTable->setItem(row, c, new QTableWidgetItem(cells[c]));
+    ++row;
+  }
+  m_resultTable->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
+  bool ok = true;
+  if (m_writer) {
+    if (auto a = m_writer->addResult({"evaluation", p.name, ev::resultToJson(*res).dump(), {}}); !a) {
+      s += tr("Not stored in the session: %1\n").arg(q(a.error().message));
+      ok = false;
+    }
+  }
+  *summary = s;
+  return ok;
+}
+
+}  // namespace gimballab::ui

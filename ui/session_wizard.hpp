@@ -1,0 +1,217 @@
+#pragma once
+/// \file session_wizard.hpp
+/// The guided session: a setup page (sensor, operator, protocol, repetitions, data source,
+/// calibration to apply, session file), one step view that follows the SessionEngine step by
+/// step (3D gimbal at the target dials with the joint to turn highlighted, the target dials in
+/// large text, instruction, live acc / gyr plots, stillness, hold countdown or rotation
+/// progress, status colour red -> yellow -> green, engine messages, step list) and a result
+/// page (Ferraris calibration or evaluation table). Every sample goes to a SessionWriter as it
+/// arrives and every engine event to the session's step log, so an interrupted session can be
+/// resumed at the step where it stopped (resumeSession()).
+#include "core/calibration/ferraris_calibration.hpp"
+#include "core/evaluation/evaluation.hpp"
+#include "core/gimbal/imu_simulator.hpp"
+#include "core/recording.hpp"
+#include "core/session/session_writer.hpp"
+
+#include <QPointer>
+#include <QString>
+#include <QWidget>
+#include <memory>
+#include <optional>
+
+class QComboBox;
+class QLabel;
+class QLineEdit;
+class QListWidget;
+class QProgressBar;
+class QPushButton;
+class QSpinBox;
+class QStackedWidget;
+class QTableWidget;
+class QTextEdit;
+class QFrame;
+
+namespace gimballab::widgets {
+class GimbalView3D;
+class TimeSeriesPlot;
+class DialControl;
+}  // namespace gimballab::widgets
+
+namespace gimballab::core::protocols {
+class SessionEngine;
+}  // namespace gimballab::core::protocols
+
+namespace gimballab::ui {
+
+class SampleSource;
+
+/// Where the samples of a guided session come from.
+enum class WizardSource {
+  SimulatorAuto,    ///< simulated operator performing the protocol (speed factor applies)
+  SimulatorManual,  ///< simulated gimbal driven by hand through three dials
+  Serial,           ///< serial port, CSV line protocol (device_source.hpp)
+  Udp               ///< UDP port, CSV line protocol
+};
+
+/// The guided-session wizard (setup -> steps -> results). Used as the "Guided session" tab.
+class SessionWizard : public QWidget {
+  Q_OBJECT
+ public:
+  explicit SessionWizard(QWidget* parent = nullptr);
+  ~SessionWizard() override;
+
+  /// Preselects a protocol by name (e.g. "ferraris-gimbal"); false if it is not known.
+  bool setProtocol(const QString& name);
+  /// Name of the selected protocol.
+  QString protocolName() const;
+  /// Sensor id and operator of the setup page.
+  void setSensorId(const QString& id);
+  void setOperatorName(const QString& name);
+  /// Repetitions of the protocol (>= 1).
+  void setRepetitions(int n);
+  /// Data source; `speed` is the simulator's speed factor (auto-operator only, > 0).
+  void setSource(WizardSource source, double speed = 1.0);
+  /// Source from a command-line spec: "simulator", "serial:PORT" or "udp:PORT"; false if
+  /// the spec is not understood.
+  bool setSourceSpec(const QString& spec);
+  /// Simulated sensor and gimbal used by the simulator sources. Default: ideal IMU.
+  void setSimulation(const core::gimbal::SimulationParams& params);
+  /// Folder the session file is created in. Default: setting "session/dir", else
+  /// ~/GimbalLab/sessions.
+  void setSessionDir(const QString& dir);
+  QString sessionDir() const;
+  /// Root of the calibration store (as the calibration workspace). Default: setting
+  /// "calibration/storeRoot", else ~/GimbalLab/calibrations.
+  void setCalibrationStoreRoot(const QString& root);
+  QString calibrationStoreRoot() const;
+
+  /// Creates the session file and starts the source; false with lastError() on failure.
+  bool start();
+  /// Looks for the newest incomplete session in sessionDir() and, if `ask`, asks whether to
+  /// resume it; returns its path when one was found (and resumed when accepted / !ask).
+  QString offerResume(bool ask = true);
+  /// Resumes the interrupted session `path`: replays its committed samples through a fresh
+  /// engine (the engine ends where it stopped, step log not written twice), reopens the file
+  /// for appending and restarts the source. The simulated operator continues after the
+  /// samples already recorded. False with lastError() on failure.
+  bool resumeSession(const QString& path);
+  /// Drops the source and the writer WITHOUT closing the session (as a crash would), back to
+  /// the setup page. For tests of the recovery path.
+  void abandonForTest();
+
+  /// Operator actions (also on the buttons and keys Space/Enter, R, Esc).
+  bool next();
+  void redo();
+  bool skip(const QString& reason);
+  void togglePause();
+
+  /// The engine of the running (or last) session, or nullptr. (core/protocols/session_engine.hpp
+  /// must be included before any Qt header: the engine has a member named like Qt's `emit`.)
+  const core::protocols::SessionEngine* engine() const { return m_engine.get(); }
+  /// The session file of the running (or last) session.
+  QString sessionPath() const { return m_sessionPath; }
+  /// Path of the calibration saved to the store at the end of a calibration session.
+  QString savedCalibrationPath() const { return m_savedCalPath; }
+  /// The computed calibration, when a Ferraris session finished.
+  const std::optional<core::calibration::FerrarisResult>& calibrationResult() const { return m_calResult; }
+  /// The evaluation, when an evaluation session finished.
+  const std::optional<core::evaluation::EvaluationResult>& evaluationResult() const { return m_evalResult; }
+  /// Last error or warning shown to the operator.
+  QString lastError() const { return m_lastError; }
+  /// Samples stored in the session so far.
+  std::size_t samplesWritten() const;
+  /// The result table of the results page.
+  QTableWidget* resultTable() const { return m_resultTable; }
+  /// The step view (for screenshots).
+  QWidget* stepPage() const { return m_stepPage; }
+
+ signals:
+  /// The session ended: ok = results computed and the session file closed.
+  void finished(bool ok);
+  /// A message of the engine or the wizard for the operator.
+  void message(const QString& text);
+
+ protected:
+  void keyPressEvent(QKeyEvent* e) override;
+  void showEvent(QShowEvent* e) override;
+
+ private:
+  QWidget* buildSetupPage();
+  QWidget* buildStepPage();
+  QWidget* buildResultPage();
+  void reloadCalibrations();
+  void updateSourceFields();
+  bool startSource(std::size_t skipSamples);
+  void onSamples(const core::Recording& chunk);
+  void handleEvents();
+  void refreshStepView();
+  void rebuildStepList();
+  void finish();
+  bool computeCalibration(QString* summary);
+  bool computeEvaluation(QString* summary);
+  void fail(const QString& msg);
+  void showMessage(const QString& text, bool alarm);
+
+  // Setup page.
+  QStackedWidget* m_stack;
+  QLineEdit* m_sensor;
+  QLineEdit* m_operator;
+  QComboBox* m_protocol;
+  QLabel* m_protocolInfo;
+  QSpinBox* m_reps;
+  QComboBox* m_source;
+  QLineEdit* m_serialPort;
+  QSpinBox* m_baud;
+  QLineEdit* m_profile;
+  QSpinBox* m_udpPort;
+  QComboBox* m_calibration;
+  QLineEdit* m_sessionDir;
+  QLineEdit* m_storeRoot;
+  QPushButton* m_start;
+
+  // Step page.
+  QWidget* m_stepPage;
+  widgets::GimbalView3D* m_view;
+  QLabel* m_repLabel;
+  QLabel* m_stepTitle;
+  QLabel* m_dials[3];
+  QLabel* m_instruction;
+  QFrame* m_statusFrame;
+  QLabel* m_statusLabel;
+  QLabel* m_still;
+  QProgressBar* m_progress;
+  QLabel* m_messageLabel;
+  QListWidget* m_stepList;
+  QPushButton* m_next;
+  QPushButton* m_redo;
+  QPushButton* m_skip;
+  QPushButton* m_pause;
+  widgets::TimeSeriesPlot* m_accPlot;
+  widgets::TimeSeriesPlot* m_gyrPlot;
+  QWidget* m_manualBox;
+  widgets::DialControl* m_manualDials[3];
+
+  // Result page.
+  QLabel* m_resultTitle;
+  QTextEdit* m_resultText;
+  QTableWidget* m_resultTable;
+
+  // Session.
+  std::unique_ptr<core::protocols::SessionEngine> m_engine;
+  std::optional<core::session::SessionWriter> m_writer;
+  QPointer<SampleSource> m_sourceObj;
+  core::Recording m_rec;  // every sample of the session (for the results)
+  core::gimbal::SimulationParams m_sim;
+  double m_speed = 1.0;
+  double m_timeOffset_s = 0.0;  // added to a resumed live source's times
+  bool m_running = false;
+  std::optional<std::size_t> m_viewStep;  // step the 3D view shows
+  bool m_resumeOffered = false;
+  QString m_sessionPath, m_savedCalPath, m_lastError;
+  std::optional<core::calibration::CalibrationInfo> m_applyCal;
+  std::optional<core::calibration::FerrarisResult> m_calResult;
+  std::optional<core::evaluation::EvaluationResult> m_evalResult;
+};
+
+}  // namespace gimballab::ui

@@ -27,8 +27,10 @@ struct GradeLimits {
   double tilt_deg_fail = 20.0;       ///< same, fail (label probably wrong). Default 20
   double acc_cal_error_warn = 0.02;  ///< | |acc_cal| - g | at rest, m/s^2. Default 0.02
   double acc_cal_error_fail = 0.1;   ///< same, fail. Default 0.1
-  double angle_rel_warn = 0.02;      ///< raw turn angle off |expected|, relative. Default 2 %
-  double angle_rel_fail = 0.05;      ///< same, fail (wrong rate?). Default 5 %
+  /// Raw turn angle off |expected|, relative (includes the gyro's own scale error, up to about
+  /// 3 % on a BMI160). Default 4 %.
+  double angle_rel_warn = 0.04;
+  double angle_rel_fail = 0.10;      ///< same, fail (wrong rate gives 50 % or 100 %). Default 10 %
   double axis_offset_deg_warn = 3.0; ///< turn axis off the labelled axis, deg. Default 3
   double axis_offset_deg_fail = 10.0;///< same, fail. Default 10
   double non_orth_deg_warn = 1.0;    ///< R_a / R_g column non-orthogonality, deg. Default 1

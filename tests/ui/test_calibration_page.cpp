@@ -129,7 +129,7 @@ class TestCalibrationPage : public QObject {
       // The whole results panel, unscrolled.
       QTextBrowser full;
       full.setHtml(page.resultsView()->toHtml());
-      full.resize(page.resultsView()->width(), 1500);
+      full.resize(540, 1500);
       full.show();
       screenshot(&full, QStringLiteral("calibration_result_panel"));
     }

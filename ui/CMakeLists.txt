@@ -14,7 +14,8 @@ add_library(gimballab_ui STATIC
   screenshot.cpp screenshot.hpp
   device_source.cpp device_source.hpp
   recording_page.cpp recording_page.hpp
-  evaluation_page.cpp evaluation_page.hpp)
+  evaluation_page.cpp evaluation_page.hpp
+  session_wizard.cpp session_wizard.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
   PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network

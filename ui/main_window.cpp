@@ -22,6 +22,7 @@
 #include "ui/evaluation_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
 #include "ui/recording_page.hpp"
+#include "ui/session_wizard.hpp"
 
 namespace gimballab::ui {
 
@@ -44,6 +45,15 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_tabs->addTab(m_calibration, tr("Calibration"));
   m_evaluation = new EvaluationPage(this);
   m_tabs->addTab(m_evaluation, tr("Evaluation"));
+  m_wizard = new SessionWizard(this);
+  m_tabs->addTab(m_wizard, tr("Guided session"));
+  if (options.mode == QLatin1String("guided")) {
+    if (!options.protocol.isEmpty() && !m_wizard->setProtocol(options.protocol))
+      std::fprintf(stderr, "warning: unknown protocol '%s'\n", qPrintable(options.protocol));
+    if (!m_wizard->setSourceSpec(options.source))
+      std::fprintf(stderr, "warning: unknown source '%s'\n", qPrintable(options.source));
+    m_tabs->setCurrentWidget(m_wizard);
+  }
   setCentralWidget(m_tabs);
   buildMenus();
   statusBar()->showMessage(tr("Source: %1  ·  turn the dials or drag the view (left: orbit, wheel: zoom)").arg(options.source));

@@ -11,6 +11,7 @@ class InteractiveGimbalPage;
 class RecordingPage;
 class CalibrationPage;
 class EvaluationPage;
+class SessionWizard;
 
 /// Start-up choices from the command line.
 struct StartOptions {
@@ -53,6 +54,7 @@ class MainWindow : public QMainWindow {
   RecordingPage* m_recording;
   CalibrationPage* m_calibration;
   EvaluationPage* m_evaluation;
+  SessionWizard* m_wizard = nullptr;
   QMenu* m_recentMenu = nullptr;
   QString m_lastError;
   bool m_quietErrors = false;

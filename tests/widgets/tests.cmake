@@ -22,3 +22,4 @@ gimballab_add_qtest(test_gimbal_view SOURCES widgets/test_gimbal_view.cpp LINK g
 gimballab_add_qtest(test_recording_page SOURCES ui/test_recording_page.cpp LINK gimballab_ui GL)
 gimballab_add_qtest(test_calibration_page SOURCES ui/test_calibration_page.cpp LINK gimballab_ui GL)
 gimballab_add_qtest(test_evaluation_page SOURCES ui/test_evaluation_page.cpp LINK gimballab_ui)
+gimballab_add_qtest(test_session_wizard SOURCES ui/test_session_wizard.cpp LINK gimballab_ui GL)

@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang in their own build directory and runs each for a
-# while on a seed corpus made from the shared real data.
+# Builds the libFuzzer targets with clang (address sanitizer, ccache) in their own build
+# directory and runs each one for a bounded time on a seed corpus: the shared real data when
+# present, a few inline seeds and a session file written by fuzz_session itself.
 #   tests/fuzz/run_fuzz.sh [SECONDS_PER_TARGET]   (default 20)
+# Environment: GIMBALLAB_FUZZ_BUILD (build directory, default <repo>/build-fuzz),
+# GIMBALLAB_SHARED_DATA (real data, default <repo>/../shared/data; optional),
+# GIMBALLAB_JOBS (build jobs, default 2).
+# Prints one summary line "fuzz: ..." and exits non-zero when a target crashed, leaked, hung
+# or could not be built.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -9,6 +15,7 @@ build="${GIMBALLAB_FUZZ_BUILD:-$root/build-fuzz}"
 data="${GIMBALLAB_SHARED_DATA:-$root/../shared/data}"
 seconds="${1:-20}"
 jobs="${GIMBALLAB_JOBS:-2}"
+targets=(fuzz_nilspod fuzz_csv fuzz_session)
 
 # std::expected (core/result.hpp) needs clang >= 16 with libstdc++ 12 (conditionally trivial
 # destructors); Debian 12 ships clang-16 / libclang-rt-16-dev next to its default clang 14.
@@ -17,7 +24,7 @@ for c in clang++-19 clang++-18 clang++-17 clang++-16 clang++; do
   if command -v "$c" >/dev/null && [ "$("$c" -dumpversion | cut -d. -f1)" -ge 16 ]; then cxx="$c"; break; fi
 done
 if [ -z "$cxx" ]; then
-  echo "error: fuzzing needs clang >= 16 (apt-get install clang-16 libclang-rt-16-dev)" >&2
+  echo "fuzz: FAILED: needs clang >= 16 (apt-get install clang-16 libclang-rt-16-dev)" >&2
   exit 1
 fi
 cc="${cxx/clang++/clang}"
@@ -28,36 +35,72 @@ if "$cxx" -std=c++2b -dM -E -x c++ /dev/null | grep -q "__cpp_concepts 2019"; th
   flags="$flags -Wno-macro-redefined -D__cpp_concepts=202002L"
 fi
 
+# ccache (picked up by the top-level CMakeLists.txt) shares objects between clones.
+export CCACHE_BASEDIR="$root"
+start=$(date +%s)
 mkdir -p "$build"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIMBALLAB_GUI=OFF -DGIMBALLAB_BENCH=OFF -DGIMBALLAB_FUZZ=ON \
-  -DCMAKE_CXX_FLAGS="$flags" >"$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
-nice ninja -C "$build" -j"$jobs" fuzz_nilspod fuzz_csv
+if ! cmake -S "$root" -B "$build" -G Ninja -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIMBALLAB_GUI=OFF -DGIMBALLAB_BENCH=OFF -DGIMBALLAB_FUZZ=ON \
+    -DGIMBALLAB_WERROR=OFF -DCMAKE_CXX_FLAGS="$flags" >"$build/configure.log" 2>&1; then
+  cat "$build/configure.log"
+  echo "fuzz: FAILED: configure (see $build/configure.log)"
+  exit 1
+fi
+if ! nice ninja -C "$build" -j"$jobs" "${targets[@]}" >"$build/build.log" 2>&1; then
+  tail -n 60 "$build/build.log"
+  echo "fuzz: FAILED: build (see $build/build.log)"
+  exit 1
+fi
+built=$(date +%s)
 
 corpus="$build/corpus"
-mkdir -p "$corpus/nilspod" "$corpus/csv"
-find "$data/nilspod" -name '*.bin' -exec cp -f {} "$corpus/nilspod/" \;
-# Short CSV seeds: the first 4 KiB of every CSV (libFuzzer mutates small inputs best). The
-# first byte of a CSV input selects the read options (see fuzz_csv.cpp).
-i=0
-for f in $(find "$data" -name '*.csv'); do
-  for mode in 0 3 5; do
-    printf "\\$(printf '%03o' "$mode")" >"$corpus/csv/seed_${i}_${mode}.csv"
-    head -c 4096 "$f" >>"$corpus/csv/seed_${i}_${mode}.csv"
-  done
-  i=$((i + 1))
+for t in "${targets[@]}"; do mkdir -p "$corpus/$t"; done
+# The first byte of a CSV input selects the read options (see fuzz_csv.cpp).
+printf '\000t_s,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n0,0,0,9.81,0,0,0\n0.01,0.1,0,9.8,0.01,0,0\n' \
+  >"$corpus/fuzz_csv/inline_0.csv"
+printf '\001acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n0;0;1;0;0;0\n1,2,3,4,5,6\n' >"$corpus/fuzz_csv/inline_1.csv"
+if [ -d "$data" ]; then
+  find "$data" -name '*.bin' -size -2M -exec cp -f {} "$corpus/fuzz_nilspod/" \;
+  # Short CSV seeds: the first 4 KiB of every CSV (libFuzzer mutates small inputs best).
+  i=0
+  while IFS= read -r -d '' f; do
+    for mode in 0 3 5; do
+      printf "\\$(printf '%03o' "$mode")" >"$corpus/fuzz_csv/seed_${i}_${mode}.csv"
+      head -c 4096 "$f" >>"$corpus/fuzz_csv/seed_${i}_${mode}.csv"
+    done
+    i=$((i + 1))
+  done < <(find "$data" -name '*.csv' -print0 | sort -z)
+else
+  echo "fuzz: no shared data at $data; using inline seeds only"
+fi
+GIMBALLAB_FUZZ_WRITE_SEED="$corpus/fuzz_session/seed.gimbal" "$build/tests/fuzz/fuzz_session" \
+  >/dev/null 2>&1 || echo "fuzz: could not write the session seed; fuzz_session starts empty"
+
+failed=()
+total_runs=0
+for t in "${targets[@]}"; do
+  mkdir -p "$build/artifacts/$t"
+  log="$build/$t.log"
+  # -timeout: one input taking longer than 10 s is a hang; `timeout` bounds the whole run.
+  rc=0
+  timeout --kill-after=10 $((seconds + 60)) "$build/tests/fuzz/$t" "$corpus/$t" \
+    -max_total_time="$seconds" -timeout=10 -max_len=65536 -rss_limit_mb=2048 \
+    -artifact_prefix="$build/artifacts/$t/" -print_final_stats=1 >"$log" 2>&1 || rc=$?
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  runs=${runs:-0}
+  total_runs=$((total_runs + runs))
+  if [ "$rc" -ne 0 ]; then
+    failed+=("$t")
+    echo "== $t: FAILED (exit $rc) after $runs runs; log $log, inputs in $build/artifacts/$t/"
+    grep -E "ERROR: |SUMMARY: |Test unit written" "$log" | head -5 || true
+  else
+    echo "== $t: ok, $runs runs in ${seconds} s, corpus $(find "$corpus/$t" -type f | wc -l) files"
+  fi
 done
 
-status=0
-for target in fuzz_nilspod fuzz_csv; do
-  case $target in fuzz_nilspod) c="$corpus/nilspod" ;; *) c="$corpus/csv" ;; esac
-  mkdir -p "$build/artifacts/$target"
-  echo "== $target: ${seconds} s"
-  if ! "$build/tests/fuzz/$target" "$c" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
-      -artifact_prefix="$build/artifacts/$target/" -print_final_stats=1 2>"$build/$target.log"; then
-    echo "$target FAILED, see $build/$target.log and $build/artifacts/$target/"
-    status=1
-  fi
-  grep -E "stat::number_of_executed_units|stat::new_units_added|Done [0-9]+ runs" "$build/$target.log" || true
-done
-exit $status
+end=$(date +%s)
+if [ ${#failed[@]} -ne 0 ]; then
+  echo "fuzz: FAILED: ${failed[*]} (${#targets[@]} targets, $total_runs runs, build $((built - start)) s, total $((end - start)) s)"
+  exit 1
+fi
+echo "fuzz: ok (${#targets[@]} targets, $total_runs runs, no crashes; build $((built - start)) s, total $((end - start)) s)"

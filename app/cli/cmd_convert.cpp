@@ -1,5 +1,5 @@
-// `convert FILE --out OUT.csv [--from-units ACC,GYR] [--rate-hz HZ]`: any recording to the
-// recording CSV (factory scaling applied for NilsPod: m/s^2 and deg/s).
+// `convert FILE --out OUT.csv [--from-units ACC,GYR] [--rate-hz HZ] [--all-channels]`: any
+// recording to the recording CSV (factory scaling applied for NilsPod: m/s^2 and deg/s).
 #include <cmath>
 
 #include "cli/command.hpp"
@@ -16,6 +16,7 @@ struct ConvertOptions {
   double rate_hz = 0.0;
   bool json = false;
   bool no_truth = false;
+  bool all_channels = false;
 };
 
 int runConvert(const ConvertOptions& o) {
@@ -32,6 +33,7 @@ int runConvert(const ConvertOptions& o) {
   if (!rec) return reportError(rec.error().message);
   core::io::CsvWriteOptions wo;
   wo.truth = !o.no_truth;
+  wo.all_channels = o.all_channels;
   if (auto w = core::io::writeRecordingCsv(*rec, o.out, wo); !w)
     return reportError(w.error().message);
   if (o.json) {
@@ -63,6 +65,9 @@ void addConvert(CLI::App& app) {
                   "Units of CSV columns without units, ACC,GYR (e.g. a.u.,a.u.)");
   sub->add_option("--rate-hz", o->rate_hz, "Sampling rate for CSVs without a time column, Hz");
   sub->add_flag("--no-truth", o->no_truth, "Leave out the ground-truth quaternion columns");
+  sub->add_flag("--all-channels", o->all_channels,
+                "Also write the optional tracks present: mag_x_uT.. (mag_x_au.. for raw NilsPod "
+                "counts), ref_q_w..ref_q_z, movement (BROAD), baro, temp, analog_0.., ...");
   sub->add_flag("--json", o->json, "Print one JSON object");
   sub->callback([o] { exitCode() = runConvert(*o); });
 }

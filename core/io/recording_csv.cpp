@@ -645,6 +645,24 @@ std::string formatRecordingCsv(const Recording& rec, const CsvWriteOptions& opti
   for (const char* ax : {"x", "y", "z"}) out += std::string(",gyr_") + ax + "_" + gt;
   if (counter) out += ",counter";
   if (truth) out += ",true_q_w,true_q_x,true_q_y,true_q_z";
+  const auto present = [&](const auto& track) {
+    return options.all_channels && !track.empty() && track.size() == rec.n();
+  };
+  const bool mag = present(rec.mag_uT), ref = present(rec.ref_q_ES),
+             movement = present(rec.movement);
+  std::vector<const std::vector<double>*> extras;
+  if (mag) {
+    const auto it = rec.metadata.find("mag_unit");
+    const bool raw = it != rec.metadata.end() && it->second.rfind("a.u.", 0) == 0;
+    for (const char* ax : {"x", "y", "z"}) out += std::string(",mag_") + ax + (raw ? "_au" : "_uT");
+  }
+  if (ref) out += ",ref_q_w,ref_q_x,ref_q_y,ref_q_z";
+  if (movement) out += ",movement";
+  for (const auto& [name, values] : rec.extra) {
+    if (!present(values)) continue;
+    out += ',' + name;
+    extras.push_back(&values);
+  }
   out += '\n';
   const std::size_t n = std::min({rec.t_s.size(), rec.acc_m_s2.size(), rec.gyr_rad_s.size()});
   for (std::size_t i = 0; i < n; ++i) {
@@ -667,6 +685,23 @@ std::string formatRecordingCsv(const Recording& rec, const CsvWriteOptions& opti
         out += ',';
         appendNumber(out, v);
       }
+    }
+    if (mag)
+      for (int k = 0; k < 3; ++k) {
+        out += ',';
+        appendNumber(out, rec.mag_uT[i][k]);
+      }
+    if (ref) {
+      const auto& q = rec.ref_q_ES[i];
+      for (double v : {q.w(), q.x(), q.y(), q.z()}) {
+        out += ',';
+        appendNumber(out, v);
+      }
+    }
+    if (movement) out += rec.movement[i] ? ",1" : ",0";
+    for (const auto* values : extras) {
+      out += ',';
+      appendNumber(out, (*values)[i]);
     }
     out += '\n';
   }
@@ -764,6 +799,15 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   rec.ref_q_ES = std::move(cols.ref_q);
   for (std::size_t e = 0; e < plan->extra_names.size(); ++e)
     rec.extra[plan->extra_names[e]] = std::move(cols.extra[e]);
+  // A recording CSV's "movement" column (written with all_channels) is the BROAD mask when it
+  // holds only 0 and 1; otherwise it stays an extra channel.
+  if (auto it = rec.extra.find("movement");
+      plan->dialect == CsvDialect::kRecording && it != rec.extra.end() &&
+      std::all_of(it->second.begin(), it->second.end(), [](double v) { return v == 0 || v == 1; })) {
+    rec.movement.reserve(it->second.size());
+    for (double v : it->second) rec.movement.push_back(v == 1 ? 1 : 0);
+    rec.extra.erase(it);
+  }
   static const char* kDialectNames[] = {"mapped", "recording", "nilspodlib", "imucal"};
   rec.metadata["csv_dialect"] = kDialectNames[static_cast<int>(plan->dialect)];
 

@@ -33,6 +33,12 @@ struct CsvWriteOptions {
   bool truth = true;    ///< write true_q_* columns when the recording has them. Default: true
   bool counter = true;  ///< write the counter column when present. Default: true
   bool sidecar = true;  ///< write the OUT.csv.json metadata sidecar. Default: true
+  /// Also write the optional tracks when present: mag_x_<unit>..mag_z_<unit> (unit token "uT",
+  /// or "au" when metadata mag_unit says raw counts), ref_q_w..ref_q_z (NaN = missing),
+  /// movement (0/1) and every extra channel under its own name (baro, temp, analog_0, ...),
+  /// in that order after the columns above. readRecordingCsv reads them all back. Default:
+  /// false.
+  bool all_channels = false;
 };
 
 /// Column mapping of a generic CSV import; savable as a small JSON profile

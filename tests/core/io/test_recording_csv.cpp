@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "core/io/broad_reader.hpp"
+#include "core/io/io_bench.hpp"
 #include "core/io/nilspod_reader.hpp"
 #include "core/io/recording_csv.hpp"
 #include "core/math/rotation.hpp"
@@ -376,4 +378,72 @@ TEST(RecordingCsv, DialectDetection) {
   EXPECT_EQ(detectCsvDialect("\x89PNG"), CsvDialect::kUnknown);
   EXPECT_EQ(unitToken("a.u."), "au");
   EXPECT_EQ(unitFromToken(unitToken("m/s^2")), "m/s^2");
+}
+
+namespace {
+/// Equal element by element, NaN equal to NaN (BROAD's missing reference samples).
+bool sameQuats(const std::vector<Eigen::Quaterniond>& a, const std::vector<Eigen::Quaterniond>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int k = 0; k < 4; ++k) {
+      const double x = a[i].coeffs()[k], y = b[i].coeffs()[k];
+      if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
+    }
+  return true;
+}
+}  // namespace
+
+TEST(RecordingCsv, AllChannelsRoundTripBroadAndNilsPodTracks) {
+  const std::string dir = tempDir();
+  // BROAD: magnetometer (uT), optical reference with gaps (NaN), movement mask.
+  {
+    auto broad = readBroadHdf5(gimballab::test::sharedData("broad/25_disturbed_tapping_B.hdf5"));
+    ASSERT_TRUE(broad) << broad.error().message;
+    ASSERT_EQ(broad->mag_uT.size(), broad->n());
+    ASSERT_EQ(broad->ref_q_ES.size(), broad->n());
+    ASSERT_EQ(broad->movement.size(), broad->n());
+    const std::string path = dir + "/broad_all.csv";
+    CsvWriteOptions o;
+    o.all_channels = true;
+    ASSERT_TRUE(writeRecordingCsv(*broad, path, o));
+    const std::string header = slurp(path).substr(0, slurp(path).find('\n'));
+    EXPECT_NE(header.find(",mag_x_uT,mag_y_uT,mag_z_uT,ref_q_w,ref_q_x,ref_q_y,ref_q_z,movement"),
+              std::string::npos)
+        << header;
+    auto back = readRecordingCsv(path);
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->mag_uT, broad->mag_uT);
+    EXPECT_TRUE(sameQuats(back->ref_q_ES, broad->ref_q_ES));
+    EXPECT_EQ(back->movement, broad->movement);
+    EXPECT_EQ(back->extra.count("movement"), 0u);
+    // Without the option none of these columns is written.
+    ASSERT_TRUE(writeRecordingCsv(*broad, dir + "/broad_plain.csv"));
+    auto plain = readRecordingCsv(dir + "/broad_plain.csv");
+    ASSERT_TRUE(plain);
+    EXPECT_TRUE(plain->mag_uT.empty());
+    EXPECT_TRUE(plain->ref_q_ES.empty());
+    EXPECT_TRUE(plain->movement.empty());
+  }
+  // NilsPod: raw magnetometer counts and the extra channels (baro, temp, ...).
+  {
+    SyntheticNilsPodSpec spec;
+    spec.n_samples = 500;
+    spec.enabled_bits = 0xFF;
+    const auto bytes = makeSyntheticNilsPod(spec);
+    auto rec = readNilsPodBuffer(bytes, "all.bin");
+    ASSERT_TRUE(rec) << rec.error().message;
+    ASSERT_FALSE(rec->extra.empty());
+    ASSERT_EQ(rec->mag_uT.size(), rec->n());
+    const std::string path = dir + "/nilspod_all.csv";
+    CsvWriteOptions o;
+    o.all_channels = true;
+    ASSERT_TRUE(writeRecordingCsv(*rec, path, o));
+    EXPECT_NE(slurp(path).find(",mag_x_au,mag_y_au,mag_z_au"), std::string::npos);
+    auto back = readRecordingCsv(path);
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->mag_uT, rec->mag_uT);
+    EXPECT_EQ(back->extra, rec->extra);
+    EXPECT_EQ(back->counter, rec->counter);
+  }
+  fs::remove_all(dir);
 }

@@ -82,7 +82,10 @@ GradedItem gradeResult(const core::calibration::FerrarisResult& r, const GradeLi
     for (const auto& why : gi.reasons) add(item, gi.grade, s.label + ": " + why);
   }
   for (const auto& s : r.quality.rotations) {
-    const GradedItem gi = gradeRotation(s, r.expected_angle_deg, l);
+    auto q = s;
+    // A reversed set of turns is reported once, below, rather than once per turn.
+    if (r.quality.reversed_rotation) q.sense_matches = true;
+    const GradedItem gi = gradeRotation(q, r.expected_angle_deg, l);
     for (const auto& why : gi.reasons) add(item, gi.grade, s.label + ": " + why);
   }
   auto orth = [&](const char* name, const core::calibration::ColumnAnglesDeg& a) {

@@ -985,7 +985,7 @@ void CalibrationPage::showResult() {
   }
   h += QStringLiteral("<p style='color:#777'>") +
        tr("Limits: pass ≤ warn limit < warn ≤ fail limit < fail. |acc| STD 0.5 / 2 % of g, gyr STD 0.5 / 1 °/s, tilt "
-          "5 / 20°, |acc_cal| − g 0.02 / 0.1 m/s², turn 4 / 10 % off, axis 3 / 10°, non-orthogonality 1 / 3°.") +
+          "5 / 20°, |acc_cal| − g 0.02 / 0.1 m/s², turn 4 / 10 % off, axis 3 / 10°, non-orthogonality 1 / 3°.").toHtmlEscaped() +
        QStringLiteral("</p>");
   m_results->setHtml(h);
   showMessage(tr("Computed: %1.").arg(gradeLabel(overall.grade)));

@@ -66,13 +66,20 @@ bool writeText(const fs::path& path, const std::string& text, std::string& err) 
 int runEvaluate(const EvaluateOptions& o) {
   ev::EvaluationOptions eo;
   eo.threads = o.threads;
-  if (auto m = ev::sectionMethodFromName(o.sections); m) eo.sections = *m;
-  else return reportUsage("--sections: " + m.error().message);
-  if (auto a = ev::aggregationFromName(o.aggregate); a) eo.aggregation = *a;
-  else return reportUsage("--aggregate: " + a.error().message);
-  if (o.init == "median100") eo.init = core::filters::InitMode::Median100;
-  else if (o.init == "first") eo.init = core::filters::InitMode::First;
-  else return reportUsage("--init '" + o.init + "': expected median100 or first");
+  if (auto m = ev::sectionMethodFromName(o.sections); m)
+    eo.sections = *m;
+  else
+    return reportUsage("--sections: " + m.error().message);
+  if (auto a = ev::aggregationFromName(o.aggregate); a)
+    eo.aggregation = *a;
+  else
+    return reportUsage("--aggregate: " + a.error().message);
+  if (o.init == "median100")
+    eo.init = core::filters::InitMode::Median100;
+  else if (o.init == "first")
+    eo.init = core::filters::InitMode::First;
+  else
+    return reportUsage("--init '" + o.init + "': expected median100 or first");
   if (o.label_from != "id" && o.label_from != "file")
     return reportUsage("--sensor-label-from '" + o.label_from + "': expected id or file");
 
@@ -86,13 +93,16 @@ int runEvaluate(const EvaluateOptions& o) {
     if (dot == std::string::npos || dot == 0 || dot + 1 == key.size())
       return reportUsage("--param '" + key + "': expected filter.k=v, e.g. madgwick.beta=0.1");
     const std::string filter = key.substr(0, dot);
-    auto it = std::find_if(eo.filters.begin(), eo.filters.end(), [&](const auto& f) { return f.name == filter; });
+    auto it = std::find_if(eo.filters.begin(), eo.filters.end(),
+                           [&](const auto& f) { return f.name == filter; });
     if (it == eo.filters.end())
-      return reportUsage("--param '" + key + "': filter '" + filter + "' is not in --filters " + o.filters);
+      return reportUsage("--param '" + key + "': filter '" + filter + "' is not in --filters " +
+                         o.filters);
     it->params[key.substr(dot + 1)] = value;
   }
   for (const auto& f : eo.filters)
-    if (auto c = core::filters::checkFilterParams(f.name, f.params); !c) return reportUsage(c.error().message);
+    if (auto c = core::filters::checkFilterParams(f.name, f.params); !c)
+      return reportUsage(c.error().message);
 
   auto protocol = core::protocols::findProtocol(o.protocol);
   if (!protocol) return reportUsage("--protocol: " + protocol.error().message);
@@ -118,7 +128,8 @@ int runEvaluate(const EvaluateOptions& o) {
       in.sensor = in.recording.sensor_id;
       if (in.sensor.empty()) {
         in.sensor = fs::path(file).stem().string();
-        warnings.push_back(file + ": no sensor id in the file, labelled by its name '" + in.sensor + "'");
+        warnings.push_back(file + ": no sensor id in the file, labelled by its name '" + in.sensor +
+                           "'");
       }
     }
     in.repetition = ++reps[in.sensor];
@@ -136,10 +147,12 @@ int runEvaluate(const EvaluateOptions& o) {
   nlohmann::json j = ev::resultToJson(*r, o.files);
   j["files"] = o.files;
   nlohmann::json labels = nlohmann::json::array();
-  for (const auto& in : inputs) labels.push_back({{"sensor", in.sensor}, {"repetition", in.repetition}});
+  for (const auto& in : inputs)
+    labels.push_back({{"sensor", in.sensor}, {"repetition", in.repetition}});
   j["inputs"] = labels;
   std::string err;
-  if (!writeText(dir / "steps.csv", ev::stepsCsv(*r), err) || !writeText(dir / "summary.csv", ev::summaryCsv(*r), err) ||
+  if (!writeText(dir / "steps.csv", ev::stepsCsv(*r), err) ||
+      !writeText(dir / "summary.csv", ev::summaryCsv(*r), err) ||
       !writeText(dir / "summary.json", j.dump(2) + "\n", err))
     return reportError(err);
 
@@ -148,27 +161,30 @@ int runEvaluate(const EvaluateOptions& o) {
     printJson(j);
     return kExitOk;
   }
-  std::cout << r->protocol << ": " << inputs.size() << " recording(s), " << r->sensors.size() << " sensor(s), sections "
-            << ev::sectionMethodName(r->section_method) << "\n";
+  std::cout << r->protocol << ": " << inputs.size() << " recording(s), " << r->sensors.size()
+            << " sensor(s), sections " << ev::sectionMethodName(r->section_method) << "\n";
   if (!r->table.empty()) {
     std::cout << (r->aggregation == ev::Aggregation::Steps
-                      ? "RMSE = mean over steps of the per-step RMSE over repetitions; STD (N-1) over steps\n"
-                      : "RMSE = mean over repetitions of the RMSE over steps; STD (N-1) over repetitions\n");
-    std::printf("%-16s %-12s %10s %10s %10s %10s %5s\n", "sensor", "filter", "rmse_roll", "rmse_pitch", "std_roll",
-                "std_pitch", "reps");
+                      ? "RMSE = mean over steps of the per-step RMSE over repetitions; STD (N-1) "
+                        "over steps\n"
+                      : "RMSE = mean over repetitions of the RMSE over steps; STD (N-1) over "
+                        "repetitions\n");
+    std::printf("%-16s %-12s %10s %10s %10s %10s %5s\n", "sensor", "filter", "rmse_roll",
+                "rmse_pitch", "std_roll", "std_pitch", "reps");
     for (const auto& row : r->table)
-      std::printf("%-16s %-12s %10.3f %10.3f %10.3f %10.3f %5d\n", row.sensor.c_str(), row.filter.c_str(),
-                  row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg, row.roll.rmse_std_deg, row.pitch.rmse_std_deg,
-                  row.n_repetitions);
+      std::printf("%-16s %-12s %10.3f %10.3f %10.3f %10.3f %5d\n", row.sensor.c_str(),
+                  row.filter.c_str(), row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg,
+                  row.roll.rmse_std_deg, row.pitch.rmse_std_deg, row.n_repetitions);
   }
   for (const auto& z : r->z_turns)
-    std::printf("%s #%d: acc_z inner %.4f g (STD %.4f), bearing %.4f g (STD %.4f)\n", z.sensor.c_str(), z.repetition,
-                z.inner_mean_g, z.inner_std_g, z.bearing_mean_g, z.bearing_std_g);
+    std::printf("%s #%d: acc_z inner %.4f g (STD %.4f), bearing %.4f g (STD %.4f)\n",
+                z.sensor.c_str(), z.repetition, z.inner_mean_g, z.inner_std_g, z.bearing_mean_g,
+                z.bearing_std_g);
   for (const auto& y : r->y_axis)
-    std::printf("%s #%d %s: max |q_x| %.4f, max |q_z| %.4f\n", y.sensor.c_str(), y.repetition, y.filter.c_str(),
-                y.max_abs_qx, y.max_abs_qz);
-  std::cout << "wrote " << (dir / "steps.csv").string() << ", " << (dir / "summary.csv").string() << ", "
-            << (dir / "summary.json").string() << "\n";
+    std::printf("%s #%d %s: max |q_x| %.4f, max |q_z| %.4f\n", y.sensor.c_str(), y.repetition,
+                y.filter.c_str(), y.max_abs_qx, y.max_abs_qz);
+  std::cout << "wrote " << (dir / "steps.csv").string() << ", " << (dir / "summary.csv").string()
+            << ", " << (dir / "summary.json").string() << "\n";
   for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
   return kExitOk;
 }
@@ -177,20 +193,28 @@ int runEvaluate(const EvaluateOptions& o) {
 
 void addEvaluate(CLI::App& app) {
   auto o = std::make_shared<EvaluateOptions>();
-  auto* sub = app.add_subcommand("evaluate", "Thesis-style evaluation of repetitions of an evaluation protocol");
-  sub->add_option("files", o->files, "Recordings (repetitions; same sensor label = same sensor)")->required();
-  sub->add_option("--protocol", o->protocol, "Protocol name, e.g. steps18-pitch, defined-steps-roll")->required();
+  auto* sub = app.add_subcommand(
+      "evaluate", "Thesis-style evaluation of repetitions of an evaluation protocol");
+  sub->add_option("files", o->files, "Recordings (repetitions; same sensor label = same sensor)")
+      ->required();
+  sub->add_option("--protocol", o->protocol,
+                  "Protocol name, e.g. steps18-pitch, defined-steps-roll")
+      ->required();
   sub->add_option("--filters", o->filters, "Comma-separated filters. Default gyro,madgwick,mahony");
   sub->add_option("--cal", o->cal, "imucal calibration JSON applied to every recording first");
   sub->add_option("--sensor-label-from", o->label_from,
                   "Sensor label from the file's sensor id (id, default) or the file name (file)");
-  sub->add_option("--param", o->params, "Filter parameter filter.k=v (repeatable), e.g. madgwick.beta=0.1");
-  sub->add_option("--sections", o->sections,
-                  "Static sections: rest (rest detector, default) or thesis (peaks of dw of each filter)");
+  sub->add_option("--param", o->params,
+                  "Filter parameter filter.k=v (repeatable), e.g. madgwick.beta=0.1");
+  sub->add_option(
+      "--sections", o->sections,
+      "Static sections: rest (rest detector, default) or thesis (peaks of dw of each filter)");
   sub->add_option("--aggregate", o->aggregate,
-                  "steps (RMSE over repetitions per step, default) or repetitions (RMSE over steps per repetition)");
+                  "steps (RMSE over repetitions per step, default) or repetitions (RMSE over steps "
+                  "per repetition)");
   sub->add_option("--init", o->init, "Initial orientation: median100 (thesis, default) or first");
-  sub->add_option("--threads", o->threads, "Worker threads for the filter runs (0 = all cores, default)");
+  sub->add_option("--threads", o->threads,
+                  "Worker threads for the filter runs (0 = all cores, default)");
   sub->add_option("--out", o->out, "Output directory")->required();
   sub->add_flag("--json", o->json, "Print summary.json on stdout");
   sub->callback([o] { exitCode() = runEvaluate(*o); });

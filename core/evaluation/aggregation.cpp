@@ -5,7 +5,9 @@
 
 namespace gimballab::core::evaluation {
 
-const char* aggregationName(Aggregation a) { return a == Aggregation::Steps ? "steps" : "repetitions"; }
+const char* aggregationName(Aggregation a) {
+  return a == Aggregation::Steps ? "steps" : "repetitions";
+}
 
 Result<Aggregation> aggregationFromName(const std::string& name) {
   if (name == "steps") return Aggregation::Steps;

@@ -48,7 +48,8 @@ void zStats(const Recording& rec, SampleRange r, double& mean_g, double& std_g) 
   for (std::size_t k = r.start; k < r.end; ++k) s += rec.acc_m_s2[k].z();
   const double m = s / static_cast<double>(n);
   double v = 0.0;
-  for (std::size_t k = r.start; k < r.end; ++k) v += (rec.acc_m_s2[k].z() - m) * (rec.acc_m_s2[k].z() - m);
+  for (std::size_t k = r.start; k < r.end; ++k)
+    v += (rec.acc_m_s2[k].z() - m) * (rec.acc_m_s2[k].z() - m);
   mean_g = m / math::kGravity_m_s2;
   std_g = n > 1 ? std::sqrt(v / static_cast<double>(n - 1)) / math::kGravity_m_s2 : 0.0;
 }
@@ -86,8 +87,12 @@ std::string csvField(const std::string& s) {
 }
 
 nlohmann::json statsJson(const ErrorStats& s) {
-  return {{"rmse_mean_deg", s.rmse_mean_deg}, {"rmse_std_deg", s.rmse_std_deg}, {"mae_deg", s.mae_deg},
-          {"mean_deg", s.mean_deg},           {"std_deg", s.std_deg},           {"max_abs_deg", s.max_abs_deg},
+  return {{"rmse_mean_deg", s.rmse_mean_deg},
+          {"rmse_std_deg", s.rmse_std_deg},
+          {"mae_deg", s.mae_deg},
+          {"mean_deg", s.mean_deg},
+          {"std_deg", s.std_deg},
+          {"max_abs_deg", s.max_abs_deg},
           {"per_step_rmse_deg", s.per_step_rmse_deg}};
 }
 
@@ -110,21 +115,24 @@ std::vector<std::string> EvaluationOptions::validate() const {
   return p;
 }
 
-Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, const Protocol& protocol,
-                                  const EvaluationOptions& options) {
-  if (const auto probs = options.validate(); !probs.empty()) return fail("evaluation options: " + probs.front());
+Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs,
+                                  const Protocol& protocol, const EvaluationOptions& options) {
+  if (const auto probs = options.validate(); !probs.empty())
+    return fail("evaluation options: " + probs.front());
   if (inputs.empty()) return fail("evaluation: no recordings given");
   const std::string& method = protocol.method;
   const bool steps_method = isStepsMethod(method);
   if (!steps_method && method != "construction-z" && method != "construction-y")
-    return fail("protocol '" + protocol.name + "': method '" + method +
-                "' is not evaluated (expected steps18, defined-steps, construction-z or construction-y)");
+    return fail(
+        "protocol '" + protocol.name + "': method '" + method +
+        "' is not evaluated (expected steps18, defined-steps, construction-z or construction-y)");
   const std::vector<std::size_t> static_idx = protocol.staticSteps();
   if (static_idx.size() < 2)
     return fail("protocol '" + protocol.name + "': needs at least 2 static steps, has " +
                 std::to_string(static_idx.size()));
   if (method == "construction-z" && static_idx.size() != 3)
-    return fail("protocol '" + protocol.name + "': construction-z needs 3 static steps (rest, turns, rest, turns, rest)");
+    return fail("protocol '" + protocol.name +
+                "': construction-z needs 3 static steps (rest, turns, rest, turns, rest)");
 
   EvaluationResult res;
   res.protocol = protocol.name;
@@ -137,7 +145,8 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
     if (std::find(res.sensors.begin(), res.sensors.end(), in.sensor) == res.sensors.end())
       res.sensors.push_back(in.sensor);
 
-  const unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  const unsigned threads =
+      options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   const std::size_t nin = inputs.size(), nf = options.filters.size();
   const bool z_check = method == "construction-z";
   const bool need_rest = z_check || (steps_method && options.sections == SectionMethod::Rest);
@@ -154,7 +163,9 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
     const std::size_t d = done_units += add;
     if (!options.progress || cancelled) return;
     std::lock_guard<std::mutex> lock(progress_mutex);
-    if (!options.progress(static_cast<double>(d) / static_cast<double>(std::max<std::size_t>(1, total_units)), stage))
+    if (!options.progress(
+            static_cast<double>(d) / static_cast<double>(std::max<std::size_t>(1, total_units)),
+            stage))
       cancelled = true;
   };
 
@@ -165,8 +176,11 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
     if (cancelled) return;
     const EvaluationInput& in = inputs[i];
     const calibration::CalibrationInfo* cal = nullptr;
-    if (auto it = options.sensor_calibrations.find(in.sensor); it != options.sensor_calibrations.end()) cal = &it->second;
-    else if (options.calibration) cal = &*options.calibration;
+    if (auto it = options.sensor_calibrations.find(in.sensor);
+        it != options.sensor_calibrations.end())
+      cal = &it->second;
+    else if (options.calibration)
+      cal = &*options.calibration;
     if (cal) {
       auto c = calibration::applyCalibration(in.recording, *cal);
       if (!c) {
@@ -183,17 +197,19 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
       return;
     }
     if (p.rec->n() < 2) {
-      p.error = Error{inputName(in, i) + ": recording has " + std::to_string(p.rec->n()) + " samples"};
+      p.error =
+          Error{inputName(in, i) + ": recording has " + std::to_string(p.rec->n()) + " samples"};
       return;
     }
     if (!p.rec->units.isSi()) {
-      p.error = Error{inputName(in, i) + ": data in " + p.rec->units.acc + " / " + p.rec->units.gyr +
-                      ", need m/s^2 and rad/s: give the sensor's calibration"};
+      p.error = Error{inputName(in, i) + ": data in " + p.rec->units.acc + " / " +
+                      p.rec->units.gyr + ", need m/s^2 and rad/s: give the sensor's calibration"};
       return;
     }
     if (need_rest) {
       p.rest = detectRestSections(*p.rec, options.rest);
-      if (auto c = checkSectionCount(p.rest, protocol, SectionMethod::Rest, inputName(in, i)); !c) p.error = c.error();
+      if (auto c = checkSectionCount(p.rest, protocol, SectionMethod::Rest, inputName(in, i)); !c)
+        p.error = c.error();
     }
     report(1, "prepare");
   });
@@ -203,7 +219,8 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
   for (std::size_t i = 0; i < nin; ++i) {
     const Recording& r = *prep[i].rec;
     for (const auto& w : r.warnings) res.diagnostics.push_back(inputName(inputs[i], i) + ": " + w);
-    if (prep[i].calibrated) res.diagnostics.push_back(inputName(inputs[i], i) + ": calibration applied");
+    if (prep[i].calibrated)
+      res.diagnostics.push_back(inputName(inputs[i], i) + ": calibration applied");
   }
 
   if (z_check) {
@@ -269,9 +286,11 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
     }
     const std::vector<SampleRange>* ranges = &prep[i].rest;
     if (options.sections == SectionMethod::Thesis) {
-      const double fs =
-          rec.rate_hz > 0.0 ? rec.rate_hz : static_cast<double>(rec.n() - 1) / std::max(1e-9, rec.duration_s());
-      ThesisSectionDetection det = detectSectionsThesis(*q, fs, options.thesis, protocol.static_margin_samples);
+      const double fs = rec.rate_hz > 0.0
+                            ? rec.rate_hz
+                            : static_cast<double>(rec.n() - 1) / std::max(1e-9, rec.duration_s());
+      ThesisSectionDetection det =
+          detectSectionsThesis(*q, fs, options.thesis, protocol.static_margin_samples);
       if (auto c = checkSectionCount(det.sections, protocol, SectionMethod::Thesis,
                                      inputName(inputs[i], i) + ", filter '" + spec.name + "'");
           !c) {
@@ -289,7 +308,8 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
     means.reserve(ranges->size());
     for (const SampleRange& r : *ranges)
       means.push_back(math::quaternionMean(std::span<const Quat>(q->data() + r.start, r.size())));
-    out.errors = method == "steps18" ? steps18Errors(means, expected) : definedStepsErrors(means, expected, dial_deg);
+    out.errors = method == "steps18" ? steps18Errors(means, expected)
+                                     : definedStepsErrors(means, expected, dial_deg);
   });
   if (cancelled) return fail("evaluation cancelled");
   for (const auto& jr : jobs)
@@ -356,13 +376,15 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, co
   return res;
 }
 
-const TableRow* findRow(const EvaluationResult& r, const std::string& sensor, const std::string& filter) {
+const TableRow* findRow(const EvaluationResult& r, const std::string& sensor,
+                        const std::string& filter) {
   for (const auto& row : r.table)
     if (row.sensor == sensor && row.filter == filter) return &row;
   return nullptr;
 }
 
-std::vector<TableRow> combineRollPitch(const EvaluationResult& roll_result, const EvaluationResult& pitch_result) {
+std::vector<TableRow> combineRollPitch(const EvaluationResult& roll_result,
+                                       const EvaluationResult& pitch_result) {
   std::vector<TableRow> out;
   for (const auto& rr : roll_result.table) {
     const TableRow* pr = findRow(pitch_result, rr.sensor, rr.filter);
@@ -375,17 +397,19 @@ std::vector<TableRow> combineRollPitch(const EvaluationResult& roll_result, cons
   return out;
 }
 
-nlohmann::json resultToJson(const EvaluationResult& r, const std::vector<std::string>& input_names) {
+nlohmann::json resultToJson(const EvaluationResult& r,
+                            const std::vector<std::string>& input_names) {
   nlohmann::json j;
   j["protocol"] = r.protocol;
   j["method"] = r.method;
   j["axis"] = r.axis;
   j["sections_method"] = sectionMethodName(r.section_method);
   j["aggregation"] = aggregationName(r.aggregation);
-  j["aggregation_description"] =
-      r.aggregation == Aggregation::Steps
-          ? "rmse_*: mean over steps of the per-step RMSE over repetitions; std_*: STD (N-1) of those per-step RMSEs"
-          : "rmse_*: mean over repetitions of the per-repetition RMSE over steps; std_*: STD (N-1) of those RMSEs";
+  j["aggregation_description"] = r.aggregation == Aggregation::Steps
+                                     ? "rmse_*: mean over steps of the per-step RMSE over "
+                                       "repetitions; std_*: STD (N-1) of those per-step RMSEs"
+                                     : "rmse_*: mean over repetitions of the per-repetition RMSE "
+                                       "over steps; std_*: STD (N-1) of those RMSEs";
   j["filters"] = r.filters;
   j["sensors"] = r.sensors;
   nlohmann::json tables = nlohmann::json::array();
@@ -422,7 +446,8 @@ nlohmann::json resultToJson(const EvaluationResult& r, const std::vector<std::st
       ranges.push_back({{"step_id", k < s.step_ids.size() ? s.step_ids[k] : std::string()},
                         {"start", s.ranges[k].start},
                         {"end", s.ranges[k].end}});
-    nlohmann::json e = {{"input", s.input}, {"filter", s.filter}, {"ranges", ranges}, {"peaks", s.peaks}};
+    nlohmann::json e = {
+        {"input", s.input}, {"filter", s.filter}, {"ranges", ranges}, {"peaks", s.peaks}};
     if (s.input < input_names.size()) e["file"] = input_names[s.input];
     secs.push_back(e);
   }
@@ -455,11 +480,13 @@ nlohmann::json resultToJson(const EvaluationResult& r, const std::vector<std::st
 }
 
 std::string stepsCsv(const EvaluationResult& r) {
-  std::string s = "sensor,repetition,filter,step,expected_deg,roll_err_deg,pitch_err_deg,angle_err_deg\n";
+  std::string s =
+      "sensor,repetition,filter,step,expected_deg,roll_err_deg,pitch_err_deg,angle_err_deg\n";
   for (const auto& row : r.steps) {
-    s += csvField(row.sensor) + ',' + std::to_string(row.repetition) + ',' + csvField(row.filter) + ',' +
-         std::to_string(row.step);
-    for (double v : {row.error.expected_deg, row.error.roll_err_deg, row.error.pitch_err_deg, row.error.angle_err_deg}) {
+    s += csvField(row.sensor) + ',' + std::to_string(row.repetition) + ',' + csvField(row.filter) +
+         ',' + std::to_string(row.step);
+    for (double v : {row.error.expected_deg, row.error.roll_err_deg, row.error.pitch_err_deg,
+                     row.error.angle_err_deg}) {
       s += ',';
       putNumber(s, v);
     }
@@ -469,10 +496,12 @@ std::string stepsCsv(const EvaluationResult& r) {
 }
 
 std::string summaryCsv(const EvaluationResult& r) {
-  std::string s = "sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions\n";
+  std::string s =
+      "sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions\n";
   for (const auto& row : r.table) {
     s += csvField(row.sensor) + ',' + csvField(row.filter);
-    for (double v : {row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg, row.roll.rmse_std_deg, row.pitch.rmse_std_deg}) {
+    for (double v : {row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg, row.roll.rmse_std_deg,
+                     row.pitch.rmse_std_deg}) {
       s += ',';
       putNumber(s, v);
     }

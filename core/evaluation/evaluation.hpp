@@ -51,16 +51,16 @@ namespace gimballab::core::evaluation {
 
 /// One recording of the evaluation: a repetition of a protocol with one sensor.
 struct EvaluationInput {
-  Recording recording;     ///< samples (SI units, or raw units matching the calibration)
-  std::string sensor;      ///< sensor label, e.g. "Sensor 1" or the NilsPod id
-  int repetition = 1;      ///< repetition number within the sensor, 1-based
+  Recording recording;  ///< samples (SI units, or raw units matching the calibration)
+  std::string sensor;   ///< sensor label, e.g. "Sensor 1" or the NilsPod id
+  int repetition = 1;   ///< repetition number within the sensor, 1-based
 };
 
 /// A filter to evaluate and its parameters (missing parameters keep the registry defaults,
 /// which are the thesis values: Madgwick beta 0.18, Mahony Kp 0.28 / Ki 0.02).
 struct FilterSpec {
-  std::string name;                       ///< registry name: gyro, madgwick, mahony, vqf, ...
-  std::map<std::string, double> params;   ///< overrides, e.g. {"beta", 0.1}
+  std::string name;                      ///< registry name: gyro, madgwick, mahony, vqf, ...
+  std::map<std::string, double> params;  ///< overrides, e.g. {"beta", 0.1}
 };
 
 /// Progress / cancel callback: fraction done in [0, 1] and a short stage text. Called from the
@@ -98,97 +98,103 @@ struct EvaluationOptions {
 /// The static sections used for one recording and filter (the same for every filter with the
 /// rest detector).
 struct SectionsFound {
-  std::size_t input = 0;           ///< index into the inputs
-  std::string filter;              ///< filter name; empty for the rest detector
-  std::vector<SampleRange> ranges; ///< one per static step, in order (sample indices)
-  std::vector<std::size_t> peaks;  ///< thesis detector: the rotation peaks (empty for rest)
+  std::size_t input = 0;              ///< index into the inputs
+  std::string filter;                 ///< filter name; empty for the rest detector
+  std::vector<SampleRange> ranges;    ///< one per static step, in order (sample indices)
+  std::vector<std::size_t> peaks;     ///< thesis detector: the rotation peaks (empty for rest)
   std::vector<std::string> step_ids;  ///< protocol step id of each range
 };
 
 /// The error of one repetition x filter x step.
 struct StepErrorRow {
-  std::size_t input = 0;     ///< index into the inputs
-  std::string sensor;        ///< sensor label
-  int repetition = 1;        ///< repetition number
-  std::string filter;        ///< filter name
-  int step = 1;              ///< step number, 1-based (thesis numbering)
-  std::string step_id;       ///< protocol id of the static step the step ends in
-  StepErrorDeg error;        ///< the angles, deg
+  std::size_t input = 0;  ///< index into the inputs
+  std::string sensor;     ///< sensor label
+  int repetition = 1;     ///< repetition number
+  std::string filter;     ///< filter name
+  int step = 1;           ///< step number, 1-based (thesis numbering)
+  std::string step_id;    ///< protocol id of the static step the step ends in
+  StepErrorDeg error;     ///< the angles, deg
 };
 
 /// One row of the thesis tables (per sensor x filter), for one protocol.
 struct TableRow {
-  std::string sensor;           ///< sensor label
-  std::string filter;           ///< filter name
-  int n_repetitions = 0;        ///< repetitions that went in
-  int n_steps = 0;              ///< steps per repetition
-  ErrorStats roll;              ///< roll errors (about X_S)
-  ErrorStats pitch;             ///< pitch errors (about Y_S)
-  ErrorStats angle;             ///< geodesic angle errors
+  std::string sensor;                ///< sensor label
+  std::string filter;                ///< filter name
+  int n_repetitions = 0;             ///< repetitions that went in
+  int n_steps = 0;                   ///< steps per repetition
+  ErrorStats roll;                   ///< roll errors (about X_S)
+  ErrorStats pitch;                  ///< pitch errors (about Y_S)
+  ErrorStats angle;                  ///< geodesic angle errors
   std::vector<double> expected_deg;  ///< expected angle of each step (x axis of Fig. 4.4)
 };
 
 /// Construction check "construction-z" (thesis 4.1): Z acceleration during the turns, in g.
 struct ZTurnStats {
-  std::size_t input = 0;            ///< index into the inputs
-  std::string sensor;               ///< sensor label
-  int repetition = 1;               ///< repetition number
-  double inner_mean_g = 0.0;        ///< mean acc_z during the inner-device turns, g
-  double inner_std_g = 0.0;         ///< STD (N-1) of acc_z there, g (thesis 0.005 g)
-  double bearing_mean_g = 0.0;      ///< mean acc_z during the bearing turns, g
-  double bearing_std_g = 0.0;       ///< STD (N-1) of acc_z there, g (thesis 0.015 g)
-  SampleRange inner_turns;          ///< samples of the inner-device turns
-  SampleRange bearing_turns;        ///< samples of the bearing turns
+  std::size_t input = 0;        ///< index into the inputs
+  std::string sensor;           ///< sensor label
+  int repetition = 1;           ///< repetition number
+  double inner_mean_g = 0.0;    ///< mean acc_z during the inner-device turns, g
+  double inner_std_g = 0.0;     ///< STD (N-1) of acc_z there, g (thesis 0.005 g)
+  double bearing_mean_g = 0.0;  ///< mean acc_z during the bearing turns, g
+  double bearing_std_g = 0.0;   ///< STD (N-1) of acc_z there, g (thesis 0.015 g)
+  SampleRange inner_turns;      ///< samples of the inner-device turns
+  SampleRange bearing_turns;    ///< samples of the bearing turns
 };
 
 /// Construction check "construction-y" (thesis 4.1): largest |q_x|, |q_z| of the filter
 /// output over the whole run (ideally 0: only q_w and q_y change for a turn about Y_S).
 struct YAxisStats {
-  std::size_t input = 0;       ///< index into the inputs
-  std::string sensor;          ///< sensor label
-  int repetition = 1;          ///< repetition number
-  std::string filter;          ///< filter (thesis: Madgwick beta 0.18)
-  double max_abs_qx = 0.0;     ///< max |q_x| (thesis 0.029)
-  double max_abs_qz = 0.0;     ///< max |q_z| (thesis 0.023)
+  std::size_t input = 0;    ///< index into the inputs
+  std::string sensor;       ///< sensor label
+  int repetition = 1;       ///< repetition number
+  std::string filter;       ///< filter (thesis: Madgwick beta 0.18)
+  double max_abs_qx = 0.0;  ///< max |q_x| (thesis 0.029)
+  double max_abs_qz = 0.0;  ///< max |q_z| (thesis 0.023)
 };
 
 /// Everything an evaluation produced.
 struct EvaluationResult {
-  std::string protocol;                 ///< protocol name
-  std::string method;                   ///< Protocol::method
-  std::string axis;                     ///< "pitch" or "roll" (evaluation protocols)
+  std::string protocol;                                ///< protocol name
+  std::string method;                                  ///< Protocol::method
+  std::string axis;                                    ///< "pitch" or "roll" (evaluation protocols)
   SectionMethod section_method = SectionMethod::Rest;  ///< detector used
   Aggregation aggregation = Aggregation::Steps;        ///< aggregation of the tables
-  std::vector<std::string> filters;     ///< filter names, in option order
-  std::vector<std::string> sensors;     ///< sensor labels, in order of first appearance
-  std::vector<StepErrorRow> steps;      ///< sensor-major, then filter, repetition, step
-  std::vector<SectionsFound> sections;  ///< sections per input (and filter for thesis)
-  std::vector<TableRow> table;          ///< per sensor x filter (sensor-major)
-  std::vector<ZTurnStats> z_turns;      ///< construction-z only
-  std::vector<YAxisStats> y_axis;       ///< construction-y only
-  std::vector<std::string> diagnostics; ///< notes: calibration, warnings, dropped sections
+  std::vector<std::string> filters;                    ///< filter names, in option order
+  std::vector<std::string> sensors;      ///< sensor labels, in order of first appearance
+  std::vector<StepErrorRow> steps;       ///< sensor-major, then filter, repetition, step
+  std::vector<SectionsFound> sections;   ///< sections per input (and filter for thesis)
+  std::vector<TableRow> table;           ///< per sensor x filter (sensor-major)
+  std::vector<ZTurnStats> z_turns;       ///< construction-z only
+  std::vector<YAxisStats> y_axis;        ///< construction-y only
+  std::vector<std::string> diagnostics;  ///< notes: calibration, warnings, dropped sections
 };
 
 /// Runs the evaluation. Errors name the file (source_path or sensor / repetition), filter and
 /// what did not fit, e.g. the number of static sections found vs the protocol's static steps.
-Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs, const protocols::Protocol& protocol,
+Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs,
+                                  const protocols::Protocol& protocol,
                                   const EvaluationOptions& options);
 
 /// The table row of `sensor` x `filter`, or nullptr.
-const TableRow* findRow(const EvaluationResult& r, const std::string& sensor, const std::string& filter);
+const TableRow* findRow(const EvaluationResult& r, const std::string& sensor,
+                        const std::string& filter);
 
 /// A thesis table as printed in Tables 4.4-4.7: the roll column from the roll protocol's
 /// result and the pitch column from the pitch protocol's result, per sensor x filter present
 /// in both. Each returned row takes `roll` from roll_result and `pitch` from pitch_result.
-std::vector<TableRow> combineRollPitch(const EvaluationResult& roll_result, const EvaluationResult& pitch_result);
+std::vector<TableRow> combineRollPitch(const EvaluationResult& roll_result,
+                                       const EvaluationResult& pitch_result);
 
 /// summary.json of the CLI contract: protocol, method, axis, sections, aggregation (with a
 /// sentence saying what the numbers are), tables, per-step series, sections found, checks.
-nlohmann::json resultToJson(const EvaluationResult& r, const std::vector<std::string>& input_names = {});
+nlohmann::json resultToJson(const EvaluationResult& r,
+                            const std::vector<std::string>& input_names = {});
 
-/// steps.csv text: sensor,repetition,filter,step,expected_deg,roll_err_deg,pitch_err_deg,angle_err_deg
+/// steps.csv text:
+/// sensor,repetition,filter,step,expected_deg,roll_err_deg,pitch_err_deg,angle_err_deg
 std::string stepsCsv(const EvaluationResult& r);
-/// summary.csv text: sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions
+/// summary.csv text:
+/// sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions
 std::string summaryCsv(const EvaluationResult& r);
 
 }  // namespace gimballab::core::evaluation

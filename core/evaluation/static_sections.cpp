@@ -6,7 +6,9 @@
 
 namespace gimballab::core::evaluation {
 
-const char* sectionMethodName(SectionMethod m) { return m == SectionMethod::Thesis ? "thesis" : "rest"; }
+const char* sectionMethodName(SectionMethod m) {
+  return m == SectionMethod::Thesis ? "thesis" : "rest";
+}
 
 Result<SectionMethod> sectionMethodFromName(const std::string& name) {
   if (name == "thesis") return SectionMethod::Thesis;
@@ -19,7 +21,8 @@ std::vector<std::string> ThesisSectionParams::validate() const {
   if (!(min_peak_distance_s > 0.0) || !std::isfinite(min_peak_distance_s))
     p.push_back("min_peak_distance_s must be a positive number of seconds");
   if (!(smooth_s >= 0.0) || !std::isfinite(smooth_s)) p.push_back("smooth_s must be >= 0 s");
-  if (!(noise_factor >= 0.0) || !std::isfinite(noise_factor)) p.push_back("noise_factor must be >= 0");
+  if (!(noise_factor >= 0.0) || !std::isfinite(noise_factor))
+    p.push_back("noise_factor must be >= 0");
   if (!(min_height >= 0.0) || !std::isfinite(min_height)) p.push_back("min_height must be >= 0");
   return p;
 }
@@ -31,7 +34,8 @@ std::vector<std::string> RestSectionParams::validate() const {
     p.push_back("gyr_threshold_rad_s must be > 0 rad/s");
   if (!(acc_threshold_m_s2 > 0.0) || !std::isfinite(acc_threshold_m_s2))
     p.push_back("acc_threshold_m_s2 must be > 0 m/s^2");
-  if (!(min_duration_s >= 0.0) || !std::isfinite(min_duration_s)) p.push_back("min_duration_s must be >= 0 s");
+  if (!(min_duration_s >= 0.0) || !std::isfinite(min_duration_s))
+    p.push_back("min_duration_s must be >= 0 s");
   if (!(trim_s >= 0.0) || !std::isfinite(trim_s)) p.push_back("trim_s must be >= 0 s");
   return p;
 }
@@ -56,8 +60,10 @@ std::vector<double> movingAverage(const std::vector<double>& x, std::size_t len)
 }
 
 /// Median of x[a, b) (copy; b > a).
-double medianOf(const std::vector<double>& x, std::size_t a, std::size_t b, std::vector<double>& scratch) {
-  scratch.assign(x.begin() + static_cast<std::ptrdiff_t>(a), x.begin() + static_cast<std::ptrdiff_t>(b));
+double medianOf(const std::vector<double>& x, std::size_t a, std::size_t b,
+                std::vector<double>& scratch) {
+  scratch.assign(x.begin() + static_cast<std::ptrdiff_t>(a),
+                 x.begin() + static_cast<std::ptrdiff_t>(b));
   const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
   std::nth_element(scratch.begin(), mid, scratch.end());
   return *mid;
@@ -66,10 +72,12 @@ double medianOf(const std::vector<double>& x, std::size_t a, std::size_t b, std:
 }  // namespace
 
 ThesisSectionDetection detectSectionsThesis(std::span<const Quat> q_ES, double rate_hz,
-                                            const ThesisSectionParams& params, int protocol_margin) {
+                                            const ThesisSectionParams& params,
+                                            int protocol_margin) {
   ThesisSectionDetection out;
   const std::size_t n = q_ES.size();
-  const int margin_i = params.margin_samples >= 0 ? params.margin_samples : std::max(0, protocol_margin);
+  const int margin_i =
+      params.margin_samples >= 0 ? params.margin_samples : std::max(0, protocol_margin);
   out.margin_samples = static_cast<std::size_t>(margin_i);
   if (n < 2 || !(rate_hz > 0.0)) return out;
 
@@ -95,7 +103,8 @@ ThesisSectionDetection detectSectionsThesis(std::span<const Quat> q_ES, double r
   const auto dist = static_cast<std::size_t>(std::llround(params.min_peak_distance_s * rate_hz));
   std::vector<std::size_t> order(cand.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return s[cand[a]] > s[cand[b]]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return s[cand[a]] > s[cand[b]]; });
   std::vector<std::size_t> kept;
   std::vector<char> taken(n, 0);
   for (std::size_t oi : order) {
@@ -134,9 +143,12 @@ ThesisSectionDetection detectSectionsThesis(std::span<const Quat> q_ES, double r
   bounds.push_back(n);
   for (std::size_t i = 0; i + 1 < bounds.size(); ++i) {
     const std::size_t a = bounds[i] + out.margin_samples;
-    const std::size_t b = bounds[i + 1] >= out.margin_samples ? bounds[i + 1] - out.margin_samples : 0;
-    if (b > a) out.sections.push_back({a, b});
-    else ++out.n_dropped_short;
+    const std::size_t b =
+        bounds[i + 1] >= out.margin_samples ? bounds[i + 1] - out.margin_samples : 0;
+    if (b > a)
+      out.sections.push_back({a, b});
+    else
+      ++out.n_dropped_short;
   }
   return out;
 }
@@ -145,15 +157,21 @@ std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSect
   std::vector<SampleRange> out;
   const std::size_t n = std::min(rec.acc_m_s2.size(), rec.gyr_rad_s.size());
   double fs = rec.rate_hz;
-  if (!(fs > 0.0) && rec.duration_s() > 0.0) fs = static_cast<double>(rec.n() - 1) / rec.duration_s();
+  if (!(fs > 0.0) && rec.duration_s() > 0.0)
+    fs = static_cast<double>(rec.n() - 1) / rec.duration_s();
   if (n == 0 || !(fs > 0.0)) return out;
-  const auto win = std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(params.window_s * fs)));
+  const auto win =
+      std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(params.window_s * fs)));
 
   // Running sums over a trailing window: gyro norm, acc and acc squared.
   std::vector<char> still(n, 0);
   double gsum = 0.0;
   Vec3 asum = Vec3::Zero(), a2sum = Vec3::Zero();
-  auto finiteOr0 = [](const Vec3& v) { return (std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z())) ? v : Vec3(Vec3::Zero()); };
+  auto finiteOr0 = [](const Vec3& v) {
+    return (std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()))
+               ? v
+               : Vec3(Vec3::Zero());
+  };
   // The mean acc is subtracted from each sample to keep the running variance well conditioned.
   const Vec3 ref = finiteOr0(rec.acc_m_s2[0]);
   for (std::size_t k = 0; k < n; ++k) {
@@ -201,12 +219,14 @@ std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSect
   return out;
 }
 
-Result<void> checkSectionCount(const std::vector<SampleRange>& found, const protocols::Protocol& protocol,
-                               SectionMethod method, const std::string& where) {
+Result<void> checkSectionCount(const std::vector<SampleRange>& found,
+                               const protocols::Protocol& protocol, SectionMethod method,
+                               const std::string& where) {
   const std::size_t expected = protocol.staticSteps().size();
   if (found.size() == expected) return {};
-  return fail(where + ": found " + std::to_string(found.size()) + " static sections (" + sectionMethodName(method) +
-              " method), protocol '" + protocol.name + "' expects " + std::to_string(expected) +
+  return fail(where + ": found " + std::to_string(found.size()) + " static sections (" +
+              sectionMethodName(method) + " method), protocol '" + protocol.name + "' expects " +
+              std::to_string(expected) +
               " static steps; is it the right protocol for this recording?");
 }
 

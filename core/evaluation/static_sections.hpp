@@ -109,7 +109,8 @@ std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSect
 
 /// Checks that `found` sections fit the static steps of `protocol` one to one, in order.
 /// The error names `where` (file, filter), the method, the counts found and expected.
-Result<void> checkSectionCount(const std::vector<SampleRange>& found, const protocols::Protocol& protocol,
-                               SectionMethod method, const std::string& where);
+Result<void> checkSectionCount(const std::vector<SampleRange>& found,
+                               const protocols::Protocol& protocol, SectionMethod method,
+                               const std::string& where);
 
 }  // namespace gimballab::core::evaluation

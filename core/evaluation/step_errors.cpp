@@ -28,7 +28,8 @@ Quat headingAlignment(const Quat& q_exp_ES, const Quat& q_est_ES) {
   return headingPart(q_exp_ES * q_est_ES.conjugate());
 }
 
-std::vector<StepErrorDeg> steps18Errors(std::span<const Quat> means, std::span<const Quat> expected) {
+std::vector<StepErrorDeg> steps18Errors(std::span<const Quat> means,
+                                        std::span<const Quat> expected) {
   std::vector<StepErrorDeg> out;
   const std::size_t n = std::min(means.size(), expected.size());
   for (std::size_t i = 1; i < n; ++i) {
@@ -41,7 +42,8 @@ std::vector<StepErrorDeg> steps18Errors(std::span<const Quat> means, std::span<c
   return out;
 }
 
-std::vector<StepErrorDeg> definedStepsErrors(std::span<const Quat> means, std::span<const Quat> expected,
+std::vector<StepErrorDeg> definedStepsErrors(std::span<const Quat> means,
+                                             std::span<const Quat> expected,
                                              std::span<const double> dial_deg) {
   std::vector<StepErrorDeg> out;
   const std::size_t n = std::min(means.size(), expected.size());

@@ -28,8 +28,8 @@ namespace gimballab::core::evaluation {
 
 /// Error of one step, degrees.
 struct StepErrorDeg {
-  double expected_deg = 0.0;   ///< 18 deg method: expected rotation angle; defined steps: dial angle
-  double roll_err_deg = 0.0;   ///< Euler roll of the error rotation (about X_S), deg
+  double expected_deg = 0.0;  ///< 18 deg method: expected rotation angle; defined steps: dial angle
+  double roll_err_deg = 0.0;  ///< Euler roll of the error rotation (about X_S), deg
   double pitch_err_deg = 0.0;  ///< Euler pitch of the error rotation (about Y_S), deg
   double yaw_err_deg = 0.0;    ///< Euler yaw of the error rotation (about Z_S), deg
   double angle_err_deg = 0.0;  ///< geodesic angle of the error rotation, deg (>= 0)
@@ -49,12 +49,14 @@ math::Quat headingAlignment(const math::Quat& q_exp_ES, const math::Quat& q_est_
 /// 18 deg method: one error per consecutive pair of static means (n - 1 entries).
 /// `means` and `expected` are q_ES of the static steps in order (same length, >= 2).
 /// expected_deg is the geodesic angle of the expected relative rotation.
-std::vector<StepErrorDeg> steps18Errors(std::span<const math::Quat> means, std::span<const math::Quat> expected);
+std::vector<StepErrorDeg> steps18Errors(std::span<const math::Quat> means,
+                                        std::span<const math::Quat> expected);
 
 /// Defined steps: one error per static step after the first (n - 1 entries); the first static
 /// section sets the heading alignment. `dial_deg` is the dial angle of each static step (the
 /// expected_deg of the entry).
-std::vector<StepErrorDeg> definedStepsErrors(std::span<const math::Quat> means, std::span<const math::Quat> expected,
+std::vector<StepErrorDeg> definedStepsErrors(std::span<const math::Quat> means,
+                                             std::span<const math::Quat> expected,
                                              std::span<const double> dial_deg);
 
 }  // namespace gimballab::core::evaluation

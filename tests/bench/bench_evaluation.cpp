@@ -40,7 +40,8 @@ Session makeSession(const char* name) {
 }
 
 const std::vector<Session>& sessions() {
-  static const std::vector<Session> s = {makeSession("steps18-pitch"), makeSession("defined-steps-roll")};
+  static const std::vector<Session> s = {makeSession("steps18-pitch"),
+                                         makeSession("defined-steps-roll")};
   return s;
 }
 
@@ -65,8 +66,12 @@ void runAll(benchmark::State& state, ev::SectionMethod method) {
   state.counters["minutes_per_recording"] = static_cast<double>(samples) / 20.0 / 204.8 / 60.0;
 }
 
-void BM_Evaluate20Recordings_Rest(benchmark::State& state) { runAll(state, ev::SectionMethod::Rest); }
-void BM_Evaluate20Recordings_Thesis(benchmark::State& state) { runAll(state, ev::SectionMethod::Thesis); }
+void BM_Evaluate20Recordings_Rest(benchmark::State& state) {
+  runAll(state, ev::SectionMethod::Rest);
+}
+void BM_Evaluate20Recordings_Thesis(benchmark::State& state) {
+  runAll(state, ev::SectionMethod::Thesis);
+}
 
 BENCHMARK(BM_Evaluate20Recordings_Rest)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Evaluate20Recordings_Thesis)->Unit(benchmark::kMillisecond)->UseRealTime();

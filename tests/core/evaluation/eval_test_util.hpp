@@ -22,7 +22,8 @@ inline pr::ProtocolSimulation simulate(const pr::Protocol& p, uint64_t seed, boo
                                        uint64_t sensor_seed = 0) {
   gm::SimulationParams sp;
   sp.seed = seed;
-  sp.imu = typical ? gm::ImuErrors::typical(sensor_seed ? sensor_seed : seed) : gm::ImuErrors::none();
+  sp.imu =
+      typical ? gm::ImuErrors::typical(sensor_seed ? sensor_seed : seed) : gm::ImuErrors::none();
   sp.gimbal = gm::GimbalErrors::none();
   return pr::simulateProtocol(p, sp);
 }

@@ -102,7 +102,9 @@ std::vector<ev::EvaluationInput> typicalInputs(const pr::Protocol& p) {
   for (int sensor = 1; sensor <= 2; ++sensor)
     for (int rep = 1; rep <= 5; ++rep) {
       ev::EvaluationInput e;
-      e.recording = simulate(p, static_cast<uint64_t>(100 * sensor + rep), true, static_cast<uint64_t>(sensor)).recording;
+      e.recording = simulate(p, static_cast<uint64_t>(100 * sensor + rep), true,
+                             static_cast<uint64_t>(sensor))
+                        .recording;
       e.sensor = "Sensor " + std::to_string(sensor);
       e.repetition = rep;
       in.push_back(std::move(e));
@@ -137,17 +139,22 @@ TEST_P(TypicalSession, TablesAndGyroIntegrationWorst) {
       EXPECT_EQ(gyro->n_repetitions, 5);
       EXPECT_EQ(gyro->roll.per_step_rmse_deg.size(), n_steps);
       // The protocol's own axis is the thesis' table column.
-      auto main = [&](const ev::TableRow* row) { return p.axis == "roll" ? row->roll : row->pitch; };
-      EXPECT_GT(main(gyro).rmse_mean_deg, main(madg).rmse_mean_deg) << sensor << " " << ev::sectionMethodName(method);
-      EXPECT_GT(main(gyro).rmse_mean_deg, main(mah).rmse_mean_deg) << sensor << " " << ev::sectionMethodName(method);
+      auto main = [&](const ev::TableRow* row) {
+        return p.axis == "roll" ? row->roll : row->pitch;
+      };
+      EXPECT_GT(main(gyro).rmse_mean_deg, main(madg).rmse_mean_deg)
+          << sensor << " " << ev::sectionMethodName(method);
+      EXPECT_GT(main(gyro).rmse_mean_deg, main(mah).rmse_mean_deg)
+          << sensor << " " << ev::sectionMethodName(method);
       EXPECT_GT(main(madg).rmse_mean_deg, 0.0);
       EXPECT_GT(main(gyro).rmse_std_deg, 0.0);
       EXPECT_GT(gyro->angle.rmse_mean_deg, madg->angle.rmse_mean_deg) << sensor;
     }
     for (const auto& row : r->table)
       std::printf("  %s %s %s: roll %.4f (STD %.4f) pitch %.4f (STD %.4f) deg\n", GetParam(),
-                  ev::sectionMethodName(method), (row.sensor + " " + row.filter).c_str(), row.roll.rmse_mean_deg,
-                  row.roll.rmse_std_deg, row.pitch.rmse_mean_deg, row.pitch.rmse_std_deg);
+                  ev::sectionMethodName(method), (row.sensor + " " + row.filter).c_str(),
+                  row.roll.rmse_mean_deg, row.roll.rmse_std_deg, row.pitch.rmse_mean_deg,
+                  row.pitch.rmse_std_deg);
     const auto j = ev::resultToJson(*r);
     EXPECT_EQ(j["aggregation"], "steps");
     EXPECT_EQ(j["tables"].size(), 6u);
@@ -156,7 +163,8 @@ TEST_P(TypicalSession, TablesAndGyroIntegrationWorst) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Protocols, TypicalSession,
-                         testing::Values("steps18-pitch", "steps18-roll", "defined-steps-pitch", "defined-steps-roll"),
+                         testing::Values("steps18-pitch", "steps18-roll", "defined-steps-pitch",
+                                         "defined-steps-roll"),
                          [](const testing::TestParamInfo<const char*>& i) {
                            std::string s = i.param;
                            for (char& c : s)
@@ -170,7 +178,8 @@ TEST(Evaluation, UncalibratedTypicalSensorsStillGiveTables) {
   ASSERT_TRUE(r) << r.error().message;
   ASSERT_EQ(r->table.size(), 6u);
   // Uncalibrated acc biases of up to 0.6 m/s^2 tilt the filters' references: errors of degrees.
-  for (const auto& row : r->table) EXPECT_GT(row.pitch.rmse_mean_deg, 0.05) << row.sensor << " " << row.filter;
+  for (const auto& row : r->table)
+    EXPECT_GT(row.pitch.rmse_mean_deg, 0.05) << row.sensor << " " << row.filter;
 }
 
 TEST(Evaluation, WrongProtocolGivesTheCountMismatch) {
@@ -214,9 +223,12 @@ TEST(Evaluation, AggregationModeChangesTheTableNotTheSteps) {
     EXPECT_EQ(a->steps[k].error.roll_err_deg, b->steps[k].error.roll_err_deg);
   // Recompute both modes from the step rows.
   std::vector<std::vector<double>> e(3);
-  for (const auto& s : a->steps) e[static_cast<std::size_t>(s.repetition - 1)].push_back(s.error.roll_err_deg);
-  EXPECT_DOUBLE_EQ(a->table[0].roll.rmse_mean_deg, ev::aggregateErrors(e, ev::Aggregation::Steps).rmse_mean_deg);
-  EXPECT_DOUBLE_EQ(b->table[0].roll.rmse_mean_deg, ev::aggregateErrors(e, ev::Aggregation::Repetitions).rmse_mean_deg);
+  for (const auto& s : a->steps)
+    e[static_cast<std::size_t>(s.repetition - 1)].push_back(s.error.roll_err_deg);
+  EXPECT_DOUBLE_EQ(a->table[0].roll.rmse_mean_deg,
+                   ev::aggregateErrors(e, ev::Aggregation::Steps).rmse_mean_deg);
+  EXPECT_DOUBLE_EQ(b->table[0].roll.rmse_mean_deg,
+                   ev::aggregateErrors(e, ev::Aggregation::Repetitions).rmse_mean_deg);
   EXPECT_NE(a->table[0].roll.rmse_std_deg, b->table[0].roll.rmse_std_deg);
   EXPECT_EQ(ev::resultToJson(*b)["aggregation"], "repetitions");
 }

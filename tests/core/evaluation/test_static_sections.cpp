@@ -44,7 +44,9 @@ TEST(ThesisSections, PeaksAtTheRotationsAndMarginsAtBothEnds) {
   ev::ThesisSectionParams p;
   const auto det = ev::detectSectionsThesis(q, kFs, p, 150);
   ASSERT_EQ(det.peaks.size(), 5u);
-  for (std::size_t i = 0; i < 5; ++i) EXPECT_NEAR(static_cast<double>(det.peaks[i]), static_cast<double>(mids[i]), 100.0);  // within the turn
+  for (std::size_t i = 0; i < 5; ++i)
+    EXPECT_NEAR(static_cast<double>(det.peaks[i]), static_cast<double>(mids[i]),
+                100.0);  // within the turn
   ASSERT_EQ(det.sections.size(), 6u);
   EXPECT_EQ(det.margin_samples, 150u);
   EXPECT_EQ(det.sections[0].start, 150u);
@@ -110,8 +112,8 @@ TEST(RestSections, OneSectionPerHoldInsideTheHold) {
 
 TEST(RestSections, ShortPausesAreIgnored) {
   // Hold 10 s, turn, 1 s pause, turn, hold 10 s: the pause is shorter than min_duration_s.
-  auto a = stepProfile(1, 10.0, 2.0, 18.0);  // hold 10 s, turn, hold 10 s
-  a.resize(a.size() - 900);                   // ... cut the second hold to 1 s
+  auto a = stepProfile(1, 10.0, 2.0, 18.0);       // hold 10 s, turn, hold 10 s
+  a.resize(a.size() - 900);                       // ... cut the second hold to 1 s
   const auto b = stepProfile(1, 0.0, 2.0, 18.0);  // turn
   for (double v : b) a.push_back(18.0 + v);
   for (int k = 0; k < 1000; ++k) a.push_back(36.0);  // hold 10 s

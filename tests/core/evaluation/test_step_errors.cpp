@@ -34,7 +34,8 @@ TEST(StepErrors, DefinedStepsRecoverSmallErrorsAtPitch90And270) {
     EXPECT_NEAR(e[i].roll_err_deg, 0.2, 1e-9) << i;
     EXPECT_NEAR(e[i].pitch_err_deg, 0.3, 1e-9) << i;
     EXPECT_NEAR(e[i].yaw_err_deg, 0.0, 1e-9) << i;
-    EXPECT_NEAR(e[i].angle_err_deg, math::geodesicAngle(err_ES, Quat::Identity()) * math::kDegPerRad, 1e-9);
+    EXPECT_NEAR(e[i].angle_err_deg,
+                math::geodesicAngle(err_ES, Quat::Identity()) * math::kDegPerRad, 1e-9);
     EXPECT_DOUBLE_EQ(e[i].expected_deg, dial[i + 1]);
   }
 }
@@ -93,7 +94,9 @@ TEST(Aggregation, StepsAndRepetitionsKnownAnswers) {
   EXPECT_NEAR(s.per_step_rmse_deg[2], 2.0, 1e-12);
   const double m = (std::sqrt(5.0) + std::sqrt(10.0) + 2.0) / 3.0;
   EXPECT_NEAR(s.rmse_mean_deg, m, 1e-12);
-  const double v = (std::pow(std::sqrt(5.0) - m, 2) + std::pow(std::sqrt(10.0) - m, 2) + std::pow(2.0 - m, 2)) / 2.0;
+  const double v =
+      (std::pow(std::sqrt(5.0) - m, 2) + std::pow(std::sqrt(10.0) - m, 2) + std::pow(2.0 - m, 2)) /
+      2.0;
   EXPECT_NEAR(s.rmse_std_deg, std::sqrt(v), 1e-12);
   EXPECT_NEAR(s.mae_deg, 14.0 / 6.0, 1e-12);
   EXPECT_NEAR(s.mean_deg, 2.0 / 6.0, 1e-12);

@@ -14,7 +14,7 @@
 namespace gimballab::cli {
 
 #ifdef GIMBALLAB_HAVE_REPORT
-int writeReport(const std::string& source, const std::string& pdf, const std::string& csv_dir);
+int writeReport(const std::string& source, const std::string& pdf, const std::string& csv_dir, std::ostream& log);
 #endif
 
 namespace {
@@ -135,7 +135,9 @@ int runDemo(const DemoOptions& o) {
 
 #ifdef GIMBALLAB_HAVE_REPORT
   const std::string pdf = (fs::path(o.out) / "report.pdf").string();
-  if (int rc = writeReport(o.out, pdf, (fs::path(o.out) / "tables").string()); rc != kExitOk) return rc;
+  // With --json, stdout carries one JSON object only.
+  if (int rc = writeReport(o.out, pdf, (fs::path(o.out) / "tables").string(), o.json ? std::cerr : std::cout); rc != kExitOk)
+    return rc;
   summary["report"] = pdf;
 #else
   summary["report"] = nullptr;

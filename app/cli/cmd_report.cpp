@@ -8,7 +8,7 @@
 
 namespace gimballab::cli {
 
-int writeReport(const std::string& source, const std::string& pdf, const std::string& csv_dir) {
+int writeReport(const std::string& source, const std::string& pdf, const std::string& csv_dir, std::ostream& log) {
   // The report draws text and charts with QtGui: no display is needed.
   if (!std::getenv("QT_QPA_PLATFORM")) setenv("QT_QPA_PLATFORM", "offscreen", 1);
   static int argc = 1;
@@ -21,11 +21,11 @@ int writeReport(const std::string& source, const std::string& pdf, const std::st
     if (auto r = ui::writeReportPdf(*inputs, pdf); !r) return reportError(r.error().message);
   if (!csv_dir.empty())
     if (auto r = ui::writeReportCsv(*inputs, csv_dir); !r) return reportError(r.error().message);
-  std::cout << "report of " << source << ": " << inputs->calibrations.size() << " calibration(s), "
+  log << "report of " << source << ": " << inputs->calibrations.size() << " calibration(s), "
             << inputs->evaluations.size() << " evaluation(s)";
-  if (!pdf.empty()) std::cout << " -> " << pdf;
-  if (!csv_dir.empty()) std::cout << " (CSV tables in " << csv_dir << ")";
-  std::cout << "\n";
+  if (!pdf.empty()) log << " -> " << pdf;
+  if (!csv_dir.empty()) log << " (CSV tables in " << csv_dir << ")";
+  log << "\n";
   return kExitOk;
 }
 
@@ -46,7 +46,7 @@ void addReport(CLI::App& app) {
       exitCode() = reportUsage("report: give --out REPORT.pdf and/or --csv DIR");
       return;
     }
-    exitCode() = writeReport(o->source, o->out, o->csv);
+    exitCode() = writeReport(o->source, o->out, o->csv, std::cout);
   });
 }
 

@@ -8,6 +8,7 @@
 #include <QDateTime>
 #include <QDir>
 #include <QFileInfo>
+#include <QFont>
 #include <QFormLayout>
 #include <QFrame>
 #include <QGridLayout>
@@ -254,6 +255,7 @@ QWidget* SessionWizard::buildStepPage() {
   m_stepList->setStyleSheet(QStringLiteral("font-size:12pt;"));
   m_stepList->setMaximumWidth(300);
   m_stepList->setFocusPolicy(Qt::NoFocus);
+  m_stepList->setSelectionMode(QAbstractItemView::NoSelection);
   left->addWidget(m_stepList, 1);
   grid->addLayout(left);
 
@@ -518,8 +520,8 @@ bool SessionWizard::start() {
   s.setValue(QStringLiteral("session/sensor"), sensor);
   s.setValue(QStringLiteral("session/operator"), m_operator->text());
   s.setValue(QStringLiteral("session/dir"), sessionDir());
-  m_accPlot->clear();
-  m_gyrPlot->clear();
+  m_accPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
+  m_gyrPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
   m_viewStep.reset();
   handleEvents();
   rebuildStepList();
@@ -655,7 +657,14 @@ void SessionWizard::rebuildStepList() {
     if (mk && !mk->note.empty()) item->setToolTip(q(mk->note));
     m_stepList->addItem(item);
   }
-  if (pr.step < p.steps.size()) m_stepList->setCurrentRow(static_cast<int>(pr.step));
+  if (pr.step < p.steps.size()) {  // the current step: bold, framed by its own colour, in view
+    auto* item = m_stepList->item(static_cast<int>(pr.step));
+    QFont f = item->font();
+    f.setBold(true);
+    item->setFont(f);
+    item->setText(QStringLiteral("▶ ") + item->text());
+    m_stepList->scrollToItem(item);
+  }
 }
 
 void SessionWizard::refreshStepView() {
@@ -695,7 +704,9 @@ void SessionWizard::refreshStepView() {
   if (st.kind == proto::StepKind::Static) {
     m_progress->setFormat(tr("hold: %1 s left").arg(pr.hold_remaining_s, 0, 'f', 1));
   } else if (st.kind == proto::StepKind::Rotation) {
-    m_progress->setFormat(tr("turned %1° of %2°").arg(pr.angle_deg, 0, 'f', 0).arg(pr.target_deg, 0, 'f', 0));
+    // Shown in the sense of the requested turn: "turned 120° of 360°".
+    const double sense = pr.target_deg < 0.0 ? -1.0 : 1.0;
+    m_progress->setFormat(tr("turned %1° of %2°").arg(sense * pr.angle_deg, 0, 'f', 0).arg(std::abs(pr.target_deg), 0, 'f', 0));
   } else {
     m_progress->setFormat(tr("move the gimbal, then press Next"));
   }
@@ -857,8 +868,8 @@ bool SessionWizard::resumeSession(const QString& path) {
   m_evalResult.reset();
   m_savedCalPath.clear();
   (void)m_writer->addNote("session resumed", m_rec.n() > 0 ? std::optional<double>(m_rec.t_s.back()) : std::nullopt);
-  m_accPlot->clear();
-  m_gyrPlot->clear();
+  m_accPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
+  m_gyrPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
   m_viewStep.reset();
   rebuildStepList();
   m_stack->setCurrentIndex(1);
@@ -896,6 +907,7 @@ void SessionWizard::finish() {
   m_resultTable->clear();
   m_resultTable->setRowCount(0);
   m_resultTable->setColumnCount(0);
+  m_resultTable->setVisible(p.method != "ferraris");
   if (p.method == "ferraris") {
     m_resultTitle->setText(tr("Calibration of sensor %1").arg(m_sensor->text()));
     ok = computeCalibration(&summary);

@@ -74,7 +74,8 @@ class TestSessionWizard : public QObject {
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
     // The step view while a hold runs, for the screenshot.
-    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 2, 20000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4, 20000);
+    QTest::qWait(50);  // queued replots of the live plots
     maybeScreenshot(w, QStringLiteral("session_wizard_step.png"));
     QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 60000);
     QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));

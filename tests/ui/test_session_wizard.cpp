@@ -95,7 +95,9 @@ class TestSessionWizard : public QObject {
     auto reader = ses::SessionReader::open(w.sessionPath().toStdString());
     QVERIFY2(reader.has_value(), reader ? "" : reader.error().message.c_str());
     QVERIFY(reader->status() == ses::SessionStatus::kClosed);
-    QCOMPARE(reader->sampleCount().value(), totalSamples("ferraris-gimbal", sp, 1));
+    // Every sample that arrived is in the file (the source stops once the last step is done).
+    QCOMPARE(reader->sampleCount().value(), w.engine()->samplesSeen());
+    QVERIFY(w.engine()->samplesSeen() <= totalSamples("ferraris-gimbal", sp, 1));
     const auto& p = w.engine()->protocol();
     std::size_t doneSteps = 0;
     for (const auto& s : reader->steps())
@@ -134,7 +136,9 @@ class TestSessionWizard : public QObject {
     }
     auto reader = ses::SessionReader::open(w.sessionPath().toStdString());
     QVERIFY(reader.has_value());
-    QCOMPARE(reader->sampleCount().value(), totalSamples("steps18-pitch", {}, 2));
+    // Every sample that arrived is in the file (the source stops once the last step is done).
+    QCOMPARE(reader->sampleCount().value(), w.engine()->samplesSeen());
+    QVERIFY(w.engine()->samplesSeen() <= totalSamples("steps18-pitch", {}, 2));
     QVERIFY(!reader->steps().empty());
     bool hasEval = false;
     for (const auto& res : reader->results()) hasEval = hasEval || res.kind == "evaluation";
@@ -174,7 +178,12 @@ class TestSessionWizard : public QObject {
     auto reader = ses::SessionReader::open(path.toStdString());
     QVERIFY(reader.has_value());
     QVERIFY(reader->status() == ses::SessionStatus::kClosed);
-    QCOMPARE(reader->sampleCount().value(), totalSamples("ferraris-gimbal", sp, 1));
+    // The stored samples of both parts, and no more than the simulated operator produced.
+    QCOMPARE(reader->sampleCount().value(), w2.engine()->samplesSeen());
+    QVERIFY(w2.engine()->samplesSeen() <= totalSamples("ferraris-gimbal", sp, 1));
+    auto rec = reader->recording();
+    QVERIFY(rec.has_value());
+    for (std::size_t i = 1; i < rec->n(); ++i) QVERIFY(rec->t_s[i] > rec->t_s[i - 1]);
   }
 };
 

@@ -90,6 +90,8 @@ class SessionWizard : public QWidget {
   bool start();
   /// Looks for the newest incomplete session in sessionDir() and, if `ask`, asks whether to
   /// resume it; returns its path when one was found (and resumed when accepted / !ask).
+  /// Called with ask = true the first time the wizard is shown, unless the environment
+  /// variable GIMBALLAB_NO_RESUME_PROMPT is set (unattended runs, tests).
   QString offerResume(bool ask = true);
   /// Resumes the interrupted session `path`: replays its committed samples through a fresh
   /// engine (the engine ends where it stopped, step log not written twice), reopens the file

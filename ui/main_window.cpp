@@ -14,6 +14,7 @@
 #include <QTabWidget>
 #include <QThread>
 #include <QTimer>
+#include <atomic>
 #include <cstdio>
 #include <memory>
 
@@ -95,22 +96,40 @@ void MainWindow::buildMenus() {
 void MainWindow::openFile(const QString& path) {
   auto result = std::make_shared<core::Result<core::Recording>>(core::fail("not loaded"));
   const std::string p = path.toStdString();
-  QThread* worker = QThread::create([result, p] { *result = core::io::loadRecording(p); });
-  auto cancelled = std::make_shared<bool>(false);
-  // Loads that take more than a second get a progress dialog with Cancel.
+  auto cancelled = std::make_shared<std::atomic<bool>>(false);
+  // Loads that take more than a second get a progress dialog (0..100 %) whose Cancel stops the
+  // reader: the worker's progress callback returns false once the flag is set.
   QPointer<QProgressDialog> progress = new QProgressDialog(tr("Loading %1…").arg(QFileInfo(path).fileName()),
-                                                           tr("Cancel"), 0, 0, this);
+                                                           tr("Cancel"), 0, 100, this);
+  QThread* worker = QThread::create([result, p, cancelled, progress, this] {
+    core::io::LoadOptions options;
+    int shown = -1;
+    options.progress = [&shown, cancelled, progress, this](double fraction) {
+      const int percent = static_cast<int>(fraction * 100.0);
+      if (percent != shown) {
+        shown = percent;
+        QMetaObject::invokeMethod(
+            this, [progress, percent] { if (progress && !progress->wasCanceled()) progress->setValue(percent); },
+            Qt::QueuedConnection);
+      }
+      return !cancelled->load();
+    };
+    *result = core::io::loadRecording(p, options);
+  });
   progress->setWindowModality(Qt::WindowModal);
   progress->setMinimumDuration(1000);
   progress->setAutoClose(false);
   connect(progress, &QProgressDialog::canceled, this, [cancelled, this, path] {
-    *cancelled = true;
+    cancelled->store(true);
     statusBar()->showMessage(tr("Loading %1 cancelled").arg(path), 5000);
   });
   connect(worker, &QThread::finished, this, [=, this] {
     if (progress) progress->deleteLater();
     worker->deleteLater();
-    if (*cancelled) return;
+    if (*cancelled) {
+      if (!result->has_value() && core::io::isCancelled(result->error())) emit loadCancelled(path);
+      return;
+    }
     if (!result->has_value()) {
       m_lastError = QString::fromStdString(result->error().message);
       emit loadFailed(m_lastError);

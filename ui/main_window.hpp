@@ -31,8 +31,9 @@ class MainWindow : public QMainWindow {
   CalibrationPage* calibrationPage() const { return m_calibration; }
   EvaluationPage* evaluationPage() const { return m_evaluation; }
   QTabWidget* tabs() const { return m_tabs; }
-  /// Loads a recording in a worker thread (progress dialog with cancel after one second);
-  /// errors go to a dialog naming the file. Emits recordingLoaded on success.
+  /// Loads a recording in a worker thread (progress dialog with cancel after one second; Cancel
+  /// stops the reader); errors go to a dialog naming the file. Emits recordingLoaded on
+  /// success, loadCancelled when Cancel stopped the reader.
   void openFile(const QString& path);
   /// Last error shown (empty if none), for tests and the status bar.
   QString lastError() const { return m_lastError; }
@@ -40,6 +41,7 @@ class MainWindow : public QMainWindow {
  signals:
   void recordingLoaded(const QString& path);
   void loadFailed(const QString& message);
+  void loadCancelled(const QString& path);
 
  protected:
   void dragEnterEvent(QDragEnterEvent* e) override;

@@ -1,4 +1,6 @@
 // Opening real recordings in the main window: summary, plots, errors for bad files.
+#include <QProgressDialog>
+#include <QPushButton>
 #include <QSignalSpy>
 #include <QTemporaryDir>
 #include <QtTest>
@@ -67,6 +69,53 @@ class TestRecordingPage : public QObject {
       QVERIFY2(w.lastError().contains(QFileInfo(path).fileName()), qPrintable(w.lastError()));
       QVERIFY(w.recordingPage()->recording() == nullptr);
     }
+  }
+
+  void cancellingALargeLoadStopsTheReaderAndKeepsTheRecording() {
+    QTemporaryDir dir;
+    // About 50 MB of recording CSV: far more than the reader gets through before Cancel.
+    const QString big = dir.filePath("big.csv");
+    {
+      QFile f(big);
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      QByteArray chunk = "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n";
+      for (int i = 0; i < 1000000; ++i) {
+        chunk += QByteArray::number(i * 0.005, 'f', 3) + ",0.0125,-0.25,9.8125,0.001953125,-0.5,0.0625\n";
+        if (chunk.size() > (1 << 20)) {
+          QVERIFY(f.write(chunk) == chunk.size());
+          chunk.clear();
+        }
+      }
+      QVERIFY(f.write(chunk) == chunk.size());
+      QVERIFY(f.size() > 50'000'000);
+    }
+    gimballab::ui::StartOptions opts;
+    opts.quiet_errors = true;
+    gimballab::ui::MainWindow w(opts);
+    QSignalSpy ok(&w, &gimballab::ui::MainWindow::recordingLoaded);
+    QSignalSpy bad(&w, &gimballab::ui::MainWindow::loadFailed);
+    QSignalSpy cancelled(&w, &gimballab::ui::MainWindow::loadCancelled);
+    w.openFile(QString::fromStdString(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")));
+    QTRY_COMPARE_WITH_TIMEOUT(ok.count(), 1, 20000);
+    const auto before = w.recordingPage()->recording();
+    QVERIFY(before != nullptr);
+
+    w.openFile(big);
+    auto* dialog = w.findChild<QProgressDialog*>();
+    QVERIFY(dialog != nullptr);
+    QCOMPARE(dialog->maximum(), 100);  // a real percentage, not a busy indicator
+    auto* cancel = dialog->findChild<QPushButton*>();
+    QVERIFY(cancel != nullptr);
+    cancel->click();
+    // loadCancelled means the reader itself returned "cancelled" (it did not run to the end
+    // with the result thrown away).
+    QTRY_COMPARE_WITH_TIMEOUT(cancelled.count(), 1, 30000);
+    QCOMPARE(cancelled.first().first().toString(), big);
+    QTRY_VERIFY(w.findChild<QProgressDialog*>() == nullptr);
+    QCOMPARE(bad.count(), 0);
+    QCOMPARE(ok.count(), 1);
+    QVERIFY(w.lastError().isEmpty());
+    QCOMPARE(w.recordingPage()->recording(), before);
   }
 };
 

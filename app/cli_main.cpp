@@ -1,5 +1,6 @@
 // gimballab-cli: every computation of the GUI as a scriptable command (CLI contract).
 #include <CLI/CLI.hpp>
+#include <cmath>
 
 #include "cli/command.hpp"
 #include "core/io/recording_loader.hpp"
@@ -23,6 +24,30 @@ int reportUsage(const std::string& message) {
 }
 
 void printJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
+
+std::optional<core::Recording> loadInput(const std::string& file, const std::string& from_units, double rate_hz,
+                                         int& exit_code) {
+  if (rate_hz < 0.0 || !std::isfinite(rate_hz)) {
+    exit_code = reportUsage("--rate-hz must be a positive number");
+    return std::nullopt;
+  }
+  core::io::LoadOptions lo;
+  lo.rate_hz = rate_hz;
+  if (!from_units.empty()) {
+    auto u = core::io::parseFromUnits(from_units, lo);
+    if (!u) {
+      exit_code = reportUsage(u.error().message);
+      return std::nullopt;
+    }
+    lo = *u;
+  }
+  auto rec = core::io::loadRecording(file, lo);
+  if (!rec) {
+    exit_code = reportError(rec.error().message);
+    return std::nullopt;
+  }
+  return std::move(*rec);
+}
 
 std::string parseParams(const std::vector<std::string>& items, std::map<std::string, double>& out) {
   for (const auto& item : items) {

@@ -29,15 +29,9 @@ int runApplyCal(const ApplyCalOptions& o) {
     return reportUsage("--rate-hz must be a positive number");
   auto c = cal::readCalibrationFile(o.cal);
   if (!c) return reportError(c.error().message);
-  core::io::LoadOptions lo;
-  lo.rate_hz = o.rate_hz;
-  if (!o.from_units.empty()) {
-    auto u = core::io::parseFromUnits(o.from_units, lo);
-    if (!u) return reportUsage(u.error().message);
-    lo = *u;
-  }
-  auto rec = core::io::loadRecording(o.file, lo);
-  if (!rec) return reportError(rec.error().message);
+  int failed = kExitOk;
+  auto rec = loadInput(o.file, o.from_units, o.rate_hz, failed);
+  if (!rec) return failed;
   cal::ApplyOptions ao;
   ao.allow_unknown_from_units = o.allow_unknown_units;
   auto out = cal::applyCalibration(*rec, c->info, ao);

@@ -110,15 +110,9 @@ int runCalibrate(const CalibrateOptions& o) {
   }
   if (o.expected_angle_deg) params.expected_angle_deg = o.expected_angle_deg;
 
-  core::io::LoadOptions lo;
-  lo.rate_hz = o.rate_hz;
-  if (!o.from_units.empty()) {
-    auto u = core::io::parseFromUnits(o.from_units, lo);
-    if (!u) return reportUsage(u.error().message);
-    lo = *u;
-  }
-  auto rec = core::io::loadRecording(o.file, lo);
-  if (!rec) return reportError(rec.error().message);
+  int failed = kExitOk;
+  auto rec = loadInput(o.file, o.from_units, o.rate_hz, failed);
+  if (!rec) return failed;
   if (o.rate_hz > 0.0) rec->rate_hz = o.rate_hz;
 
   cal::FerrarisSections sections;

@@ -45,15 +45,9 @@ int runOrient(const OrientOptions& o) {
   else return reportUsage("--init '" + o.init + "': expected median100 or first");
   if (o.rate_hz < 0.0 || !std::isfinite(o.rate_hz)) return reportUsage("--rate-hz must be a positive number");
 
-  core::io::LoadOptions lo;
-  lo.rate_hz = o.rate_hz;
-  if (!o.from_units.empty()) {
-    auto u = core::io::parseFromUnits(o.from_units, lo);
-    if (!u) return reportUsage(u.error().message);
-    lo = *u;
-  }
-  auto rec = core::io::loadRecording(o.file, lo);
-  if (!rec) return reportError(rec.error().message);
+  int failed = kExitOk;
+  auto rec = loadInput(o.file, o.from_units, o.rate_hz, failed);
+  if (!rec) return failed;
   core::Recording data = std::move(*rec);
   if (!o.cal.empty()) {
     auto c = core::calibration::readCalibrationFile(o.cal);

@@ -4,7 +4,10 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+
+#include "core/recording.hpp"
 
 namespace gimballab::cli {
 
@@ -25,6 +28,12 @@ void printJson(const nlohmann::json& j);
 
 /// Parses repeated `--param k=v` options into a map; returns an error message on bad form.
 std::string parseParams(const std::vector<std::string>& items, std::map<std::string, double>& out);
+
+/// Loads a command's recording input with its `--from-units ACC,GYR` and `--rate-hz` options
+/// (empty / 0: not given). On failure prints the contract's error line, sets `exit_code`
+/// (2 for a malformed option, 1 for an unreadable file) and returns nullopt.
+std::optional<core::Recording> loadInput(const std::string& file, const std::string& from_units, double rate_hz,
+                                         int& exit_code);
 
 // Command registrars (one per cmd_*.cpp).
 void addProtocols(CLI::App& app);

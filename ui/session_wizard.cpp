@@ -1,7 +1,6 @@
-// First: the engine has a member named like Qt's `emit` macro.
-#include "core/protocols/session_engine.hpp"
-//
 #include "ui/session_wizard.hpp"
+
+#include "core/protocols/session_engine.hpp"
 
 #include <QCheckBox>
 #include <QComboBox>

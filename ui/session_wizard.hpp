@@ -108,8 +108,7 @@ class SessionWizard : public QWidget {
   bool skip(const QString& reason);
   void togglePause();
 
-  /// The engine of the running (or last) session, or nullptr. (core/protocols/session_engine.hpp
-  /// must be included before any Qt header: the engine has a member named like Qt's `emit`.)
+  /// The engine of the running (or last) session, or nullptr.
   const core::protocols::SessionEngine* engine() const { return m_engine.get(); }
   /// The session file of the running (or last) session.
   QString sessionPath() const { return m_sessionPath; }

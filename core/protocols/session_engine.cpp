@@ -161,7 +161,7 @@ Result<void> SessionEngine::push(double t, const Eigen::Vector3d& acc, const Eig
       m_gapPaused = false;
       if (!m_userPaused) {
         m_paused = false;
-        emit(EngineEventKind::Resumed, k, t, "data is back (no samples lost): running again");
+        emitEvent(EngineEventKind::Resumed, k, t, "data is back (no samples lost): running again");
       }
     }
     if (dt > 0.0) m_dtNominal = m_dtNominal > 0.0 ? 0.99 * m_dtNominal + 0.01 * dt : dt;
@@ -256,7 +256,7 @@ void SessionEngine::endOfData() {
   if (!m_trailingMarker) return;
   StepMarker& tm = m_markers[*m_trailingMarker];
   tm.span_final = true;
-  emit(EngineEventKind::SpanFinal, m_n == 0 ? 0 : m_n - 1, m_lastT.value_or(0.0),
+  emitEvent(EngineEventKind::SpanFinal, m_n == 0 ? 0 : m_n - 1, m_lastT.value_or(0.0),
        "step '" + tm.step_id + "': span closed at the end of the data", &tm);
   m_trailingMarker.reset();
 }
@@ -288,13 +288,13 @@ void SessionEngine::enterPause(std::size_t k, double t, const std::string& why) 
     if (m_trailingMarker) {
       StepMarker& tm = m_markers[*m_trailingMarker];
       tm.span_final = true;
-      emit(EngineEventKind::SpanFinal, k, t,
+      emitEvent(EngineEventKind::SpanFinal, k, t,
            "step '" + tm.step_id + "': span closed at the pause (" + std::to_string(tm.end.value_or(0) - tm.start.value_or(0)) + " samples)",
            &tm);
       m_trailingMarker.reset();
     }
   }
-  emit(EngineEventKind::Paused, k, t, why);
+  emitEvent(EngineEventKind::Paused, k, t, why);
 }
 
 void SessionEngine::leavePause(std::size_t k, double t) {
@@ -309,7 +309,7 @@ void SessionEngine::leavePause(std::size_t k, double t) {
   m_inMotionRun = false;
   m_floorStart = k;
   if (m_finished) {
-    emit(EngineEventKind::Resumed, k, t, "running again");
+    emitEvent(EngineEventKind::Resumed, k, t, "running again");
     return;
   }
   const ProtocolStep& s = m_protocol.steps[m_step];
@@ -317,7 +317,7 @@ void SessionEngine::leavePause(std::size_t k, double t) {
   if (s.kind == StepKind::Rotation && m_rotStarted) {
     current().span_final = true;
     current().note = "interrupted by a pause or data gap during the rotation";
-    emit(EngineEventKind::Resumed, k, t, msg);
+    emitEvent(EngineEventKind::Resumed, k, t, msg);
     setStatus(EngineStepStatus::Redo, k, t,
               "step '" + s.id + "': the rotation was interrupted and cannot be verified; redo the turn from the start pose");
     activate(m_step, k, t);
@@ -325,7 +325,7 @@ void SessionEngine::leavePause(std::size_t k, double t) {
   }
   if (s.kind == StepKind::Static && m_heldBefore_s > 0.0)
     msg += ": " + fmt1(m_heldBefore_s) + " s of the hold kept if the pose is unchanged";
-  emit(EngineEventKind::Resumed, k, t, msg);
+  emitEvent(EngineEventKind::Resumed, k, t, msg);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -408,7 +408,7 @@ void SessionEngine::trailing(std::size_t k, double t) {
   // The sensor moves on: the span ends where that motion began.
   if (tm.end) tm.end = std::max(tm.start.value_or(0) + 1, std::min(*tm.end, motionOnsetAfter(tm.end.value_or(0) - 1)));
   tm.span_final = true;
-  emit(EngineEventKind::SpanFinal, k, t,
+  emitEvent(EngineEventKind::SpanFinal, k, t,
        "step '" + tm.step_id + "': span closed, " + std::to_string(tm.end.value_or(0) - tm.start.value_or(0)) +
            " samples recorded",
        &tm);
@@ -504,7 +504,7 @@ bool SessionEngine::poseMatches(const Vec3& up_expected_S, std::size_t k, double
   const std::string msg = "step '" + s.id + "': wrong pose, " + axisName(up_now) + " is up (" + fmt1(off) +
                           " deg from the expected " + axisName(up_expected_S) + " up); " + diag;
   current().note = msg;
-  emit(EngineEventKind::WrongPose, k, t, msg);
+  emitEvent(EngineEventKind::WrongPose, k, t, msg);
   return false;
 }
 
@@ -591,7 +591,7 @@ void SessionEngine::stepStatic(std::size_t k, double t) {
     m_holdUp_S.reset();
     m.start.reset();
     m.end.reset();
-    emit(EngineEventKind::HoldRestarted, k, t,
+    emitEvent(EngineEventKind::HoldRestarted, k, t,
          "step '" + s.id + "': movement after " + fmt1(held) + " of " + fmt1(s.hold_s) + " s; the countdown starts again");
     setStatus(EngineStepStatus::Active, k, t, "step '" + s.id + "': keep still for " + fmt1(s.hold_s) + " s");
     return;
@@ -636,7 +636,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
     m_rotvec.setZero();
     m_restIndex = k;
     m_floorStart = std::max(m_floorStart, k + 1 - std::min(k + 1, m_winAcc.size()));
-    emit(EngineEventKind::StepStatus, k, t,
+    emitEvent(EngineEventKind::StepStatus, k, t,
          "step '" + s.id + "': start pose reached (" + s.up_axis + " up); now turn the " +
              (s.joint ? gimbal::jointName(*s.joint) : std::string("joint")) + " by " + fmt1(s.angle_deg) + " deg");
     return;
@@ -665,7 +665,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
       if (tm.end) tm.end = std::max(tm.start.value_or(0) + 1, std::min(*tm.end, onset));
       tm.span_final = true;
       m_floorStart = std::max(m_floorStart, tm.end.value_or(0));
-      emit(EngineEventKind::SpanFinal, k, t, "step '" + tm.step_id + "': span closed at the rotation start", &tm);
+      emitEvent(EngineEventKind::SpanFinal, k, t, "step '" + tm.step_id + "': span closed at the rotation start", &tm);
       m_trailingMarker.reset();
     }
     // Integrate again from the onset with the bias of the rest just before it: the running
@@ -674,7 +674,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
     const std::size_t pad = m_dtNominal > 0 ? static_cast<std::size_t>(std::lround(m_params.rotation_pad_s / m_dtNominal)) : 0;
     m.start = std::max(onset > pad ? onset - pad : 0, m_floorStart);
     m.t0_s = t;
-    emit(EngineEventKind::RotationStarted, k, t,
+    emitEvent(EngineEventKind::RotationStarted, k, t,
          "step '" + s.id + "': rotation started (" + sense(rel) + "), target " + fmt1(target) + " deg about " +
              axisName(axis));
   }
@@ -688,7 +688,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
                             " deg so far) but the step needs " + fmt1(target) + " deg (" + sense(target) +
                             " about " + axisName(axis) + "); return to the start and turn the other way";
     m.note = msg;
-    emit(EngineEventKind::WrongSense, k, t, msg);
+    emitEvent(EngineEventKind::WrongSense, k, t, msg);
     restartRotation();
     setStatus(EngineStepStatus::Active, k, t, "step '" + s.id + "': waiting for the rotation");
     return;
@@ -700,7 +700,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
     const std::string msg = "step '" + s.id + "': rotating about " + axisName(perp) + " instead of " +
                             axisName(axis) + " (" + fmt1(perp_deg) + " deg off-axis): check which joint is turned";
     m.note = msg;
-    emit(EngineEventKind::WrongAxis, k, t, msg);
+    emitEvent(EngineEventKind::WrongAxis, k, t, msg);
     restartRotation();
     setStatus(EngineStepStatus::Active, k, t, "step '" + s.id + "': waiting for the rotation");
     return;
@@ -731,7 +731,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
                               : "step '" + s.id + "': rotation incomplete, stopped at " + fmt1(rel) + " of " +
                                     fmt1(target) + " deg (" + fmt1(100.0 * rel / target) + " %): continue the turn";
   m.note = msg;
-  emit(EngineEventKind::RotationIncomplete, k, t, msg);
+  emitEvent(EngineEventKind::RotationIncomplete, k, t, msg);
 }
 
 void SessionEngine::stepMove(std::size_t k, double t) {
@@ -795,7 +795,7 @@ void SessionEngine::activate(std::size_t step, std::size_t k, double t) {
   if (m_trailingMarker && !m_requireMotion && s.kind != StepKind::Rotation) {
     StepMarker& tm = m_markers[*m_trailingMarker];
     tm.span_final = true;
-    emit(EngineEventKind::SpanFinal, k, t, "step '" + tm.step_id + "': span closed, the next step continues at the same setting", &tm);
+    emitEvent(EngineEventKind::SpanFinal, k, t, "step '" + tm.step_id + "': span closed, the next step continues at the same setting", &tm);
     m_trailingMarker.reset();
   } else if (m_trailingMarker) {
     m_floorStart = 0;  // raised when the trailing span closes
@@ -849,7 +849,7 @@ void SessionEngine::advance(std::size_t k, double t) {
   }
   m_finished = true;
   m_step = m_protocol.steps.size() - 1;
-  emit(EngineEventKind::Finished, k, t,
+  emitEvent(EngineEventKind::Finished, k, t,
        "protocol '" + m_protocol.name + "' finished (" + std::to_string(m_repetitions) + " repetition" +
            (m_repetitions == 1 ? "" : "s") + ")");
 }
@@ -860,7 +860,7 @@ void SessionEngine::setStatus(EngineStepStatus s, std::size_t k, double t, const
   m_events.push_back(std::move(e));
 }
 
-void SessionEngine::emit(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about) {
+void SessionEngine::emitEvent(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about) {
   if (about) {
     m_events.push_back({kind, about->step, about->step_id, about->repetition, k, t, about->status, msg});
     return;

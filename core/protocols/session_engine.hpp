@@ -268,7 +268,7 @@ class SessionEngine {
   void complete(std::size_t k, double t);
   void advance(std::size_t k, double t);
   void setStatus(EngineStepStatus s, std::size_t k, double t, const std::string& msg);
-  void emit(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about = nullptr);
+  void emitEvent(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about = nullptr);
   void enterPause(std::size_t k, double t, const std::string& why);
   void leavePause(std::size_t k, double t);
   void restartRotation();

@@ -20,17 +20,9 @@ struct ConvertOptions {
 };
 
 int runConvert(const ConvertOptions& o) {
-  core::io::LoadOptions lo;
-  lo.rate_hz = o.rate_hz;
-  if (!o.from_units.empty()) {
-    auto u = core::io::parseFromUnits(o.from_units, lo);
-    if (!u) return reportUsage(u.error().message);
-    lo = *u;
-  }
-  if (o.rate_hz < 0 || !std::isfinite(o.rate_hz))
-    return reportUsage("--rate-hz must be a positive number");
-  auto rec = core::io::loadRecording(o.file, lo);
-  if (!rec) return reportError(rec.error().message);
+  int failed = kExitOk;
+  auto rec = loadInput(o.file, o.from_units, o.rate_hz, failed);
+  if (!rec) return failed;
   core::io::CsvWriteOptions wo;
   wo.truth = !o.no_truth;
   wo.all_channels = o.all_channels;

@@ -614,8 +614,11 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
   analyseCounter(h, rec, path);
   if (n > 0) {
     const double midnight = std::floor(h.utc_start / 86400.0) * 86400.0;
-    rec.metadata["first_sample_time"] =
-        isoUtc(midnight + rec.counter[0] / h.sampling_rate_hz, true);
+    const double first = midnight + rec.counter[0] / h.sampling_rate_hz;
+    rec.metadata["first_sample_time"] = isoUtc(first, true);
+    char unix_s[40];
+    std::snprintf(unix_s, sizeof unix_s, "%.3f", first);
+    rec.metadata["first_sample_unix_s"] = unix_s;  // for aligning a step log (step_log_alignment.hpp)
   }
 }
 

@@ -53,6 +53,11 @@ Quat rotationBetween(const Vec3& from, const Vec3& to) {
   return q.normalized();
 }
 
+double angleBetween_deg(const Vec3& a, const Vec3& b) {
+  if (a.isZero() || b.isZero()) return 0.0;
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad;
+}
+
 double geodesicAngle(const Quat& q, const Quat& p) {
   const double d = q.normalized().dot(p.normalized());
   const double c = std::clamp(2.0 * d * d - 1.0, -1.0, 1.0);

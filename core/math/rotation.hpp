@@ -46,6 +46,10 @@ Quat rotationBetween(const Vec3& from, const Vec3& to);
 /// in [0, pi]; insensitive to the sign of either quaternion.
 double geodesicAngle(const Quat& q, const Quat& p);
 
+/// Angle between two directions in degrees, in [0, 180] (atan2 form, accurate near 0 and
+/// 180); 0 when either vector is zero.
+double angleBetween_deg(const Vec3& a, const Vec3& b);
+
 /// Inclination and heading parts of an earth-frame error quaternion (BROAD definitions):
 /// inclination = 2 acos(sqrt(w^2 + z^2)), heading = 2 atan(|z / w|), both in radians.
 struct InclinationHeading {

@@ -1,5 +1,7 @@
 #include "core/protocols/session_engine.hpp"
 
+#include "core/protocols/step_log_alignment.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,11 +21,6 @@ std::string axisName(const Vec3& up_S) {
   for (int k = 1; k < 3; ++k)
     if (std::abs(up_S(k)) > std::abs(up_S(best))) best = k;
   return std::string(up_S(best) >= 0 ? "+" : "-") + "XYZ"[best];
-}
-
-double angleBetween_deg(const Vec3& a, const Vec3& b) {
-  const double c = std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0);
-  return std::acos(c) * math::kDegPerRad;
 }
 
 /// Dial difference modulo 360, in [0, 180].
@@ -475,7 +472,7 @@ double SessionEngine::rotationTolerance_deg(double target_deg) const {
 
 bool SessionEngine::poseMatches(const Vec3& up_expected_S, std::size_t k, double t, bool report) {
   const Vec3 up_now = m_win.acc_mean.normalized();
-  const double off = angleBetween_deg(up_now, up_expected_S);
+  const double off = math::angleBetween_deg(up_now, up_expected_S);
   bool match = off <= m_params.pose_tolerance_deg;
   if (match) {
     // The measured up must also be nearer to the expected one than to that of any other step
@@ -511,14 +508,14 @@ bool SessionEngine::poseMatches(const Vec3& up_expected_S, std::size_t k, double
 std::string SessionEngine::poseDiagnosis(const Vec3& up_now, const DialAngles& expected, std::string* key) const {
   if (m_protocol.device != "gimbal") return "turn the " + m_protocol.device + " so that the expected axis points up";
   double best = 1e9;
-  for (const auto& d : m_detentPoses) best = std::min(best, angleBetween_deg(up_now, d.up_S));
+  for (const auto& d : m_detentPoses) best = std::min(best, math::angleBetween_deg(up_now, d.up_S));
   // Among the detent settings that explain the measured gravity (within 1 deg of the best),
   // the one closest to the expected dials names the dial that is probably wrong.
   const DetentPose* pick = nullptr;
   int pickWrong = 3;
   double pickTravel = 1e9;
   for (const auto& d : m_detentPoses) {
-    if (angleBetween_deg(up_now, d.up_S) > best + 1.0) continue;
+    if (math::angleBetween_deg(up_now, d.up_S) > best + 1.0) continue;
     const double dOuter = dialDistance(d.outer_deg, expected.outer_deg);
     const double dInner = dialDistance(d.inner_deg, expected.inner_deg);
     const int wrong = (dOuter > 1e-6 ? 1 : 0) + (dInner > 1e-6 ? 1 : 0);
@@ -565,7 +562,7 @@ void SessionEngine::stepStatic(std::size_t k, double t) {
     if (m_anyMoving && m_lastMoving + 1 > start && m_lastMoving < k) start = std::min(k, settledAfter(m_lastMoving));
     start = std::max(start, m_floorStart);
     const double start_t = m_winT[m_winT.size() - 1 - (k - std::min(start, k))];
-    if (m_heldBefore_s > 0.0 && m_holdUp_S && angleBetween_deg(up_now, *m_holdUp_S) <= m_params.same_pose_deg) {
+    if (m_heldBefore_s > 0.0 && m_holdUp_S && math::angleBetween_deg(up_now, *m_holdUp_S) <= m_params.same_pose_deg) {
       m_phase = Phase::Holding;
       m_holdStartT = start_t;
       setStatus(EngineStepStatus::Settling, k, t,
@@ -763,7 +760,7 @@ void SessionEngine::activate(std::size_t step, std::size_t k, double t) {
   }
   const DialAngles target = s.kind == StepKind::Move ? s.end_dials : s.dials;
   if (prevDials) m_requireMotion = !(*prevDials == target);
-  else if (prevUp) m_requireMotion = angleBetween_deg(*prevUp, upOf(gimbal::GimbalModel::idealQ_ES(target))) > m_params.pose_tolerance_deg;
+  else if (prevUp) m_requireMotion = math::angleBetween_deg(*prevUp, upOf(gimbal::GimbalModel::idealQ_ES(target))) > m_params.pose_tolerance_deg;
   else m_requireMotion = false;
   // A rotation starts from its start dials; if the last step left other dials (modulo a
   // full turn, as a dial at 360 is physically at 0) the operator first moves there.
@@ -890,9 +887,7 @@ std::vector<EngineEvent> SessionEngine::takeEvents() {
 }
 
 const StepMarker* SessionEngine::marker(std::size_t step, int repetition) const {
-  for (auto it = m_markers.rbegin(); it != m_markers.rend(); ++it)
-    if (it->step == step && it->repetition == repetition) return &*it;
-  return nullptr;
+  return findMarker(m_markers, step, repetition);
 }
 
 EngineProgress SessionEngine::progress() const {
@@ -941,22 +936,7 @@ Result<nlohmann::json> SessionEngine::imucalSections(int repetition, double rate
   const double rate = rate_hz > 0 ? rate_hz : (m_dtNominal > 0 ? 1.0 / m_dtNominal : 0.0);
   if (!(rate > 0)) return fail("imucal sections: sampling rate unknown (no samples seen)");
   const auto settle = static_cast<std::size_t>(std::lround(m_params.section_settle_s * rate));
-  nlohmann::json out = nlohmann::json::object();
-  for (std::size_t i = 0; i < m_protocol.steps.size(); ++i) {
-    const ProtocolStep& s = m_protocol.steps[i];
-    if (s.section.empty()) continue;
-    const StepMarker* m = marker(i, repetition);
-    if (!m) return fail("imucal sections: section '" + s.section + "': step '" + s.id + "' was not reached");
-    if (m->status == EngineStepStatus::Skipped)
-      return fail("imucal sections: section '" + s.section + "': step '" + s.id + "' was skipped (" + m->note + ")");
-    if (m->status != EngineStepStatus::Done || !m->start || !m->end)
-      return fail("imucal sections: section '" + s.section + "': step '" + s.id + "' is not done (" +
-                  std::string(toString(m->status)) + ")");
-    std::size_t start = *m->start;
-    if (s.kind == StepKind::Static) start = std::min(*m->end, start + settle);
-    out[s.section] = {{"start", start}, {"end", *m->end}};
-  }
-  return out;
+  return imucalSectionsFromMarkers(m_protocol, m_markers, repetition, settle);
 }
 
 }  // namespace gimballab::core::protocols

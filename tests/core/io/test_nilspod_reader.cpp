@@ -187,6 +187,10 @@ TEST(NilsPodReader, MetadataAndWarnings) {
   EXPECT_DOUBLE_EQ(r18->rate_hz, 102.4);
   EXPECT_TRUE(r18->warnings.empty());
   EXPECT_EQ(r18->counter.front(), 5704090u);
+  // The first sample's time for aligning a step log: midnight + counter / rate, next to the
+  // header's start second (1610206104 = 2021-01-09T15:28:24Z).
+  EXPECT_NEAR(std::stod(r18->metadata.at("first_sample_unix_s")), 1610206104.0, 1.0);
+  EXPECT_NEAR(std::stod(r18->metadata.at("first_sample_unix_s")), 1610150400.0 + 5704090 / 102.4, 1e-3);
   EXPECT_TRUE(r18->units.isSi());
 
   // 0.11.2: file ends mid-sample, and holds fewer samples than the header says.

@@ -151,3 +151,11 @@ TEST(Rotation, MedianVector) {
   v.push_back(Vec3(3, 2, 0));
   EXPECT_EQ(medianVector(v), Vec3(2.5, 3.5, 0));
 }
+
+TEST(Rotation, AngleBetweenDirections) {
+  EXPECT_NEAR(angleBetween_deg(Vec3::UnitX(), Vec3::UnitY()), 90.0, 1e-12);
+  EXPECT_NEAR(angleBetween_deg(Vec3(2, 0, 0), Vec3(-1, 0, 0)), 180.0, 1e-12);
+  // acos would lose this angle entirely; atan2 keeps it.
+  EXPECT_NEAR(angleBetween_deg(Vec3::UnitZ(), Vec3(1e-9, 0, 1)), 1e-9 * kDegPerRad, 1e-15);
+  EXPECT_EQ(angleBetween_deg(Vec3::Zero(), Vec3::UnitX()), 0.0);
+}

@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   parser.addPositionalArgument(QStringLiteral("file"), QStringLiteral("Recording or session to open"), QStringLiteral("[FILE]"));
   QCommandLineOption mode(QStringLiteral("mode"), QStringLiteral("guided, replay or teach"), QStringLiteral("mode"), QStringLiteral("teach"));
   QCommandLineOption protocol(QStringLiteral("protocol"), QStringLiteral("Protocol for guided mode"), QStringLiteral("name"));
-  QCommandLineOption source(QStringLiteral("source"), QStringLiteral("simulator, serial:PORT or udp:PORT"), QStringLiteral("source"), QStringLiteral("simulator"));
+  QCommandLineOption source(QStringLiteral("source"), QStringLiteral("simulator, serial:PORT, udp:PORT or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator"));
   QCommandLineOption shot(QStringLiteral("screenshot"), QStringLiteral("Render the window to a PNG after start-up and exit"), QStringLiteral("out.png"));
   QCommandLineOption after(QStringLiteral("after-ms"), QStringLiteral("Delay before the screenshot, ms"), QStringLiteral("ms"), QStringLiteral("1500"));
   QCommandLineOption dials(QStringLiteral("dials"), QStringLiteral("Start the interactive gimbal at BEARING,OUTER,INNER degrees"), QStringLiteral("b,o,i"));

@@ -28,6 +28,8 @@
 #include <QStackedWidget>
 #include <QTableWidget>
 #include <QTextEdit>
+#include <QTimer>
+#include <QFileDialog>
 #include <QVBoxLayout>
 #include <chrono>
 #include <cmath>
@@ -36,6 +38,7 @@
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/auto_sections.hpp"
 #include "core/calibration/ferraris_sections.hpp"
+#include "core/io/recording_loader.hpp"
 #include "core/math/rotation.hpp"
 #include "core/protocols/engine_step_log.hpp"
 #include "core/protocols/simulated_stream.hpp"
@@ -146,6 +149,10 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
   m_stack->addWidget(m_stepPage = buildStepPage());
   m_stack->addWidget(buildResultPage());
   setFocusPolicy(Qt::StrongFocus);
+  m_clock = [] { return static_cast<double>(QDateTime::currentMSecsSinceEpoch()) / 1000.0; };
+  m_tick = new QTimer(this);
+  m_tick->setInterval(100);
+  connect(m_tick, &QTimer::timeout, this, [this] { pollClock(); });
 }
 
 SessionWizard::~SessionWizard() {
@@ -177,6 +184,7 @@ QWidget* SessionWizard::buildSetupPage() {
   m_source->addItem(tr("Simulator, driven by hand through dials"), 0.0);
   m_source->addItem(tr("Serial port"), -1.0);
   m_source->addItem(tr("UDP port"), -2.0);
+  m_source->addItem(tr("Sensor records internally (import its file afterwards)"), -3.0);
   m_serialPort = new QLineEdit(QStringLiteral("/dev/ttyUSB0"), page);
   m_baud = new QSpinBox(page);
   m_baud->setRange(1200, 4000000);
@@ -282,6 +290,8 @@ QWidget* SessionWizard::buildStepPage() {
   m_statusLabel->setStyleSheet(QStringLiteral("font-size:28pt; font-weight:bold; background:transparent; color:inherit;"));
   m_still = new QLabel(m_statusFrame);
   m_still->setStyleSheet(QStringLiteral("font-size:16pt; background:transparent;"));
+  m_still->setMinimumWidth(220);
+  m_still->setAlignment(Qt::AlignRight | Qt::AlignVCenter);
   sf->addWidget(m_statusLabel, 1);
   sf->addWidget(m_still);
   centre->addWidget(m_statusFrame);
@@ -295,6 +305,28 @@ QWidget* SessionWizard::buildStepPage() {
   m_messageLabel->setMinimumHeight(60);
   m_messageLabel->setStyleSheet(QStringLiteral("font-size:15pt;"));
   centre->addWidget(m_messageLabel);
+  m_importBox = new QGroupBox(tr("Import the sensor's recording"), page);
+  {
+    auto* il = new QHBoxLayout(m_importBox);
+    m_importPath = new QLineEdit(m_importBox);
+    m_importPath->setPlaceholderText(tr("NilsPod .bin, CSV or session file recorded during these steps"));
+    auto* browse = new QPushButton(tr("Browse…"), m_importBox);
+    auto* align = new QPushButton(tr("Align and compute"), m_importBox);
+    for (auto* b : {browse, align}) b->setStyleSheet(QStringLiteral("font-size:14pt; padding:6px;"));
+    m_importPath->setStyleSheet(QStringLiteral("font-size:13pt;"));
+    il->addWidget(m_importPath, 1);
+    il->addWidget(browse);
+    il->addWidget(align);
+    connect(browse, &QPushButton::clicked, this, [this] {
+      const QString f = QFileDialog::getOpenFileName(this, tr("Sensor recording"), QString(),
+                                                     tr("Recordings (*.bin *.csv *.gimbal);;All files (*)"));
+      if (!f.isEmpty()) m_importPath->setText(f);
+    });
+    connect(align, &QPushButton::clicked, this, [this] { importRecording(m_importPath->text()); });
+    connect(m_importPath, &QLineEdit::returnPressed, this, [this] { importRecording(m_importPath->text()); });
+  }
+  m_importBox->setVisible(false);
+  centre->addWidget(m_importBox);
   auto* buttons = new QHBoxLayout;
   m_next = new QPushButton(tr("Next  [Space]"), page);
   m_redo = new QPushButton(tr("Redo  [R]"), page);
@@ -359,10 +391,13 @@ QWidget* SessionWizard::buildResultPage() {
   m_resultText->setReadOnly(true);
   m_resultText->setStyleSheet(QStringLiteral("font-size:12pt;"));
   m_resultTable = new QTableWidget(page);
+  m_resultPlot = new widgets::TimeSeriesPlot(tr("Gyroscope of the session, with the recorded steps"), tr("deg/s"), page);
+  m_resultPlot->setMinimumHeight(220);
   auto* again = new QPushButton(tr("New session"), page);
   lay->addWidget(m_resultTitle);
   lay->addWidget(m_resultText, 1);
   lay->addWidget(m_resultTable, 1);
+  lay->addWidget(m_resultPlot, 2);
   lay->addWidget(again);
   connect(again, &QPushButton::clicked, this, [this] { m_stack->setCurrentIndex(0); });
   return page;
@@ -397,6 +432,7 @@ void SessionWizard::setSource(WizardSource source, double speed) {
     case WizardSource::SimulatorManual: m_source->setCurrentIndex(2); break;
     case WizardSource::Serial: m_source->setCurrentIndex(3); break;
     case WizardSource::Udp: m_source->setCurrentIndex(4); break;
+    case WizardSource::Internal: m_source->setCurrentIndex(5); break;
   }
   if (source == WizardSource::SimulatorAuto && speed > 0.0 && std::isfinite(speed)) m_speed = speed;
 }
@@ -404,6 +440,10 @@ void SessionWizard::setSource(WizardSource source, double speed) {
 bool SessionWizard::setSourceSpec(const QString& spec) {
   if (spec == QLatin1String("simulator")) {
     m_source->setCurrentIndex(0);
+    return true;
+  }
+  if (spec == QLatin1String("internal")) {
+    m_source->setCurrentIndex(5);
     return true;
   }
   const qsizetype colon = spec.indexOf(QLatin1Char(':'));
@@ -496,6 +536,12 @@ bool SessionWizard::start() {
   meta.values["source_index"] = std::to_string(m_source->currentIndex());
   meta.values["speed"] = std::to_string(m_speed);
   if (!calPath.isEmpty()) meta.values["calibration_applied"] = calPath.toStdString();
+  const bool internal = internalSource();
+  if (internal) {
+    meta.values["source_kind"] = "internal";
+    meta.values["step_clock"] = "Unix time of the computer, s";
+    meta.values["log_started_unix_s"] = std::to_string(now());
+  }
   ses::SessionWriterParams wp;
   // A simulated session can be produced again; live data gets one fsync per block.
   if (m_source->currentData().toDouble() >= 0.0) wp.durability = ses::Durability::kNormal;
@@ -522,14 +568,235 @@ bool SessionWizard::start() {
   m_accPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
   m_gyrPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
   m_viewStep.reset();
+  m_timed.reset();
+  m_alignment.reset();
+  m_alignmentText.clear();
+  m_accPlot->clearBands();
+  m_gyrPlot->clearBands();
+  m_importBox->setVisible(false);
+  m_accPlot->setVisible(!internal);
+  m_gyrPlot->setVisible(!internal);
+  if (internal) {
+    m_timed = std::make_unique<proto::TimedStepLog>(*p, m_reps->value());
+    m_timed->begin(std::stod(meta.values["log_started_unix_s"]));
+    m_manualBox->setVisible(false);
+  }
   handleEvents();
   rebuildStepList();
   m_stack->setCurrentIndex(1);
   setFocus();
+  if (internal) {
+    m_running = true;
+    m_tick->start();
+    refreshStepView();
+    showMessage(tr("Start the sensor's own recording now. No live data: confirm each step with Space."), false);
+    return true;
+  }
   if (!startSource(0)) return false;
   m_running = true;
   refreshStepView();
   return true;
+}
+
+bool SessionWizard::internalSource() const { return m_source->currentData().toDouble() == -3.0; }
+
+double SessionWizard::now() const { return m_clock(); }
+
+void SessionWizard::pollClock() {
+  if (!m_timed || !m_running || m_timed->finished()) return;
+  const std::size_t step = m_timed->step();
+  const int rep = m_timed->repetition();
+  m_timed->tick(now());
+  if (m_timed->step() != step || m_timed->repetition() != rep)
+    afterTimedAction({});
+  else
+    refreshTimedView();
+}
+
+void SessionWizard::afterTimedAction(const core::Result<void>& r) {
+  if (!r) showMessage(q(r.error().message), true);
+  logTimedSteps();
+  rebuildStepList();
+  refreshTimedView();
+  if (m_timed->finished()) showImport();
+}
+
+void SessionWizard::logTimedSteps() {
+  const auto& p = m_timed->protocol();
+  for (const auto& t : m_timed->takeCompleted()) {
+    if (t.skipped)
+      showMessage(tr("Step %1 skipped: %2").arg(q(t.step_id), q(t.note)), false);
+    else
+      showMessage(tr("Step %1 done (%2 s). Next: %3")
+                      .arg(q(t.step_id))
+                      .arg(t.done_s - t.mark_s, 0, 'f', 1)
+                      .arg(m_timed->finished() ? tr("import the recording")
+                                               : q(p.steps[m_timed->step()].id)),
+                  false);
+    if (!m_writer) continue;
+    ses::StepRecord r;
+    r.step_index = static_cast<int>(t.step);
+    r.step_id = t.step_id;
+    r.repetition = t.repetition;
+    r.status = t.skipped ? ses::StepStatus::kSkipped : ses::StepStatus::kDone;
+    // No samples yet: the times are the computer clock's (session value step_clock).
+    r.start_t_s = t.mark_s;
+    r.end_t_s = t.done_s;
+    r.note = t.skipped ? t.note : "logged on the computer clock; shown at " + std::to_string(t.shown_s);
+    if (auto w = m_writer->logStep(r); !w) m_lastError = q(w.error().message);
+  }
+}
+
+void SessionWizard::showImport() {
+  m_tick->stop();
+  m_importBox->setVisible(true);
+  m_importPath->setFocus();
+  showMessage(tr("All steps are logged. Stop the sensor's recording, copy its file to this computer and import it "
+                 "below: the steps are found in it by their times and by what the data shows."),
+              false);
+}
+
+void SessionWizard::refreshTimedView() {
+  const auto& p = m_timed->protocol();
+  m_repLabel->setText(tr("Repetition %1 of %2").arg(m_timed->repetition() + 1).arg(m_timed->repetitions()));
+  if (m_timed->finished()) {
+    m_stepTitle->setText(tr("All steps logged: import the sensor's recording"));
+    m_statusFrame->setStyleSheet(QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(proto::EngineStepStatus::Done)));
+    m_statusLabel->setText(tr("DONE"));
+    m_still->setText(QString());
+    m_progress->setValue(1000);
+    m_progress->setFormat(tr("waiting for the recording"));
+    m_next->setEnabled(false);
+    return;
+  }
+  const auto& st = p.steps[m_timed->step()];
+  m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
+                           .arg(m_timed->step() + 1)
+                           .arg(p.steps.size())
+                           .arg(q(st.id), q(proto::stepKindName(st.kind))));
+  m_dials[0]->setText(dialText("Bearing", st.dials.bearing_deg));
+  m_dials[1]->setText(dialText("Outer", st.dials.outer_deg));
+  m_dials[2]->setText(dialText("Inner", st.dials.inner_deg));
+  for (int i = 0; i < 3; ++i) {
+    const bool turned = st.joint && static_cast<int>(*st.joint) == i;
+    m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; border:3px solid #f57f17;") : QString());
+  }
+  if (m_viewStep != m_timed->step()) {
+    m_viewStep = m_timed->step();
+    m_view->setDials(st.dials);
+    m_view->setHighlight(st.joint);
+  }
+  QString instr = q(st.instruction);
+  const double t = now();
+  proto::EngineStepStatus status = proto::EngineStepStatus::Active;
+  if (st.kind == proto::StepKind::Static) {
+    instr += m_timed->holding() ? tr("<br><b>Hold still: %1 s left.</b>").arg(m_timed->holdRemaining_s(t), 0, 'f', 0)
+                                : tr("<br><b>Set the gimbal, then press Space and hold still for %1 s.</b>").arg(st.hold_s, 0, 'f', 0);
+    if (m_timed->holding()) status = proto::EngineStepStatus::Settling;
+    const double frac = st.hold_s > 0 ? 1.0 - m_timed->holdRemaining_s(t) / st.hold_s : 1.0;
+    m_progress->setValue(static_cast<int>(std::lround(std::clamp(frac, 0.0, 1.0) * 1000.0)));
+    m_progress->setFormat(tr("hold: %1 s left").arg(m_timed->holdRemaining_s(t), 0, 'f', 1));
+  } else {
+    if (st.kind == proto::StepKind::Rotation && st.joint)
+      instr += tr("<br><b>Turn the %1 by %2°, then press Space.</b>").arg(q(core::gimbal::jointName(*st.joint))).arg(st.angle_deg, 0, 'f', 0);
+    else
+      instr += tr("<br><b>Move the gimbal, then press Space.</b>");
+    m_progress->setValue(0);
+    m_progress->setFormat(tr("press Space when done"));
+  }
+  m_instruction->setText(instr);
+  m_statusFrame->setStyleSheet(QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(status)));
+  m_statusLabel->setText(statusWord(status));
+  m_still->setText(tr("no live data"));
+  m_next->setEnabled(true);
+  m_pause->setText(tr("Pause  [Esc]"));
+}
+
+void SessionWizard::plotSessionSteps() {
+  std::vector<Eigen::Vector3d> gyrDeg(m_rec.n());
+  for (std::size_t i = 0; i < gyrDeg.size(); ++i) gyrDeg[i] = m_rec.gyr_rad_s[i] * core::math::kDegPerRad;
+  m_resultPlot->clearBands();
+  m_resultPlot->setData(m_rec.t_s, gyrDeg, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
+  for (const auto& m : stepMarkers()) {
+    if (!m.start || !m.end || m.status != proto::EngineStepStatus::Done || *m.end > m_rec.n() || *m.end <= *m.start)
+      continue;
+    const QColor c = m.kind == proto::StepKind::Rotation ? QColor(255, 183, 77, 110) : QColor(129, 199, 132, 110);
+    m_resultPlot->addBand(m_rec.t_s[*m.start], m_rec.t_s[*m.end - 1], q(m.step_id), c);
+  }
+  m_resultPlot->showAll();
+}
+
+const std::vector<proto::StepMarker>& SessionWizard::stepMarkers() const {
+  static const std::vector<proto::StepMarker> none;
+  if (m_timed) return m_alignment ? m_alignment->markers : none;
+  return m_engine ? m_engine->markers() : none;
+}
+
+bool SessionWizard::importRecording(const QString& path) {
+  m_lastError.clear();
+  if (!m_timed || !m_running) {
+    fail(tr("Import: no session that records internally is running."));
+    return false;
+  }
+  if (!m_timed->finished()) {
+    fail(tr("Import: step %1 of %2 is not done yet.").arg(m_timed->step() + 1).arg(m_timed->protocol().steps.size()));
+    return false;
+  }
+  if (path.trimmed().isEmpty()) {
+    fail(tr("Import: choose the sensor's recording first."));
+    return false;
+  }
+  auto rec = core::io::loadRecording(path.toStdString());
+  if (!rec) {
+    fail(tr("Import: %1").arg(q(rec.error().message)));
+    return false;
+  }
+  auto a = proto::alignStepLog(m_timed->protocol(), m_timed->steps(), *rec);
+  if (!a) {
+    fail(tr("Import: %1").arg(q(a.error().message)));
+    return false;
+  }
+  core::Recording samples = storable(*rec);
+  if (m_writer) {
+    if (auto r = m_writer->setValue("imported_recording", path.toStdString()); !r) m_lastError = q(r.error().message);
+    if (auto r = m_writer->appendSamples(samples); !r) {
+      fail(tr("Import: storing the samples in the session: %1").arg(q(r.error().message)));
+      return false;
+    }
+  }
+  m_rec = std::move(samples);
+  m_alignment = std::move(*a);
+  const auto& al = *m_alignment;
+  m_alignmentText =
+      tr("Step log aligned to %1: %2 of %3 steps placed on matching data, agreement %4 %, %5.\n")
+          .arg(QFileInfo(path).fileName())
+          .arg(al.refined)
+          .arg(al.refined + al.unrefined)
+          .arg(100.0 * al.score, 0, 'f', 0)
+          .arg(al.from_timestamps ? tr("sensor clock %1 s off the computer's").arg(al.correction_s, 0, 'f', 2)
+                                  : tr("no time stamps in the file, found by searching it"));
+  for (const auto& w : al.warnings) m_alignmentText += tr("Warning: %1\n").arg(q(w));
+  if (m_writer) {
+    for (const auto& m : al.markers) {
+      ses::StepRecord r;
+      r.step_index = static_cast<int>(m.step);
+      r.step_id = m.step_id;
+      r.repetition = m.repetition;
+      r.status = m.status == proto::EngineStepStatus::Skipped ? ses::StepStatus::kSkipped : ses::StepStatus::kDone;
+      if (m.start && m.end) {
+        r.start_sample = *m.start;
+        r.end_sample = *m.end;
+        r.start_t_s = m.t0_s;
+        r.end_t_s = m.t1_s;
+      }
+      r.note = "aligned to the imported recording" + (m.note.empty() ? std::string() : ": " + m.note);
+      if (auto w = m_writer->logStep(r); !w) m_lastError = q(w.error().message);
+    }
+    (void)m_writer->addNote(m_alignmentText.toStdString());
+  }
+  m_importBox->setVisible(false);
+  finish();
+  return m_calResult.has_value() || m_evalResult.has_value();
 }
 
 bool SessionWizard::startSource(std::size_t skipSamples) {
@@ -643,6 +910,36 @@ void SessionWizard::handleEvents() {
 }
 
 void SessionWizard::rebuildStepList() {
+  if (m_timed) {
+    const auto& p = m_timed->protocol();
+    const int rep = m_timed->repetition();
+    m_stepList->clear();
+    for (std::size_t i = 0; i < p.steps.size(); ++i) {
+      proto::EngineStepStatus s = proto::EngineStepStatus::Pending;
+      QString tip;
+      for (const auto& t : m_timed->steps())
+        if (t.step == i && t.repetition == rep) {
+          s = t.skipped ? proto::EngineStepStatus::Skipped : proto::EngineStepStatus::Done;
+          tip = q(t.note);
+        }
+      const bool current = !m_timed->finished() && i == m_timed->step();
+      if (current) s = m_timed->holding() ? proto::EngineStepStatus::Settling : proto::EngineStepStatus::Active;
+      auto* item = new QListWidgetItem(QStringLiteral("%1%2. %3  —  %4")
+                                           .arg(current ? QStringLiteral("▶ ") : QString())
+                                           .arg(i + 1)
+                                           .arg(q(p.steps[i].id), statusWord(s).toLower()));
+      item->setBackground(statusColor(s));
+      if (!tip.isEmpty()) item->setToolTip(tip);
+      if (current) {
+        QFont f = item->font();
+        f.setBold(true);
+        item->setFont(f);
+      }
+      m_stepList->addItem(item);
+      if (current) m_stepList->scrollToItem(item);
+    }
+    return;
+  }
   if (!m_engine) return;
   const auto& p = m_engine->protocol();
   const auto pr = m_engine->progress();
@@ -667,6 +964,10 @@ void SessionWizard::rebuildStepList() {
 }
 
 void SessionWizard::refreshStepView() {
+  if (m_timed) {
+    refreshTimedView();
+    return;
+  }
   if (!m_engine) return;
   const auto pr = m_engine->progress();
   const auto& p = m_engine->protocol();
@@ -716,6 +1017,12 @@ void SessionWizard::refreshStepView() {
 }
 
 bool SessionWizard::next() {
+  if (m_timed && m_running) {
+    if (m_timed->finished()) return importRecording(m_importPath->text());
+    auto r = m_timed->mark(now());
+    afterTimedAction(r);
+    return r.has_value();
+  }
   if (!m_engine || !m_running) return false;
   auto r = m_engine->next();
   if (!r) showMessage(q(r.error().message), false);
@@ -726,6 +1033,12 @@ bool SessionWizard::next() {
 }
 
 void SessionWizard::redo() {
+  if (m_timed && m_running) {
+    m_timed->redo(now());
+    showMessage(tr("Step %1 starts again.").arg(m_timed->step() + 1), false);
+    afterTimedAction({});
+    return;
+  }
   if (!m_engine || !m_running) return;
   m_engine->redo();
   handleEvents();
@@ -734,6 +1047,11 @@ void SessionWizard::redo() {
 }
 
 bool SessionWizard::skip(const QString& reason) {
+  if (m_timed && m_running) {
+    auto r = m_timed->skip(reason.trimmed().toStdString(), now());
+    afterTimedAction(r);
+    return r.has_value();
+  }
   if (!m_engine || !m_running) return false;
   auto r = m_engine->skip(reason.toStdString());
   if (!r) showMessage(q(r.error().message), true);
@@ -745,6 +1063,21 @@ bool SessionWizard::skip(const QString& reason) {
 }
 
 void SessionWizard::togglePause() {
+  if (m_timed && m_running) {
+    // Without live data a pause interrupts the current attempt; it starts over on resume.
+    if (m_tick->isActive()) {
+      m_tick->stop();
+      m_timed->redo(now());
+      m_statusLabel->setText(tr("PAUSED"));
+      m_pause->setText(tr("Resume  [Esc]"));
+      showMessage(tr("Paused. The current step starts over when you resume."), false);
+    } else if (!m_timed->finished()) {
+      m_timed->redo(now());
+      m_tick->start();
+      afterTimedAction({});
+    }
+    return;
+  }
   if (!m_engine || !m_running) return;
   if (m_engine->progress().paused)
     m_engine->resume();
@@ -804,6 +1137,7 @@ bool SessionWizard::resumeSession(const QString& path) {
   m_lastError.clear();
   core::Recording stored;
   ses::SessionMeta meta;
+  std::vector<ses::StepRecord> logged;
   {
     auto reader = ses::SessionReader::open(path.toStdString());
     if (!reader) {
@@ -811,6 +1145,7 @@ bool SessionWizard::resumeSession(const QString& path) {
       return false;
     }
     meta = reader->meta();
+    logged = reader->steps();
     auto rec = reader->recording();
     if (!rec) {
       fail(q(rec.error().message));
@@ -853,6 +1188,54 @@ bool SessionWizard::resumeSession(const QString& path) {
   proto::EngineParams ep;
   ep.repetitions = m_reps->value();
   m_engine = std::make_unique<proto::SessionEngine>(*p, ep);
+  m_timed.reset();
+  m_alignment.reset();
+  m_alignmentText.clear();
+  m_importBox->setVisible(false);
+  if (auto it = meta.values.find("source_kind"); it != meta.values.end() && it->second == "internal") {
+    // Step times only: the log is rebuilt from the step records written as the steps were done.
+    m_source->setCurrentIndex(5);
+    m_timed = std::make_unique<proto::TimedStepLog>(*p, m_reps->value());
+    m_timed->begin(std::atof(meta.values["log_started_unix_s"].c_str()));
+    for (const auto& r : logged) {
+      if (m_timed->finished()) break;
+      if (r.start_sample || !r.start_t_s || !r.end_t_s) continue;  // aligned entries of an import
+      if (r.step_index != static_cast<int>(m_timed->step()) || r.repetition != m_timed->repetition()) continue;
+      if (r.status == ses::StepStatus::kSkipped) {
+        (void)m_timed->skip(r.note.empty() ? std::string("skipped") : r.note, *r.end_t_s);
+      } else if (r.status == ses::StepStatus::kDone) {
+        if (p->steps[m_timed->step()].kind == proto::StepKind::Static) {
+          (void)m_timed->mark(*r.start_t_s);
+          m_timed->tick(*r.end_t_s);
+        } else {
+          (void)m_timed->mark(*r.end_t_s);
+        }
+      }
+    }
+    (void)m_timed->takeCompleted();  // already in the step log
+    if (!m_timed->finished()) m_timed->redo(now());  // the interrupted step starts over
+    m_rec = core::Recording{};
+    m_calResult.reset();
+    m_evalResult.reset();
+    m_savedCalPath.clear();
+    (void)m_writer->addNote("session resumed");
+    m_accPlot->setVisible(false);
+    m_gyrPlot->setVisible(false);
+    m_manualBox->setVisible(false);
+    m_viewStep.reset();
+    rebuildStepList();
+    m_stack->setCurrentIndex(1);
+    setFocus();
+    m_running = true;
+    if (m_timed->finished())
+      showImport();
+    else
+      m_tick->start();
+    refreshTimedView();
+    return true;
+  }
+  m_accPlot->setVisible(true);
+  m_gyrPlot->setVisible(true);
   // Replaying the stored samples brings the engine to where it stood; its events are already
   // in the step log.
   core::Recording replay = storable(stored);
@@ -923,6 +1306,8 @@ void SessionWizard::finish() {
     }
     m_writer.reset();
   }
+  summary = m_alignmentText + summary;
+  plotSessionSteps();
   if (!ok) m_lastError = summary;
   m_resultText->setPlainText(summary + tr("\n\nSession file: %1").arg(m_sessionPath));
   m_stack->setCurrentIndex(2);
@@ -933,14 +1318,17 @@ bool SessionWizard::computeCalibration(QString* summary) {
   const auto& p = m_engine->protocol();
   cal::FerrarisSections sections;
   QString how;
-  auto j = m_engine->imucalSections(0, m_rec.rate_hz);
+  auto j = m_timed ? proto::imucalSectionsFromMarkers(
+                        p, stepMarkers(), 0,
+                        static_cast<std::size_t>(std::lround(m_engine->params().section_settle_s * m_rec.rate_hz)))
+                  : m_engine->imucalSections(0, m_rec.rate_hz);
   std::optional<cal::FerrarisSections> fromEngine;
   if (j) {
     if (auto s = cal::sectionsFromJson(*j, "session engine")) fromEngine = *s;
   }
   if (fromEngine) {
     sections = *fromEngine;
-    how = tr("sections from the guided steps");
+    how = m_timed ? tr("sections of the logged steps aligned to the recording") : tr("sections from the guided steps");
   } else {
     cal::AutoSectionParams ap;
     ap.expected_turn_deg = std::abs(p.expected_angle_deg);
@@ -1007,18 +1395,13 @@ bool SessionWizard::computeCalibration(QString* summary) {
 
 bool SessionWizard::computeEvaluation(QString* summary) {
   const auto& p = m_engine->protocol();
-  const int reps = m_engine->progress().repetitions;
+  const int reps = m_timed ? m_timed->repetitions() : m_engine->progress().repetitions;
   std::vector<ev::EvaluationInput> inputs;
   for (int r = 0; r < reps; ++r) {
-    std::optional<std::size_t> b, e;
-    for (const auto& mk : m_engine->markers()) {
-      if (mk.repetition != r || mk.status == proto::EngineStepStatus::Redo || !mk.start || !mk.end) continue;
-      b = b ? std::min(*b, *mk.start) : *mk.start;
-      e = e ? std::max(*e, *mk.end) : *mk.end;
-    }
-    if (!b || !e || *e <= *b || *e > m_rec.n()) continue;
+    const auto range = proto::repetitionRange(stepMarkers(), r);
+    if (!range || range->second > m_rec.n()) continue;
     ev::EvaluationInput in;
-    in.recording = m_rec.slice(*b, *e);
+    in.recording = m_rec.slice(range->first, range->second);
     in.sensor = m_sensor->text().isEmpty() ? std::string("sensor") : m_sensor->text().toStdString();
     in.repetition = r + 1;
     inputs.push_back(std::move(in));

@@ -11,12 +11,14 @@
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/gimbal/imu_simulator.hpp"
+#include "core/protocols/step_log_alignment.hpp"
 #include "core/recording.hpp"
 #include "core/session/session_writer.hpp"
 
 #include <QPointer>
 #include <QString>
 #include <QWidget>
+#include <functional>
 #include <memory>
 #include <optional>
 
@@ -31,6 +33,7 @@ class QStackedWidget;
 class QTableWidget;
 class QTextEdit;
 class QFrame;
+class QTimer;
 
 namespace gimballab::widgets {
 class GimbalView3D;
@@ -51,7 +54,11 @@ enum class WizardSource {
   SimulatorAuto,    ///< simulated operator performing the protocol (speed factor applies)
   SimulatorManual,  ///< simulated gimbal driven by hand through three dials
   Serial,           ///< serial port, CSV line protocol (device_source.hpp)
-  Udp               ///< UDP port, CSV line protocol
+  Udp,              ///< UDP port, CSV line protocol
+  /// The sensor records to its own memory (NilsPod): the operator confirms each step, the
+  /// wizard logs the step times on the computer clock, and the sensor's file is imported at
+  /// the end and aligned to the log (step_log_alignment.hpp).
+  Internal
 };
 
 /// The guided-session wizard (setup -> steps -> results). Used as the "Guided session" tab.
@@ -72,7 +79,7 @@ class SessionWizard : public QWidget {
   void setRepetitions(int n);
   /// Data source; `speed` is the simulator's speed factor (auto-operator only, > 0).
   void setSource(WizardSource source, double speed = 1.0);
-  /// Source from a command-line spec: "simulator", "serial:PORT" or "udp:PORT"; false if
+  /// Source from a command-line spec: "simulator", "serial:PORT", "udp:PORT" or "internal"; false if
   /// the spec is not understood.
   bool setSourceSpec(const QString& spec);
   /// Simulated sensor and gimbal used by the simulator sources. Default: ideal IMU.
@@ -98,6 +105,20 @@ class SessionWizard : public QWidget {
   /// for appending and restarts the source. The simulated operator continues after the
   /// samples already recorded. False with lastError() on failure.
   bool resumeSession(const QString& path);
+  /// "Sensor records internally": after the last step, imports the sensor's recording (any
+  /// format loadRecording reads, SI units), aligns the logged step times to it, stores its
+  /// samples, the aligned steps and the alignment in the session and computes the results.
+  /// False with lastError() (naming the file and the problem) when it cannot be aligned; the
+  /// operator may then import another file.
+  bool importRecording(const QString& path);
+  /// The alignment of the last imported recording.
+  const std::optional<core::protocols::StepAlignment>& alignment() const { return m_alignment; }
+  /// The step log of a "sensor records internally" session, or nullptr.
+  const core::protocols::TimedStepLog* timedLog() const { return m_timed.get(); }
+  /// Clock of the step log (s). Default: Unix time of the system clock. For tests.
+  void setClockForTest(std::function<double()> clock) { m_clock = std::move(clock); }
+  /// Reads the clock now: advances a running hold countdown (also done every 100 ms).
+  void pollClock();
   /// Drops the source and the writer WITHOUT closing the session (as a crash would), back to
   /// the setup page. For tests of the recovery path.
   void abandonForTest();
@@ -153,6 +174,14 @@ class SessionWizard : public QWidget {
   bool computeEvaluation(QString* summary);
   void fail(const QString& msg);
   void showMessage(const QString& text, bool alarm);
+  bool internalSource() const;
+  double now() const;
+  void afterTimedAction(const core::Result<void>& r);
+  void logTimedSteps();
+  void refreshTimedView();
+  void showImport();
+  void plotSessionSteps();
+  const std::vector<core::protocols::StepMarker>& stepMarkers() const;
 
   // Setup page.
   QStackedWidget* m_stack;
@@ -192,11 +221,14 @@ class SessionWizard : public QWidget {
   widgets::TimeSeriesPlot* m_gyrPlot;
   QWidget* m_manualBox;
   widgets::DialControl* m_manualDials[3];
+  QWidget* m_importBox;
+  QLineEdit* m_importPath;
 
   // Result page.
   QLabel* m_resultTitle;
   QTextEdit* m_resultText;
   QTableWidget* m_resultTable;
+  widgets::TimeSeriesPlot* m_resultPlot;
 
   // Session.
   std::unique_ptr<core::protocols::SessionEngine> m_engine;
@@ -213,6 +245,13 @@ class SessionWizard : public QWidget {
   std::optional<core::calibration::CalibrationInfo> m_applyCal;
   std::optional<core::calibration::FerrarisResult> m_calResult;
   std::optional<core::evaluation::EvaluationResult> m_evalResult;
+
+  // "Sensor records internally".
+  std::unique_ptr<core::protocols::TimedStepLog> m_timed;
+  std::optional<core::protocols::StepAlignment> m_alignment;
+  QString m_alignmentText;
+  QTimer* m_tick = nullptr;
+  std::function<double()> m_clock;
 };
 
 }  // namespace gimballab::ui

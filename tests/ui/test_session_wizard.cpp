@@ -12,11 +12,14 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include "core/io/recording_csv.hpp"
+#include "core/protocols/protocol_simulator.hpp"
 #include "core/protocols/simulated_stream.hpp"
 #include "core/session/session_reader.hpp"
 
 using gimballab::ui::SessionWizard;
 using gimballab::ui::WizardSource;
+namespace core = gimballab::core;
 namespace ses = gimballab::core::session;
 namespace proto = gimballab::core::protocols;
 
@@ -41,6 +44,29 @@ std::size_t totalSamples(const std::string& protocol, const gimballab::core::gim
   if (!p) return 0;
   const auto s = proto::SimulatedStream::autoOperator(*p, sp, {}, reps);
   return s ? s->totalSamples() : 0;
+}
+
+/// The operator of a session without live data, on a test clock: for the steps
+/// [from, to) of `sim`, presses Space 0.5 s after a hold began (the countdown then runs out on
+/// the clock) and 0.6 s after a turn ended. `clock0` is the computer-clock time of the
+/// simulated recording's first sample.
+void operateSteps(SessionWizard& w, const proto::ProtocolSimulation& sim, const proto::Protocol& p, double clock0,
+                  double& clock, std::size_t from, std::size_t to) {
+  for (std::size_t i = from; i < to && i < sim.spans.size(); ++i) {
+    const auto& span = sim.spans[i];
+    const auto& ps = p.steps[span.step];
+    if (ps.kind == proto::StepKind::Static) {
+      clock = clock0 + span.t0_s + 0.5;
+      QTest::keyClick(&w, Qt::Key_Space);
+      clock += ps.hold_s * 0.5;
+      w.pollClock();
+      clock += ps.hold_s * 0.5 + 0.05;
+      w.pollClock();
+    } else {
+      clock = clock0 + span.t1_s + 0.6;
+      QTest::keyClick(&w, Qt::Key_Space);
+    }
+  }
 }
 
 void prepare(SessionWizard& w, const QTemporaryDir& dir) {
@@ -184,6 +210,101 @@ class TestSessionWizard : public QObject {
     auto rec = reader->recording();
     QVERIFY(rec.has_value());
     for (std::size_t i = 1; i < rec->n(); ++i) QVERIFY(rec->t_s[i] > rec->t_s[i - 1]);
+  }
+
+  // "Sensor records internally": the operator confirms the steps (no live data), the app is
+  // killed half-way and resumed, then the sensor's file (clock 3.2 s off) is imported.
+  void sensorRecordsInternallyThenItsFileIsAligned() {
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    const auto p = proto::findProtocol("ferraris-gimbal");
+    QVERIFY(p.has_value());
+    const auto sp = biasedSensor();
+    const auto sim = proto::simulateProtocol(*p, sp);
+    const double clock0 = 1.9e9 + 0.25;
+    double clock = clock0;
+    QString path;
+    const std::size_t half = sim.spans.size() / 2;
+    {
+      SessionWizard w;
+      prepare(w, dir);
+      w.setClockForTest([&clock] { return clock; });
+      QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
+      w.setRepetitions(1);
+      w.setSource(WizardSource::Internal);
+      QVERIFY2(w.start(), qPrintable(w.lastError()));
+      QVERIFY(w.timedLog() != nullptr);
+      // A hold in progress, for the screenshot.
+      clock = clock0 + sim.spans[0].t0_s + 0.5;
+      QTest::keyClick(&w, Qt::Key_Space);
+      QVERIFY(w.timedLog()->holding());
+      clock += 2.0;
+      w.pollClock();
+      maybeScreenshot(w, QStringLiteral("session_wizard_internal_step.png"));
+      QTest::keyClick(&w, Qt::Key_R);  // redo: the attempt is discarded
+      QVERIFY(!w.timedLog()->holding());
+      QCOMPARE(w.timedLog()->step(), std::size_t{0});
+      operateSteps(w, sim, *p, clock0, clock, 0, half);
+      QCOMPARE(w.timedLog()->step(), half);
+      path = w.sessionPath();
+      w.abandonForTest();
+    }
+    SessionWizard w;
+    prepare(w, dir);
+    w.setClockForTest([&clock] { return clock; });
+    QSignalSpy done(&w, &SessionWizard::finished);
+    QCOMPARE(w.offerResume(false), path);
+    QVERIFY2(w.lastError().isEmpty(), qPrintable(w.lastError()));
+    QVERIFY(w.timedLog() != nullptr);
+    QCOMPARE(w.timedLog()->step(), half);
+    operateSteps(w, sim, *p, clock0, clock, half, sim.spans.size());
+    QVERIFY(w.timedLog()->finished());
+    QCOMPARE(w.timedLog()->steps().size(), sim.spans.size());
+
+    // A file that is not a recording is refused by name; nothing is computed.
+    const QString junk = dir.filePath(QStringLiteral("notes.txt"));
+    {
+      QFile f(junk);
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      f.write("this is not a recording\n");
+    }
+    QVERIFY(!w.importRecording(junk));
+    QVERIFY2(w.lastError().contains(QStringLiteral("notes.txt")), qPrintable(w.lastError()));
+    QCOMPARE(done.count(), 0);
+
+    // The sensor's own file: its clock says it started 3.2 s later than it did.
+    core::Recording rec = sim.recording;
+    rec.true_q_ES.clear();
+    rec.metadata["first_sample_unix_s"] = std::to_string(clock0 + 3.2);
+    const QString csv = dir.filePath(QStringLiteral("sensor.csv"));
+    QVERIFY(core::io::writeRecordingCsv(rec, csv.toStdString()).has_value());
+    QVERIFY2(w.importRecording(csv), qPrintable(w.lastError()));
+    QCOMPARE(done.count(), 1);
+    QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
+    maybeScreenshot(w, QStringLiteral("session_wizard_internal_result.png"));
+    QVERIFY(w.alignment().has_value());
+    QVERIFY2(std::abs(w.alignment()->correction_s - 3.2) < 0.25,
+             qPrintable(QStringLiteral("clock correction %1 s").arg(w.alignment()->correction_s)));
+    QCOMPARE(w.alignment()->unrefined, std::size_t{0});
+    const auto& c = w.calibrationResult()->info;
+    for (int i = 0; i < 3; ++i) {
+      QVERIFY2(std::abs(c.b_a[i] - sp.imu.b_a[i]) < 0.01, qPrintable(QStringLiteral("b_a[%1] = %2").arg(i).arg(c.b_a[i])));
+      QVERIFY2(std::abs(c.K_a(i, i) - sp.imu.K_a(i, i)) < 1e-3, qPrintable(QStringLiteral("K_a[%1] = %2").arg(i).arg(c.K_a(i, i))));
+      QVERIFY2(std::abs(c.b_g[i] - sp.imu.b_g[i]) < 0.05,
+               qPrintable(QStringLiteral("b_g[%1] = %2 deg/s").arg(i).arg(c.b_g[i])));
+    }
+    QVERIFY(QFileInfo::exists(w.savedCalibrationPath()));
+    auto reader = ses::SessionReader::open(path.toStdString());
+    QVERIFY(reader.has_value());
+    QVERIFY(reader->status() == ses::SessionStatus::kClosed);
+    QCOMPARE(reader->sampleCount().value(), rec.n());
+    std::size_t aligned = 0;
+    for (const auto& s : reader->steps())
+      if (s.start_sample) ++aligned;
+    QCOMPARE(aligned, sim.spans.size());
+    bool hasCal = false;
+    for (const auto& r : reader->results()) hasCal = hasCal || r.kind == "calibration";
+    QVERIFY(hasCal);
   }
 };
 

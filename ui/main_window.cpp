@@ -53,6 +53,33 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
       std::fprintf(stderr, "warning: unknown protocol '%s'\n", qPrintable(options.protocol));
     if (!m_wizard->setSourceSpec(options.source))
       std::fprintf(stderr, "warning: unknown source '%s'\n", qPrintable(options.source));
+    if (!options.session_dir.isEmpty()) m_wizard->setSessionDir(options.session_dir);
+    if (!options.store_root.isEmpty()) m_wizard->setCalibrationStoreRoot(options.store_root);
+    if (!options.sensor_id.isEmpty()) m_wizard->setSensorId(options.sensor_id);
+    if (options.repetitions > 0) m_wizard->setRepetitions(options.repetitions);
+    if (options.simulation) m_wizard->setSimulation(*options.simulation);
+    if (options.speed > 0.0 && options.source == QLatin1String("simulator"))
+      m_wizard->setSource(WizardSource::SimulatorAuto, options.speed);
+    if (options.quit_when_done)
+      connect(m_wizard, &SessionWizard::finished, this, [](bool ok) { QCoreApplication::exit(ok ? 0 : 1); });
+    if (options.resume) {
+      QTimer::singleShot(0, this, [this, quit = options.quit_when_done] {
+        const QString path = m_wizard->offerResume(false);
+        if (path.isEmpty() || !m_wizard->lastError().isEmpty()) {
+          std::fprintf(stderr, "error: %s\n",
+                       qPrintable(path.isEmpty() ? tr("no interrupted session in %1").arg(m_wizard->sessionDir())
+                                                 : m_wizard->lastError()));
+          if (quit) QCoreApplication::exit(1);
+        }
+      });
+    } else if (options.start_session) {
+      QTimer::singleShot(0, this, [this, quit = options.quit_when_done] {
+        if (!m_wizard->start()) {
+          std::fprintf(stderr, "error: %s\n", qPrintable(m_wizard->lastError()));
+          if (quit) QCoreApplication::exit(1);
+        }
+      });
+    }
     m_tabs->setCurrentWidget(m_wizard);
   }
   setCentralWidget(m_tabs);

@@ -2,6 +2,9 @@
 /// \file main_window.hpp
 /// The GimbalLab main window: one tab per workspace, the menus, the status bar.
 #include <QMainWindow>
+#include <optional>
+
+#include "core/gimbal/imu_simulator.hpp"
 
 class QTabWidget;
 
@@ -20,6 +23,16 @@ struct StartOptions {
   QString protocol;             ///< protocol for guided mode
   QString source = "simulator"; ///< simulator, serial:PORT or udp:PORT
   bool quiet_errors = false;    ///< report load errors on stderr instead of a dialog (screenshots)
+  // Guided mode, unattended (demos, kiosk set-ups, tests):
+  bool start_session = false;   ///< start the guided session right away
+  bool resume = false;          ///< resume the newest interrupted session without asking
+  bool quit_when_done = false;  ///< exit when the guided session ends (status 0 = results saved)
+  double speed = 0.0;           ///< simulated operator's speed factor (> 0), 0 = default
+  int repetitions = 0;          ///< repetitions of the protocol, 0 = the protocol's own
+  QString sensor_id;            ///< sensor id of the session
+  QString session_dir;          ///< folder of the session files, empty = the setting
+  QString store_root;           ///< calibration store, empty = the setting
+  std::optional<core::gimbal::SimulationParams> simulation;  ///< simulated sensor and gimbal
 };
 
 class MainWindow : public QMainWindow {

@@ -547,6 +547,14 @@ bool SessionWizard::start() {
   if (m_source->currentData().toDouble() >= 0.0) wp.durability = ses::Durability::kNormal;
   const bool simulated = m_source->currentData().toDouble() >= 0.0;
   meta.rate_hz = simulated ? m_sim.rate_hz : 0.0;
+  if (simulated) {  // so that a resumed session simulates the same sensor and gimbal
+    meta.values["sim_rate_hz"] = std::to_string(m_sim.rate_hz);
+    meta.values["sim_gravity_m_s2"] = std::to_string(m_sim.gravity_m_s2);
+    meta.values["sim_seed"] = std::to_string(m_sim.seed);
+    meta.values["sim_sensor_id"] = m_sim.sensor_id;
+    meta.values["sim_imu"] = m_sim.imu.toJson().dump();
+    meta.values["sim_gimbal"] = m_sim.gimbal.toJson().dump();
+  }
   auto w = ses::SessionWriter::create(m_sessionPath.toStdString(), meta, wp);
   if (!w) {
     fail(q(w.error().message));
@@ -1167,6 +1175,26 @@ bool SessionWizard::resumeSession(const QString& path) {
   if (auto it = meta.values.find("speed"); it != meta.values.end()) {
     const double sp = std::atof(it->second.c_str());
     if (sp > 0.0) m_speed = sp;
+  }
+  if (auto it = meta.values.find("sim_imu"); it != meta.values.end()) {
+    // The simulated sensor and gimbal of the interrupted session (older files: the current ones).
+    const auto value = [&](const char* k) { return meta.values.count(k) ? meta.values.at(k) : std::string(); };
+    core::gimbal::SimulationParams sim = m_sim;
+    const auto imuJson = nlohmann::json::parse(it->second, nullptr, false);
+    const auto gimbalJson = nlohmann::json::parse(value("sim_gimbal"), nullptr, false);
+    auto imu = core::gimbal::ImuErrors::fromJson(imuJson, path.toStdString() + ": sim_imu");
+    auto gim = core::gimbal::GimbalErrors::fromJson(gimbalJson, path.toStdString() + ": sim_gimbal");
+    if (!imu || !gim) {
+      fail(q(!imu ? imu.error().message : gim.error().message));
+      return false;
+    }
+    sim.imu = *imu;
+    sim.gimbal = *gim;
+    if (const double r = std::atof(value("sim_rate_hz").c_str()); r > 0) sim.rate_hz = r;
+    if (const double g = std::atof(value("sim_gravity_m_s2").c_str()); g > 0) sim.gravity_m_s2 = g;
+    if (!value("sim_seed").empty()) sim.seed = std::strtoull(value("sim_seed").c_str(), nullptr, 10);
+    if (!value("sim_sensor_id").empty()) sim.sensor_id = value("sim_sensor_id");
+    m_sim = sim;
   }
   m_applyCal.reset();
   if (auto it = meta.values.find("calibration_applied"); it != meta.values.end())

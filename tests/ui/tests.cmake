@@ -7,3 +7,11 @@ gimballab_add_qtest(test_device_sources
   SOURCES ui/test_device_sources.cpp ${PROJECT_SOURCE_DIR}/ui/device_source.cpp ${PROJECT_SOURCE_DIR}/ui/device_source.hpp
   LINK gimballab_core_protocols Qt6::Core Qt6::Network Qt6::SerialPort)
 target_include_directories(test_device_sources PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The app itself, killed in the middle of a session and started again with --resume.
+if(TARGET gimballab)
+  gimballab_add_qtest(test_app_kill_resume SOURCES ui/test_app_kill_resume.cpp
+                      LINK gimballab_core_session gimballab_core_gimbal Qt6::Core GL)
+  target_compile_definitions(test_app_kill_resume PRIVATE GIMBALLAB_APP="$<TARGET_FILE:gimballab>")
+  add_dependencies(test_app_kill_resume gimballab)
+endif()

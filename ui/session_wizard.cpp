@@ -39,6 +39,7 @@
 #include "core/calibration/auto_sections.hpp"
 #include "core/calibration/ferraris_sections.hpp"
 #include "core/io/recording_loader.hpp"
+#include "core/filters/vqf.hpp"
 #include "core/math/rotation.hpp"
 #include "core/protocols/engine_step_log.hpp"
 #include "core/protocols/simulated_stream.hpp"
@@ -351,6 +352,9 @@ QWidget* SessionWizard::buildStepPage() {
   m_view = new widgets::GimbalView3D(page);
   m_view->setMinimumSize(360, 360);
   right->addWidget(m_view, 1);
+  m_oriPlot = new widgets::TimeSeriesPlot(tr("Estimated orientation (live, Euler ZYX)"), tr("deg"), page);
+  m_oriPlot->setMinimumHeight(170);
+  right->addWidget(m_oriPlot);
   m_manualBox = new QGroupBox(tr("Simulated gimbal dials"), page);
   auto* ml = new QHBoxLayout(m_manualBox);
   const char* names[3] = {"Bearing", "Outer", "Inner"};
@@ -573,8 +577,7 @@ bool SessionWizard::start() {
   s.setValue(QStringLiteral("session/sensor"), sensor);
   s.setValue(QStringLiteral("session/operator"), m_operator->text());
   s.setValue(QStringLiteral("session/dir"), sessionDir());
-  m_accPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
-  m_gyrPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
+  resetLiveViews();
   m_viewStep.reset();
   m_timed.reset();
   m_alignment.reset();
@@ -734,6 +737,65 @@ void SessionWizard::plotSessionSteps() {
   m_resultPlot->showAll();
 }
 
+void SessionWizard::resetLiveViews() {
+  const QStringList xyz = {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")};
+  m_accPlot->setData({}, {}, 1.0, xyz);
+  m_gyrPlot->setData({}, {}, 1.0, xyz);
+  m_oriPlot->setData({}, {}, 1.0, {tr("roll"), tr("pitch"), tr("yaw")});
+  m_live.reset();
+  m_liveQ.reset();
+  m_liveT = -1.0;
+  m_liveCalWarned = false;
+  m_view->setGhost(std::nullopt);
+}
+
+core::Recording SessionWizard::liveData(const core::Recording& chunk) {
+  if (!m_applyCal) return chunk;
+  auto c = cal::applyCalibration(chunk, *m_applyCal);
+  if (c) return std::move(*c);
+  if (!m_liveCalWarned) {
+    m_liveCalWarned = true;
+    showMessage(tr("The chosen calibration cannot be applied to the live data (%1); showing it uncalibrated.")
+                    .arg(q(c.error().message)),
+                true);
+  }
+  return chunk;
+}
+
+void SessionWizard::updateLiveEstimate(const core::Recording& live) {
+  if (live.n() == 0 || !m_engine) return;
+  const auto& steps = m_engine->protocol().steps;
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> euler;
+  t.reserve(live.n() / 4 + 1);
+  euler.reserve(live.n() / 4 + 1);
+  const double dt0 = m_rec.rate_hz > 0 ? 1.0 / m_rec.rate_hz : 0.01;
+  for (std::size_t i = 0; i < live.n(); ++i) {
+    const double dt = m_liveT >= 0.0 ? live.t_s[i] - m_liveT : dt0;
+    m_liveT = live.t_s[i];
+    if (!m_live) {
+      // Heading is not observable without a magnetometer: the estimate starts at the first
+      // step's setting, tilted so that it agrees with the first measured gravity direction.
+      core::math::Quat q0 = steps.empty() ? core::math::Quat::Identity() : steps.front().expected_q_ES;
+      if (live.acc_m_s2[i].allFinite() && live.acc_m_s2[i].norm() > 0)
+        q0 = core::math::rotationBetween(q0 * live.acc_m_s2[i], Eigen::Vector3d::UnitZ()) * q0;
+      m_live = std::make_unique<core::filters::Vqf>(core::filters::VqfParams{}, dt0, q0.normalized());
+    }
+    m_live->update(live.gyr_rad_s[i], live.acc_m_s2[i], dt > 0 ? dt : dt0);
+    if (i % 4 == 0 || i + 1 == live.n()) {
+      const auto e = core::math::toEulerZyxDeg(m_live->q_ES());
+      t.push_back(live.t_s[i]);
+      euler.emplace_back(e.roll_deg, e.pitch_deg, e.yaw_deg);
+    }
+  }
+  m_liveQ = m_live->q_ES();
+  m_oriPlot->appendData(t, euler, 1.0, 15.0);
+  if (!m_ghostClock.isValid() || m_ghostClock.elapsed() > 200) {  // the 3D view at 5 Hz at most
+    m_ghostClock.restart();
+    m_view->setGhost(m_liveQ);
+  }
+}
+
 const std::vector<proto::StepMarker>& SessionWizard::stepMarkers() const {
   static const std::vector<proto::StepMarker> none;
   if (m_timed) return m_alignment ? m_alignment->markers : none;
@@ -868,12 +930,16 @@ void SessionWizard::onSamples(const core::Recording& chunkIn) {
     for (double& t : chunk.t_s) t += m_timeOffset_s;
   if (auto r = m_writer->appendSamples(chunk); !r) fail(q(r.error().message));
   appendRecording(m_rec, chunk);
-  if (auto r = m_engine->push(chunk); !r) fail(q(r.error().message));
+  // The session stores the data as it came; the engine, the plots and the live estimate see
+  // it calibrated when a calibration was chosen.
+  const core::Recording live = liveData(chunk);
+  if (auto r = m_engine->push(live); !r) fail(q(r.error().message));
   handleEvents();
-  std::vector<Eigen::Vector3d> gyrDeg(chunk.gyr_rad_s.size());
-  for (std::size_t i = 0; i < gyrDeg.size(); ++i) gyrDeg[i] = chunk.gyr_rad_s[i] * core::math::kDegPerRad;
-  m_accPlot->appendData(chunk.t_s, chunk.acc_m_s2, 1.0, 15.0);
-  m_gyrPlot->appendData(chunk.t_s, gyrDeg, 1.0, 15.0);
+  std::vector<Eigen::Vector3d> gyrDeg(live.gyr_rad_s.size());
+  for (std::size_t i = 0; i < gyrDeg.size(); ++i) gyrDeg[i] = live.gyr_rad_s[i] * core::math::kDegPerRad;
+  m_accPlot->appendData(live.t_s, live.acc_m_s2, 1.0, 15.0);
+  m_gyrPlot->appendData(live.t_s, gyrDeg, 1.0, 15.0);
+  updateLiveEstimate(live);
   refreshStepView();
   if (m_engine->finished()) finish();
 }
@@ -1269,7 +1335,7 @@ bool SessionWizard::resumeSession(const QString& path) {
   core::Recording replay = storable(stored);
   replay.metadata.clear();
   replay.warnings.clear();
-  if (replay.n() > 0) (void)m_engine->push(replay);
+  if (replay.n() > 0) (void)m_engine->push(liveData(replay));
   (void)m_engine->takeEvents();
   m_rec = replay;
   if (m_rec.rate_hz <= 0.0) m_rec.rate_hz = meta.rate_hz;
@@ -1278,8 +1344,7 @@ bool SessionWizard::resumeSession(const QString& path) {
   m_evalResult.reset();
   m_savedCalPath.clear();
   (void)m_writer->addNote("session resumed", m_rec.n() > 0 ? std::optional<double>(m_rec.t_s.back()) : std::nullopt);
-  m_accPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
-  m_gyrPlot->setData({}, {}, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
+  resetLiveViews();
   m_viewStep.reset();
   rebuildStepList();
   m_stack->setCurrentIndex(1);

@@ -15,6 +15,7 @@
 #include "core/recording.hpp"
 #include "core/session/session_writer.hpp"
 
+#include <QElapsedTimer>
 #include <QPointer>
 #include <QString>
 #include <QWidget>
@@ -44,6 +45,10 @@ class DialControl;
 namespace gimballab::core::protocols {
 class SessionEngine;
 }  // namespace gimballab::core::protocols
+
+namespace gimballab::core::filters {
+class Vqf;
+}  // namespace gimballab::core::filters
 
 namespace gimballab::ui {
 
@@ -145,6 +150,10 @@ class SessionWizard : public QWidget {
   std::size_t samplesWritten() const;
   /// The result table of the results page.
   QTableWidget* resultTable() const { return m_resultTable; }
+  /// The live orientation estimate q_ES (VQF on the live, calibrated data), if samples came.
+  std::optional<core::math::Quat> liveEstimate() const { return m_liveQ; }
+  /// The hand-driven simulator's dials (bearing, outer, inner), for tests.
+  widgets::DialControl* manualDial(int i) const { return m_manualDials[i]; }
   /// The step view (for screenshots).
   QWidget* stepPage() const { return m_stepPage; }
 
@@ -181,6 +190,9 @@ class SessionWizard : public QWidget {
   void refreshTimedView();
   void showImport();
   void plotSessionSteps();
+  void resetLiveViews();
+  core::Recording liveData(const core::Recording& chunk);
+  void updateLiveEstimate(const core::Recording& live);
   const std::vector<core::protocols::StepMarker>& stepMarkers() const;
 
   // Setup page.
@@ -219,6 +231,7 @@ class SessionWizard : public QWidget {
   QPushButton* m_pause;
   widgets::TimeSeriesPlot* m_accPlot;
   widgets::TimeSeriesPlot* m_gyrPlot;
+  widgets::TimeSeriesPlot* m_oriPlot;
   QWidget* m_manualBox;
   widgets::DialControl* m_manualDials[3];
   QWidget* m_importBox;
@@ -245,6 +258,13 @@ class SessionWizard : public QWidget {
   std::optional<core::calibration::CalibrationInfo> m_applyCal;
   std::optional<core::calibration::FerrarisResult> m_calResult;
   std::optional<core::evaluation::EvaluationResult> m_evalResult;
+
+  // Live orientation estimate (VQF on the live data) shown as a plot and as the ghost sensor.
+  std::unique_ptr<core::filters::Vqf> m_live;
+  std::optional<core::math::Quat> m_liveQ;
+  double m_liveT = -1.0;
+  bool m_liveCalWarned = false;
+  QElapsedTimer m_ghostClock;
 
   // "Sensor records internally".
   std::unique_ptr<core::protocols::TimedStepLog> m_timed;

@@ -16,6 +16,7 @@
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/protocols/simulated_stream.hpp"
 #include "core/session/session_reader.hpp"
+#include "widgets/dial_control.hpp"
 
 using gimballab::ui::SessionWizard;
 using gimballab::ui::WizardSource;
@@ -100,9 +101,21 @@ class TestSessionWizard : public QObject {
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
     // The step view while a hold runs, for the screenshot.
-    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4, 20000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4 &&
+                                 w.engine()->progress().status == proto::EngineStepStatus::Settling,
+                             20000);
     QTest::qWait(50);  // queued replots of the live plots
     maybeScreenshot(w, QStringLiteral("session_wizard_step.png"));
+    // The live estimate beside the target: during a hold its up axis is the step's.
+    {
+      const auto pr = w.engine()->progress();
+      const auto& st = w.engine()->protocol().steps[pr.step];
+      QVERIFY(w.liveEstimate().has_value());
+      const Eigen::Vector3d upEst = w.liveEstimate()->conjugate() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d upExp = st.expected_q_ES.conjugate() * Eigen::Vector3d::UnitZ();
+      const double off = std::acos(std::clamp(upEst.dot(upExp), -1.0, 1.0)) * 180.0 / M_PI;
+      QVERIFY2(off < 3.0, qPrintable(QStringLiteral("live estimate %1 deg from step %2's pose").arg(off).arg(pr.step)));
+    }
     QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 60000);
     QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
     maybeScreenshot(w, QStringLiteral("session_wizard_calibration.png"));
@@ -210,6 +223,59 @@ class TestSessionWizard : public QObject {
     auto rec = reader->recording();
     QVERIFY(rec.has_value());
     for (std::size_t i = 1; i < rec->n(); ++i) QVERIFY(rec->t_s[i] > rec->t_s[i - 1]);
+  }
+
+  // The simulator driven by hand through the dials: the wrong pose is named with the dial that
+  // is probably off, a hold restarts on R, a step is skipped with a reason.
+  void handDrivenDialsWrongPoseRedoAndSkip() {
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    SessionWizard w;
+    prepare(w, dir);
+    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
+    w.setRepetitions(1);
+    w.setSimulation(biasedSensor());
+    w.setSource(WizardSource::SimulatorManual);
+    QSignalSpy messages(&w, &SessionWizard::message);
+    QVERIFY2(w.start(), qPrintable(w.lastError()));
+    const auto& st0 = w.engine()->protocol().steps[0];
+    // Outer right, inner a quarter turn off.
+    w.manualDial(0)->setValue(st0.dials.bearing_deg);
+    w.manualDial(1)->setValue(st0.dials.outer_deg);
+    w.manualDial(2)->setValue(st0.dials.inner_deg + 90.0);
+    const auto saidInnerIsOff = [&] {
+      for (const auto& m : messages)
+        if (m.first().toString().contains(QStringLiteral("inner dial is probably"))) return true;
+      return false;
+    };
+    QTRY_VERIFY_WITH_TIMEOUT(saidInnerIsOff(), 20000);
+    QCOMPARE(w.engine()->progress().step, std::size_t{0});
+    maybeScreenshot(w, QStringLiteral("session_wizard_wrong_pose.png"));
+    w.manualDial(2)->setValue(st0.dials.inner_deg);
+    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().status == proto::EngineStepStatus::Settling, 20000);
+    QTest::qWait(1500);
+    const double heldBefore = w.engine()->progress().held_s;
+    QVERIFY(heldBefore > 1.0);
+    QTest::keyClick(&w, Qt::Key_R);  // redo: the countdown starts over
+    QVERIFY(w.engine()->progress().held_s < heldBefore);
+    bool redoMarker = false;
+    for (const auto& m : w.engine()->markers()) redoMarker = redoMarker || (m.step == 0 && m.status == proto::EngineStepStatus::Redo);
+    QVERIFY(redoMarker);
+    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step == 1, 30000);  // held again, done, next step
+    QVERIFY(!w.skip(QString()));  // a reason is required
+    QVERIFY(w.skip(QStringLiteral("bolt stuck")));
+    QCOMPARE(w.engine()->progress().step, std::size_t{2});
+    const auto* skipped = w.engine()->marker(1, 0);
+    QVERIFY(skipped && skipped->status == proto::EngineStepStatus::Skipped);
+    QCOMPARE(QString::fromStdString(skipped->note), QStringLiteral("bolt stuck"));
+    // The step log in the session file has the skip with its reason.
+    w.abandonForTest();
+    auto reader = ses::SessionReader::open(w.sessionPath().toStdString());
+    QVERIFY(reader.has_value());
+    bool logged = false;
+    for (const auto& r : reader->steps())
+      logged = logged || (r.status == ses::StepStatus::kSkipped && r.note.find("bolt stuck") != std::string::npos);
+    QVERIFY(logged);
   }
 
   // "Sensor records internally": the operator confirms the steps (no live data), the app is

@@ -10,7 +10,10 @@
 #include <QStandardPaths>
 #include <QTableWidget>
 #include <QTemporaryDir>
+#include <QUdpSocket>
 #include <QtTest>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include "core/io/recording_csv.hpp"
 #include "core/protocols/protocol_simulator.hpp"
@@ -70,6 +73,42 @@ void operateSteps(SessionWizard& w, const proto::ProtocolSimulation& sim, const 
   }
 }
 
+/// Samples [b, e) as the documented device lines `t_ms,ax,ay,az,gx,gy,gz` in the generic
+/// profile's units (g, deg/s).
+QByteArray deviceLines(const core::Recording& rec, std::size_t b, std::size_t e) {
+  QByteArray out;
+  for (std::size_t i = b; i < e && i < rec.n(); ++i) {
+    out += QByteArray::number(rec.t_s[i] * 1000.0, 'f', 3);
+    for (int c = 0; c < 3; ++c) out += ',' + QByteArray::number(rec.acc_m_s2[i][c] / 9.81, 'f', 7);
+    for (int c = 0; c < 3; ++c) out += ',' + QByteArray::number(rec.gyr_rad_s[i][c] * 180.0 / M_PI, 'f', 6);
+    out += '\n';
+  }
+  return out;
+}
+
+/// A pseudo-terminal pair: the test writes to the master, the wizard's serial source reads the
+/// slave.
+struct Pty {
+  int master = -1;
+  QString slavePath;
+  Pty() {
+    master = ::posix_openpt(O_RDWR | O_NOCTTY);
+    if (master < 0) return;
+    if (::grantpt(master) != 0 || ::unlockpt(master) != 0) {
+      ::close(master);
+      master = -1;
+      return;
+    }
+    slavePath = QString::fromLocal8Bit(::ptsname(master));
+  }
+  ~Pty() {
+    if (master >= 0) ::close(master);
+  }
+  bool write(const QByteArray& bytes) const {
+    return ::write(master, bytes.constData(), static_cast<size_t>(bytes.size())) == bytes.size();
+  }
+};
+
 void prepare(SessionWizard& w, const QTemporaryDir& dir) {
   w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
   w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
@@ -82,6 +121,73 @@ void prepare(SessionWizard& w, const QTemporaryDir& dir) {
 
 class TestSessionWizard : public QObject {
   Q_OBJECT
+
+  /// A whole Ferraris session from a live device (UDP on 127.0.0.1 or a serial port through a
+  /// pseudo-terminal) sending the documented lines faster than real time, with a malformed
+  /// line and a 1.5 s silence in the middle: the wizard pauses, continues when data returns,
+  /// and the calibration recovers the sensor.
+  void ferrarisFromADevice(bool serial) {
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    auto sp = biasedSensor();
+    sp.rate_hz = 100.0;  // the generic device profile's rate
+    const auto p = proto::findProtocol("ferraris-gimbal");
+    QVERIFY(p.has_value());
+    const auto sim = proto::simulateProtocol(*p, sp);
+    SessionWizard w;
+    prepare(w, dir);
+    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
+    w.setRepetitions(1);
+    Pty pty;
+    quint16 port = 0;
+    if (serial) {
+      QVERIFY2(pty.master >= 0, "posix_openpt failed");
+      QVERIFY(w.setSourceSpec(QStringLiteral("serial:") + pty.slavePath));
+    } else {
+      QUdpSocket probe;  // a free port
+      QVERIFY(probe.bind(QHostAddress::LocalHost, 0));
+      port = probe.localPort();
+      probe.close();
+      QVERIFY(w.setSourceSpec(QStringLiteral("udp:%1").arg(port)));
+    }
+    QSignalSpy messages(&w, &SessionWizard::message);
+    QSignalSpy done(&w, &SessionWizard::finished);
+    QVERIFY2(w.start(), qPrintable(w.lastError()));
+    QUdpSocket sender;
+    const auto send = [&](const QByteArray& bytes) {
+      if (serial) return pty.write(bytes);
+      return sender.writeDatagram(bytes, QHostAddress::LocalHost, port) == bytes.size();
+    };
+    const std::size_t n = sim.recording.n(), per = 40;
+    const std::size_t gapAt = n * 3 / 10 / per * per, badAt = n / 5 / per * per;
+    for (std::size_t b = 0; b < n && done.count() == 0; b += per) {
+      QByteArray lines = deviceLines(sim.recording, b, b + per);
+      if (b == badAt) lines += "12.5,not,a,sample\n";
+      QVERIFY(send(lines));
+      QTest::qWait(b == gapAt ? 1500 : 5);
+    }
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 20000);
+    QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
+    const auto said = [&](const QString& what) {
+      for (const auto& m : messages)
+        if (m.first().toString().contains(what)) return true;
+      return false;
+    };
+    QVERIFY(said(QStringLiteral("not,a,sample")));       // the malformed line, quoted
+    QVERIFY(said(QStringLiteral("paused until data returns")));
+    const auto& c = w.calibrationResult()->info;
+    for (int i = 0; i < 3; ++i) {
+      QVERIFY2(std::abs(c.b_a[i] - sp.imu.b_a[i]) < 0.01, qPrintable(QStringLiteral("b_a[%1] = %2").arg(i).arg(c.b_a[i])));
+      QVERIFY2(std::abs(c.K_a(i, i) - sp.imu.K_a(i, i)) < 1e-3, qPrintable(QStringLiteral("K_a[%1] = %2").arg(i).arg(c.K_a(i, i))));
+      QVERIFY2(std::abs(c.b_g[i] - sp.imu.b_g[i]) < 0.05, qPrintable(QStringLiteral("b_g[%1] = %2").arg(i).arg(c.b_g[i])));
+      QVERIFY2(std::abs(c.K_g(i, i) - 1.0) < 5e-3, qPrintable(QStringLiteral("K_g[%1] = %2").arg(i).arg(c.K_g(i, i))));
+    }
+    auto reader = ses::SessionReader::open(w.sessionPath().toStdString());
+    QVERIFY(reader.has_value());
+    QVERIFY(reader->status() == ses::SessionStatus::kClosed);
+    QVERIFY(reader->sampleCount().value() > n / 2);
+  }
+
  private slots:
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);
@@ -104,9 +210,8 @@ class TestSessionWizard : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4 &&
                                  w.engine()->progress().status == proto::EngineStepStatus::Settling,
                              20000);
-    QTest::qWait(50);  // queued replots of the live plots
-    maybeScreenshot(w, QStringLiteral("session_wizard_step.png"));
-    // The live estimate beside the target: during a hold its up axis is the step's.
+    // The live estimate beside the target: during a hold its up axis is the step's (read
+    // before any further samples arrive).
     {
       const auto pr = w.engine()->progress();
       const auto& st = w.engine()->protocol().steps[pr.step];
@@ -116,6 +221,8 @@ class TestSessionWizard : public QObject {
       const double off = std::acos(std::clamp(upEst.dot(upExp), -1.0, 1.0)) * 180.0 / M_PI;
       QVERIFY2(off < 3.0, qPrintable(QStringLiteral("live estimate %1 deg from step %2's pose").arg(off).arg(pr.step)));
     }
+    QTest::qWait(50);  // queued replots of the live plots
+    maybeScreenshot(w, QStringLiteral("session_wizard_step.png"));
     QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 60000);
     QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
     maybeScreenshot(w, QStringLiteral("session_wizard_calibration.png"));
@@ -224,6 +331,9 @@ class TestSessionWizard : public QObject {
     QVERIFY(rec.has_value());
     for (std::size_t i = 1; i < rec->n(); ++i) QVERIFY(rec->t_s[i] > rec->t_s[i - 1]);
   }
+
+  void udpDeviceRunsAFerrarisSession() { ferrarisFromADevice(false); }
+  void serialDeviceRunsAFerrarisSession() { ferrarisFromADevice(true); }
 
   // The simulator driven by hand through the dials: the wrong pose is named with the dial that
   // is probably off, a hold restarts on R, a step is skipped with a reason.

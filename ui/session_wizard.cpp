@@ -696,6 +696,7 @@ void SessionWizard::refreshTimedView() {
     m_viewStep = m_timed->step();
     m_view->setDials(st.dials);
     m_view->setHighlight(st.joint);
+    m_view->setRotationArrow(st.kind == proto::StepKind::Rotation ? st.joint : std::nullopt, st.angle_deg);
   }
   QString instr = q(st.instruction);
   const double t = now();
@@ -1071,6 +1072,7 @@ void SessionWizard::refreshStepView() {
     m_viewStep = pr.step;
     m_view->setDials(st.dials);
     m_view->setHighlight(st.joint);
+    m_view->setRotationArrow(st.kind == proto::StepKind::Rotation ? st.joint : std::nullopt, st.angle_deg);
   }
   m_statusFrame->setStyleSheet(QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(pr.status)));
   m_statusLabel->setText(pr.paused ? tr("PAUSED") : statusWord(pr.status));

@@ -3,6 +3,10 @@
 #include <vtkActor.h>
 #include <vtkAxesActor.h>
 #include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyLine.h>
 #include <vtkConeSource.h>
 #include <vtkCubeSource.h>
 #include <vtkCylinderSource.h>
@@ -18,6 +22,7 @@
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
 #include <vtkTransform.h>
+#include <vtkTubeFilter.h>
 #include <vtkTransformPolyDataFilter.h>
 #include <vector>
 
@@ -114,6 +119,10 @@ struct GimbalView3D::Parts {
   std::vector<vtkSmartPointer<vtkActor>> bearingRing;
   vtkSmartPointer<vtkActor> axisBearing, axisOuter, axisInner;
   vtkSmartPointer<vtkLineSource> lineBearing, lineOuter, lineInner;
+  // Sense of a rotation: an arc with a cone at its end.
+  vtkSmartPointer<vtkPolyData> arc;
+  vtkSmartPointer<vtkActor> arcActor, arcTip;
+  vtkSmartPointer<vtkConeSource> arcCone;
 };
 
 GimbalView3D::GimbalView3D(QWidget* parent) : VtkGlWidget(parent), m_parts(new Parts) { build(); }
@@ -180,6 +189,30 @@ void GimbalView3D::build() {
   p.axisOuter = axisLine(p.lineOuter, kYoke);
   p.axisInner = axisLine(p.lineInner, kInner);
 
+  // Sense of rotation of the part to turn (hidden until a rotation step asks for it).
+  p.arc = vtkSmartPointer<vtkPolyData>::New();
+  {
+    // A tube, not a wide line: OpenGL core profiles draw lines one pixel wide.
+    auto tube = vtkSmartPointer<vtkTubeFilter>::New();
+    tube->SetInputData(p.arc);
+    tube->SetRadius(0.009);
+    tube->SetNumberOfSides(12);
+    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+    mapper->SetInputConnection(tube->GetOutputPort());
+    p.arcActor = vtkSmartPointer<vtkActor>::New();
+    p.arcActor->SetMapper(mapper);
+    p.arcActor->GetProperty()->SetColor(0.90, 0.25, 0.10);
+    p.arcActor->SetVisibility(false);
+    ren->AddActor(p.arcActor);
+    p.arcCone = vtkSmartPointer<vtkConeSource>::New();
+    p.arcCone->SetHeight(0.07);
+    p.arcCone->SetRadius(0.028);
+    p.arcCone->SetResolution(24);
+    p.arcTip = actorFrom(p.arcCone, {0.90, 0.25, 0.10});
+    p.arcTip->SetVisibility(false);
+    ren->AddActor(p.arcTip);
+  }
+
   // Earth axes in a corner of the base.
   auto earth = vtkSmartPointer<vtkAxesActor>::New();
   earth->SetTotalLength(0.12, 0.12, 0.12);
@@ -235,9 +268,84 @@ void GimbalView3D::setGhost(std::optional<Quat> q_ES) {
   updatePoses();
 }
 
+void GimbalView3D::setRotationArrow(std::optional<core::gimbal::Joint> joint, double dial_travel_deg) {
+  m_arrowJoint = joint;
+  m_arrowTravel_deg = dial_travel_deg;
+  updatePoses();
+}
+
 void GimbalView3D::setShowJointAxes(bool on) {
   m_showAxes = on;
   updatePoses();
+}
+
+void GimbalView3D::updateRotationArrow(const core::gimbal::GimbalModel::StagePoses& poses) {
+  using core::gimbal::Joint;
+  Parts& p = *m_parts;
+  m_arrowAxis.reset();
+  const bool show = m_arrowJoint.has_value() && m_arrowTravel_deg != 0.0;
+  p.arcActor->SetVisibility(show);
+  p.arcTip->SetVisibility(show);
+  if (!show) return;
+  // The sense from the model itself: how the moving part turns for a small dial travel.
+  core::gimbal::DialAngles d = m_dials;
+  const double step = m_arrowTravel_deg > 0 ? 1.0 : -1.0;
+  Quat before, after;
+  const auto moved = [&](const core::gimbal::GimbalModel::StagePoses& s) {
+    return *m_arrowJoint == Joint::Bearing ? s.yoke_E : *m_arrowJoint == Joint::Outer ? s.innerFrame_E : s.sensor_E;
+  };
+  before = moved(poses);
+  if (*m_arrowJoint == Joint::Bearing) d.bearing_deg += step;
+  if (*m_arrowJoint == Joint::Outer) d.outer_deg += step;
+  if (*m_arrowJoint == Joint::Inner) d.inner_deg += step;
+  after = moved(m_model.stagePoses(d));
+  const Vec3 w = core::math::quatLog(after * before.conjugate());
+  if (!(w.norm() > 0)) return;
+  const Vec3 axis = w.normalized();
+  m_arrowAxis = axis;
+  // Where to draw it: around the base for the bearing, beside the frame for the outer device,
+  // just above the sensor plate for the inner device.
+  // (Placed along the joint's own axis direction, whatever the sense of the turn.)
+  const auto jointAxes = m_model.axes(m_dials);
+  double radius = 0.19, offset = 0.06;
+  Vec3 along = jointAxes.inner_E;
+  if (*m_arrowJoint == Joint::Bearing) {
+    radius = 0.34;
+    offset = -0.25;
+    along = jointAxes.bearing_E.z() < 0 ? Vec3(-jointAxes.bearing_E) : jointAxes.bearing_E;
+  } else if (*m_arrowJoint == Joint::Outer) {
+    radius = 0.33;
+    offset = 0.0;
+    along = jointAxes.outer_E;
+  }
+  const Vec3 centre = along.normalized() * offset;
+  const int n = 60;
+  const double sweep = 1.5 * core::math::kPi;  // three quarters of a turn
+  // The arrowhead ends on the side facing the default camera, where nothing hides it.
+  const Vec3 camera(1.25, -0.95, 0.75);
+  Vec3 e = camera - camera.dot(axis) * axis;
+  e = e.norm() > 1e-6 ? Vec3(e.normalized()) : axis.unitOrthogonal();
+  const Vec3 u = std::cos(-sweep) * e + std::sin(-sweep) * axis.cross(e);
+  const Vec3 v = axis.cross(u);
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  auto line = vtkSmartPointer<vtkPolyLine>::New();
+  line->GetPointIds()->SetNumberOfIds(n + 1);
+  for (int i = 0; i <= n; ++i) {
+    const double th = sweep * i / n;
+    const Vec3 q = centre + radius * (std::cos(th) * u + std::sin(th) * v);
+    points->InsertNextPoint(q.x(), q.y(), q.z());
+    line->GetPointIds()->SetId(i, i);
+  }
+  auto cells = vtkSmartPointer<vtkCellArray>::New();
+  cells->InsertNextCell(line);
+  p.arc->SetPoints(points);
+  p.arc->SetLines(cells);
+  p.arc->Modified();
+  const Vec3 tip = centre + radius * (std::cos(sweep) * u + std::sin(sweep) * v);
+  const Vec3 tangent = -std::sin(sweep) * u + std::cos(sweep) * v;
+  const Vec3 cc = tip + tangent * 0.03;
+  p.arcCone->SetCenter(cc.x(), cc.y(), cc.z());
+  p.arcCone->SetDirection(tangent.x(), tangent.y(), tangent.z());
 }
 
 void GimbalView3D::updatePoses() {
@@ -278,6 +386,7 @@ void GimbalView3D::updatePoses() {
   setLine(p.lineOuter, p.axisOuter, axes.outer_E, 0.42, false);
   setLine(p.lineInner, p.axisInner, axes.inner_E, 0.40, locked);
   if (!locked) p.axisInner->GetProperty()->SetColor(kInner.r, kInner.g, kInner.b);
+  updateRotationArrow(poses);
   render();
 }
 

@@ -31,6 +31,12 @@ class GimbalView3D : public VtkGlWidget {
   /// Shows a translucent "ghost" sensor at a second orientation (e.g. the live estimate beside
   /// the target); nullopt hides it.
   void setGhost(std::optional<core::math::Quat> q_ES);
+  /// Draws a curved arrow around `joint`'s axis in the sense in which that part turns when its
+  /// dial travels by `dial_travel_deg` (the protocol's angle_deg: positive = clockwise seen
+  /// from the axis tip); nullopt hides it.
+  void setRotationArrow(std::optional<core::gimbal::Joint> joint, double dial_travel_deg = 0.0);
+  /// Unit axis (earth frame) about which the arrow turns right-handed, when it is shown.
+  std::optional<core::math::Vec3> rotationArrowAxis() const { return m_arrowAxis; }
   /// Draws the three joint axes as lines (red when two of them are parallel: gimbal lock).
   void setShowJointAxes(bool on);
   /// Resets the camera to the default oblique view.
@@ -39,12 +45,16 @@ class GimbalView3D : public VtkGlWidget {
  private:
   void build();
   void updatePoses();
+  void updateRotationArrow(const core::gimbal::GimbalModel::StagePoses& poses);
   struct Parts;
   Parts* m_parts;
   core::gimbal::GimbalModel m_model;
   core::gimbal::DialAngles m_dials;
   std::optional<core::gimbal::Joint> m_highlight;
   std::optional<core::math::Quat> m_ghost;
+  std::optional<core::gimbal::Joint> m_arrowJoint;
+  double m_arrowTravel_deg = 0.0;
+  std::optional<core::math::Vec3> m_arrowAxis;
   bool m_showAxes = true;
 };
 

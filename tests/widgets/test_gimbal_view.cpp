@@ -4,6 +4,7 @@
 #include <QtTest>
 #include <set>
 
+#include "core/protocols/protocol.hpp"
 #include "ui/interactive_gimbal_page.hpp"
 #include "widgets/dial_control.hpp"
 #include "widgets/gimbal_view_3d.hpp"
@@ -64,6 +65,45 @@ class TestGimbalView : public QObject {
     QVERIFY(page.lockText().contains("independent"));
     page.setDials({0, 180, 0}, false);
     QVERIFY(page.lockText().contains("Gimbal lock"));
+  }
+
+  // The arrow of a rotation step turns the way the protocol's rotation goes: right-handed about
+  // q_ES * axis_S times the sign of the expected angle, for every turn of every calibration
+  // protocol; and it is drawn.
+  void rotationArrowShowsTheSenseOfTheTurn() {
+    gimballab::widgets::GimbalView3D view;
+    view.resize(600, 600);
+    view.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&view));
+    int checked = 0;
+    for (const char* name : {"ferraris-gimbal", "construction-check-z", "construction-check-y"}) {
+      const auto p = gimballab::core::protocols::findProtocol(name);
+      QVERIFY2(p.has_value(), name);
+      for (const auto& st : p->steps) {
+        if (st.kind != gimballab::core::protocols::StepKind::Rotation || !st.joint) continue;
+        view.setDials(st.dials);
+        view.setRotationArrow(std::nullopt);
+        QVERIFY(!view.rotationArrowAxis().has_value());
+        QTest::qWait(50);
+        const QImage without = view.grabFramebuffer();
+        view.setRotationArrow(st.joint, st.angle_deg);
+        QVERIFY(view.rotationArrowAxis().has_value());
+        const Eigen::Vector3d expected =
+            (st.expected_q_ES * st.rotation_axis_S) * (st.rotation_angle_deg < 0 ? -1.0 : 1.0);
+        const double dot = view.rotationArrowAxis()->dot(expected.normalized());
+        QVERIFY2(dot > 0.99, qPrintable(QStringLiteral("%1 %2: arrow axis . expected = %3")
+                                            .arg(QLatin1String(name), QString::fromStdString(st.id))
+                                            .arg(dot)));
+        QTest::qWait(50);
+        const QImage with = view.grabFramebuffer();
+        QVERIFY2(changedFraction(without, with) > 0.003, "the arrow is not drawn");
+        if (const QByteArray dir = qgetenv("GIMBALLAB_SCREENSHOT_DIR"); !dir.isEmpty())
+          with.save(QStringLiteral("%1/rotation-arrow-%2-%3.png")
+                        .arg(QString::fromLocal8Bit(dir), QLatin1String(name), QString::fromStdString(st.id)));
+        ++checked;
+      }
+    }
+    QVERIFY(checked >= 5);
   }
 
   void dialSnapsToDetentsUnlessFree() {

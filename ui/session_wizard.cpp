@@ -217,7 +217,10 @@ QWidget* SessionWizard::buildSetupPage() {
   form->addRow(tr("Calibration to apply"), m_calibration);
   form->addRow(tr("Calibration store"), m_storeRoot);
   form->addRow(tr("Session folder"), m_sessionDir);
-  outer->addLayout(form);
+  auto* formBox = new QWidget(page);
+  formBox->setLayout(form);
+  formBox->setMaximumWidth(1100);
+  outer->addWidget(formBox);
   m_start = new QPushButton(tr("Start session"), page);
   m_start->setStyleSheet(QStringLiteral("font-size:16pt; padding:10px;"));
   auto* resume = new QPushButton(tr("Resume last interrupted session…"), page);
@@ -729,11 +732,13 @@ void SessionWizard::plotSessionSteps() {
   for (std::size_t i = 0; i < gyrDeg.size(); ++i) gyrDeg[i] = m_rec.gyr_rad_s[i] * core::math::kDegPerRad;
   m_resultPlot->clearBands();
   m_resultPlot->setData(m_rec.t_s, gyrDeg, 1.0, {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
-  for (const auto& m : stepMarkers()) {
+  const auto& markers = stepMarkers();
+  const bool labels = markers.size() <= 12;  // more labels than that overlap
+  for (const auto& m : markers) {
     if (!m.start || !m.end || m.status != proto::EngineStepStatus::Done || *m.end > m_rec.n() || *m.end <= *m.start)
       continue;
     const QColor c = m.kind == proto::StepKind::Rotation ? QColor(255, 183, 77, 110) : QColor(129, 199, 132, 110);
-    m_resultPlot->addBand(m_rec.t_s[*m.start], m_rec.t_s[*m.end - 1], q(m.step_id), c);
+    m_resultPlot->addBand(m_rec.t_s[*m.start], m_rec.t_s[*m.end - 1], labels ? q(m.step_id) : QString(), c);
   }
   m_resultPlot->showAll();
 }
@@ -1514,24 +1519,45 @@ bool SessionWizard::computeEvaluation(QString* summary) {
   }
   m_evalResult = *res;
   QString s = tr("%1 repetition(s) evaluated.\n").arg(inputs.size());
+  if (p.method == "steps18")
+    s += tr("Errors: each step's measured rotation between consecutive static orientations, as Euler angles, "
+            "minus the %1° step; RMSE over the steps, mean over the repetitions.\n").arg(18);
+  else if (p.method == "defined-steps")
+    s += tr("Errors: rotation from each step's expected orientation to the estimate, as Euler angles; RMSE over "
+            "the steps, mean over the repetitions.\n");
   for (const auto& d : res->diagnostics) s += q(d) + QLatin1Char('\n');
-  const QStringList headers = {tr("Sensor"), tr("Filter"), tr("Repetitions"), tr("Steps"), tr("RMSE roll (deg)"),
-                               tr("RMSE pitch (deg)"), tr("Worst |error| (deg)")};
+  // The table of what was measured: thesis layout for evaluations, the construction metrics
+  // of thesis 4.1 for the construction checks.
+  QStringList headers;
+  std::vector<QStringList> rows;
+  const auto num = [](double v, int prec) { return QString::number(v, 'f', prec); };
+  if (!res->z_turns.empty()) {
+    headers = {tr("Sensor"), tr("Repetition"), tr("Inner turns: mean acc_z (g)"), tr("STD (g)"),
+               tr("Bearing turns: mean acc_z (g)"), tr("STD (g)")};
+    for (const auto& z : res->z_turns)
+      rows.push_back({q(z.sensor), QString::number(z.repetition), num(z.inner_mean_g, 4), num(z.inner_std_g, 4),
+                      num(z.bearing_mean_g, 4), num(z.bearing_std_g, 4)});
+    s += tr("Construction check Z (thesis 4.1): STD of acc_z about 0.005 g (inner) and 0.015 g (bearing) "
+            "on the thesis' gimbal.\n");
+  } else if (!res->y_axis.empty()) {
+    headers = {tr("Sensor"), tr("Repetition"), tr("Filter"), tr("max |q_x|"), tr("max |q_z|")};
+    for (const auto& y : res->y_axis)
+      rows.push_back({q(y.sensor), QString::number(y.repetition), q(y.filter), num(y.max_abs_qx, 4), num(y.max_abs_qz, 4)});
+    s += tr("Construction check Y (thesis 4.1): ideally only q_w and q_y change; the thesis' gimbal reached "
+            "0.029 (q_x) and 0.023 (q_z).\n");
+  } else {
+    headers = {tr("Sensor"), tr("Filter"), tr("Repetitions"), tr("Steps"), tr("RMSE roll (deg)"),
+               tr("RMSE pitch (deg)"), tr("Worst |error| (deg)")};
+    for (const auto& t : res->table)
+      rows.push_back({q(t.sensor), q(t.filter), QString::number(t.n_repetitions), QString::number(t.n_steps),
+                      num(t.roll.rmse_mean_deg, 3), num(t.pitch.rmse_mean_deg, 3), num(t.angle.max_abs_deg, 3)});
+  }
   m_resultTable->setColumnCount(static_cast<int>(headers.size()));
   m_resultTable->setHorizontalHeaderLabels(headers);
-  m_resultTable->setRowCount(static_cast<int>(res->table.size()));
-  int row = 0;
-  for (const auto& t : res->table) {
-    const QStringList cells = {q(t.sensor),
-                               q(t.filter),
-                               QString::number(t.n_repetitions),
-                               QString::number(t.n_steps),
-                               QString::number(t.roll.rmse_mean_deg, 'f', 3),
-                               QString::number(t.pitch.rmse_mean_deg, 'f', 3),
-                               QString::number(t.angle.max_abs_deg, 'f', 3)};
-    for (int c = 0; c < cells.size(); ++c) m_resultTable->setItem(row, c, new QTableWidgetItem(cells[c]));
-    ++row;
-  }
+  m_resultTable->setRowCount(static_cast<int>(rows.size()));
+  for (int row = 0; row < static_cast<int>(rows.size()); ++row)
+    for (int c = 0; c < rows[static_cast<std::size_t>(row)].size(); ++c)
+      m_resultTable->setItem(row, c, new QTableWidgetItem(rows[static_cast<std::size_t>(row)][c]));
   m_resultTable->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
   bool ok = true;
   if (m_writer) {

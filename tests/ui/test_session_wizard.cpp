@@ -332,6 +332,51 @@ class TestSessionWizard : public QObject {
     for (std::size_t i = 1; i < rec->n(); ++i) QVERIFY(rec->t_s[i] > rec->t_s[i - 1]);
   }
 
+  // Every bundled protocol, from the setup page to a saved result, with the simulated operator.
+  void everyBundledProtocolEndsWithASavedResult() {
+    const auto all = proto::loadAllProtocols();
+    QVERIFY(all.size() >= 9);
+    for (const auto& p : all) {
+      QTemporaryDir dir;
+      QVERIFY(dir.isValid());
+      SessionWizard w;
+      prepare(w, dir);
+      QVERIFY(w.setProtocol(QString::fromStdString(p.name)));
+      w.setRepetitions(1);
+      w.setSimulation({});
+      w.setSource(WizardSource::SimulatorAuto, 400.0);
+      QSignalSpy done(&w, &SessionWizard::finished);
+      if (p.name == "steps18-pitch") maybeScreenshot(w, QStringLiteral("session_wizard_setup.png"));
+      QVERIFY2(w.start(), qPrintable(w.lastError()));
+      QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 120000);
+      QVERIFY2(done.first().first().toBool(), qPrintable(QString::fromStdString(p.name) + ": " + w.lastError()));
+      maybeScreenshot(w, QStringLiteral("session_wizard_result_%1.png").arg(QString::fromStdString(p.name)));
+      auto reader = ses::SessionReader::open(w.sessionPath().toStdString());
+      QVERIFY(reader.has_value());
+      QVERIFY(reader->status() == ses::SessionStatus::kClosed);
+      QVERIFY2(!reader->results().empty(), p.name.c_str());
+      if (p.method == "ferraris") {
+        QVERIFY2(QFileInfo::exists(w.savedCalibrationPath()), p.name.c_str());
+        // Ideal sensor: the calibration is the identity.
+        const auto& c = w.calibrationResult()->info;
+        QVERIFY2((c.K_a - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 2e-3, p.name.c_str());
+        QVERIFY2(c.b_a.norm() < 0.01, p.name.c_str());
+      } else {
+        QVERIFY2(w.evaluationResult().has_value(), p.name.c_str());
+        const auto& r = *w.evaluationResult();
+        if (p.method == "construction-z")
+          QVERIFY2(!r.z_turns.empty() && std::abs(r.z_turns.front().inner_mean_g - 1.0) < 0.01 &&
+                       r.z_turns.front().inner_std_g < 0.005,
+                   p.name.c_str());
+        else if (p.method == "construction-y")
+          QVERIFY2(!r.y_axis.empty() && r.y_axis.front().max_abs_qx < 0.01, p.name.c_str());
+        else
+          QVERIFY2(!r.table.empty(), p.name.c_str());
+        QVERIFY2(w.resultTable()->rowCount() > 0, p.name.c_str());
+      }
+    }
+  }
+
   void udpDeviceRunsAFerrarisSession() { ferrarisFromADevice(false); }
   void serialDeviceRunsAFerrarisSession() { ferrarisFromADevice(true); }
 

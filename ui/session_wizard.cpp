@@ -612,6 +612,27 @@ bool SessionWizard::start() {
   return true;
 }
 
+void SessionWizard::showStepTarget(const proto::Protocol& p, std::size_t index) {
+  const auto& st = p.steps[index];
+  m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
+                           .arg(index + 1)
+                           .arg(p.steps.size())
+                           .arg(q(st.id), q(proto::stepKindName(st.kind))));
+  m_dials[0]->setText(dialText("Bearing", st.dials.bearing_deg));
+  m_dials[1]->setText(dialText("Outer", st.dials.outer_deg));
+  m_dials[2]->setText(dialText("Inner", st.dials.inner_deg));
+  for (int i = 0; i < 3; ++i) {
+    const bool turned = st.joint && static_cast<int>(*st.joint) == i;
+    m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; border:3px solid #f57f17;") : QString());
+  }
+  if (m_viewStep != index) {  // the 3D view renders only when the step changes
+    m_viewStep = index;
+    m_view->setDials(st.dials);
+    m_view->setHighlight(st.joint);
+    m_view->setRotationArrow(st.kind == proto::StepKind::Rotation ? st.joint : std::nullopt, st.angle_deg);
+  }
+}
+
 bool SessionWizard::internalSource() const { return m_source->currentData().toDouble() == -3.0; }
 
 double SessionWizard::now() const { return m_clock(); }
@@ -684,23 +705,7 @@ void SessionWizard::refreshTimedView() {
     return;
   }
   const auto& st = p.steps[m_timed->step()];
-  m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
-                           .arg(m_timed->step() + 1)
-                           .arg(p.steps.size())
-                           .arg(q(st.id), q(proto::stepKindName(st.kind))));
-  m_dials[0]->setText(dialText("Bearing", st.dials.bearing_deg));
-  m_dials[1]->setText(dialText("Outer", st.dials.outer_deg));
-  m_dials[2]->setText(dialText("Inner", st.dials.inner_deg));
-  for (int i = 0; i < 3; ++i) {
-    const bool turned = st.joint && static_cast<int>(*st.joint) == i;
-    m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; border:3px solid #f57f17;") : QString());
-  }
-  if (m_viewStep != m_timed->step()) {
-    m_viewStep = m_timed->step();
-    m_view->setDials(st.dials);
-    m_view->setHighlight(st.joint);
-    m_view->setRotationArrow(st.kind == proto::StepKind::Rotation ? st.joint : std::nullopt, st.angle_deg);
-  }
+  showStepTarget(p, m_timed->step());
   QString instr = q(st.instruction);
   const double t = now();
   proto::EngineStepStatus status = proto::EngineStepStatus::Active;
@@ -1057,28 +1062,12 @@ void SessionWizard::refreshStepView() {
     return;
   }
   const auto& st = p.steps[pr.step];
-  m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
-                           .arg(pr.step + 1)
-                           .arg(p.steps.size())
-                           .arg(q(st.id), q(proto::stepKindName(st.kind))));
-  m_dials[0]->setText(dialText("Bearing", st.dials.bearing_deg));
-  m_dials[1]->setText(dialText("Outer", st.dials.outer_deg));
-  m_dials[2]->setText(dialText("Inner", st.dials.inner_deg));
-  for (int i = 0; i < 3; ++i) {
-    const bool turned = st.joint && static_cast<int>(*st.joint) == i;
-    m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; border:3px solid #f57f17;") : QString());
-  }
+  showStepTarget(p, pr.step);
   QString instr = q(st.instruction);
   if (st.kind == proto::StepKind::Rotation && st.joint)
     instr += tr("<br><b>Turn the %1 by %2°.</b>").arg(q(core::gimbal::jointName(*st.joint))).arg(st.angle_deg, 0, 'f', 0);
   if (st.kind == proto::StepKind::Static) instr += tr("<br><b>Hold still for %1 s.</b>").arg(st.hold_s, 0, 'f', 0);
   m_instruction->setText(instr);
-  if (m_viewStep != pr.step) {  // the 3D view renders only when the step changes
-    m_viewStep = pr.step;
-    m_view->setDials(st.dials);
-    m_view->setHighlight(st.joint);
-    m_view->setRotationArrow(st.kind == proto::StepKind::Rotation ? st.joint : std::nullopt, st.angle_deg);
-  }
   m_statusFrame->setStyleSheet(QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(pr.status)));
   m_statusLabel->setText(pr.paused ? tr("PAUSED") : statusWord(pr.status));
   m_still->setText(pr.still ? tr("● still") : tr("○ moving"));

@@ -188,6 +188,8 @@ class SessionWizard : public QWidget {
   void afterTimedAction(const core::Result<void>& r);
   void logTimedSteps();
   void refreshTimedView();
+  /// Title, target dials (the one to turn framed) and the 3D view of step `index`.
+  void showStepTarget(const core::protocols::Protocol& p, std::size_t index);
   void showImport();
   void plotSessionSteps();
   void resetLiveViews();

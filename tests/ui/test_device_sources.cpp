@@ -1,8 +1,6 @@
 // Live device sources: the line decoder, device profiles, a serial device through a
 // pseudo-terminal pair, a UDP device on 127.0.0.1 and the simulator source.
-#include <fcntl.h>
 #include <stdlib.h>
-#include <unistd.h>
 
 #include <QDir>
 #include <QSignalSpy>
@@ -14,6 +12,7 @@
 #include "core/protocols/protocol.hpp"
 #include "test_paths.hpp"
 #include "ui/device_source.hpp"
+#include "pty_pair.hpp"
 
 using namespace gimballab;
 using namespace gimballab::ui;
@@ -37,27 +36,7 @@ DeviceProfile rawProfile(double stall_s = 0.3) {
 /// 1 g on z, 164 counts = 10 deg/s.
 QByteArray goodLine(int k) { return QByteArray::number(k * 10) + ",0,0,2048,0,0,164\n"; }
 
-/// A pseudo-terminal pair: the test writes to the master, the source reads the slave.
-struct Pty {
-  int master = -1;
-  QString slavePath;
-  Pty() {
-    master = ::posix_openpt(O_RDWR | O_NOCTTY);
-    if (master < 0) return;
-    if (::grantpt(master) != 0 || ::unlockpt(master) != 0) {
-      ::close(master);
-      master = -1;
-      return;
-    }
-    slavePath = QString::fromLocal8Bit(::ptsname(master));
-  }
-  ~Pty() {
-    if (master >= 0) ::close(master);
-  }
-  bool write(const QByteArray& bytes) const {
-    return ::write(master, bytes.constData(), static_cast<size_t>(bytes.size())) == bytes.size();
-  }
-};
+using Pty = gimballab::test::PtyPair;
 
 }  // namespace
 

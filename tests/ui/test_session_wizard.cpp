@@ -12,14 +12,13 @@
 #include <QTemporaryDir>
 #include <QUdpSocket>
 #include <QtTest>
-#include <fcntl.h>
-#include <unistd.h>
 
 #include "core/io/recording_csv.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/protocols/simulated_stream.hpp"
 #include "core/session/session_reader.hpp"
 #include "widgets/dial_control.hpp"
+#include "pty_pair.hpp"
 
 using gimballab::ui::SessionWizard;
 using gimballab::ui::WizardSource;
@@ -86,28 +85,7 @@ QByteArray deviceLines(const core::Recording& rec, std::size_t b, std::size_t e)
   return out;
 }
 
-/// A pseudo-terminal pair: the test writes to the master, the wizard's serial source reads the
-/// slave.
-struct Pty {
-  int master = -1;
-  QString slavePath;
-  Pty() {
-    master = ::posix_openpt(O_RDWR | O_NOCTTY);
-    if (master < 0) return;
-    if (::grantpt(master) != 0 || ::unlockpt(master) != 0) {
-      ::close(master);
-      master = -1;
-      return;
-    }
-    slavePath = QString::fromLocal8Bit(::ptsname(master));
-  }
-  ~Pty() {
-    if (master >= 0) ::close(master);
-  }
-  bool write(const QByteArray& bytes) const {
-    return ::write(master, bytes.constData(), static_cast<size_t>(bytes.size())) == bytes.size();
-  }
-};
+using Pty = gimballab::test::PtyPair;
 
 void prepare(SessionWizard& w, const QTemporaryDir& dir) {
   w.setSessionDir(dir.filePath(QStringLiteral("sessions")));

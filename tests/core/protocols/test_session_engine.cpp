@@ -11,27 +11,17 @@
 #include "core/protocols/session_engine.hpp"
 #include "core/protocols/simulated_stream.hpp"
 #include "core/session/session_reader.hpp"
-#include "test_paths.hpp"
+#include "protocols/protocol_test_util.hpp"
 
 using namespace gimballab::core;
 using namespace gimballab::core::protocols;
 
 namespace {
 
-Protocol load(const std::string& name) {
-  auto p = loadProtocolFile(gimballab::test::resources("protocols/" + name + ".json"));
-  EXPECT_TRUE(p.has_value()) << (p ? "" : p.error().message);
-  return p ? *p : Protocol{};
-}
+Protocol load(const std::string& name) { return gimballab::test::loadBundledProtocol(name); }
 
 /// Realistic sensor and build: BMI160-like errors and noise, thesis-size construction errors.
-gimbal::SimulationParams realistic(uint64_t seed) {
-  gimbal::SimulationParams sp;
-  sp.seed = seed;
-  sp.imu = gimbal::ImuErrors::typical(seed);
-  sp.gimbal = gimbal::GimbalErrors::typical(seed + 100);
-  return sp;
-}
+gimbal::SimulationParams realistic(uint64_t seed) { return gimballab::test::realisticSimulation(seed); }
 
 /// Feeds the whole stream in chunks of random size (1 .. 400 samples); returns the true
 /// orientation of every sample.

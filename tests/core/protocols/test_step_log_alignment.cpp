@@ -7,26 +7,16 @@
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/protocols/step_log_alignment.hpp"
-#include "test_paths.hpp"
+#include "protocols/protocol_test_util.hpp"
 
 using namespace gimballab::core;
 using namespace gimballab::core::protocols;
 
 namespace {
 
-Protocol load(const std::string& name) {
-  auto p = loadProtocolFile(gimballab::test::resources("protocols/" + name + ".json"));
-  EXPECT_TRUE(p.has_value()) << (p ? "" : p.error().message);
-  return p ? *p : Protocol{};
-}
+Protocol load(const std::string& name) { return gimballab::test::loadBundledProtocol(name); }
 
-gimbal::SimulationParams realistic(uint64_t seed) {
-  gimbal::SimulationParams sp;
-  sp.seed = seed;
-  sp.imu = gimbal::ImuErrors::typical(seed);
-  sp.gimbal = gimbal::GimbalErrors::typical(seed + 100);
-  return sp;
-}
+gimbal::SimulationParams realistic(uint64_t seed) { return gimballab::test::realisticSimulation(seed); }
 
 /// What an operator without live data logs for a simulated session, on a computer clock
 /// whose time of the first sample is `clock0`: the step appears when the previous one is

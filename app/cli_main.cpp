@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
   addCalibrate(app);
   addApplyCal(app);
   addEvaluate(app);
+  addAlign(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

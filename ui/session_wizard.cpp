@@ -668,17 +668,9 @@ void SessionWizard::logTimedSteps() {
                       .arg(m_timed->finished() ? tr("import the recording")
                                                : q(p.steps[m_timed->step()].id)),
                   false);
-    if (!m_writer) continue;
-    ses::StepRecord r;
-    r.step_index = static_cast<int>(t.step);
-    r.step_id = t.step_id;
-    r.repetition = t.repetition;
-    r.status = t.skipped ? ses::StepStatus::kSkipped : ses::StepStatus::kDone;
     // No samples yet: the times are the computer clock's (session value step_clock).
-    r.start_t_s = t.mark_s;
-    r.end_t_s = t.done_s;
-    r.note = t.skipped ? t.note : "logged on the computer clock; shown at " + std::to_string(t.shown_s);
-    if (auto w = m_writer->logStep(r); !w) m_lastError = q(w.error().message);
+    if (m_writer)
+      if (auto w = m_writer->logStep(proto::toStepRecord(t)); !w) m_lastError = q(w.error().message);
   }
 }
 
@@ -1285,24 +1277,8 @@ bool SessionWizard::resumeSession(const QString& path) {
   if (auto it = meta.values.find("source_kind"); it != meta.values.end() && it->second == "internal") {
     // Step times only: the log is rebuilt from the step records written as the steps were done.
     m_source->setCurrentIndex(5);
-    m_timed = std::make_unique<proto::TimedStepLog>(*p, m_reps->value());
-    m_timed->begin(std::atof(meta.values["log_started_unix_s"].c_str()));
-    for (const auto& r : logged) {
-      if (m_timed->finished()) break;
-      if (r.start_sample || !r.start_t_s || !r.end_t_s) continue;  // aligned entries of an import
-      if (r.step_index != static_cast<int>(m_timed->step()) || r.repetition != m_timed->repetition()) continue;
-      if (r.status == ses::StepStatus::kSkipped) {
-        (void)m_timed->skip(r.note.empty() ? std::string("skipped") : r.note, *r.end_t_s);
-      } else if (r.status == ses::StepStatus::kDone) {
-        if (p->steps[m_timed->step()].kind == proto::StepKind::Static) {
-          (void)m_timed->mark(*r.start_t_s);
-          m_timed->tick(*r.end_t_s);
-        } else {
-          (void)m_timed->mark(*r.end_t_s);
-        }
-      }
-    }
-    (void)m_timed->takeCompleted();  // already in the step log
+    m_timed = std::make_unique<proto::TimedStepLog>(proto::rebuildTimedStepLog(
+        *p, m_reps->value(), std::atof(meta.values["log_started_unix_s"].c_str()), logged));
     if (!m_timed->finished()) m_timed->redo(now());  // the interrupted step starts over
     m_rec = core::Recording{};
     m_calResult.reset();

@@ -48,5 +48,6 @@ void addBench(CLI::App& app);
 void addCalibrate(CLI::App& app);
 void addApplyCal(CLI::App& app);
 void addEvaluate(CLI::App& app);
+void addAlign(CLI::App& app);
 
 }  // namespace gimballab::cli

@@ -242,6 +242,43 @@ void TimedStepLog::complete(double done_s, bool skipped, const std::string& note
   }
 }
 
+session::StepRecord toStepRecord(const TimedStep& t) {
+  session::StepRecord r;
+  r.step_index = static_cast<int>(t.step);
+  r.step_id = t.step_id;
+  r.repetition = t.repetition;
+  r.status = t.skipped ? session::StepStatus::kSkipped : session::StepStatus::kDone;
+  r.start_t_s = t.mark_s;
+  r.end_t_s = t.done_s;
+  char shown[64];
+  std::snprintf(shown, sizeof shown, "%.3f", t.shown_s);
+  r.note = t.skipped ? t.note : std::string("logged on the computer clock; shown at ") + shown;
+  return r;
+}
+
+TimedStepLog rebuildTimedStepLog(const Protocol& protocol, int repetitions, double started_s,
+                                 std::span<const session::StepRecord> records) {
+  TimedStepLog log(protocol, repetitions);
+  log.begin(started_s);
+  for (const auto& r : records) {
+    if (log.finished()) break;
+    if (r.start_sample || !r.start_t_s || !r.end_t_s) continue;
+    if (r.step_index != static_cast<int>(log.step()) || r.repetition != log.repetition()) continue;
+    if (r.status == session::StepStatus::kSkipped) {
+      (void)log.skip(r.note.empty() ? std::string("skipped") : r.note, *r.end_t_s);
+    } else if (r.status == session::StepStatus::kDone) {
+      if (protocol.steps[log.step()].kind == StepKind::Static) {
+        (void)log.mark(*r.start_t_s);
+        log.tick(*r.end_t_s);
+      } else {
+        (void)log.mark(*r.end_t_s);
+      }
+    }
+  }
+  (void)log.takeCompleted();  // already in the records
+  return log;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Alignment
 

@@ -23,6 +23,7 @@
 /// live SessionEngine produces, so calibration and evaluation take it unchanged.
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +32,7 @@
 #include "core/protocols/session_engine.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
+#include "core/session/session_types.hpp"
 
 namespace gimballab::core::protocols {
 
@@ -94,6 +96,18 @@ class TimedStepLog {
   std::vector<TimedStep> m_done;
   std::size_t m_taken = 0;
 };
+
+/// The session step-log entry of a logged attempt (session without live data): status done or
+/// skipped, start_t_s = mark_s and end_t_s = done_s on the computer clock, no samples, the
+/// shown time or the skip reason in the note.
+session::StepRecord toStepRecord(const TimedStep& t);
+
+/// Rebuilds the operator's log of a session without live data from its step records, as
+/// toStepRecord wrote them (in order; entries with samples, such as those of an aligned import,
+/// are ignored). `started_s` is when the first step was shown (session value
+/// "log_started_unix_s"). The log continues where the records stop.
+TimedStepLog rebuildTimedStepLog(const Protocol& protocol, int repetitions, double started_s,
+                                 std::span<const session::StepRecord> records);
 
 /// Settings of alignStepLog.
 struct StepAlignParams {

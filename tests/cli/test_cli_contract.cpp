@@ -13,6 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/io/recording_csv.hpp"
+#include "core/session/session_writer.hpp"
+#include "protocols/protocol_test_util.hpp"
 #include "test_paths.hpp"
 
 namespace fs = std::filesystem;
@@ -74,7 +77,7 @@ std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 TEST_F(CliContract, EveryCommandAnswersHelp) {
   for (const char* c : {"info", "convert", "simulate", "protocols", "calibrate", "apply-cal", "orient", "evaluate",
-                        "broad", "bench", "report", "demo"}) {
+                        "broad", "bench", "report", "demo", "align"}) {
     const CliRun r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c << ": " << lastStderr();
     EXPECT_FALSE(r.out.empty()) << c;
@@ -226,4 +229,63 @@ TEST_F(CliContract, DemoWritesCalibrationTablesAndReport) {
     EXPECT_TRUE(fs::exists(dir / "again.pdf"));
   }
 #endif
+}
+
+// "Sensor records internally" in batch: a guided session's step times (computer clock) are
+// placed on the sensor's file, whose clock is 2.5 s off, and its imucal sections calibrate it.
+TEST_F(CliContract, AlignPlacesALoggedSessionOnTheSensorsRecording) {
+  namespace cp = gimballab::core::protocols;
+  const auto p = gimballab::test::loadBundledProtocol("ferraris-gimbal");
+  const auto sp = gimballab::test::realisticSimulation(7);
+  const auto sim = cp::simulateProtocol(p, sp);
+  const double clock0 = 1.8e9 + 77.0;
+  auto rec = sim.recording;
+  rec.metadata["first_sample_unix_s"] = std::to_string(clock0 + 2.5);
+  const fs::path csv = dir / "internal_sensor.csv";
+  ASSERT_TRUE(gimballab::core::io::writeRecordingCsv(rec, csv.string()).has_value());
+  const auto log = gimballab::test::operatorLog(p, sim, clock0, 7);
+  const fs::path session = dir / "internal.gimbal";
+  {
+    gimballab::core::session::SessionMeta meta;
+    meta.sensor_id = "s7";
+    meta.protocol = p.name;
+    meta.values["source_kind"] = "internal";
+    meta.values["repetitions"] = "1";
+    meta.values["log_started_unix_s"] = std::to_string(log.front().shown_s);
+    auto w = gimballab::core::session::SessionWriter::create(session.string(), meta);
+    ASSERT_TRUE(w.has_value()) << w.error().message;
+    for (const auto& t : log) ASSERT_TRUE(w->logStep(cp::toStepRecord(t)).has_value());
+    ASSERT_TRUE(w->close().has_value());
+  }
+  const fs::path sections = dir / "internal_sections.json";
+  const CliRun r = run("align " + q(session) + " " + q(csv) + " --json --sections-out " + q(sections));
+  ASSERT_EQ(r.code, 0) << lastStderr();
+  const json j = json::parse(r.out);
+  for (const char* k : {"protocol", "from_timestamps", "clock_to_recording_s", "correction_s", "score", "refined",
+                        "unrefined", "steps", "warnings", "imucal_sections"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_TRUE(j["from_timestamps"].get<bool>());
+  EXPECT_NEAR(j["correction_s"].get<double>(), 2.5, 0.3);
+  EXPECT_EQ(j["refined"].get<int>(), 9);
+  ASSERT_EQ(j["steps"].size(), 9u);
+  EXPECT_EQ(j["imucal_sections"].size(), 9u);
+  // The sections calibrate the sensor.
+  const fs::path cal = dir / "internal_cal.json";
+  const CliRun c = run("calibrate " + q(csv) + " --sections " + q(sections) + " --out " + q(cal) + " --json");
+  ASSERT_EQ(c.code, 0) << lastStderr();
+  const json cj = json::parse(std::ifstream(cal));
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(cj["b_a"][i].get<double>(), sp.imu.b_a[i], 0.02) << i;
+  // The text form names the steps; a session with live data is refused by name.
+  const CliRun t = run("align " + q(session) + " " + q(csv));
+  EXPECT_EQ(t.code, 0);
+  EXPECT_NE(t.out.find("z_rot"), std::string::npos);
+  const fs::path live = dir / "live.gimbal";
+  {
+    gimballab::core::session::SessionMeta meta;
+    meta.protocol = p.name;
+    ASSERT_TRUE(gimballab::core::session::SessionWriter::create(live.string(), meta).has_value());
+  }
+  const CliRun bad = run("align " + q(live) + " " + q(csv));
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(lastStderr().find("not a session of a sensor that records internally"), std::string::npos) << lastStderr();
 }

@@ -2,8 +2,6 @@
 // recording whose clock is off, and the placed steps give the calibration of the true steps.
 #include <gtest/gtest.h>
 
-#include <random>
-
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/protocols/step_log_alignment.hpp"
@@ -18,34 +16,7 @@ Protocol load(const std::string& name) { return gimballab::test::loadBundledProt
 
 gimbal::SimulationParams realistic(uint64_t seed) { return gimballab::test::realisticSimulation(seed); }
 
-/// What an operator without live data logs for a simulated session, on a computer clock
-/// whose time of the first sample is `clock0`: the step appears when the previous one is
-/// done; a hold is marked 0.2-0.8 s after the gimbal came to rest and its countdown of
-/// hold_s runs from there; a turn is confirmed 0.3-1.2 s after it ended.
-std::vector<TimedStep> operatorLog(const Protocol& p, const ProtocolSimulation& sim, double clock0, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> react(0.2, 0.8), confirm(0.3, 1.2);
-  std::vector<TimedStep> log;
-  double shown = clock0 + 0.5;
-  for (const auto& span : sim.spans) {
-    const ProtocolStep& ps = p.steps[span.step];
-    TimedStep t;
-    t.step = span.step;
-    t.step_id = ps.id;
-    t.kind = ps.kind;
-    t.shown_s = shown;
-    if (ps.kind == StepKind::Static) {
-      t.mark_s = clock0 + span.t0_s + react(rng);
-      t.done_s = t.mark_s + ps.hold_s;
-    } else {
-      t.mark_s = shown;
-      t.done_s = clock0 + span.t1_s + confirm(rng);
-    }
-    shown = t.done_s;
-    log.push_back(t);
-  }
-  return log;
-}
+using gimballab::test::operatorLog;
 
 }  // namespace
 
@@ -95,6 +66,29 @@ TEST(TimedStepLog, WalksStaticAndRotationStepsWithRedoSkipAndRepetitions) {
       EXPECT_DOUBLE_EQ(s.mark_s, s.shown_s);
     }
   }
+}
+
+TEST(TimedStepLog, StepRecordsRebuildTheLog) {
+  const Protocol p = load("ferraris-gimbal");
+  const auto sim = simulateProtocol(p, realistic(6));
+  auto logged = operatorLog(p, sim, 5000.0, 6);
+  logged[3].skipped = true;
+  logged[3].note = "no time";
+  logged[3].mark_s = logged[3].shown_s;
+  std::vector<session::StepRecord> records;
+  for (std::size_t i = 0; i < 6; ++i) records.push_back(toStepRecord(logged[i]));
+  const TimedStepLog log = rebuildTimedStepLog(p, 1, logged[0].shown_s, records);
+  ASSERT_EQ(log.steps().size(), 6u);
+  EXPECT_EQ(log.step(), 6u);  // continues with the seventh step
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(log.steps()[i].step, logged[i].step);
+    EXPECT_EQ(log.steps()[i].skipped, logged[i].skipped);
+    EXPECT_NEAR(log.steps()[i].done_s, logged[i].done_s, 1e-9) << i;
+    if (!logged[i].skipped) {
+      EXPECT_NEAR(log.steps()[i].mark_s, logged[i].mark_s, 1e-9) << i;
+    }
+  }
+  EXPECT_EQ(log.steps()[3].note, "no time");
 }
 
 TEST(StepLogAlignment, FerrarisLogOnAnOffClockGivesTheCalibrationOfTheTrueSteps) {

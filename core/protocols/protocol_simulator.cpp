@@ -34,9 +34,12 @@ MotionTimeline buildTimeline(const Protocol& p, const OperatorTiming& timing, ui
     const ProtocolStep& s = p.steps[i];
     const int idx = static_cast<int>(i);
     DialAngles target = s.dials;
-    if (s.kind == StepKind::Rotation) {
-      // A rotation starts from a physical setting: a dial that reads the start angle modulo
-      // 360 deg (e.g. the bearing at 360 after a full turn) is already there.
+    // A dial that reads the target modulo 360 deg is already there when the device has just
+    // made full turns (a rotation step, e.g. the inner device at 1080 deg after three turns,
+    // or the bearing at 360) or when a rotation starts: the operator does not turn it back.
+    // Between static settings the travel is what the protocol asks (defined steps of 270 and
+    // 360 deg are turns, not no-ops).
+    if (s.kind == StepKind::Rotation || lastWasRotation) {
       for (Joint j : {Joint::Bearing, Joint::Outer, Joint::Inner}) {
         const double diff = gimbal::dial(tl.current(), j) - gimbal::dial(target, j);
         if (std::abs(diff - 360.0 * std::round(diff / 360.0)) < 1e-9) gimbal::dial(target, j) = gimbal::dial(tl.current(), j);

@@ -759,9 +759,21 @@ void SessionEngine::activate(std::size_t step, std::size_t k, double t) {
     prevUp = upOf(gimbal::GimbalModel::idealQ_ES(last.end_dials));
   }
   const DialAngles target = s.kind == StepKind::Move ? s.end_dials : s.dials;
-  if (prevDials) m_requireMotion = !(*prevDials == target);
-  else if (prevUp) m_requireMotion = math::angleBetween_deg(*prevUp, upOf(gimbal::GimbalModel::idealQ_ES(target))) > m_params.pose_tolerance_deg;
-  else m_requireMotion = false;
+  if (prevDials && m_protocol.steps[step - 1].kind == StepKind::Rotation) {
+    // A rotation step turns its device through full turns: its end dials are physical only
+    // modulo 360 deg (the inner device at -1080 deg is at 0), and the operator does not turn
+    // it back. Between static settings the protocol's travel counts (a defined step of 360 deg
+    // is a turn, not a no-op).
+    m_requireMotion = false;
+    for (Joint j : {Joint::Bearing, Joint::Outer, Joint::Inner})
+      if (dialDistance(gimbal::dial(*prevDials, j), gimbal::dial(target, j)) > 1e-6) m_requireMotion = true;
+  } else if (prevDials) {
+    m_requireMotion = !(*prevDials == target);
+  } else if (prevUp) {
+    m_requireMotion = math::angleBetween_deg(*prevUp, upOf(gimbal::GimbalModel::idealQ_ES(target))) > m_params.pose_tolerance_deg;
+  } else {
+    m_requireMotion = false;
+  }
   // A rotation starts from its start dials; if the last step left other dials (modulo a
   // full turn, as a dial at 360 is physically at 0) the operator first moves there.
   m_needStartPose = false;

@@ -1,5 +1,6 @@
 // gimballab-cli: every computation of the GUI as a scriptable command (CLI contract).
 #include <CLI/CLI.hpp>
+#include "core/json_text.hpp"
 #include <cmath>
 
 #include "cli/command.hpp"
@@ -23,7 +24,7 @@ int reportUsage(const std::string& message) {
   return kExitUsage;
 }
 
-void printJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
+void printJson(const nlohmann::json& j) { std::cout << gimballab::core::jsonText(j, 2) << "\n"; }
 
 std::optional<core::Recording> loadInput(const std::string& file, const std::string& from_units, double rate_hz,
                                          int& exit_code) {

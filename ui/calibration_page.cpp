@@ -1,4 +1,5 @@
 #include "ui/calibration_page.hpp"
+#include "core/json_text.hpp"
 
 #include <QAction>
 #include <QApplication>
@@ -564,7 +565,7 @@ bool CalibrationPage::saveSectionsFile(const QString& path) {
     showMessage(tr("Cannot write %1: %2").arg(path, f.errorString()), true);
     return false;
   }
-  const std::string text = cal::sectionsToJson(m_sections).dump(4) + "\n";
+  const std::string text = core::jsonText(cal::sectionsToJson(m_sections), 4) + "\n";
   f.write(text.data(), static_cast<qint64>(text.size()));
   showMessage(tr("Sections written to %1.").arg(path));
   return true;

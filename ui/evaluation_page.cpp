@@ -1,4 +1,5 @@
 #include "ui/evaluation_page.hpp"
+#include "core/json_text.hpp"
 
 #include <QApplication>
 #include <QClipboard>
@@ -540,7 +541,7 @@ QString EvaluationPage::exportCsv(const QString& dir) const {
   for (const auto& in : m_inputs) names.push_back(in.rec->source_path);
   for (const auto& [name, text] : {std::pair{QStringLiteral("summary.csv"), ev::summaryCsv(*m_result)},
                                    std::pair{QStringLiteral("steps.csv"), ev::stepsCsv(*m_result)},
-                                   std::pair{QStringLiteral("summary.json"), ev::resultToJson(*m_result, names).dump(2) + "\n"}}) {
+                                   std::pair{QStringLiteral("summary.json"), core::jsonText(ev::resultToJson(*m_result, names), 2) + "\n"}}) {
     const QString err = write(name, text);
     if (!err.isEmpty()) return err;
   }

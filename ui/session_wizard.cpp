@@ -1,4 +1,5 @@
 #include "ui/session_wizard.hpp"
+#include "core/json_text.hpp"
 
 #include "core/protocols/session_engine.hpp"
 
@@ -435,7 +436,14 @@ QString SessionWizard::calibrationStoreRoot() const { return m_storeRoot->text()
 
 void SessionWizard::setSource(WizardSource source, double speed) {
   switch (source) {
-    case WizardSource::SimulatorAuto: m_source->setCurrentIndex(speed >= 10.0 ? 1 : 0); break;
+    case WizardSource::SimulatorAuto:
+      if (speed != 1.0 && speed > 0.0 && std::isfinite(speed)) {
+        // The second simulator entry takes any speed other than 1x, and says which.
+        m_source->setItemText(1, tr("Simulator, automatic operator, %1x").arg(speed));
+        m_source->setItemData(1, speed);
+      }
+      m_source->setCurrentIndex(speed == 1.0 ? 0 : 1);
+      break;
     case WizardSource::SimulatorManual: m_source->setCurrentIndex(2); break;
     case WizardSource::Serial: m_source->setCurrentIndex(3); break;
     case WizardSource::Udp: m_source->setCurrentIndex(4); break;
@@ -559,8 +567,8 @@ bool SessionWizard::start() {
     meta.values["sim_gravity_m_s2"] = std::to_string(m_sim.gravity_m_s2);
     meta.values["sim_seed"] = std::to_string(m_sim.seed);
     meta.values["sim_sensor_id"] = m_sim.sensor_id;
-    meta.values["sim_imu"] = m_sim.imu.toJson().dump();
-    meta.values["sim_gimbal"] = m_sim.gimbal.toJson().dump();
+    meta.values["sim_imu"] = core::jsonText(m_sim.imu.toJson());
+    meta.values["sim_gimbal"] = core::jsonText(m_sim.gimbal.toJson());
   }
   auto w = ses::SessionWriter::create(m_sessionPath.toStdString(), meta, wp);
   if (!w) {
@@ -1526,7 +1534,7 @@ bool SessionWizard::computeEvaluation(QString* summary) {
   m_resultTable->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
   bool ok = true;
   if (m_writer) {
-    if (auto a = m_writer->addResult({"evaluation", p.name, ev::resultToJson(*res).dump(), {}}); !a) {
+    if (auto a = m_writer->addResult({"evaluation", p.name, core::jsonText(ev::resultToJson(*res)), {}}); !a) {
       s += tr("Not stored in the session: %1\n").arg(q(a.error().message));
       ok = false;
     }

@@ -3,6 +3,7 @@
 // [--type ferraris|turntable] [--json]`: Ferraris calibration into imucal's calibration JSON.
 // Sections: --sections file, else the annotated sections of an imucal CSV, else automatic.
 #include <cmath>
+#include "core/json_text.hpp"
 
 #include "cli/command.hpp"
 #include "core/calibration/auto_sections.hpp"
@@ -172,7 +173,7 @@ int runCalibrate(const CalibrateOptions& o) {
         {"file", o.file},
         {"out", o.out},
         {"sections_source", source},
-        {"sections", nlohmann::json::parse(cal::sectionsToJson(sections).dump())},
+        {"sections", nlohmann::json::parse(core::jsonText(cal::sectionsToJson(sections)))},
         {"n_samples", rec->n()},
         {"rate_hz", r->rate_hz},
         {"expected_angle_deg", r->expected_angle_deg},
@@ -185,7 +186,7 @@ int runCalibrate(const CalibrateOptions& o) {
         {"notes", notes},
         {"load_warnings", rec->warnings},
         {"change_vs_previous", change},
-        {"calibration", nlohmann::json::parse(cal::calibrationToJson(r->info).dump())}};
+        {"calibration", nlohmann::json::parse(core::jsonText(cal::calibrationToJson(r->info)))}};
     printJson(j);
   } else {
     std::cout << o.out << ": " << cal::calTypeName(r->info.cal_type) << " calibration of " << o.file
@@ -204,8 +205,8 @@ int runCalibrate(const CalibrateOptions& o) {
     std::cout << "  confidence " << r->quality.confidence << "\n";
     if (!change.is_null())
       std::cout << "  change vs " << o.previous << ": R_a column angles "
-                << change["R_a_column_angle_deg"].dump() << " deg, R_g column angles "
-                << change["R_g_column_angle_deg"].dump() << " deg\n";
+                << core::jsonText(change["R_a_column_angle_deg"]) << " deg, R_g column angles "
+                << core::jsonText(change["R_g_column_angle_deg"]) << " deg\n";
     for (const auto& n : notes) std::cerr << "note: " << n << "\n";
     for (const auto& w : r->warnings) std::cerr << "warning: " << w << "\n";
   }

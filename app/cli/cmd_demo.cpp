@@ -2,6 +2,7 @@
 // calibration per sensor, then the 18 deg and defined-steps evaluations (repetitions x
 // sensors), writing calibration JSON, CSV tables and the PDF report into DIR.
 #include <filesystem>
+#include "core/json_text.hpp"
 #include <fstream>
 
 #include "cli/command.hpp"
@@ -95,7 +96,7 @@ int runDemo(const DemoOptions& o) {
     if (!result) return reportError(label + " ferraris-gimbal: " + result.error().message);
     if (auto w = cal::writeCalibrationFile(result->info, (dir / (label + "_ferraris.json")).string()); !w)
       return reportError(w.error().message);
-    writeText(dir / (label + "_ferraris.quality.json"), qualitySummary(*result).dump(2) + "\n");
+    writeText(dir / (label + "_ferraris.quality.json"), core::jsonText(qualitySummary(*result), 2) + "\n");
     cals[label] = result->info;
     summary["sensors"].push_back({{"sensor", label}, {"calibration", (dir / (label + "_ferraris.json")).string()},
                                   {"recovery", recoveryErrors(result->info, p.imu)}});
@@ -124,7 +125,7 @@ int runDemo(const DemoOptions& o) {
     std::vector<std::string> names;
     for (const auto& in : inputs) names.push_back(in.recording.source_path);
     if (!writeText(dir / "steps.csv", ev::stepsCsv(*result)) || !writeText(dir / "summary.csv", ev::summaryCsv(*result)) ||
-        !writeText(dir / "summary.json", ev::resultToJson(*result, names).dump(2) + "\n"))
+        !writeText(dir / "summary.json", core::jsonText(ev::resultToJson(*result, names), 2) + "\n"))
       return reportError((dir / "summary.csv").string() + ": cannot write");
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& row : result->table)
@@ -143,7 +144,7 @@ int runDemo(const DemoOptions& o) {
   summary["report"] = nullptr;
   std::cerr << "note: this gimballab-cli was built without Qt, so no PDF report was written\n";
 #endif
-  writeText(fs::path(o.out) / "demo.json", summary.dump(2) + "\n");
+  writeText(fs::path(o.out) / "demo.json", core::jsonText(summary, 2) + "\n");
   if (o.json) printJson(summary);
   else std::cout << "demo written to " << o.out << "\n";
   return kExitOk;

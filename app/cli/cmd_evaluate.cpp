@@ -4,6 +4,7 @@
 // repetitions (CLI contract). Files with the same sensor label are the repetitions of that sensor,
 // in the order given. Writes DIR/steps.csv, DIR/summary.csv and DIR/summary.json.
 #include <cstdio>
+#include "core/json_text.hpp"
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -153,7 +154,7 @@ int runEvaluate(const EvaluateOptions& o) {
   std::string err;
   if (!writeText(dir / "steps.csv", ev::stepsCsv(*r), err) ||
       !writeText(dir / "summary.csv", ev::summaryCsv(*r), err) ||
-      !writeText(dir / "summary.json", j.dump(2) + "\n", err))
+      !writeText(dir / "summary.json", core::jsonText(j, 2) + "\n", err))
     return reportError(err);
 
   if (o.json) {

@@ -1,5 +1,6 @@
 // `simulate`: a synthetic session of a protocol on the simulated gimbal.
 #include <fstream>
+#include "core/json_text.hpp"
 
 #include "cli/command.hpp"
 #include "core/io/recording_csv.hpp"
@@ -32,7 +33,7 @@ core::Result<Errors> errorsFrom(const std::string& spec, uint64_t seed, const ch
 
 bool writeJsonFile(const std::string& path, const nlohmann::json& j) {
   std::ofstream f(path);
-  f << j.dump(2) << "\n";
+  f << core::jsonText(j, 2) << "\n";
   return static_cast<bool>(f);
 }
 

@@ -1,4 +1,5 @@
 #include "core/calibration/calibration_info.hpp"
+#include "core/json_text.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -259,7 +260,7 @@ Result<std::string> calibrationToJsonString(const CalibrationInfo& info) {
       return fail("calibration cannot be written: " + p);
   // nlohmann writes doubles as the shortest string that reads back to the same value, like
   // Python's json module, so the file round-trips bit for bit.
-  return calibrationToJson(info).dump(4);
+  return jsonText(calibrationToJson(info), 4);
 }
 
 Result<void> writeCalibrationFile(const CalibrationInfo& info, const std::string& path) {

@@ -1,4 +1,5 @@
 #include "core/io/nilspod_reader.hpp"
+#include "core/json_text.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -523,7 +524,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
                            " samples lost in total");
   nlohmann::json jj = nlohmann::json::array();
   for (const auto& jmp : jumps) jj.push_back({{"index", jmp.index}, {"lost", jmp.lost}});
-  rec.metadata["counter_jumps"] = jj.dump();
+  rec.metadata["counter_jumps"] = jsonText(jj);
   rec.metadata["lost_samples"] = std::to_string(lost_total);
   rec.metadata["corrupted_counter_samples"] = std::to_string(corrupted_total);
 }

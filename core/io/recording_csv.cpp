@@ -1,4 +1,5 @@
 #include "core/io/recording_csv.hpp"
+#include "core/json_text.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -572,7 +573,7 @@ void applySidecar(Recording& rec, const std::string& path) {
     rec.sensor_id = it->get<std::string>();
   if (auto it = j.find("metadata"); it != j.end() && it->is_object())
     for (const auto& [k, v] : it->items())
-      rec.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
+      rec.metadata[k] = v.is_string() ? v.get<std::string>() : jsonText(v);
   if (auto it = j.find("source"); it != j.end() && it->is_string())
     rec.metadata["source"] = it->get<std::string>();
   if (auto it = j.find("source_format"); it != j.end() && it->is_string())
@@ -725,7 +726,7 @@ Result<void> writeRecordingCsv(const Recording& rec, const std::string& path,
   for (const auto& [k, v] : rec.metadata) meta[k] = v;
   j["metadata"] = meta;
   j["warnings"] = rec.warnings;
-  return writeFileText(path + ".json", j.dump(2) + "\n");
+  return writeFileText(path + ".json", jsonText(j, 2) + "\n");
 }
 
 Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOptions& opt,
@@ -858,7 +859,7 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
                                std::to_string(count[l]) + " rows spread over samples " +
                                std::to_string(first[l]) + ".." + std::to_string(last[l]) + ")");
     }
-    rec.metadata["imucal_sections"] = sec.dump();
+    rec.metadata["imucal_sections"] = jsonText(sec);
   }
 
   // Time and rate.
@@ -984,7 +985,7 @@ Result<void> saveCsvColumnMapping(const CsvColumnMapping& m, const std::string& 
   j["acc_unit"] = m.acc_unit;
   j["gyr_unit"] = m.gyr_unit;
   j["rate_hz"] = m.rate_hz;
-  return writeFileText(path, j.dump(2) + "\n");
+  return writeFileText(path, jsonText(j, 2) + "\n");
 }
 
 }  // namespace gimballab::core::io

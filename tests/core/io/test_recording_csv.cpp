@@ -195,6 +195,16 @@ TEST(RecordingCsv, ErrorsNameLineAndColumn) {
   r = readRecordingCsvBuffer("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z", {}, "header_only.csv");
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().message, "header_only.csv:1: no data rows after the header row");
+  // An imucal part label that is not UTF-8 (found by fuzzing: the section list's JSON text
+  // threw): read, the label kept with U+FFFD in the section list.
+  const std::string latin1 = "part,samples,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\nx_a\xf6,1028,-2052.0,-28.0,-73.0,1.0,0.0,.41\n";
+  CsvReadOptions raw;
+  raw.from_acc_unit = "a.u.";
+  raw.from_gyr_unit = "a.u.";
+  raw.rate_hz = 204.8;
+  auto bad = readRecordingCsvBuffer(latin1, raw, "latin1.csv");
+  ASSERT_TRUE(bad) << bad.error().message;
+  EXPECT_NE(bad->metadata.at("imucal_sections").find("x_a\xef\xbf\xbd"), std::string::npos);
   r = readRecordingCsvBuffer("", {}, "nothing.csv");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("empty file"), std::string::npos);

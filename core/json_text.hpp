@@ -8,9 +8,11 @@
 
 namespace gimballab::core {
 
-/// j.dump(indent) with invalid UTF-8 replaced instead of an exception.
-inline std::string jsonText(const nlohmann::json& j, int indent = -1) {
-  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+/// j.dump(indent) with invalid UTF-8 replaced instead of an exception; for nlohmann::json and
+/// nlohmann::ordered_json (key order kept, as imucal files need).
+template <typename Json>
+std::string jsonText(const Json& j, int indent = -1) {
+  return j.dump(indent, ' ', false, Json::error_handler_t::replace);
 }
 
 }  // namespace gimballab::core

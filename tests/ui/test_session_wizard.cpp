@@ -185,9 +185,10 @@ class TestSessionWizard : public QObject {
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
     // The step view while a hold runs, for the screenshot.
-    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4 &&
+    // (A hold from step 5 on; generous timeout for sanitizer builds, where chunks are slow.)
+    QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4 && !w.engine()->finished() &&
                                  w.engine()->progress().status == proto::EngineStepStatus::Settling,
-                             20000);
+                             90000);
     // The live estimate beside the target: during a hold its up axis is the step's (read
     // before any further samples arrive).
     {

@@ -19,11 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string temp(const std::string& name) {
-  return (fs::temp_directory_path() /
-          ("gimballab_progress_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
+std::string temp(const std::string& name) { return gimballab::test::tempPath("progress", name); }
 
 /// A synthetic NilsPod file of `n` acc+gyro samples (16 bytes each) on disk.
 std::string writeNilsPod(std::size_t n) {

@@ -12,11 +12,7 @@ using namespace gimballab::core::io;
 namespace fs = std::filesystem;
 
 namespace {
-std::string temp(const std::string& name) {
-  return (fs::temp_directory_path() /
-          ("gimballab_loader_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
+std::string temp(const std::string& name) { return gimballab::test::tempPath("loader", name); }
 void spit(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary);
   f << text;

@@ -77,6 +77,28 @@ MotionTimeline buildTimeline(const Protocol& p, const OperatorTiming& timing, ui
   return tl;
 }
 
+std::vector<StepSpan> stepSpans(const Protocol& p, const std::vector<std::pair<double, double>>& step_t,
+                                double rate_hz, std::size_t n, std::size_t first) {
+  std::vector<StepSpan> spans;
+  const double t_first = static_cast<double>(first) / rate_hz;
+  for (std::size_t i = 0; i < p.steps.size() && i < step_t.size(); ++i) {
+    StepSpan span;
+    span.step = i;
+    span.id = p.steps[i].id;
+    span.kind = p.steps[i].kind;
+    span.section = p.steps[i].section;
+    span.t0_s = step_t[i].first + t_first;
+    span.t1_s = step_t[i].second + t_first;
+    span.start = first + std::min(gimbal::sampleAtOrAfter(step_t[i].first, rate_hz), n);
+    // Sample k carries the mean rate over (t_{k-1}, t_k]: a motion ending at t1 is complete
+    // only with the first sample at or after t1, so motion spans include it.
+    const std::size_t after = span.kind == StepKind::Static ? 0 : 1;
+    span.end = first + std::min(gimbal::sampleAtOrAfter(step_t[i].second, rate_hz) + after, n);
+    spans.push_back(span);
+  }
+  return spans;
+}
+
 ProtocolSimulation simulateProtocol(const Protocol& p, const gimbal::SimulationParams& params,
                                     const OperatorTiming& timing) {
   ProtocolSimulation sim;
@@ -85,21 +107,7 @@ ProtocolSimulation simulateProtocol(const Protocol& p, const gimbal::SimulationP
   const MotionTimeline tl = buildTimeline(p, timing, params.seed, &step_t);
   sim.recording = gimbal::simulateRecording(tl, params);
   sim.recording.metadata["protocol"] = p.name;
-  for (std::size_t i = 0; i < p.steps.size(); ++i) {
-    StepSpan span;
-    span.step = i;
-    span.id = p.steps[i].id;
-    span.kind = p.steps[i].kind;
-    span.section = p.steps[i].section;
-    span.t0_s = step_t[i].first;
-    span.t1_s = step_t[i].second;
-    span.start = std::min(gimbal::sampleAtOrAfter(span.t0_s, params.rate_hz), sim.recording.n());
-    // Sample k carries the mean rate over (t_{k-1}, t_k]: a motion ending at t1 is complete
-    // only with the first sample at or after t1, so motion spans include it.
-    const std::size_t after = span.kind == StepKind::Static ? 0 : 1;
-    span.end = std::min(gimbal::sampleAtOrAfter(span.t1_s, params.rate_hz) + after, sim.recording.n());
-    sim.spans.push_back(span);
-  }
+  sim.spans = stepSpans(p, step_t, params.rate_hz, sim.recording.n());
   return sim;
 }
 

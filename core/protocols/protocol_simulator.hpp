@@ -52,6 +52,12 @@ struct ProtocolSimulation {
 gimbal::MotionTimeline buildTimeline(const Protocol& p, const OperatorTiming& timing, uint64_t seed,
                                      std::vector<std::pair<double, double>>* step_t = nullptr);
 
+/// The step spans of one run of `p` whose timeline gave `step_t` (buildTimeline), sampled at
+/// rate_hz into n samples that start at sample `first` of a longer stream (times shifted
+/// likewise). Motion spans include the first sample at or after their end.
+std::vector<StepSpan> stepSpans(const Protocol& p, const std::vector<std::pair<double, double>>& step_t,
+                                double rate_hz, std::size_t n, std::size_t first = 0);
+
 /// Simulates a protocol: timeline, gimbal model and IMU model. Deterministic for a seed.
 ProtocolSimulation simulateProtocol(const Protocol& p, const gimbal::SimulationParams& params,
                                     const OperatorTiming& timing = {});

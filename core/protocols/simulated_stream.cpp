@@ -41,21 +41,7 @@ Result<SimulatedStream> SimulatedStream::autoOperator(const Protocol& protocol, 
     const gimbal::MotionTimeline& tl = s.m_runs.back();
     // Same sample count and span rule as simulateRecording / simulateProtocol.
     const auto n = static_cast<std::size_t>(std::floor(tl.duration_s() * params.rate_hz + 1e-9)) + 1;
-    std::vector<StepSpan> spans;
-    for (std::size_t i = 0; i < protocol.steps.size(); ++i) {
-      StepSpan span;
-      span.step = i;
-      span.id = protocol.steps[i].id;
-      span.kind = protocol.steps[i].kind;
-      span.section = protocol.steps[i].section;
-      span.t0_s = step_t[i].first + static_cast<double>(first) / params.rate_hz;
-      span.t1_s = step_t[i].second + static_cast<double>(first) / params.rate_hz;
-      span.start = first + std::min(gimbal::sampleAtOrAfter(step_t[i].first, params.rate_hz), n);
-      const std::size_t after = span.kind == StepKind::Static ? 0 : 1;
-      span.end = first + std::min(gimbal::sampleAtOrAfter(step_t[i].second, params.rate_hz) + after, n);
-      spans.push_back(span);
-    }
-    s.m_spans.push_back(std::move(spans));
+    s.m_spans.push_back(stepSpans(protocol, step_t, params.rate_hz, n, first));
     s.m_runStart.push_back(first);
     first += n;
   }

@@ -6,5 +6,7 @@ gimballab_core_module(io
     io/nilspod_reader.cpp
     io/recording_loader.cpp
     io/io_bench.cpp
+    io/device_lines.cpp
+    io/live_stream.cpp
   DEPS math
   LIBS hdf5::hdf5)

@@ -5,4 +5,6 @@ gimballab_add_gtest(test_io
     core/io/test_broad_reader.cpp
     core/io/test_recording_loader.cpp
     core/io/test_load_progress.cpp
+    core/io/test_device_lines.cpp
+    core/io/test_live_stream.cpp
   LINK gimballab_core_io hdf5::hdf5)

@@ -11,7 +11,8 @@ add_executable(gimballab-cli cli_main.cpp
   cli/cmd_broad.cpp
   cli/cmd_bench.cpp
   cli/cmd_evaluate.cpp
-  cli/cmd_align.cpp)
+  cli/cmd_align.cpp
+  cli/cmd_session.cpp)
 target_include_directories(gimballab-cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gimballab-cli PRIVATE gimballab_core CLI11::CLI11 gimballab_warnings)
 if(GIMBALLAB_GUI)

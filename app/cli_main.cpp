@@ -26,6 +26,14 @@ int reportUsage(const std::string& message) {
 
 void printJson(const nlohmann::json& j) { std::cout << gimballab::core::jsonText(j, 2) << "\n"; }
 
+std::string cliHint(const core::Error& e) {
+  switch (e.kind) {
+    case core::ErrorKind::Units: return " (pass --from-units ACC,GYR, e.g. --from-units a.u.,a.u.)";
+    case core::ErrorKind::Rate: return " (pass --rate-hz HZ)";
+    default: return {};
+  }
+}
+
 std::optional<core::Recording> loadInput(const std::string& file, const std::string& from_units, double rate_hz,
                                          int& exit_code) {
   if (rate_hz < 0.0 || !std::isfinite(rate_hz)) {
@@ -44,7 +52,7 @@ std::optional<core::Recording> loadInput(const std::string& file, const std::str
   }
   auto rec = core::io::loadRecording(file, lo);
   if (!rec) {
-    exit_code = reportError(rec.error().message);
+    exit_code = reportError(rec.error().message + cliHint(rec.error()));
     return std::nullopt;
   }
   return std::move(*rec);
@@ -90,6 +98,7 @@ int main(int argc, char** argv) {
   addApplyCal(app);
   addEvaluate(app);
   addAlign(app);
+  addSession(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -8,8 +8,8 @@ target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Gui PRIVATE gi
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
   calibration_page.cpp calibration_page.hpp
-  calibration_grades.cpp calibration_grades.hpp
   calibration_units_dialog.cpp calibration_units_dialog.hpp
+  recording_loader_service.cpp recording_loader_service.hpp
   interactive_gimbal_page.cpp interactive_gimbal_page.hpp
   screenshot.cpp screenshot.hpp
   device_source.cpp device_source.hpp

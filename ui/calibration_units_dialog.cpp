@@ -53,8 +53,8 @@ core::io::LoadOptions CalibrationUnitsDialog::options() const {
   return o;
 }
 
-bool loadErrorNeedsOptions(const QString& message) {
-  return message.contains(QLatin1String("--from-units")) || message.contains(QLatin1String("--rate-hz"));
+bool loadErrorNeedsOptions(const core::Error& error) {
+  return error.kind == core::ErrorKind::Units || error.kind == core::ErrorKind::Rate;
 }
 
 }  // namespace gimballab::ui

@@ -30,6 +30,6 @@ class CalibrationUnitsDialog : public QDialog {
 };
 
 /// True when a loader error says that from-units or the sampling rate must be declared.
-bool loadErrorNeedsOptions(const QString& message);
+bool loadErrorNeedsOptions(const core::Error& error);
 
 }  // namespace gimballab::ui

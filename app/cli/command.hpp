@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/recording.hpp"
+#include "core/result.hpp"
 
 namespace gimballab::cli {
 
@@ -29,6 +30,10 @@ void printJson(const nlohmann::json& j);
 /// Parses repeated `--param k=v` options into a map; returns an error message on bad form.
 std::string parseParams(const std::vector<std::string>& items, std::map<std::string, double>& out);
 
+/// The command-line flag that fixes an error of kind Units or Rate (" (pass --from-units ...)"),
+/// empty for other kinds. Core messages never name CLI flags; the CLI adds them.
+std::string cliHint(const core::Error& e);
+
 /// Loads a command's recording input with its `--from-units ACC,GYR` and `--rate-hz` options
 /// (empty / 0: not given). On failure prints the contract's error line, sets `exit_code`
 /// (2 for a malformed option, 1 for an unreadable file) and returns nullopt.
@@ -49,5 +54,6 @@ void addCalibrate(CLI::App& app);
 void addApplyCal(CLI::App& app);
 void addEvaluate(CLI::App& app);
 void addAlign(CLI::App& app);
+void addSession(CLI::App& app);
 
 }  // namespace gimballab::cli

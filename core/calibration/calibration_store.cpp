@@ -19,10 +19,19 @@ std::string lowerId(const std::string& id) {
   return out;
 }
 
-bool alnum(const std::string& s) {
-  return !s.empty() &&
-         std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isalnum(c) != 0; });
+}  // namespace
+
+std::string sensorIdProblem(const std::string& id) {
+  if (id.empty()) return "the sensor id is empty";
+  if (id.size() > 64) return "sensor id '" + id + "' is longer than 64 characters";
+  for (const unsigned char c : id)
+    if (!(std::isalnum(c) != 0 || c == '-' || c == '_'))
+      return "sensor id '" + id + "' may contain only letters, digits, '-' and '_' (it names the store's folder)";
+  if (id.front() == '-') return "sensor id '" + id + "' must not start with '-'";
+  return {};
 }
+
+namespace {
 
 bool readInt(const std::string& s, std::size_t pos, std::size_t len, int& out) {
   if (pos + len > s.size()) return false;
@@ -73,9 +82,8 @@ CalibrationStore::CalibrationStore(std::string root) : m_root(std::move(root)) {
 
 Result<std::string> CalibrationStore::save(const CalibrationInfo& info,
                                            const std::string& sensor_id, CalTime time) const {
-  if (!alnum(sensor_id))
-    return fail("calibration store: sensor id '" + sensor_id +
-                "' must be alphanumeric (it is part of the file name)");
+  if (const auto why = sensorIdProblem(sensor_id); !why.empty())
+    return fail(ErrorKind::Usage, "calibration store: " + why, {m_root, {}, "sensor_id", {}});
   const std::string id = lowerId(sensor_id);
   const fs::path dir = fs::path(m_root) / id / std::string(calTypeName(info.cal_type));
   std::error_code ec;
@@ -90,8 +98,8 @@ Result<std::string> CalibrationStore::save(const CalibrationInfo& info,
 Result<std::vector<StoredCalibration>> CalibrationStore::list(
     const std::string& sensor_id, std::optional<CalType> type,
     std::vector<std::string>* skipped) const {
-  if (!alnum(sensor_id))
-    return fail("calibration store: sensor id '" + sensor_id + "' must be alphanumeric");
+  if (const auto why = sensorIdProblem(sensor_id); !why.empty())
+    return fail(ErrorKind::Usage, "calibration store: " + why, {m_root, {}, "sensor_id", {}});
   const std::string id = lowerId(sensor_id);
   std::vector<StoredCalibration> out;
   const fs::path base = fs::path(m_root) / id;

@@ -38,6 +38,11 @@ enum class CalSearch {
   After,    ///< at or after the time
 };
 
+/// Why `id` cannot name a sensor in the store (empty when it can): letters, digits, '-' and
+/// '_' (NilsPod names such as "NilsPodX-6F13"), not starting with '-', at most 64 characters.
+/// The store's folder and file names use the id in lower case.
+std::string sensorIdProblem(const std::string& id);
+
 /// A calibration folder tree. Cheap to copy; every call reads the file system.
 class CalibrationStore {
  public:
@@ -47,7 +52,7 @@ class CalibrationStore {
   const std::string& root() const { return m_root; }
 
   /// Writes `info` to {root}/{id}/{cal_type}/{id}_{time}.json and returns the path. Error when
-  /// the id is not alphanumeric or the file cannot be written.
+  /// sensorIdProblem(id) is not empty or the file cannot be written.
   Result<std::string> save(const CalibrationInfo& info, const std::string& sensor_id,
                            CalTime time) const;
   /// Calibrations of a sensor (any sub-folder of {root}/{id}), oldest first, optionally of one

@@ -19,7 +19,7 @@ using ProgressFn = std::function<bool(double fraction)>;
 inline constexpr std::string_view kCancelledMessage = "cancelled";
 
 /// True if `e` is the error of a read cancelled through its ProgressFn.
-inline bool isCancelled(const Error& e) { return e.message == kCancelledMessage; }
+inline bool isCancelled(const Error& e) { return e.kind == ErrorKind::Cancelled; }
 
 /// Input bytes between two progress calls of the streaming readers (1 MiB).
 inline constexpr std::size_t kProgressStepBytes = std::size_t{1} << 20;

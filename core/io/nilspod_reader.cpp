@@ -692,7 +692,7 @@ Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progres
   if (std::fseek(f.get(), h->header_size, SEEK_SET) != 0)
     return fail(path + ": cannot seek past the header");
   std::size_t done = 0;
-  if (progress && !progress(0.0)) return fail(std::string(kCancelledMessage));
+  if (progress && !progress(0.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
   while (done < n) {
     const std::size_t want = std::min(per_block, n - done);
     const std::size_t read = std::fread(block.data(), 1, want * ss, f.get());
@@ -704,10 +704,10 @@ Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progres
     // The last block's 1.0 comes after finish().
     if (progress && done < n &&
         !progress(static_cast<double>(done) / static_cast<double>(n)))
-      return fail(std::string(kCancelledMessage));
+      return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
   }
   finish(*h, rec, n, trailing, path);
-  if (progress && !progress(1.0)) return fail(std::string(kCancelledMessage));
+  if (progress && !progress(1.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
   return rec;
 }
 

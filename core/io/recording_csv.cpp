@@ -326,9 +326,10 @@ Result<Plan> planForDialect(CsvDialect d, const std::vector<std::string>& names,
     p.gyr_unit = dgyr.empty() ? "deg/s" : dgyr;
   } else {
     if (dacc.empty() || dgyr.empty())
-      return fail(name +
-                  ": the acc_x/gyr_x columns of this imucal CSV carry no unit; declare them with "
-                  "--from-units ACC,GYR (e.g. --from-units a.u.,a.u.)");
+      return fail(ErrorKind::Units,
+                  name + ": the acc_x/gyr_x columns of this imucal CSV carry no unit; declare the "
+                         "units of acc and gyr (e.g. a.u. and a.u. for raw sensor numbers)",
+                  {name, {}, "acc_x", {}});
     p.acc_unit = dacc;
     p.gyr_unit = dgyr;
   }
@@ -461,7 +462,7 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
     if (progress && pos >= next_report) {
       next_report = pos + kProgressStepBytes;
       if (!progress(static_cast<double>(pos) / static_cast<double>(n)))
-        return fail(std::string(kCancelledMessage));
+        return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
     }
     const void* hit = std::memchr(text.data() + pos, '\n', n - pos);
     const std::size_t end =
@@ -782,7 +783,7 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   }
   if (!plan) return std::unexpected(plan.error());
   Columns cols;
-  if (opt.progress && !opt.progress(0.0)) return fail(std::string(kCancelledMessage));
+  if (opt.progress && !opt.progress(0.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
   if (auto r = readRows(text, pos, line_no, delim, *plan, name, opt.progress, cols); !r)
     return std::unexpected(r.error());
 
@@ -888,17 +889,20 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     } else if (declared > 0) {
       rec.rate_hz = declared;
     } else if (n > 1) {
-      return fail(name +
-                  ": the time column does not increase; cannot determine the sampling rate (pass "
-                  "--rate-hz HZ)");
+      return fail(ErrorKind::Rate,
+                  name + ": the time column does not increase; cannot determine the sampling "
+                         "rate: declare it",
+                  {name, {}, "t", {}});
     }
   } else {
     const double rate =
         opt.mapping && opt.mapping->rate_hz > 0 ? opt.mapping->rate_hz : opt.rate_hz;
     if (!(rate > 0))
-      return fail(name + ": no time column (" +
-                  (plan->has_index ? "only a sample index" : "no t column") +
-                  "); pass the sampling rate with --rate-hz HZ");
+      return fail(ErrorKind::Rate,
+                  name + ": no time column (" +
+                      (plan->has_index ? "only a sample index" : "no t column") +
+                      "); the sampling rate must be declared",
+                  {name, {}, "t", {}});
     rec.rate_hz = rate;
     rec.t_s.resize(n);
     if (plan->has_index && cols.index.size() == n && n > 0) {
@@ -910,7 +914,7 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   }
   applyUnits(rec, plan->acc_unit, plan->gyr_unit);
   if (const std::string bad = rec.checkConsistent(); !bad.empty()) return fail(name + ": " + bad);
-  if (opt.progress && !opt.progress(1.0)) return fail(std::string(kCancelledMessage));
+  if (opt.progress && !opt.progress(1.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
   return rec;
 }
 

@@ -240,7 +240,8 @@ TEST(RecordingCsv, NilsPodLibCsvEqualsBinaryParse) {
   const std::string ex = gimballab::test::sharedData("imucal/ferraris_example.csv");
   auto no_rate = readRecordingCsv(ex);
   ASSERT_FALSE(no_rate);
-  EXPECT_NE(no_rate.error().message.find("--rate-hz"), std::string::npos);
+  EXPECT_EQ(no_rate.error().kind, ErrorKind::Rate);
+  EXPECT_EQ(no_rate.error().where.field, "t");
   CsvReadOptions with_rate;
   with_rate.rate_hz = 100.0;
   auto rated = readRecordingCsv(ex, with_rate);
@@ -256,14 +257,15 @@ TEST(RecordingCsv, ImucalAnnotatedSessionSectionsAndUnits) {
   o.rate_hz = 204.8;
   auto missing = readRecordingCsv(path, o);
   ASSERT_FALSE(missing);
-  EXPECT_NE(missing.error().message.find("--from-units ACC,GYR"), std::string::npos);
+  EXPECT_EQ(missing.error().kind, ErrorKind::Units);
+  EXPECT_NE(missing.error().message.find("declare the units"), std::string::npos);
   o.from_acc_unit = "a.u.";
   o.from_gyr_unit = "a.u.";
   CsvReadOptions no_rate = o;
   no_rate.rate_hz = 0;
   auto nr = readRecordingCsv(path, no_rate);
   ASSERT_FALSE(nr);
-  EXPECT_NE(nr.error().message.find("--rate-hz"), std::string::npos);
+  EXPECT_EQ(nr.error().kind, ErrorKind::Rate);
 
   auto r = readRecordingCsv(path, o);
   ASSERT_TRUE(r) << r.error().message;

@@ -50,7 +50,7 @@ TEST(RecordingLoader, OptionsReachTheCsvReader) {
   LoadOptions o;
   auto no = loadRecording(gimballab::test::sharedData("imucal/annotated_session.csv"), o);
   ASSERT_FALSE(no);
-  EXPECT_NE(no.error().message.find("--from-units"), std::string::npos);
+  EXPECT_EQ(no.error().kind, gimballab::core::ErrorKind::Units);
   auto u = parseFromUnits("a.u.,a.u.");
   ASSERT_TRUE(u);
   u->rate_hz = 204.8;

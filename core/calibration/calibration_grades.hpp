@@ -9,7 +9,7 @@
 
 #include "core/calibration/ferraris_calibration.hpp"
 
-namespace gimballab::ui {
+namespace gimballab::core::calibration {
 
 /// Verdict of one figure; ordered so that std::max gives the worse one.
 enum class Grade { Pass = 0, Warn = 1, Fail = 2 };
@@ -48,12 +48,12 @@ struct GradedItem {
 };
 
 /// Grade of a static section.
-GradedItem gradeStatic(const core::calibration::StaticSectionQuality& q, const GradeLimits& l = {});
+GradedItem gradeStatic(const StaticSectionQuality& q, const GradeLimits& l = {});
 /// Grade of a rotation section; `expected_angle_deg` is the angle the calibration assumed.
-GradedItem gradeRotation(const core::calibration::RotationSectionQuality& q, double expected_angle_deg,
+GradedItem gradeRotation(const RotationSectionQuality& q, double expected_angle_deg,
                          const GradeLimits& l = {});
 /// Grade of the whole result: its sections, the non-orthogonality of R_a and R_g, a reversed
 /// rotation sense (fail) and the calibration's own warnings (warn).
-GradedItem gradeResult(const core::calibration::FerrarisResult& r, const GradeLimits& l = {});
+GradedItem gradeResult(const FerrarisResult& r, const GradeLimits& l = {});
 
-}  // namespace gimballab::ui
+}  // namespace gimballab::core::calibration

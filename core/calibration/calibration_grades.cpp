@@ -1,10 +1,10 @@
-#include "ui/calibration_grades.hpp"
+#include "core/calibration/calibration_grades.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace gimballab::ui {
+namespace gimballab::core::calibration {
 
 namespace {
 
@@ -37,7 +37,7 @@ Grade gradeValue(double value, double warn, double fail) {
   return a > warn ? Grade::Warn : Grade::Pass;
 }
 
-GradedItem gradeStatic(const core::calibration::StaticSectionQuality& q, const GradeLimits& l) {
+GradedItem gradeStatic(const StaticSectionQuality& q, const GradeLimits& l) {
   GradedItem item;
   const double acc_pct = q.acc_norm_std_rel * 100.0;
   Grade g = gradeValue(q.acc_norm_std_rel, l.acc_std_rel_warn, l.acc_std_rel_fail);
@@ -58,7 +58,7 @@ GradedItem gradeStatic(const core::calibration::StaticSectionQuality& q, const G
   return item;
 }
 
-GradedItem gradeRotation(const core::calibration::RotationSectionQuality& q, double expected_angle_deg,
+GradedItem gradeRotation(const RotationSectionQuality& q, double expected_angle_deg,
                          const GradeLimits& l) {
   GradedItem item;
   if (q.angle_raw_deg && expected_angle_deg != 0.0) {
@@ -75,7 +75,7 @@ GradedItem gradeRotation(const core::calibration::RotationSectionQuality& q, dou
   return item;
 }
 
-GradedItem gradeResult(const core::calibration::FerrarisResult& r, const GradeLimits& l) {
+GradedItem gradeResult(const FerrarisResult& r, const GradeLimits& l) {
   GradedItem item;
   for (const auto& s : r.quality.statics) {
     const GradedItem gi = gradeStatic(s, l);
@@ -104,4 +104,4 @@ GradedItem gradeResult(const core::calibration::FerrarisResult& r, const GradeLi
   return item;
 }
 
-}  // namespace gimballab::ui
+}  // namespace gimballab::core::calibration

@@ -1,0 +1,667 @@
+#include "core/guided/guided_session.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+
+#include "core/calibration/calibration_store.hpp"
+#include "core/calibration/ferraris_sections.hpp"
+#include "core/json_text.hpp"
+#include "core/protocols/engine_step_log.hpp"
+#include "core/session/session_reader.hpp"
+#include "core/session/session_writer.hpp"
+
+namespace gimballab::core::guided {
+
+namespace proto = core::protocols;
+namespace cal = core::calibration;
+namespace ev = core::evaluation;
+namespace ses = core::session;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// The part of a chunk a session file stores (no reference / movement / extra tracks).
+Recording storable(const Recording& chunk) {
+  Recording r = chunk;
+  r.ref_q_ES.clear();
+  r.movement.clear();
+  r.extra.clear();
+  return r;
+}
+
+/// UTC time stamp for file names: 20261216-084012-345.
+std::string fileStamp() {
+  const auto now = std::chrono::system_clock::now();
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%04d%02d%02d-%02d%02d%02d-%03d", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms));
+  return buf;
+}
+
+std::string fixed(double v, int prec) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+
+std::string vec(const Eigen::Vector3d& v, int prec) {
+  return "(" + fixed(v.x(), prec) + ", " + fixed(v.y(), prec) + ", " + fixed(v.z(), prec) + ")";
+}
+
+}  // namespace
+
+double measuredRate_hz(const Recording& rec, double fallback) {
+  std::vector<double> dt;
+  dt.reserve(rec.n());
+  for (std::size_t i = 1; i < rec.n(); ++i) {
+    const double d = rec.t_s[i] - rec.t_s[i - 1];
+    if (d > 0.0 && std::isfinite(d)) dt.push_back(d);
+  }
+  if (dt.empty()) return fallback;
+  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  return 1.0 / *mid;
+}
+
+struct GuidedSession::Impl {
+  GuidedSessionSetup setup;
+  proto::Protocol protocol;
+  std::string path;
+  std::optional<ses::SessionWriter> writer;
+  std::unique_ptr<proto::SessionEngine> engine;
+  std::unique_ptr<proto::TimedStepLog> timed;
+  bool timedPaused = false;
+  std::optional<cal::CalibrationInfo> applyCal;
+  bool calWarned = false;
+  Recording rec;                 // every sample, as stored
+  double timeOffset_s = 0.0;     // added to a restarted source's times
+  std::size_t resumed = 0;
+  bool imported = false, done = false;
+  std::optional<proto::StepAlignment> alignment;
+  std::string alignmentText;
+  std::vector<OperatorMessage> messages;
+  bool stepsChanged = true;
+
+  void say(std::string text, bool alarm) { messages.push_back({std::move(text), alarm}); }
+  int repetitions() const {
+    return setup.repetitions > 0 ? setup.repetitions : std::max(1, protocol.repetitions);
+  }
+  void handleEvents();
+  void logTimedSteps();
+  void afterTimed(const Result<void>& r);
+  bool computeCalibration(GuidedResult& out);
+  bool computeEvaluation(GuidedResult& out);
+};
+
+void GuidedSession::Impl::handleEvents() {
+  if (!engine) return;
+  const auto events = engine->takeEvents();
+  if (events.empty()) return;
+  if (writer)
+    if (auto r = proto::logEngineEvents(*writer, *engine, events); !r)
+      say("Step log not stored: " + r.error().message, true);
+  for (const auto& e : events) {
+    using K = proto::EngineEventKind;
+    switch (e.kind) {
+      case K::HoldRestarted:
+      case K::WrongPose:
+      case K::RotationIncomplete:
+      case K::WrongSense:
+      case K::WrongAxis:
+      case K::Paused: say(e.message, true); break;
+      case K::StepStatus:
+        stepsChanged = true;
+        if (e.status == proto::EngineStepStatus::Done || e.status == proto::EngineStepStatus::Skipped)
+          say(e.message, false);
+        break;
+      case K::RepetitionStarted:
+      case K::Resumed:
+      case K::RotationStarted:
+        say(e.message, false);
+        stepsChanged = true;
+        break;
+      case K::SpanFinal:
+      case K::Finished: break;
+    }
+  }
+}
+
+void GuidedSession::Impl::logTimedSteps() {
+  for (const auto& t : timed->takeCompleted()) {
+    if (t.skipped)
+      say("Step " + t.step_id + " skipped: " + t.note, false);
+    else
+      say("Step " + t.step_id + " done (" + fixed(t.done_s - t.mark_s, 1) + " s). Next: " +
+              (timed->finished() ? std::string("import the recording") : protocol.steps[timed->step()].id),
+          false);
+    // No samples yet: the times are the computer clock's (session value step_clock).
+    if (writer)
+      if (auto w = writer->logStep(proto::toStepRecord(t)); !w) say("Step log not stored: " + w.error().message, true);
+  }
+}
+
+void GuidedSession::Impl::afterTimed(const Result<void>& r) {
+  if (!r) say(r.error().message, true);
+  logTimedSteps();
+  stepsChanged = true;
+  if (timed->finished())
+    say("All steps are logged. Stop the sensor's recording, copy its file to this computer and import it: the "
+        "steps are found in it by their times and by what the data shows.",
+        false);
+}
+
+GuidedSession::GuidedSession(std::unique_ptr<Impl> impl) : m(std::move(impl)) {}
+GuidedSession::GuidedSession(GuidedSession&&) noexcept = default;
+GuidedSession& GuidedSession::operator=(GuidedSession&&) noexcept = default;
+GuidedSession::~GuidedSession() = default;
+
+Result<GuidedSession> GuidedSession::create(GuidedSessionSetup setup, double now_s) {
+  if (const auto problems = setup.validate(); !problems.empty())
+    return fail(ErrorKind::Usage, "guided session: " + problems.front(), {{}, {}, "setup", {}});
+  auto p = proto::findProtocol(setup.protocol);
+  if (!p) return fail(ErrorKind::Protocol, p.error().message, p.error().where);
+  auto impl = std::make_unique<Impl>();
+  impl->protocol = *p;
+  if (!setup.calibration_path.empty()) {
+    auto c = cal::readCalibrationFile(setup.calibration_path);
+    if (!c) return std::unexpected(c.error());
+    impl->applyCal = c->info;
+  }
+  std::error_code ec;
+  fs::create_directories(setup.session_dir, ec);
+  if (ec)
+    return fail(ErrorKind::Io, "cannot create the session folder " + setup.session_dir + ": " + ec.message(),
+                {setup.session_dir, {}, {}, {}});
+  const std::string stem = (setup.sensor_id.empty() ? std::string("sensor") : setup.sensor_id) + "_" + p->name + "_" + fileStamp();
+  impl->path = (fs::path(setup.session_dir) / (stem + ".gimbal")).string();
+  ses::SessionMeta meta = setup.toMetadata();
+  const bool internal = setup.source.kind == SourceKind::Internal;
+  if (internal) {
+    meta.values["step_clock"] = "Unix time of the computer, s";
+    meta.values["log_started_unix_s"] = numberText(now_s);
+  }
+  ses::SessionWriterParams wp;
+  // A simulated session can be produced again; live data gets one fsync per block.
+  if (setup.source.simulated()) wp.durability = ses::Durability::kNormal;
+  auto w = ses::SessionWriter::create(impl->path, meta, wp);
+  if (!w) return std::unexpected(w.error());
+  impl->writer.emplace(std::move(*w));
+  impl->setup = std::move(setup);
+  if (internal) {
+    impl->timed = std::make_unique<proto::TimedStepLog>(impl->protocol, impl->repetitions());
+    impl->timed->begin(now_s);
+    impl->say("Start the sensor's own recording now. No live data: confirm each step with Space.", false);
+  } else {
+    proto::EngineParams ep;
+    ep.repetitions = impl->setup.repetitions;
+    impl->engine = std::make_unique<proto::SessionEngine>(impl->protocol, ep);
+    impl->handleEvents();
+  }
+  return GuidedSession(std::move(impl));
+}
+
+Result<GuidedSession> GuidedSession::resume(const std::string& path, double now_s,
+                                            const std::optional<SourceSettings>& source) {
+  Recording stored;
+  ses::SessionMeta meta;
+  std::vector<ses::StepRecord> logged;
+  {
+    auto reader = ses::SessionReader::open(path);
+    if (!reader) return std::unexpected(reader.error());
+    if (reader->status() == ses::SessionStatus::kClosed)
+      return fail(ErrorKind::State, path + ": the session was finished; there is nothing to resume", {path, {}, {}, {}});
+    meta = reader->meta();
+    logged = reader->steps();
+    auto rec = reader->recording();
+    if (!rec) return std::unexpected(rec.error());
+    stored = std::move(*rec);
+  }
+  auto setup = GuidedSessionSetup::fromMetadata(meta, path);
+  if (!setup) return std::unexpected(setup.error());
+  if (source) {
+    if (source->kind == SourceKind::Internal || setup->source.kind == SourceKind::Internal)
+      if (source->kind != setup->source.kind)
+        return fail(ErrorKind::Usage,
+                    path + ": the session was recorded with source '" + setup->source.spec() +
+                        "'; it cannot continue with '" + source->spec() + "'",
+                    {path, {}, "source", {}});
+    setup->source = *source;
+  }
+  auto p = proto::findProtocol(setup->protocol);
+  if (!p) return fail(ErrorKind::Protocol, path + ": " + p.error().message, {path, {}, "protocol", {}});
+  auto impl = std::make_unique<Impl>();
+  impl->protocol = *p;
+  impl->setup = *setup;
+  impl->path = path;
+  if (!setup->calibration_path.empty()) {
+    auto c = cal::readCalibrationFile(setup->calibration_path);
+    if (!c)
+      impl->say("The calibration applied when the session started cannot be read (" + c.error().message +
+                    "); the live data is shown uncalibrated.",
+                true);
+    else
+      impl->applyCal = c->info;
+  }
+  ses::SessionWriterParams wp;
+  if (setup->source.simulated()) wp.durability = ses::Durability::kNormal;
+  auto w = ses::SessionWriter::openForResume(path, wp);
+  if (!w) return std::unexpected(w.error());
+  impl->writer.emplace(std::move(*w));
+
+  if (setup->source.kind == SourceKind::Internal) {
+    // Step times only: the log is rebuilt from the step records written as the steps were done.
+    const auto started = parseNumber(meta.values.count("log_started_unix_s") ? meta.values.at("log_started_unix_s") : "");
+    if (!started)
+      return fail(ErrorKind::Format, path + ": session value log_started_unix_s is missing or not a number",
+                  {path, {}, "log_started_unix_s", {}});
+    impl->timed = std::make_unique<proto::TimedStepLog>(
+        proto::rebuildTimedStepLog(*p, impl->repetitions(), *started, logged));
+    if (!impl->timed->finished()) impl->timed->redo(now_s);  // the interrupted step starts over
+    (void)impl->writer->addNote("session resumed");
+    impl->say(impl->timed->finished() ? "Session resumed: all steps are logged, import the sensor's recording."
+                                      : "Session resumed at step " + std::to_string(impl->timed->step() + 1) + ".",
+              false);
+    return GuidedSession(std::move(impl));
+  }
+  proto::EngineParams ep;
+  ep.repetitions = setup->repetitions;
+  impl->engine = std::make_unique<proto::SessionEngine>(*p, ep);
+  // Replaying the stored samples brings the engine to where it stood; its events are already
+  // in the step log.
+  Recording replay = storable(stored);
+  replay.metadata.clear();
+  replay.warnings.clear();
+  GuidedSession s(std::move(impl));
+  if (replay.n() > 0) (void)s.m->engine->push(s.calibrated(replay));
+  (void)s.m->engine->takeEvents();
+  s.m->rec = std::move(replay);
+  if (s.m->rec.rate_hz <= 0.0) s.m->rec.rate_hz = meta.rate_hz;
+  s.m->resumed = s.m->rec.n();
+  (void)s.m->writer->addNote("session resumed",
+                             s.m->rec.n() > 0 ? std::optional<double>(s.m->rec.t_s.back()) : std::nullopt);
+  s.m->say("Session resumed at " + s.m->engine->progress().text, false);
+  return s;
+}
+
+const GuidedSessionSetup& GuidedSession::setup() const { return m->setup; }
+const proto::Protocol& GuidedSession::protocol() const { return m->protocol; }
+const std::string& GuidedSession::path() const { return m->path; }
+bool GuidedSession::internal() const { return m->timed != nullptr; }
+std::size_t GuidedSession::resumedSamples() const { return m->resumed; }
+const proto::SessionEngine* GuidedSession::engine() const { return m->engine.get(); }
+const proto::TimedStepLog* GuidedSession::timedLog() const { return m->timed.get(); }
+const Recording& GuidedSession::recording() const { return m->rec; }
+std::size_t GuidedSession::samplesWritten() const {
+  return m->writer ? m->writer->appendedSamples() : m->rec.n();
+}
+const std::optional<cal::CalibrationInfo>& GuidedSession::appliedCalibration() const { return m->applyCal; }
+const std::optional<proto::StepAlignment>& GuidedSession::alignment() const { return m->alignment; }
+const std::string& GuidedSession::alignmentText() const { return m->alignmentText; }
+bool GuidedSession::finished() const { return m->done; }
+
+const std::vector<proto::StepMarker>& GuidedSession::markers() const {
+  static const std::vector<proto::StepMarker> none;
+  if (m->timed) return m->alignment ? m->alignment->markers : none;
+  return m->engine ? m->engine->markers() : none;
+}
+
+std::vector<OperatorMessage> GuidedSession::takeMessages() { return std::exchange(m->messages, {}); }
+bool GuidedSession::takeStepsChanged() { return std::exchange(m->stepsChanged, false); }
+
+Recording GuidedSession::calibrated(const Recording& chunk) const {
+  if (!m->applyCal) return chunk;
+  auto c = cal::applyCalibration(chunk, *m->applyCal);
+  if (c) return std::move(*c);
+  if (!m->calWarned) {
+    m->calWarned = true;
+    m->say("The chosen calibration cannot be applied to the live data (" + c.error().message +
+               "); using it uncalibrated.",
+           true);
+  }
+  return chunk;
+}
+
+Result<void> GuidedSession::push(const Recording& chunkIn) {
+  if (m->done || !m->engine)
+    return fail(ErrorKind::State, m->path + ": this session takes no live data now", {m->path, {}, {}, {}});
+  if (chunkIn.n() == 0) return {};
+  Recording chunk = storable(chunkIn);
+  // A restarted source (after a resume) counts its time from zero again: shift it after the
+  // samples already stored.
+  if (m->rec.n() > 0 && chunk.t_s.front() + m->timeOffset_s <= m->rec.t_s.back()) {
+    const double rate = m->rec.rate_hz > 0.0 ? m->rec.rate_hz : chunk.rate_hz;
+    const double dt = rate > 0.0 ? 1.0 / rate : 0.01;
+    m->timeOffset_s = m->rec.t_s.back() + dt - chunk.t_s.front();
+  }
+  if (m->timeOffset_s != 0.0)
+    for (double& t : chunk.t_s) t += m->timeOffset_s;
+  Result<void> stored;
+  if (m->writer)
+    if (auto r = m->writer->appendSamples(chunk); !r) {
+      m->say("Samples not stored: " + r.error().message, true);
+      stored = fail(ErrorKind::Io, r.error().message, {m->path, {}, {}, {}});
+    }
+  m->rec.append(chunk);
+  // The file stores the data as it came; the engine sees it calibrated.
+  if (auto r = m->engine->push(calibrated(chunk)); !r) m->say(r.error().message, true);
+  m->handleEvents();
+  return stored;
+}
+
+void GuidedSession::dataTimeout(double silent_s) {
+  if (!m->engine || m->done) return;
+  m->engine->dataTimeout(silent_s);
+  if (m->writer) (void)m->writer->flush();
+  m->handleEvents();
+}
+
+Result<void> GuidedSession::next(double now_s) {
+  if (m->done) return fail(ErrorKind::State, "the session has ended");
+  if (m->timed) {
+    if (m->timed->finished())
+      return fail(ErrorKind::State, "All steps are logged: import the sensor's recording.");
+    if (m->timedPaused) return fail(ErrorKind::State, "The session is paused: resume it first (Esc).");
+    auto r = m->timed->mark(now_s);
+    m->afterTimed(r);
+    return r;
+  }
+  auto r = m->engine->next();
+  if (!r) m->say(r.error().message, false);
+  m->handleEvents();
+  return r;
+}
+
+void GuidedSession::redo(double now_s) {
+  if (m->done) return;
+  if (m->timed) {
+    if (m->timed->finished()) return;
+    m->timed->redo(now_s);
+    m->say("Step " + std::to_string(m->timed->step() + 1) + " starts again.", false);
+    m->afterTimed({});
+    return;
+  }
+  m->engine->redo();
+  m->stepsChanged = true;
+  m->handleEvents();
+}
+
+Result<void> GuidedSession::skip(const std::string& reason, double now_s) {
+  if (m->done) return fail(ErrorKind::State, "the session has ended");
+  if (m->timed) {
+    auto r = m->timed->skip(reason, now_s);
+    m->afterTimed(r);
+    return r;
+  }
+  auto r = m->engine->skip(reason);
+  if (!r) m->say(r.error().message, true);
+  m->stepsChanged = true;
+  m->handleEvents();
+  return r;
+}
+
+bool GuidedSession::paused() const {
+  if (m->timed) return m->timedPaused;
+  return m->engine && m->engine->progress().paused;
+}
+
+void GuidedSession::togglePause(double now_s) {
+  if (m->done) return;
+  if (m->timed) {
+    // Without live data a pause interrupts the current attempt; it starts over on resume.
+    if (m->timed->finished()) return;
+    m->timed->redo(now_s);
+    m->timedPaused = !m->timedPaused;
+    if (m->timedPaused)
+      m->say("Paused. The current step starts over when you resume.", false);
+    else
+      m->afterTimed({});
+    return;
+  }
+  if (m->engine->progress().paused)
+    m->engine->resume();
+  else
+    m->engine->pause();
+  if (m->writer) (void)m->writer->flush();
+  m->handleEvents();
+}
+
+bool GuidedSession::tick(double now_s) {
+  if (!m->timed || m->timedPaused || m->timed->finished() || m->done) return false;
+  const std::size_t step = m->timed->step();
+  const int rep = m->timed->repetition();
+  m->timed->tick(now_s);
+  if (m->timed->step() == step && m->timed->repetition() == rep) return false;
+  m->afterTimed({});
+  return true;
+}
+
+Result<void> GuidedSession::importRecording(const Recording& rec, const std::string& path) {
+  if (!m->timed || m->done)
+    return fail(ErrorKind::State, "Import: this session does not record internally, or it has ended.");
+  if (!m->timed->finished())
+    return fail(ErrorKind::State, "Import: step " + std::to_string(m->timed->step() + 1) + " of " +
+                                      std::to_string(m->protocol.steps.size()) + " is not done yet.");
+  auto a = proto::alignStepLog(m->protocol, m->timed->steps(), rec);
+  if (!a) {
+    Error e = a.error();
+    e.message = "Import: " + e.message;
+    if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Sections;
+    if (e.where.file.empty()) e.where.file = path;
+    return std::unexpected(std::move(e));
+  }
+  Recording samples = storable(rec);
+  if (m->writer) {
+    if (auto r = m->writer->setValue("imported_recording", path); !r) m->say(r.error().message, true);
+    if (auto r = m->writer->appendSamples(samples); !r)
+      return fail(ErrorKind::Io, "Import: storing the samples in the session: " + r.error().message, {m->path, {}, {}, {}});
+  }
+  m->rec = std::move(samples);
+  m->alignment = std::move(*a);
+  const auto& al = *m->alignment;
+  m->alignmentText = "Step log aligned to " + fs::path(path).filename().string() + ": " + std::to_string(al.refined) +
+                     " of " + std::to_string(al.refined + al.unrefined) + " steps placed on matching data, agreement " +
+                     fixed(100.0 * al.score, 0) + " %, " +
+                     (al.from_timestamps ? "sensor clock " + fixed(al.correction_s, 2) + " s off the computer's"
+                                         : std::string("no time stamps in the file, found by searching it")) +
+                     ".\n";
+  for (const auto& w : al.warnings) m->alignmentText += "Warning: " + w + "\n";
+  if (m->writer) {
+    for (const auto& mk : al.markers) {
+      ses::StepRecord r;
+      r.step_index = static_cast<int>(mk.step);
+      r.step_id = mk.step_id;
+      r.repetition = mk.repetition;
+      r.status = mk.status == proto::EngineStepStatus::Skipped ? ses::StepStatus::kSkipped : ses::StepStatus::kDone;
+      if (mk.start && mk.end) {
+        r.start_sample = *mk.start;
+        r.end_sample = *mk.end;
+        r.start_t_s = mk.t0_s;
+        r.end_t_s = mk.t1_s;
+      }
+      r.note = "aligned to the imported recording" + (mk.note.empty() ? std::string() : ": " + mk.note);
+      if (auto w = m->writer->logStep(r); !w) m->say(w.error().message, true);
+    }
+    (void)m->writer->addNote(m->alignmentText);
+  }
+  m->imported = true;
+  m->stepsChanged = true;
+  return {};
+}
+
+bool GuidedSession::readyToFinish() const {
+  if (m->done) return false;
+  if (m->timed) return m->imported;
+  return m->engine && m->engine->finished();
+}
+
+void GuidedSession::abandon() {
+  m->writer.reset();  // commits what is buffered, leaves the session open
+  m->done = true;
+}
+
+bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
+  const double rate = out.measured_rate_hz;
+  auto j = timed ? proto::imucalSectionsFromMarkers(
+                       protocol, alignment ? alignment->markers : std::vector<proto::StepMarker>{}, 0,
+                       static_cast<std::size_t>(std::lround(proto::EngineParams{}.section_settle_s * rate)))
+                 : engine->imucalSections(0, rate);
+  cal::SectionRequest req;
+  req.use_annotated = false;
+  req.expected_turn_deg = protocol.expected_angle_deg;
+  req.given_description = timed ? "sections of the logged steps aligned to the recording" : "sections from the guided steps";
+  if (j) {
+    auto s = cal::sectionsFromJson(*j, "session engine");
+    if (s) req.given = *s;
+    else out.problems.push_back(s.error().message);
+  } else {
+    out.problems.push_back(j.error().message);
+  }
+  auto choice = cal::chooseSections(rec, req);
+  if (!choice) {
+    out.summary = "No calibration: " + choice.error().message;
+    return false;
+  }
+  cal::FerrarisParams fp;
+  fp.expected_angle_deg = protocol.expected_angle_deg;
+  fp.rate_hz = rate;
+  fp.comment = "guided session " + fs::path(path).filename().string();
+  auto r = cal::computeFerraris(rec, choice->sections, fp);
+  if (!r) {
+    out.summary = "Calibration failed: " + r.error().message;
+    return false;
+  }
+  GuidedCalibration gc;
+  gc.result = *r;
+  gc.grade = cal::gradeResult(*r);
+  gc.sections = *choice;
+  const auto& c = r->info;
+  std::string s = "Computed from " + choice->description + ".\n";
+  if (choice->origin == cal::SectionOrigin::Automatic && !out.problems.empty())
+    s += "(The guided steps gave no sections: " + out.problems.back() + ")\n";
+  s += "Accelerometer bias b_a: " + vec(c.b_a, 4) + " " + c.from_acc_unit.value_or(c.acc_unit) + "\n";
+  s += "Accelerometer scale diag(K_a): " + vec(c.K_a.diagonal(), 5) + "\n";
+  s += "Gyroscope bias b_g: " + vec(c.b_g, 4) + " " + c.from_gyr_unit.value_or(c.gyr_unit) + "\n";
+  s += "Gyroscope scale diag(K_g): " + vec(c.K_g.diagonal(), 5) + "\n";
+  s += "Non-orthogonality R_a: " + fixed(r->quality.R_a_non_orthogonality_deg.xy, 3) +
+       " deg, R_g: " + fixed(r->quality.R_g_non_orthogonality_deg.xy, 3) + " deg\n";
+  s += "Confidence: " + fixed(r->quality.confidence, 2) + "\n";
+  s += std::string("Grade: ") + cal::gradeName(gc.grade.grade) + "\n";
+  for (const auto& why : gc.grade.reasons) s += "  " + why + "\n";
+  for (const auto& w : r->warnings) s += "Warning: " + w + "\n";
+  bool ok = true;
+  const auto json = cal::calibrationToJsonString(c);
+  if (!json) {
+    s += "Not stored in the session: " + json.error().message + "\n";
+    ok = false;
+  } else if (writer) {
+    if (auto a = writer->addResult({"calibration", "ferraris", *json, {}}); !a) {
+      s += "Not stored in the session: " + a.error().message + "\n";
+      ok = false;
+    }
+  }
+  if (!setup.sensor_id.empty() && !setup.store_root.empty()) {
+    const cal::CalibrationStore store(setup.store_root);
+    const auto now = std::chrono::time_point_cast<std::chrono::seconds>(std::chrono::system_clock::now());
+    auto saved = store.save(c, setup.sensor_id, now);
+    if (saved) {
+      gc.saved_path = *saved;
+      s += "Saved to the calibration store: " + *saved + "\n";
+    } else {
+      s += "Not saved to the store: " + saved.error().message + "\n";
+      out.problems.push_back(saved.error().message);
+      ok = false;
+    }
+  } else {
+    s += setup.sensor_id.empty() ? "No sensor id: not saved to the calibration store.\n"
+                                 : "No calibration store: not saved to a store.\n";
+  }
+  out.summary = s;
+  out.calibration = std::move(gc);
+  return ok;
+}
+
+bool GuidedSession::Impl::computeEvaluation(GuidedResult& out) {
+  const int reps = timed ? timed->repetitions() : engine->progress().repetitions;
+  const auto& mk = timed ? (alignment ? alignment->markers : std::vector<proto::StepMarker>{}) : engine->markers();
+  std::vector<ev::EvaluationInput> inputs;
+  for (int r = 0; r < reps; ++r) {
+    const auto range = proto::repetitionRange(mk, r);
+    if (!range || range->second > rec.n()) continue;
+    ev::EvaluationInput in;
+    in.recording = rec.slice(range->first, range->second);
+    in.recording.rate_hz = out.measured_rate_hz;
+    in.sensor = setup.sensor_id.empty() ? std::string("sensor") : setup.sensor_id;
+    in.repetition = r + 1;
+    inputs.push_back(std::move(in));
+  }
+  if (inputs.empty()) {
+    out.summary = "No complete repetition to evaluate.";
+    return false;
+  }
+  ev::EvaluationOptions o;
+  o.calibration = applyCal;
+  auto res = ev::evaluate(inputs, protocol, o);
+  if (!res) {
+    out.summary = "Evaluation failed: " + res.error().message;
+    return false;
+  }
+  std::string s = std::to_string(inputs.size()) + " repetition(s) evaluated.\n";
+  for (const auto& d : res->diagnostics) s += d + "\n";
+  bool ok = true;
+  if (writer)
+    if (auto a = writer->addResult({"evaluation", protocol.name, jsonText(ev::resultToJson(*res)), {}}); !a) {
+      s += "Not stored in the session: " + a.error().message + "\n";
+      ok = false;
+    }
+  out.summary = s;
+  out.evaluation = std::move(*res);
+  return ok;
+}
+
+GuidedResult GuidedSession::finish() {
+  GuidedResult out;
+  if (m->done) {
+    out.summary = "The session has already ended.";
+    out.problems.push_back(out.summary);
+    return out;
+  }
+  if (m->engine) {
+    m->engine->endOfData();
+    m->handleEvents();
+  }
+  out.measured_rate_hz = measuredRate_hz(m->rec, m->rec.rate_hz);
+  m->rec.rate_hz = out.measured_rate_hz;
+  if (m->writer && out.measured_rate_hz > 0.0)
+    (void)m->writer->setValue("measured_rate_hz", numberText(out.measured_rate_hz));
+  const auto& p = m->protocol;
+  bool ok = true;
+  if (p.method == "ferraris")
+    ok = m->computeCalibration(out);
+  else if (p.purpose == "evaluation" || p.method.rfind("construction", 0) == 0)
+    ok = m->computeEvaluation(out);
+  else
+    out.summary = "Session recorded.\n";
+  if (m->writer) {
+    if (auto r = m->writer->close(); !r) {
+      ok = false;
+      out.summary += "Session file: " + r.error().message + "\n";
+      out.problems.push_back(r.error().message);
+    }
+    m->writer.reset();
+  }
+  out.summary = m->alignmentText + out.summary;
+  if (!ok && out.problems.empty()) out.problems.push_back(out.summary);
+  out.ok = ok;
+  m->done = true;
+  m->stepsChanged = true;
+  return out;
+}
+
+}  // namespace gimballab::core::guided

@@ -1,0 +1,76 @@
+#include "core/guided/source_factory.hpp"
+
+#include <algorithm>
+#include <thread>
+
+namespace gimballab::core::guided {
+
+SimulatorStream::SimulatorStream(protocols::SimulatedStream stream) : m_stream(std::move(stream)) {}
+
+Result<void> SimulatorStream::open() {
+  m_last = Clock::now();
+  m_open = true;
+  return {};
+}
+
+Result<Recording> SimulatorStream::read(double max_wait_s) {
+  if (!m_open) return fail(ErrorKind::State, "simulator: not started");
+  if (m_stream.finished()) {
+    if (max_wait_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(max_wait_s, 0.05)));
+    return Recording{};
+  }
+  // Wait until at least one sample is due (or max_wait_s passed).
+  const double sample_s = 1.0 / (m_stream.params().rate_hz * m_stream.speed());
+  const double since = std::chrono::duration<double>(Clock::now() - m_last).count();
+  if (since < sample_s && max_wait_s > 0)
+    std::this_thread::sleep_for(std::chrono::duration<double>(std::min(max_wait_s, sample_s - since)));
+  const auto now = Clock::now();
+  const double wall = std::chrono::duration<double>(now - m_last).count();
+  m_last = now;
+  return m_stream.advance(wall);
+}
+
+Result<io::DeviceProfile> deviceProfile(const SourceSettings& source) {
+  io::DeviceProfile profile;
+  if (!source.device_profile.empty()) {
+    auto p = io::loadDeviceProfile(source.device_profile);
+    if (!p) return std::unexpected(p.error());
+    profile = *p;
+  }
+  if (source.kind == SourceKind::Serial && source.baud > 0) profile.baud = source.baud;
+  return profile;
+}
+
+Result<std::unique_ptr<io::LiveStream>> makeSource(const GuidedSessionSetup& setup, const protocols::Protocol& protocol,
+                                                   std::size_t skip_samples) {
+  const SourceSettings& src = setup.source;
+  switch (src.kind) {
+    case SourceKind::Simulator:
+    case SourceKind::SimulatorManual: {
+      const int reps = setup.repetitions > 0 ? setup.repetitions : std::max(1, protocol.repetitions);
+      auto stream = src.kind == SourceKind::SimulatorManual
+                        ? protocols::SimulatedStream::manual(setup.simulation)
+                        : protocols::SimulatedStream::autoOperator(protocol, setup.simulation, {}, reps);
+      if (!stream) return std::unexpected(stream.error());
+      if (skip_samples > 0) (void)stream->nextSamples(skip_samples);  // the operator continues from there
+      stream->setSpeed(src.speed);
+      auto out = std::make_unique<SimulatorStream>(std::move(*stream));
+      if (auto r = out->open(); !r) return std::unexpected(r.error());
+      return std::unique_ptr<io::LiveStream>(std::move(out));
+    }
+    case SourceKind::Serial: {
+      auto profile = deviceProfile(src);
+      if (!profile) return std::unexpected(profile.error());
+      return io::openSerialStream(src.serial_port, *profile);
+    }
+    case SourceKind::Udp: {
+      auto profile = deviceProfile(src);
+      if (!profile) return std::unexpected(profile.error());
+      return io::openUdpStream(src.udp_port, *profile);
+    }
+    case SourceKind::Internal: break;
+  }
+  return fail(ErrorKind::Usage, "the sensor records internally: there is no live source to open", {{}, {}, "source", {}});
+}
+
+}  // namespace gimballab::core::guided

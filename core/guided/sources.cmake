@@ -1,0 +1,3 @@
+gimballab_core_module(guided
+  SOURCES guided/guided_setup.cpp guided/guided_session.cpp guided/source_factory.cpp
+  DEPS math io session calibration gimbal protocols evaluation)

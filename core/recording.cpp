@@ -1,6 +1,8 @@
 #include "core/recording.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 
 namespace gimballab::core {
 
@@ -14,7 +16,50 @@ V sliceOf(const V& v, std::size_t b, std::size_t e) {
   if (v.empty()) return v;
   return V(v.begin() + static_cast<std::ptrdiff_t>(b), v.begin() + static_cast<std::ptrdiff_t>(e));
 }
+/// Appends the non-finite warnings of one three-axis track named `sensor` ("acc", ...).
+void checkTrack(const Recording& rec, const std::vector<Eigen::Vector3d>& track, const char* sensor,
+                std::vector<Warning>& out) {
+  struct Count {
+    std::size_t nan = 0, inf = 0, first = 0;
+  };
+  std::array<Count, 3> c{};
+  for (std::size_t i = 0; i < track.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double v = track[i][k];
+      if (std::isfinite(v)) continue;
+      Count& ck = c[static_cast<std::size_t>(k)];
+      if (ck.nan + ck.inf == 0) ck.first = i;
+      ++(std::isnan(v) ? ck.nan : ck.inf);
+    }
+  const bool all_nan = !track.empty() && std::all_of(c.begin(), c.end(), [&](const Count& x) {
+    return x.nan == track.size();
+  });
+  if (all_nan && rec.format == "nilspod") return;
+  const std::string file = rec.source_path.empty() ? std::string("recording") : rec.source_path;
+  for (int k = 0; k < 3; ++k) {
+    const Count& ck = c[static_cast<std::size_t>(k)];
+    const std::size_t bad = ck.nan + ck.inf;
+    if (bad == 0) continue;
+    const std::string channel = std::string(sensor) + "_" + "xyz"[k];
+    std::string what;
+    if (ck.nan > 0) what = std::to_string(ck.nan) + " NaN";
+    if (ck.inf > 0) what += (what.empty() ? "" : ", ") + std::to_string(ck.inf) + " Inf";
+    std::string msg = file + ": channel " + channel + " has " + std::to_string(bad) + " of " +
+                      std::to_string(track.size()) + " samples not finite (" + what +
+                      "), first at sample " + std::to_string(ck.first);
+    out.push_back(
+        Warning{WarningKind::NonFinite, std::move(msg), Where{file, ck.first, channel, {}}});
+  }
+}
 }  // namespace
+
+std::vector<Warning> nonFiniteSampleWarnings(const Recording& rec) {
+  std::vector<Warning> out;
+  checkTrack(rec, rec.acc_m_s2, "acc", out);
+  checkTrack(rec, rec.gyr_rad_s, "gyr", out);
+  checkTrack(rec, rec.mag_uT, "mag", out);
+  return out;
+}
 
 std::string Recording::checkConsistent() const {
   const std::size_t count = n();

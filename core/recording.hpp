@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/result.hpp"
+
 namespace gimballab::core {
 
 /// Units of the acc / gyr arrays of a Recording. Inside core everything is SI (m/s^2, rad/s);
@@ -53,5 +55,15 @@ struct Recording {
   /// Keeps samples [begin, end) of every track (end exclusive, clamped to n()).
   Recording slice(std::size_t begin, std::size_t end) const;
 };
+
+/// NaN and Inf samples in the IMU channels acc_x ... gyr_z (and mag_x ... mag_z when the
+/// recording has a magnetometer track): one Warning of kind NonFinite per channel that has
+/// any, naming the file, the channel, the count (how many NaN, how many Inf) and the first
+/// sample index (0-based; also in `where.line`, `where.field` is the channel): such samples pass
+/// the readers, so the user must be told. Not checked: reference and ground-truth
+/// orientations (BROAD's optical reference has NaN rows by design) and extra channels.
+/// A NilsPod sensor that was not enabled is NaN in every sample; its reader says so, so such
+/// an all-NaN sensor of a NilsPod recording is not reported again here.
+std::vector<Warning> nonFiniteSampleWarnings(const Recording& rec);
 
 }  // namespace gimballab::core

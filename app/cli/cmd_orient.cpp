@@ -91,8 +91,9 @@ int runOrient(const OrientOptions& o) {
   } else {
     std::cout << o.out << ": " << q->size() << " orientations (" << o.filter << ", init " << o.init << ") from "
               << o.file << "\n";
-    for (const auto& w : data.warnings) std::cerr << "warning: " << w << "\n";
   }
+  // On stderr with --json as well: a script reading the JSON still shows them to its user.
+  for (const auto& w : data.warnings) std::cerr << "warning: " << w << "\n";
   return kExitOk;
 }
 

@@ -90,7 +90,20 @@ Result<LoadOptions> parseFromUnits(const std::string& value, LoadOptions base) {
   return base;
 }
 
+namespace {
+Result<Recording> loadAny(const std::string& path, const LoadOptions& options);
+}  // namespace
+
 Result<Recording> loadRecording(const std::string& path, const LoadOptions& options) {
+  auto rec = loadAny(path, options);
+  // One check for every reader: NaN / Inf samples are read, never silently.
+  if (rec)
+    for (auto& w : nonFiniteSampleWarnings(*rec)) rec->warnings.push_back(std::move(w.message));
+  return rec;
+}
+
+namespace {
+Result<Recording> loadAny(const std::string& path, const LoadOptions& options) {
   if (auto size = fileSize(path); !size) return std::unexpected(size.error());
   const std::string format = classify(path);
   const ProgressFn& progress = options.progress;
@@ -125,5 +138,6 @@ Result<Recording> loadRecording(const std::string& path, const LoadOptions& opti
   if (why.rfind(path, 0) == 0) return fail("not a recognised recording: " + why);
   return fail(path + ": not a recognised recording: " + why);
 }
+}  // namespace
 
 }  // namespace gimballab::core::io

@@ -1,0 +1,110 @@
+// NaN and Inf samples of a recording reach the user of gimballab-cli: `info` lists them in
+// its warnings, `orient` prints them on stderr and still writes its series (exit 0).
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_paths.hpp"
+
+namespace {
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string cli() {
+  const char* p = std::getenv("GIMBALLAB_CLI");
+  return p ? p : "gimballab-cli";
+}
+
+CliRun run(const std::string& args) {
+  CliRun r;
+  const std::string err_path = gimballab::test::tempPath("cli_nonfinite", "stderr");
+  const std::string cmd = "'" + cli() + "' " + args + " 2>'" + err_path + "'";
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(f);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(err_path);
+  std::stringstream s;
+  s << e.rdbuf();
+  r.err = s.str();
+  std::remove(err_path.c_str());
+  return r;
+}
+
+/// 200 samples at 100 Hz, at rest; gyr_y is NaN at 17 and 18 and +Inf at 150, acc_z is -Inf
+/// at 60.
+std::string writeCsv() {
+  const std::string path = gimballab::test::tempPath("cli_nonfinite", "nan_inf.csv");
+  std::ofstream f(path, std::ios::binary);
+  f << "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n";
+  for (int i = 0; i < 200; ++i) {
+    const char* gy = (i == 17 || i == 18) ? "nan" : i == 150 ? "inf" : "0";
+    const char* az = i == 60 ? "-inf" : "9.81";
+    f << i * 0.01 << ",0,0," << az << ",0," << gy << ",0\n";
+  }
+  return path;
+}
+}  // namespace
+
+TEST(CliNonFinite, InfoListsThemPerChannel) {
+  const std::string csv = writeCsv();
+  CliRun r = run("info '" + csv + "' --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  std::vector<std::string> w = j.at("warnings").get<std::vector<std::string>>();
+  ASSERT_EQ(w.size(), 2u) << r.out;
+  EXPECT_EQ(w[0],
+            csv + ": channel acc_z has 1 of 200 samples not finite (1 Inf), first at sample 60");
+  EXPECT_EQ(
+      w[1],
+      csv + ": channel gyr_y has 3 of 200 samples not finite (2 NaN, 1 Inf), first at sample 17");
+
+  r = run("info '" + csv + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("warning: " + w[1]), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("warnings:       none"), std::string::npos) << r.out;
+  std::filesystem::remove(csv);
+}
+
+TEST(CliNonFinite, OrientWarnsOnStderrAndSucceeds) {
+  const std::string csv = writeCsv();
+  const std::string out = gimballab::test::tempPath("cli_nonfinite", "orient.csv");
+  for (const char* json : {"", " --json"}) {
+    const CliRun r = run("orient '" + csv + "' --filter madgwick --out '" + out + "'" + json);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(
+        r.err.find(
+            "warning: " + csv +
+            ": channel gyr_y has 3 of 200 samples not finite (2 NaN, 1 Inf), first at sample 17"),
+        std::string::npos)
+        << json << "\n"
+        << r.err;
+    EXPECT_NE(r.err.find("warning: " + csv + ": channel acc_z"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(out));
+  }
+  std::filesystem::remove(out);
+  std::filesystem::remove(csv);
+}
+
+TEST(CliNonFinite, AFiniteRecordingHasNoSuchWarning) {
+  const CliRun r =
+      run("info '" +
+          gimballab::test::sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin") +
+          "' --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.find("not finite"), std::string::npos) << r.out;
+}

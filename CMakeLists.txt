@@ -21,7 +21,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
-# Project-wide warning set (STYLE.md), applied per target through this interface library.
+# Project-wide warning set (docs/STYLE.md, rule 8), applied per target through this interface
+# library.
 add_library(gimballab_warnings INTERFACE)
 target_compile_options(gimballab_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -40,7 +41,8 @@ find_package(GTest REQUIRED)
 find_package(Threads REQUIRED)
 
 set(GIMBALLAB_RESOURCES_DIR ${CMAKE_CURRENT_SOURCE_DIR}/resources)
-set(GIMBALLAB_SHARED_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared/data)
+# The recordings the tests read: part of the repository (tests/data/README.md).
+set(GIMBALLAB_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/tests/data)
 
 add_subdirectory(core)
 if(GIMBALLAB_GUI)

@@ -11,14 +11,14 @@ namespace {
 
 const gimballab::test::AnnotatedSession& session() {
   static const auto s = gimballab::test::readAnnotatedSession(
-      gimballab::test::sharedData("imucal/annotated_session.csv"));
+      gimballab::test::testData("imucal/annotated_session.csv"));
   return s;
 }
 
 void BM_FerrarisCompute(benchmark::State& state) {
   const auto& s = session();
   if (!s.ok) {
-    state.SkipWithError("annotated_session.csv not found (set GIMBALLAB_SHARED_DATA)");
+    state.SkipWithError(gimballab::test::missingTestData({"imucal/annotated_session.csv"}).c_str());
     return;
   }
   for (auto _ : state) {
@@ -33,7 +33,7 @@ BENCHMARK(BM_FerrarisCompute);
 void BM_AutoSections(benchmark::State& state) {
   const auto& s = session();
   if (!s.ok) {
-    state.SkipWithError("annotated_session.csv not found (set GIMBALLAB_SHARED_DATA)");
+    state.SkipWithError(gimballab::test::missingTestData({"imucal/annotated_session.csv"}).c_str());
     return;
   }
   for (auto _ : state) {

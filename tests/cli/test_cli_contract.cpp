@@ -104,7 +104,8 @@ TEST_F(CliContract, FailuresExitWith1NamingTheFile) {
 }
 
 TEST_F(CliContract, InfoJsonOnRealNilsPod) {
-  const CliRun r = run("info --json " + q(gimballab::test::sharedData("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin")));
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin");
+  const CliRun r = run("info --json " + q(gimballab::test::testData("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin")));
   ASSERT_EQ(r.code, 0) << lastStderr();
   const json j = json::parse(r.out);
   for (const char* k : {"format", "n_samples", "sampling_rate_hz", "duration_s", "sensors", "firmware", "sensor_id",
@@ -182,8 +183,9 @@ TEST_F(CliContract, SimulateCalibrateApplyOrientEvaluate) {
 }
 
 TEST_F(CliContract, BroadJson) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/02_undisturbed_slow_rotation_B.hdf5");
   const CliRun r = run("broad --json --filter madgwick --param beta=0.18 " +
-                    q(gimballab::test::sharedData("broad/02_undisturbed_slow_rotation_B.hdf5")));
+                    q(gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5")));
   ASSERT_EQ(r.code, 0) << lastStderr();
   const json j = json::parse(r.out);
   ASSERT_EQ(j["trials"].size(), 1u);

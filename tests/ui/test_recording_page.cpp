@@ -14,25 +14,27 @@
 #include "widgets/time_series_plot.hpp"
 #include "widgets/vtk_gl_widget.hpp"
 
-using gimballab::test::sharedData;
+using gimballab::test::testData;
 
 class TestRecordingPage : public QObject {
   Q_OBJECT
  private slots:
   void opensEveryKindOfRecording_data() {
-    QTest::addColumn<QString>("path");
+    QTest::addColumn<QString>("rel");  // inside tests/data
     QTest::addColumn<QString>("format");
     QTest::addColumn<int>("samples");
-    QTest::newRow("nilspod 0.18") << QString::fromStdString(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")) << "nilspod" << 635;
-    QTest::newRow("nilspod 0.14") << QString::fromStdString(sharedData("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin")) << "nilspod" << -1;
-    QTest::newRow("nilspod 0.11") << QString::fromStdString(sharedData("nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin")) << "nilspod" << -1;
-    QTest::newRow("broad") << QString::fromStdString(sharedData("broad/02_undisturbed_slow_rotation_B.hdf5")) << "hdf5-broad" << -1;
-    QTest::newRow("nilspodlib csv") << QString::fromStdString(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv")) << "csv" << 635;
+    QTest::newRow("nilspod 0.18") << QString("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin") << "nilspod" << 635;
+    QTest::newRow("nilspod 0.14") << QString("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin") << "nilspod" << -1;
+    QTest::newRow("nilspod 0.11") << QString("nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin") << "nilspod" << -1;
+    QTest::newRow("broad") << QString("broad/02_undisturbed_slow_rotation_B.hdf5") << "hdf5-broad" << -1;
+    QTest::newRow("nilspodlib csv") << QString("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv") << "csv" << 635;
   }
   void opensEveryKindOfRecording() {
-    QFETCH(QString, path);
+    QFETCH(QString, rel);
     QFETCH(QString, format);
     QFETCH(int, samples);
+    GIMBALLAB_QSKIP_WITHOUT_TEST_DATA(rel.toStdString());
+    const QString path = QString::fromStdString(testData(rel.toStdString()));
     gimballab::ui::StartOptions opts;
     opts.quiet_errors = true;
     gimballab::ui::MainWindow w(opts);
@@ -72,6 +74,7 @@ class TestRecordingPage : public QObject {
   }
 
   void cancellingALargeLoadStopsTheReaderAndKeepsTheRecording() {
+    GIMBALLAB_QSKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin");
     QTemporaryDir dir;
     // About 50 MB of recording CSV: far more than the reader gets through before Cancel.
     const QString big = dir.filePath("big.csv");
@@ -95,7 +98,7 @@ class TestRecordingPage : public QObject {
     QSignalSpy ok(&w, &gimballab::ui::MainWindow::recordingLoaded);
     QSignalSpy bad(&w, &gimballab::ui::MainWindow::loadFailed);
     QSignalSpy cancelled(&w, &gimballab::ui::MainWindow::loadCancelled);
-    w.openFile(QString::fromStdString(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")));
+    w.openFile(QString::fromStdString(testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")));
     QTRY_COMPARE_WITH_TIMEOUT(ok.count(), 1, 20000);
     const auto before = w.recordingPage()->recording();
     QVERIFY(before != nullptr);

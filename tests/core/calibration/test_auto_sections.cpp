@@ -15,13 +15,14 @@ namespace {
 
 const gimballab::test::AnnotatedSession& imucalSession() {
   static const auto s = gimballab::test::readAnnotatedSession(
-      gimballab::test::sharedData("imucal/annotated_session.csv"));
+      gimballab::test::testData("imucal/annotated_session.csv"));
   return s;
 }
 
 }  // namespace
 
 TEST(AutoSections, FindsTheAnnotatedSectionsOfTheImucalSession) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv");
   const auto& session = imucalSession();
   ASSERT_TRUE(session.ok);
   const auto r = autoSections(session.rec);
@@ -46,10 +47,11 @@ TEST(AutoSections, FindsTheAnnotatedSectionsOfTheImucalSession) {
 }
 
 TEST(AutoSections, CalibrationFromAutoSectionsIsCloseToImucals) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv", "imucal/example_cal.json");
   const auto& session = imucalSession();
   const auto sections = autoSections(session.rec);
   ASSERT_TRUE(sections.has_value()) << sections.error().message;
-  const auto expected = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+  const auto expected = readCalibrationFile(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_TRUE(expected.has_value());
   const auto r = computeFerraris(session.rec, sections->sections);
   ASSERT_TRUE(r.has_value()) << r.error().message;
@@ -75,6 +77,7 @@ TEST(AutoSections, CalibrationFromAutoSectionsIsCloseToImucals) {
 }
 
 TEST(AutoSections, LoaderSectionsAgreeWithTheTestReader) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv", "imucal/example_cal.json");
   // core/io puts the imucal `part` column into metadata; it must give the same sections and the
   // same calibration as the independent reader of this test.
   io::LoadOptions opt;
@@ -82,7 +85,7 @@ TEST(AutoSections, LoaderSectionsAgreeWithTheTestReader) {
   opt.from_gyr_unit = "a.u.";
   opt.rate_hz = 204.8;
   const auto rec =
-      io::loadRecording(gimballab::test::sharedData("imucal/annotated_session.csv"), opt);
+      io::loadRecording(gimballab::test::testData("imucal/annotated_session.csv"), opt);
   ASSERT_TRUE(rec.has_value()) << rec.error().message;
   EXPECT_EQ(rec->units.acc, "a.u.");
   EXPECT_EQ(rec->units.gyr, "a.u.");
@@ -93,7 +96,7 @@ TEST(AutoSections, LoaderSectionsAgreeWithTheTestReader) {
     EXPECT_EQ((*sec)->ranges[i], imucalSession().sections.ranges[i]) << kFerrarisLabels[i];
   const auto r = computeFerraris(*rec, **sec);
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  const auto expected = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+  const auto expected = readCalibrationFile(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_TRUE(expected.has_value());
   EXPECT_LT((r->info.R_g - expected->info.R_g).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_LT((r->info.b_a - expected->info.b_a).cwiseAbs().maxCoeff(), 1e-12);
@@ -106,7 +109,8 @@ TEST(AutoSections, NilsPodSamplesAreNoCalibrationSessions) {
                         "nilspod/12_0_legacy_sample/NilsPodX-7FAD_20190430_0933.bin",
                         "nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin",
                         "nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin"}) {
-    const auto rec = io::loadRecording(gimballab::test::sharedData(f));
+    GIMBALLAB_SKIP_WITHOUT_TEST_DATA(f);
+    const auto rec = io::loadRecording(gimballab::test::testData(f));
     ASSERT_TRUE(rec.has_value()) << f << ": " << rec.error().message;
     const auto r = autoSections(*rec);
     ASSERT_FALSE(r.has_value()) << f;
@@ -134,6 +138,7 @@ TEST(AutoSections, RejectsBadInput) {
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("sampling rate"), std::string::npos);
   // NaN gyro (sensor disabled) and all-constant data: defined errors, no crash.
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv");
   Recording nan = imucalSession().rec;
   nan.gyr_rad_s[17] = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   r = autoSections(nan);

@@ -47,9 +47,11 @@ CalibrationInfo sampleCalibration() {
 }  // namespace
 
 TEST(CalibrationInfo, ReadsImucalExampleFileFormat20) {
-  const auto r = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/example_cal.json");
+  const auto r = readCalibrationFile(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  // The real file says "2.0" (imucal 2.0.x via distutils), not "2.0.0" as FORMATS.md says.
+  // The real file says "2.0" (imucal 2.0.x via distutils), not the "2.0.0" that imucal >= 2.1
+  // writes (docs/FORMATS.md, "Calibration info JSON").
   EXPECT_EQ(r->format_version, "2.0");
   EXPECT_EQ(r->format_major, 2);
   EXPECT_TRUE(r->notices.empty());
@@ -70,7 +72,8 @@ TEST(CalibrationInfo, WritesExactlyWhatImucalWrites) {
   // imucal >= 2.1 writes the same layout with "_format_version": "2.0.0"; everything else of the
   // example file must come out byte for byte (key order, indent 4, numbers, null, no final
   // newline).
-  const std::string path = gimballab::test::sharedData("imucal/example_cal.json");
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/example_cal.json");
+  const std::string path = gimballab::test::testData("imucal/example_cal.json");
   const auto r = readCalibrationFile(path);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   const auto text = calibrationToJsonString(r->info);
@@ -263,7 +266,8 @@ TEST(ApplyCalibration, RefusesOtherUnitsNamingBoth) {
 }
 
 TEST(ApplyCalibration, ExampleCalibrationOnRawRestSampleGivesGravity) {
-  const auto r = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/example_cal.json");
+  const auto r = readCalibrationFile(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_TRUE(r.has_value());
   Recording rec;
   rec.t_s = {0.0};

@@ -1,4 +1,4 @@
-// End-to-end tests of `gimballab-cli calibrate` and `apply-cal` (CLI contract: flags, exit
+// End-to-end tests of `gimballab-cli calibrate` and `apply-cal` (docs/CLI.md: flags, exit
 // codes 0 / 1 / 2, one-line `error:` messages, JSON keys).
 #include <gtest/gtest.h>
 
@@ -50,7 +50,7 @@ class CliCalibrate : public ::testing::Test {
   }
   std::string path(const std::string& name) const { return (dir / name).string(); }
   static std::string data(const std::string& rel) {
-    return "'" + gimballab::test::sharedData(rel) + "'";
+    return "'" + gimballab::test::testData(rel) + "'";
   }
 };
 
@@ -69,6 +69,7 @@ double maxRelDev(const calibration::CalibrationInfo& a, const calibration::Calib
 }  // namespace
 
 TEST_F(CliCalibrate, AnnotatedImucalSessionReproducesExampleCalibration) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv", "imucal/example_cal.json");
   const CliRun r = cli("calibrate " + data("imucal/annotated_session.csv") + " --out '" +
                        path("cal.json") + "' --from-units a.u.,a.u. --rate-hz 204.8 --json");
   ASSERT_EQ(r.rc, 0) << r.err;
@@ -88,7 +89,7 @@ TEST_F(CliCalibrate, AnnotatedImucalSessionReproducesExampleCalibration) {
 
   const auto got = calibration::readCalibrationFile(path("cal.json"));
   const auto want =
-      calibration::readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+      calibration::readCalibrationFile(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_TRUE(got.has_value()) << got.error().message;
   ASSERT_TRUE(want.has_value());
   EXPECT_EQ(got->format_version, "2.0.0");
@@ -96,6 +97,7 @@ TEST_F(CliCalibrate, AnnotatedImucalSessionReproducesExampleCalibration) {
 }
 
 TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv", "imucal/example_cal.json");
   const std::string in =
       data("imucal/annotated_session.csv") + " --from-units a.u.,a.u. --rate-hz 204.8";
   CliRun r = cli("calibrate " + in + " --out '" + path("auto.json") + "' --auto --json");
@@ -141,6 +143,7 @@ TEST_F(CliCalibrate, SectionSourcesAndUsageErrors) {
 }
 
 TEST_F(CliCalibrate, NoCalibrationSessionFailsNamingMissingSections) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/12_0_legacy_sample/NilsPodX-7FAD_20190430_0933.bin");
   const CliRun r =
       cli("calibrate " + data("nilspod/12_0_legacy_sample/NilsPodX-7FAD_20190430_0933.bin") +
           " --out '" + path("c.json") + "'");
@@ -152,6 +155,7 @@ TEST_F(CliCalibrate, NoCalibrationSessionFailsNamingMissingSections) {
 }
 
 TEST_F(CliCalibrate, ApplyCalAndUnitCheck) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv", "imucal/example_cal.json");
   CliRun r = cli("apply-cal " + data("imucal/annotated_session.csv") +
                  " --from-units a.u.,a.u. --rate-hz 204.8 --cal " +
                  data("imucal/example_cal.json") + " --out '" + path("calibrated.csv") + "'");

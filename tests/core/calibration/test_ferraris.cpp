@@ -89,11 +89,12 @@ Synthetic makeSynthetic(double turn_deg = -360.0, double rate_hz = 100.0, double
 }  // namespace
 
 TEST(Ferraris, ReproducesImucalExampleCalibration) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv", "imucal/example_cal.json");
   const auto session = gimballab::test::readAnnotatedSession(
-      gimballab::test::sharedData("imucal/annotated_session.csv"));
+      gimballab::test::testData("imucal/annotated_session.csv"));
   ASSERT_TRUE(session.ok);
   ASSERT_EQ(session.rec.n(), 9414u);
-  const auto expected = readCalibrationFile(gimballab::test::sharedData("imucal/example_cal.json"));
+  const auto expected = readCalibrationFile(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_TRUE(expected.has_value()) << expected.error().message;
 
   FerrarisParams params;

@@ -1,5 +1,5 @@
 // The filters against the original implementations on the five BROAD trials shipped in
-// shared/data/broad (BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0).
+// tests/data/broad (BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0).
 // Expected values: 6D inclination RMSE (deg) over movement samples of the original C/C++
 // implementations, initialised from the first sample.
 #include <gtest/gtest.h>
@@ -50,8 +50,9 @@ const std::vector<Trial> kTrials = {
 }  // namespace
 
 TEST(BroadTrials, MatchOriginalImplementations) {
+  for (const Trial& t : kTrials) GIMBALLAB_SKIP_WITHOUT_TEST_DATA(std::string("broad/") + t.file);
   for (const Trial& t : kTrials) {
-    const std::string path = gimballab::test::sharedData(std::string("broad/") + t.file);
+    const std::string path = gimballab::test::testData(std::string("broad/") + t.file);
     auto rec = io::readBroadHdf5(path);
     ASSERT_TRUE(rec) << rec.error().message;
     for (std::size_t c = 0; c < kConfigs.size(); ++c) {
@@ -66,7 +67,8 @@ TEST(BroadTrials, MatchOriginalImplementations) {
 }
 
 TEST(BroadTrials, OfflineVqfNotWorseThanOnline) {
-  const std::string path = gimballab::test::sharedData("broad/25_disturbed_tapping_B.hdf5");
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/25_disturbed_tapping_B.hdf5");
+  const std::string path = gimballab::test::testData("broad/25_disturbed_tapping_B.hdf5");
   auto rec = io::readBroadHdf5(path);
   ASSERT_TRUE(rec) << rec.error().message;
   auto on = runFilter("vqf", {}, *rec, InitMode::First);

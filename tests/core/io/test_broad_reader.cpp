@@ -21,8 +21,9 @@ struct Trial {
 class BroadTrial : public ::testing::TestWithParam<Trial> {};
 
 TEST_P(BroadTrial, LoadsWithConsistentTracks) {
-  const std::string path =
-      gimballab::test::sharedData(std::string("broad/") + GetParam().name + ".hdf5");
+  const std::string rel = std::string("broad/") + GetParam().name + ".hdf5";
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(rel);
+  const std::string path = gimballab::test::testData(rel);
   auto r = readBroadHdf5(path);
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->format, "hdf5-broad");
@@ -86,7 +87,8 @@ TEST(BroadReader, MissingDatasetIsNamed) {
   EXPECT_EQ(r.error().message, path + ": dataset 'imu_acc' is missing");
   std::filesystem::remove(path);
 
-  auto not_h5 = readBroadHdf5(gimballab::test::sharedData("imucal/example_cal.json"));
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/example_cal.json");
+  auto not_h5 = readBroadHdf5(gimballab::test::testData("imucal/example_cal.json"));
   ASSERT_FALSE(not_h5);
   EXPECT_NE(not_h5.error().message.find("not an HDF5 file"), std::string::npos);
 }

@@ -147,7 +147,8 @@ TEST(LoadProgress, CsvCancelledReturnsCancelledWithoutRecording) {
 }
 
 TEST(LoadProgress, Hdf5ReportsStartAndEndAndCanBeCancelledAtStart) {
-  const std::string path = gimballab::test::sharedData("broad/25_disturbed_tapping_B.hdf5");
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/25_disturbed_tapping_B.hdf5");
+  const std::string path = gimballab::test::testData("broad/25_disturbed_tapping_B.hdf5");
   std::vector<double> fractions;
   LoadOptions o;
   o.progress = [&](double f) {

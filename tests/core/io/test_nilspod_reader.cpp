@@ -1,5 +1,5 @@
-// NilsPod .bin reader against NilsPodLib's own parse of the same files (data/README.md), plus
-// synthetic files of every header layout and damaged copies.
+// NilsPod .bin reader against NilsPodLib's own parse of the same files (tests/data/README.md),
+// plus synthetic files of every header layout and damaged copies.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -33,9 +33,11 @@ const std::vector<Sample> kSamples = {
     {"18_0_sample", "NilsPodX-6F13_20210109_162824", "0.18.0"},
 };
 
-std::string binPath(const Sample& s) {
-  return gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + ".bin");
+/// A file of a sample inside tests/data: its .bin (suffix ".bin") or an oracle ("_data.csv").
+std::string sampleRel(const Sample& s, const std::string& suffix) {
+  return "nilspod/" + s.folder + "/" + s.stem + suffix;
 }
+std::string binPath(const Sample& s) { return gimballab::test::testData(sampleRel(s, ".bin")); }
 
 std::vector<std::uint8_t> readBytes(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -94,11 +96,11 @@ class NilsPodSample : public ::testing::TestWithParam<Sample> {};
 
 TEST_P(NilsPodSample, DataEqualsNilsPodLibParse) {
   const Sample& s = GetParam();
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(s, ".bin"), sampleRel(s, "_data.csv"));
   auto rec = readNilsPod(binPath(s));
   ASSERT_TRUE(rec) << rec.error().message;
   EXPECT_EQ(rec->checkConsistent(), "");
-  const Oracle o =
-      readOracle(gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + "_data.csv"));
+  const Oracle o = readOracle(gimballab::test::testData(sampleRel(s, "_data.csv")));
   ASSERT_EQ(rec->n(), o.rows.size());
   ASSERT_GE(o.columns.size(), 7u);
   std::size_t checked = 0;
@@ -128,11 +130,11 @@ TEST_P(NilsPodSample, DataEqualsNilsPodLibParse) {
 
 TEST_P(NilsPodSample, HeaderEqualsNilsPodLibHeader) {
   const Sample& s = GetParam();
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(s, ".bin"), sampleRel(s, "_header.json"));
   const auto bytes = readBytes(binPath(s));
   auto h = readNilsPodHeader(bytes, binPath(s));
   ASSERT_TRUE(h) << h.error().message;
-  std::ifstream jf(
-      gimballab::test::sharedData("nilspod/" + s.folder + "/" + s.stem + "_header.json"));
+  std::ifstream jf(gimballab::test::testData(sampleRel(s, "_header.json")));
   const auto j = nlohmann::json::parse(jf);
   EXPECT_EQ(h->sample_size, j["sample_size"].get<int>());
   EXPECT_EQ(h->enabled_sensors, j["enabled_sensors"].get<std::vector<std::string>>());
@@ -176,6 +178,8 @@ INSTANTIATE_TEST_SUITE_P(AllSamples, NilsPodSample, ::testing::ValuesIn(kSamples
                          [](const auto& tp) { return tp.param.folder; });
 
 TEST(NilsPodReader, MetadataAndWarnings) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(kSamples[0], ".bin"), sampleRel(kSamples[1], ".bin"),
+                                   sampleRel(kSamples[3], ".bin"));
   auto r18 = readNilsPod(binPath(kSamples[3]));
   ASSERT_TRUE(r18);
   EXPECT_EQ(r18->format, "nilspod");
@@ -209,8 +213,10 @@ TEST(NilsPodReader, MetadataAndWarnings) {
 }
 
 TEST(NilsPodReader, CorruptedCounterGivesWarningNotCrash) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/corrupted/test_dataset_corrupted.bin",
+                                   sampleRel(kSamples[3], ".bin"));
   const std::string path =
-      gimballab::test::sharedData("nilspod/corrupted/test_dataset_corrupted.bin");
+      gimballab::test::testData("nilspod/corrupted/test_dataset_corrupted.bin");
   auto bad = readNilsPod(path);
   ASSERT_TRUE(bad) << bad.error().message;
   auto good = readNilsPod(binPath(kSamples[3]));
@@ -230,6 +236,7 @@ TEST(NilsPodReader, CorruptedCounterGivesWarningNotCrash) {
 }
 
 TEST(NilsPodReader, CounterJumpReportsLostSampleIndices) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(kSamples[2], ".bin"));
   auto bytes = readBytes(binPath(kSamples[2]));  // 0.14.1, 16-byte samples, counter LE at +12
   for (std::size_t i = 100; i < 1318; ++i) {
     std::uint8_t* p = bytes.data() + 52 + i * 16 + 12;
@@ -339,6 +346,7 @@ TEST(NilsPodReader, DevelopmentBuildWithByteAnalog) {
 }
 
 TEST(NilsPodReader, UnsupportedAndForeignInputsGiveClearErrors) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(kSamples[3], ".bin"));
   auto bytes = readBytes(binPath(kSamples[3]));
   auto old = bytes;
   old[49] = 0;
@@ -369,6 +377,7 @@ TEST(NilsPodReader, UnsupportedAndForeignInputsGiveClearErrors) {
 }
 
 TEST(NilsPodReader, TruncatedCopies) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(kSamples[3], ".bin"));
   const auto bytes = readBytes(binPath(kSamples[3]));
   const std::string dir = tempDir();
   const std::string header_only = dir + "/header_only.bin", half = dir + "/half_header.bin",
@@ -403,6 +412,7 @@ TEST(NilsPodReader, TruncatedCopies) {
 }
 
 TEST(NilsPodReader, FileAndBufferReadersAgree) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(kSamples[3], ".bin"));
   const std::string path = binPath(kSamples[3]);
   auto a = readNilsPod(path);
   auto b = readNilsPodBuffer(readBytes(path), path);
@@ -414,6 +424,7 @@ TEST(NilsPodReader, FileAndBufferReadersAgree) {
 }
 
 TEST(NilsPodReader, PlausibilityCheckRejectsNonNilsPodBytes) {
+  for (const auto& s : kSamples) GIMBALLAB_SKIP_WITHOUT_TEST_DATA(sampleRel(s, ".bin"));
   for (const auto& s : kSamples) {
     const auto b = readBytes(binPath(s));
     EXPECT_EQ(nilsPodImplausibility(b), "") << s.folder;

@@ -219,7 +219,10 @@ TEST(RecordingCsv, ErrorsNameLineAndColumn) {
 }
 
 TEST(RecordingCsv, NilsPodLibCsvEqualsBinaryParse) {
-  const std::string dir = gimballab::test::sharedData("nilspod/18_0_sample/");
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv",
+                                   "nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin",
+                                   "imucal/ferraris_example.csv");
+  const std::string dir = gimballab::test::testData("nilspod/18_0_sample/");
   auto csv = readRecordingCsv(dir + "NilsPodX-6F13_20210109_162824_data.csv");
   auto bin = readNilsPod(dir + "NilsPodX-6F13_20210109_162824.bin");
   ASSERT_TRUE(csv) << csv.error().message;
@@ -237,7 +240,7 @@ TEST(RecordingCsv, NilsPodLibCsvEqualsBinaryParse) {
     EXPECT_NEAR(csv->extra.at("temp")[i], bin->extra.at("temp")[i], 1e-12);
   }
   // n_samples instead of t: the rate has to be given.
-  const std::string ex = gimballab::test::sharedData("imucal/ferraris_example.csv");
+  const std::string ex = gimballab::test::testData("imucal/ferraris_example.csv");
   auto no_rate = readRecordingCsv(ex);
   ASSERT_FALSE(no_rate);
   EXPECT_EQ(no_rate.error().kind, ErrorKind::Rate);
@@ -252,7 +255,8 @@ TEST(RecordingCsv, NilsPodLibCsvEqualsBinaryParse) {
 }
 
 TEST(RecordingCsv, ImucalAnnotatedSessionSectionsAndUnits) {
-  const std::string path = gimballab::test::sharedData("imucal/annotated_session.csv");
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv");
+  const std::string path = gimballab::test::testData("imucal/annotated_session.csv");
   CsvReadOptions o;
   o.rate_hz = 204.8;
   auto missing = readRecordingCsv(path, o);
@@ -406,10 +410,11 @@ bool sameQuats(const std::vector<Eigen::Quaterniond>& a, const std::vector<Eigen
 }  // namespace
 
 TEST(RecordingCsv, AllChannelsRoundTripBroadAndNilsPodTracks) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/25_disturbed_tapping_B.hdf5");
   const std::string dir = tempDir();
   // BROAD: magnetometer (uT), optical reference with gaps (NaN), movement mask.
   {
-    auto broad = readBroadHdf5(gimballab::test::sharedData("broad/25_disturbed_tapping_B.hdf5"));
+    auto broad = readBroadHdf5(gimballab::test::testData("broad/25_disturbed_tapping_B.hdf5"));
     ASSERT_TRUE(broad) << broad.error().message;
     ASSERT_EQ(broad->mag_uT.size(), broad->n());
     ASSERT_EQ(broad->ref_q_ES.size(), broad->n());

@@ -20,24 +20,29 @@ void spit(const std::string& path, const std::string& text) {
 }  // namespace
 
 TEST(RecordingLoader, RecognisesEveryDataFileByContent) {
-  using gimballab::test::sharedData;
-  EXPECT_EQ(detectFormat(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")),
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin",
+                                   "nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin",
+                                   "nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin",
+                                   "nilspod/corrupted/test_dataset_corrupted.bin",
+                                   "nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv",
+                                   "nilspod/LICENSE-NilsPodLib-MIT", "imucal/annotated_session.csv",
+                                   "imucal/example_cal.json", "broad/25_disturbed_tapping_B.hdf5");
+  using gimballab::test::testData;
+  EXPECT_EQ(detectFormat(testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")),
             "nilspod");
-  EXPECT_EQ(
-      detectFormat(sharedData("nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin")),
-      "nilspod");
-  EXPECT_EQ(detectFormat(sharedData("nilspod/corrupted/test_dataset_corrupted.bin")), "nilspod");
-  EXPECT_EQ(detectFormat(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv")),
+  EXPECT_EQ(detectFormat(testData("nilspod/11_2_legacy_sample/NilsPodX-8433_20190412_172203.bin")),
+            "nilspod");
+  EXPECT_EQ(detectFormat(testData("nilspod/corrupted/test_dataset_corrupted.bin")), "nilspod");
+  EXPECT_EQ(detectFormat(testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv")),
             "csv");
-  EXPECT_EQ(detectFormat(sharedData("imucal/annotated_session.csv")), "csv");
-  EXPECT_EQ(detectFormat(sharedData("broad/25_disturbed_tapping_B.hdf5")), "hdf5-broad");
-  EXPECT_EQ(detectFormat(sharedData("imucal/example_cal.json")).rfind("unknown: a text file", 0),
-            0u);
-  EXPECT_EQ(detectFormat(sharedData("nilspod/LICENSE-NilsPodLib-MIT")).rfind("unknown: ", 0), 0u);
+  EXPECT_EQ(detectFormat(testData("imucal/annotated_session.csv")), "csv");
+  EXPECT_EQ(detectFormat(testData("broad/25_disturbed_tapping_B.hdf5")), "hdf5-broad");
+  EXPECT_EQ(detectFormat(testData("imucal/example_cal.json")).rfind("unknown: a text file", 0), 0u);
+  EXPECT_EQ(detectFormat(testData("nilspod/LICENSE-NilsPodLib-MIT")).rfind("unknown: ", 0), 0u);
 
   // A NilsPod file renamed to .csv is still a NilsPod file.
   const std::string renamed = temp("renamed.csv");
-  fs::copy_file(sharedData("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin"), renamed,
+  fs::copy_file(testData("nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin"), renamed,
                 fs::copy_options::overwrite_existing);
   auto r = loadRecording(renamed);
   ASSERT_TRUE(r) << r.error().message;
@@ -47,14 +52,15 @@ TEST(RecordingLoader, RecognisesEveryDataFileByContent) {
 }
 
 TEST(RecordingLoader, OptionsReachTheCsvReader) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("imucal/annotated_session.csv");
   LoadOptions o;
-  auto no = loadRecording(gimballab::test::sharedData("imucal/annotated_session.csv"), o);
+  auto no = loadRecording(gimballab::test::testData("imucal/annotated_session.csv"), o);
   ASSERT_FALSE(no);
   EXPECT_EQ(no.error().kind, gimballab::core::ErrorKind::Units);
   auto u = parseFromUnits("a.u.,a.u.");
   ASSERT_TRUE(u);
   u->rate_hz = 204.8;
-  auto yes = loadRecording(gimballab::test::sharedData("imucal/annotated_session.csv"), *u);
+  auto yes = loadRecording(gimballab::test::testData("imucal/annotated_session.csv"), *u);
   ASSERT_TRUE(yes) << yes.error().message;
   EXPECT_EQ(yes->units.acc, "a.u.");
   EXPECT_FALSE(parseFromUnits("a.u."));

@@ -3,7 +3,7 @@
 include(GoogleTest)
 
 set(GIMBALLAB_TEST_ENV
-  "GIMBALLAB_SHARED_DATA=${GIMBALLAB_SHARED_DATA_DIR}"
+  "GIMBALLAB_TEST_DATA=${GIMBALLAB_TEST_DATA_DIR}"
   "GIMBALLAB_RESOURCES=${GIMBALLAB_RESOURCES_DIR}")
 
 # gimballab_add_gtest(NAME SOURCES a.cpp ... LINK gimballab_core_<module> ...) or

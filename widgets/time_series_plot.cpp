@@ -31,11 +31,14 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
     pen.setWidthF(1.0);
     g->setPen(pen);
     g->setAdaptiveSampling(true);
+    // QCustomPlot names a new graph "Graph N"; the legend shows only named graphs with data.
+    g->setName(QStringList{QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")}[k]);
   }
   m_plot->legend->setVisible(true);
   m_plot->legend->setFont(QFont(font().family(), 8));
   m_plot->legend->setBrush(QColor(255, 255, 255, 200));
   m_plot->axisRect()->insetLayout()->setInsetAlignment(0, Qt::AlignTop | Qt::AlignRight);
+  updateLegend();
   m_plot->addLayer(QStringLiteral("cursor"), m_plot->layer(QStringLiteral("main")), QCustomPlot::limAbove);
   m_plot->layer(QStringLiteral("cursor"))->setMode(QCPLayer::lmBuffered);
   m_plot->addLayer(QStringLiteral("bands"), m_plot->layer(QStringLiteral("grid")), QCustomPlot::limAbove);
@@ -59,6 +62,7 @@ void TimeSeriesPlot::setData(const std::vector<double>& t_s, const std::vector<E
     m_plot->graph(k)->setData(keys, v, true);
     m_plot->graph(k)->setName(k < names.size() ? names[k] : QString());
   }
+  updateLegend();
   showAll();
 }
 
@@ -75,6 +79,7 @@ void TimeSeriesPlot::appendData(const std::vector<double>& t_s, const std::vecto
     m_plot->graph(k)->addData(keys, v, true);
     if (window_s > 0) m_plot->graph(k)->data()->removeBefore(t_s.back() - 2.0 * window_s);
   }
+  updateLegend();
   const double end = t_s.back();
   m_syncing = true;
   m_plot->xAxis->setRange(window_s > 0 ? end - window_s : m_plot->xAxis->range().lower, end);
@@ -84,6 +89,25 @@ void TimeSeriesPlot::appendData(const std::vector<double>& t_s, const std::vecto
   m_plot->replot(QCustomPlot::rpQueuedReplot);
 }
 
+void TimeSeriesPlot::updateLegend() {
+  // Rebuilt in graph order so that x, y, z keep their places whatever came and went.
+  for (int k = 0; k < m_plot->graphCount(); ++k) m_plot->graph(k)->removeFromLegend();
+  for (int k = 0; k < m_plot->graphCount(); ++k) {
+    QCPGraph* g = m_plot->graph(k);
+    if (!g->name().isEmpty() && !g->data()->isEmpty()) g->addToLegend();
+  }
+  m_plot->legend->setVisible(m_plot->legend->itemCount() > 0);
+}
+
+QStringList TimeSeriesPlot::legendEntries() const {
+  QStringList out;
+  if (!m_plot->legend->visible()) return out;
+  for (int i = 0; i < m_plot->legend->itemCount(); ++i)
+    if (auto* item = qobject_cast<QCPPlottableLegendItem*>(m_plot->legend->item(i)))
+      out << item->plottable()->name();
+  return out;
+}
+
 void TimeSeriesPlot::setValueLabel(const QString& label) {
   m_plot->yAxis->setLabel(label);
   m_plot->replot(QCustomPlot::rpQueuedReplot);
@@ -91,6 +115,7 @@ void TimeSeriesPlot::setValueLabel(const QString& label) {
 
 void TimeSeriesPlot::clear() {
   for (int k = 0; k < 3; ++k) m_plot->graph(k)->data()->clear();
+  updateLegend();
   clearBands();
   m_plot->replot();
 }

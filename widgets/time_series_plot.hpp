@@ -6,6 +6,7 @@
 #include <QColor>
 #include <QWidget>
 #include <QString>
+#include <QStringList>
 #include <vector>
 
 #include <Eigen/Core>
@@ -24,7 +25,7 @@ class TimeSeriesPlot : public QWidget {
   explicit TimeSeriesPlot(const QString& title, const QString& value_label, QWidget* parent = nullptr);
 
   /// Replaces the data: times in s and three channels, scaled by `scale` for display
-  /// (e.g. rad/s -> deg/s). Names label the legend entries.
+  /// (e.g. rad/s -> deg/s). Names label the legend entries (an empty name: no entry).
   void setData(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& values, double scale = 1.0,
                const QStringList& names = {QStringLiteral("x"), QStringLiteral("y"), QStringLiteral("z")});
   /// Adds samples at the end (live data) and keeps only the last `window_s` seconds in view
@@ -50,6 +51,9 @@ class TimeSeriesPlot : public QWidget {
   void linkTimeAxis(TimeSeriesPlot* other);
   void setTimeRange(double t0_s, double t1_s);
   QCustomPlot* plot() const { return m_plot; }
+  /// Names shown in the legend, in order: only channels that have a name and data (an empty
+  /// plot has none and hides its legend).
+  QStringList legendEntries() const;
 
  signals:
   void timeRangeChanged(double t0_s, double t1_s);
@@ -57,6 +61,7 @@ class TimeSeriesPlot : public QWidget {
   void clickedAt(double t_s);
 
  private:
+  void updateLegend();
   struct Band {
     QCPItemRect* rect;
     QCPItemText* text;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file auto_sections.hpp
-/// Automatic sectioning of a Ferraris session (ALGORITHMS.md, "Automatic sectioning"):
+/// Automatic sectioning of a Ferraris session (docs/ALGORITHMS.md, "Automatic sectioning"):
 /// 1. rest / motion segmentation from the windowed gyro activity (bias removed, threshold by
 ///    Otsu's method on its logarithm, so it works in any unit) and the windowed STD of the
 ///    normalised acc (in units of the data's own rest |acc|, the median |acc|);

@@ -36,7 +36,7 @@ Result<CalType> calTypeFromName(std::string_view name);
 /// level). Both are read.
 inline constexpr std::string_view kCalFormatVersion = "2.0.0";
 
-/// One IMU calibration, imucal calibration-info fields (FORMATS.md, "Calibration info JSON").
+/// One IMU calibration, imucal calibration-info fields (docs/FORMATS.md, "Calibration info JSON").
 struct CalibrationInfo {
   std::string acc_unit = "m/s^2";            ///< unit of calibrated acc. Default "m/s^2".
   std::string gyr_unit = "deg/s";            ///< unit of calibrated gyr. Default "deg/s".

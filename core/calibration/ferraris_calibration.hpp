@@ -2,7 +2,7 @@
 /// \file ferraris_calibration.hpp
 /// Ferraris calibration (F. Ferraris, U. Grimaldi, M. Parvis, "Procedure for effortless in-field
 /// calibration of three-axis rate gyros and accelerometers", Sensors and Materials 7(5), 1995),
-/// computed exactly as imucal 2.x FerrarisCalibration.compute does (ALGORITHMS.md):
+/// computed exactly as imucal 2.x FerrarisCalibration.compute does (docs/ALGORITHMS.md):
 ///   U_p, U_n  = acc means of x_p,y_p,z_p / x_a,y_a,z_a as columns
 ///   b_a  = diag((U_p + U_n) / 2)                        (paper eq. 19-20)
 ///   K_a  = diag(row norms of (U_p - U_n)) / (2 g)       (eq. 23)

@@ -1,9 +1,9 @@
 #pragma once
 /// \file ferraris_sections.hpp
 /// The nine sections of a Ferraris calibration session in imucal's section-list form
-/// (FORMATS.md, "imucal section list"): `{label: {start, end}}`, sample indices, end exclusive.
-/// `_p` = that sensor axis points up (+g on it), `_a` = it points down; `_rot` = a full turn
-/// about that axis.
+/// (docs/FORMATS.md, "imucal section list"): `{label: {start, end}}`, sample indices, end
+/// exclusive. `_p` = that sensor axis points up (+g on it), `_a` = it points down; `_rot` = a
+/// full turn about that axis.
 #include <array>
 #include <cstddef>
 #include <nlohmann/json.hpp>
@@ -57,7 +57,7 @@ struct FerrarisSections {
   std::vector<std::string> validate(std::size_t n) const;
 };
 
-/// Parses a section list. Accepts `{label: {start, end}}` (FORMATS.md) and the column-major
+/// Parses a section list. Accepts `{label: {start, end}}` (docs/FORMATS.md) and the column-major
 /// form pandas writes for imucal's section-list DataFrame (`{"start": {label: i}, "end": {...}}`).
 /// Unknown labels are an error naming them; missing labels are allowed (see validate()).
 Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::string& where);

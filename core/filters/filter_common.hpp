@@ -1,6 +1,6 @@
 #pragma once
 /// \file filter_common.hpp
-/// Types shared by all 6D orientation filters (ALGORITHMS.md, "Orientation filters"):
+/// Types shared by all 6D orientation filters (docs/ALGORITHMS.md, "Orientation filters"):
 /// the initialisation mode, the diagnostics struct and small inline helpers of the hot loops.
 ///
 /// Conventions of every filter in this module: gyroscope in rad/s in the sensor frame S,

@@ -1,6 +1,6 @@
 #pragma once
 /// \file gyro_integrator.hpp
-/// Strapdown gyroscope integration, the drifting baseline of ALGORITHMS.md:
+/// Strapdown gyroscope integration, the drifting baseline of docs/ALGORITHMS.md:
 /// q_ES[k] = q_ES[k-1] * exp(0.5 * omega[k] * dt) with the exact exponential map.
 #include <string>
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file gimbal_model.hpp
-/// Kinematic chain of the manual 3-axis gimbal (DOMAIN.md): ball bearing about Z_E, outer
+/// Kinematic chain of the manual 3-axis gimbal (docs/DOMAIN.md): ball bearing about Z_E, outer
 /// turning device about a horizontal axis (Y_E at zero position), inner turning device about the
 /// sensor's Z_S. Positive dial angles turn clockwise seen from the axis tip, so with an ideal
 /// build

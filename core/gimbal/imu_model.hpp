@@ -35,8 +35,8 @@ struct ImuErrors {
   std::vector<std::string> validate() const;
   /// An ideal IMU: no errors, no noise, no quantisation.
   static ImuErrors none() { return {}; }
-  /// Errors of the size seen in real NilsPod calibrations (DOMAIN.md, typical sensor errors),
-  /// BMI160 datasheet noise and 16-bit quantisation; drawn from `seed`.
+  /// Errors of the size seen in real NilsPod calibrations (docs/DOMAIN.md, "Typical sensor
+  /// errors"), BMI160 datasheet noise and 16-bit quantisation; drawn from `seed`.
   static ImuErrors typical(uint64_t seed);
   /// imucal-like JSON (K_a, R_a, b_a, K_g, R_g, K_ga, b_g as nested lists) plus noise fields.
   nlohmann::json toJson() const;

@@ -1,10 +1,10 @@
 #pragma once
 /// \file broad_reader.hpp
 /// Reader of BROAD benchmark trials (Laidig et al., "BROAD - A Benchmark for Robust Inertial
-/// Orientation Estimation", Data 6(7):72, 2021). HDF5 layout (data/README.md): datasets
-/// imu_gyr (N,3) rad/s, imu_acc (N,3) m/s^2, imu_mag (N,3) uT, opt_quat (N,4) w,x,y,z (IMU frame
-/// to ENU, NaN rows where the optical markers were occluded), opt_pos (N,3) m, movement (N,)
-/// bool; root attributes sampling_rate (Hz) and info (text).
+/// Orientation Estimation", Data 6(7):72, 2021). HDF5 layout (docs/FORMATS.md, "BROAD trials
+/// (HDF5)"): datasets imu_gyr (N,3) rad/s, imu_acc (N,3) m/s^2, imu_mag (N,3) uT, opt_quat (N,4)
+/// w,x,y,z (IMU frame to ENU, NaN rows where the optical markers were occluded), opt_pos (N,3) m,
+/// movement (N,) bool; root attributes sampling_rate (Hz) and info (text).
 #include <string>
 
 #include "core/recording.hpp"

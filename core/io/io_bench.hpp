@@ -30,7 +30,8 @@ struct SyntheticNilsPodSpec {
 /// pattern in [-2000, 2000] (non-negative and < 256 for analog channels of 1 byte).
 std::int32_t syntheticNilsPodRaw(std::size_t i, int channel, bool unsigned_byte = false);
 
-/// A whole synthetic NilsPod file (header + samples) following FORMATS.md.
+/// A whole synthetic NilsPod file (header + samples) following docs/FORMATS.md, "NilsPod binary
+/// recording".
 std::vector<std::uint8_t> makeSyntheticNilsPod(const SyntheticNilsPodSpec& spec);
 
 /// Measures the NilsPod and CSV readers on synthetic data in memory (about 24 MB each, about

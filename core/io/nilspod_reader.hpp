@@ -1,6 +1,6 @@
 #pragma once
 /// \file nilspod_reader.hpp
-/// Reader of NilsPod binary recordings (`.bin`, FORMATS.md "NilsPod binary recording"): a
+/// Reader of NilsPod binary recordings (`.bin`, docs/FORMATS.md "NilsPod binary recording"): a
 /// header (52 bytes, 49 for firmware 0.11.x) then fixed-size samples with only the enabled
 /// sensors, in the order gyro, acc, mag, baro, analog, ecg, ppg, temperature, counter.
 /// Factory scaling: acc [m/s^2] = raw * range_g * 9.81 / 32768, gyro [deg/s] = raw * range_dps

@@ -1,8 +1,8 @@
 #pragma once
 /// \file recording_csv.hpp
-/// Recording CSV (CLI.md "Files") read and write, plus the CSV dialects GimbalLab imports:
+/// Recording CSV (docs/CLI.md "Files") read and write, plus the CSV dialects GimbalLab imports:
 /// NilsPodLib's export, imucal's annotated Ferraris session and a generic import driven by a
-/// column mapping (FORMATS.md "CSV conventions").
+/// column mapping (docs/FORMATS.md "CSV conventions").
 ///
 /// Written file: `t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_deg_s,gyr_y_deg_s,gyr_z_deg_s`,
 /// optionally followed by `counter` and `true_q_w,true_q_x,true_q_y,true_q_z` (q_ES), '.' as

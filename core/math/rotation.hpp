@@ -1,8 +1,9 @@
 #pragma once
 /// \file rotation.hpp
-/// Quaternion helpers in the project convention (DOMAIN.md): Hamilton, scalar first (w,x,y,z)
-/// when written out; q_ES maps sensor-frame vectors into the earth frame, v_E = q_ES v_S q_ES*.
-/// Euler angles are ZYX (yaw about Z, pitch about new Y, roll about new X), in degrees.
+/// Quaternion helpers in the project convention (docs/DOMAIN.md, "Frames and conventions"):
+/// Hamilton, scalar first (w,x,y,z) when written out; q_ES maps sensor-frame vectors into the
+/// earth frame, v_E = q_ES v_S q_ES*. Euler angles are ZYX (yaw about Z, pitch about new Y, roll
+/// about new X), in degrees.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <span>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file session_engine.hpp
-/// The session engine (ARCHITECTURE.md, "Session engine"): an explicit state machine that
+/// The session engine (docs/ARCHITECTURE.md, "Session engine"): an explicit state machine that
 /// walks through the steps of a protocol on a stream of timestamped samples. It sees only
 /// samples (t_s, acc_m_s2, gyr_rad_s), so it runs identically on live data, on the simulator
 /// and on a file replayed at any speed.

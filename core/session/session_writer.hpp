@@ -1,6 +1,7 @@
 #pragma once
 /// \file session_writer.hpp
-/// Writing a session file (`*.gimbal`): the crash-safe session store of ARCHITECTURE.md.
+/// Writing a session file (`*.gimbal`): the crash-safe session store (docs/ARCHITECTURE.md,
+/// "Session store"; the schema in docs/FORMATS.md, "Session file").
 ///
 /// File: one SQLite database per session, PRAGMA application_id 0x474D424C ("GMBL"), schema
 /// version in PRAGMA user_version (see session_db.hpp; openForResume() migrates older files

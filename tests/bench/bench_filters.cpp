@@ -1,7 +1,8 @@
 // Filter throughput (ns per update, single core). Reference numbers of the original C/C++
-// implementations on this kind of machine (ALGORITHMS.md): gyro integration 27 ns, Mahony 30,
-// Madgwick 41, VQF 239. Data: a smoothly rotating sensor at 200 Hz with gravity, noise and a
-// gyro bias, so every branch of the filters is exercised as in real recordings.
+// implementations on this kind of machine (docs/ALGORITHMS.md, "Reference speed"): gyro
+// integration 27 ns, Mahony 30, Madgwick 41, VQF 239. Data: a smoothly rotating sensor at 200 Hz
+// with gravity, noise and a gyro bias, so every branch of the filters is exercised as in real
+// recordings.
 #include <benchmark/benchmark.h>
 
 #include <random>

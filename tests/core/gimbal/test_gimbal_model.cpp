@@ -10,7 +10,7 @@ namespace {
 Vec3 upInSensor(const math::Quat& q) { return q.conjugate() * Vec3::UnitZ(); }
 }  // namespace
 
-// DOMAIN.md: the six Ferraris positions and the axis that points up.
+// docs/DOMAIN.md, "Ferraris positions": the six Ferraris positions and the axis that points up.
 struct PoseCase {
   double outer, inner;
   Vec3 up_S;

@@ -4,36 +4,18 @@
 /// All deliver chunks of samples (core::Recording, SI units, t_s from the first sample) through
 /// SampleSource::samplesArrived, so the session engine and the plots consume any of them alike.
 ///
-/// Device line protocol (serial and UDP; also resources/devices/README.md):
-///   one sample per text line, ASCII, fields separated by commas, line end "\n" ("\r\n" ok):
-///     t_ms,ax,ay,az,gx,gy,gz
-///   t_ms   device time in milliseconds (integer or decimal), non-decreasing; a smaller value
-///          than the last one is taken as a device restart (or a 32-bit wrap) and the time
-///          continues from the last sample plus one nominal sample interval
-///   ax..az accelerometer, gx..gz gyroscope, in the sensor frame, as numbers whose unit and
-///          scale the device profile gives: value_in_unit = number * scale, with the acc unit
-///          "g" or "m/s^2" and the gyr unit "deg/s" or "rad/s"
-///   Empty lines and lines starting with '#' (banners, comments) are ignored. Any other line
-///   that is not exactly seven finite numbers is malformed: it is counted and reported with
-///   its text and line number, and the stream goes on. A line longer than 256 characters is
-///   malformed as well (noise on the wire without line ends).
-///   UDP: the same lines, one or more per datagram; a datagram ends its last line even
-///   without "\n".
-/// Device profile (resources/devices/*.json):
-///   {"format": "gimballab-device", "name": "...", "baud": 115200,
-///    "acc": {"unit": "g", "scale": 0.00048828125}, "gyr": {"unit": "deg/s", "scale": 0.0609756},
-///    "rate_hz": 100}
+/// The line protocol and the device profile are core's (core/io/device_lines.hpp, also
+/// resources/devices/README.md); these sources only move bytes from Qt's serial port and UDP
+/// socket into core::io::DeviceLineDecoder.
 /// A source that receives nothing for DeviceProfile::stall_s reports "no data for N s" and,
 /// when lines arrive again, "receiving again after N s".
-#include <QByteArray>
 #include <QElapsedTimer>
 #include <QHostAddress>
 #include <QObject>
 #include <QString>
 #include <QTimer>
-#include <optional>
-#include <vector>
 
+#include "core/io/device_lines.hpp"
 #include "core/protocols/simulated_stream.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
@@ -47,69 +29,15 @@ namespace gimballab::ui {
 /// first sample.
 using SampleChunk = core::Recording;
 
-/// How a device's numbers become SI samples, and what to expect from it.
-struct DeviceProfile {
-  QString name = QStringLiteral("generic (g, deg/s)");  ///< shown in the UI
-  qint32 baud = 115200;                 ///< serial baud rate. Default: 115200
-  QString acc_unit = QStringLiteral("g");      ///< "g" or "m/s^2". Default: "g"
-  double acc_scale = 1.0;               ///< number * scale = value in acc_unit. Default: 1
-  QString gyr_unit = QStringLiteral("deg/s");  ///< "deg/s" or "rad/s". Default: "deg/s"
-  double gyr_scale = 1.0;               ///< number * scale = value in gyr_unit. Default: 1
-  double rate_hz = 100.0;               ///< expected sampling rate, Hz. Default: 100
-  double stall_s = 1.0;                 ///< silence before "no data" is reported, s. Default: 1
+/// How a device's numbers become SI samples (core's profile, std::string fields).
+using DeviceProfile = core::io::DeviceProfile;
+/// One line that could not be used (its text as received, bytes).
+using MalformedLine = core::io::MalformedLine;
+/// The line decoder of core.
+using DeviceLineDecoder = core::io::DeviceLineDecoder;
 
-  /// Factor from a line's acc number to m/s^2 (scale times 9.81 for g).
-  double accToSi() const;
-  /// Factor from a line's gyro number to rad/s (scale times pi/180 for deg/s).
-  double gyrToSi() const;
-  /// Problems with the values (unknown unit, non-positive scale, baud, rate), empty if valid.
-  std::vector<std::string> validate() const;
-};
-
-/// Parses a device profile JSON text; `where` names the source in messages.
-core::Result<DeviceProfile> parseDeviceProfile(const QByteArray& json, const QString& where);
-/// Loads a device profile file.
+/// Loads a device profile file (core::io::loadDeviceProfile with a QString path).
 core::Result<DeviceProfile> loadDeviceProfile(const QString& path);
-
-/// One line that could not be used.
-struct MalformedLine {
-  qint64 line_no = 0;  ///< 1-based count of lines received (comments included)
-  QString text;        ///< the line as received (cut to 256 characters)
-  QString reason;      ///< why it was refused
-};
-
-/// Turns the bytes of the line protocol into sample chunks. Pure, no I/O; tested on its own.
-class DeviceLineDecoder {
- public:
-  explicit DeviceLineDecoder(DeviceProfile profile = {});
-  /// Feeds received bytes; returns the samples of every complete line among them.
-  SampleChunk feed(const QByteArray& bytes);
-  /// Treats buffered bytes without a line end as a complete line (end of a datagram).
-  SampleChunk flushPartial();
-  /// Malformed lines since the last call.
-  std::vector<MalformedLine> takeMalformed();
-  /// Malformed lines in total.
-  qint64 malformedCount() const { return m_malformedCount; }
-  /// Good samples in total.
-  qint64 sampleCount() const { return m_samples; }
-  /// Device restarts (time going backwards) seen.
-  int restarts() const { return m_restarts; }
-  const DeviceProfile& profile() const { return m_profile; }
-  /// An empty chunk with this device's metadata (format "device", rate, name).
-  SampleChunk emptyChunk() const;
-
- private:
-  void decodeLine(const QByteArray& line, SampleChunk& out);
-
-  DeviceProfile m_profile;
-  QByteArray m_buffer;
-  qint64 m_lineNo = 0, m_malformedCount = 0, m_samples = 0;
-  int m_restarts = 0;
-  bool m_skipToLineEnd = false;  // inside an over-long line that was already reported
-  std::optional<double> m_firstMs, m_lastMs;
-  double m_offset_s = 0.0, m_lastT_s = 0.0;
-  std::vector<MalformedLine> m_malformed;
-};
 
 /// A live source of samples. Subclasses call deliver() with decoded chunks; the base class
 /// watches for silence and reports it.

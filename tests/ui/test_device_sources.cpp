@@ -1,5 +1,6 @@
-// Live device sources: the line decoder, device profiles, a serial device through a
-// pseudo-terminal pair, a UDP device on 127.0.0.1 and the simulator source.
+// Live device sources of the GUI: profiles loaded by a QString path, a serial device through a
+// pseudo-terminal pair, a UDP device on 127.0.0.1 and the simulator source. The line decoder
+// and the profile parser are tested in core (tests/core/io/test_device_lines.cpp).
 #include <stdlib.h>
 
 #include <QDir>
@@ -22,10 +23,10 @@ namespace {
 /// BMI160 at +-16 g and +-2000 deg/s sending raw counts.
 DeviceProfile rawProfile(double stall_s = 0.3) {
   DeviceProfile p;
-  p.name = QStringLiteral("test raw");
-  p.acc_unit = QStringLiteral("g");
+  p.name = "test raw";
+  p.acc_unit = "g";
   p.acc_scale = 1.0 / 2048.0;
-  p.gyr_unit = QStringLiteral("deg/s");
+  p.gyr_unit = "deg/s";
   p.gyr_scale = 1.0 / 16.4;
   p.rate_hz = 100.0;
   p.stall_s = stall_s;
@@ -43,87 +44,13 @@ using Pty = gimballab::test::PtyPair;
 class TestDeviceSources : public QObject {
   Q_OBJECT
  private slots:
-  void decoderConvertsUnitsAndCountsMalformedLines();
-  void decoderHandlesRestartsAndLongLines();
-  void decoderSplitLinesAcrossChunks();
   void bundledProfilesLoad();
-  void badProfilesNameTheField_data();
-  void badProfilesNameTheField();
   void serialThroughPseudoTerminal();
   void serialPortThatDoesNotExist();
   void udpOnLoopback();
   void simulatorSourceStreamsTheProtocol();
   void simulatorSourceManualDials();
 };
-
-void TestDeviceSources::decoderConvertsUnitsAndCountsMalformedLines() {
-  DeviceLineDecoder d(rawProfile());
-  const QByteArray input =
-      "# GimbalLab test device v1\n"
-      "0,0,0,2048,0,0,164\n"
-      "\n"
-      "10,2048,-1024,0,-164,328,0\r\n"
-      "garbage\n"
-      "20,1,2,3\n"
-      "30,1,2,3,4,5,nan\n"
-      "40,1,2,3,4,5,6,7\n"
-      "50,0,0,2048,0,0,0\n";
-  const SampleChunk c = d.feed(input);
-  QCOMPARE(c.n(), std::size_t(3));
-  QVERIFY(c.units.isSi());
-  QCOMPARE(c.format, std::string("device"));
-  QVERIFY(c.checkConsistent().empty());
-  QCOMPARE(c.t_s[0], 0.0);
-  QCOMPARE(c.t_s[1], 0.01);
-  QCOMPARE(c.t_s[2], 0.05);
-  QVERIFY(std::abs(c.acc_m_s2[0].z() - 9.81) < 1e-12);
-  QVERIFY(std::abs(c.acc_m_s2[1].x() - 9.81) < 1e-12);
-  QVERIFY(std::abs(c.acc_m_s2[1].y() + 4.905) < 1e-12);
-  QVERIFY(std::abs(c.gyr_rad_s[0].z() - 10.0 * core::math::kRadPerDeg) < 1e-12);
-  QVERIFY(std::abs(c.gyr_rad_s[1].y() - 20.0 * core::math::kRadPerDeg) < 1e-12);
-  QCOMPARE(d.malformedCount(), qint64(4));
-  const auto bad = d.takeMalformed();
-  QCOMPARE(bad.size(), std::size_t(4));
-  QCOMPARE(bad[0].text, QStringLiteral("garbage"));
-  QCOMPARE(bad[0].line_no, qint64(5));
-  QVERIFY(bad[0].reason.contains(QStringLiteral("got 1")));
-  QCOMPARE(bad[1].text, QStringLiteral("20,1,2,3"));
-  QCOMPARE(bad[2].text, QStringLiteral("30,1,2,3,4,5,nan"));
-  QVERIFY(bad[2].reason.contains(QStringLiteral("field 7")));
-  QVERIFY(bad[3].reason.contains(QStringLiteral("got 8")));
-  QVERIFY(d.takeMalformed().empty());
-}
-
-void TestDeviceSources::decoderHandlesRestartsAndLongLines() {
-  DeviceLineDecoder d(rawProfile());
-  SampleChunk c = d.feed("1000,0,0,2048,0,0,0\n1010,0,0,2048,0,0,0\n5,0,0,2048,0,0,0\n15,0,0,2048,0,0,0\n");
-  QCOMPARE(c.n(), std::size_t(4));
-  QCOMPARE(d.restarts(), 1);
-  // The time axis continues one nominal interval after the last sample, never backwards.
-  QVERIFY(std::abs(c.t_s[2] - 0.02) < 1e-12);
-  QVERIFY(std::abs(c.t_s[3] - 0.03) < 1e-12);
-  // Noise without line ends is reported once, then the decoder resynchronises.
-  c = d.feed(QByteArray(600, 'x'));
-  QCOMPARE(c.n(), std::size_t(0));
-  QCOMPARE(d.malformedCount(), qint64(1));
-  c = d.feed(QByteArray(100, 'y') + "\n25,0,0,2048,0,0,0\n");
-  QCOMPARE(c.n(), std::size_t(1));
-  QCOMPARE(d.malformedCount(), qint64(1));
-  QVERIFY(d.takeMalformed().front().reason.contains(QStringLiteral("longer than 256")));
-}
-
-void TestDeviceSources::decoderSplitLinesAcrossChunks() {
-  DeviceLineDecoder d(rawProfile());
-  QCOMPARE(d.feed("0,0,0,20").n(), std::size_t(0));
-  QCOMPARE(d.feed("48,0,0,164\n10,0,").n(), std::size_t(1));
-  const SampleChunk c = d.feed("0,2048,0,0,0\n");
-  QCOMPARE(c.n(), std::size_t(1));
-  QCOMPARE(c.t_s[0], 0.01);
-  QCOMPARE(d.malformedCount(), qint64(0));
-  // flushPartial ends a line without "\n" (end of a UDP datagram).
-  d.feed("20,0,0,2048,0,0,0");
-  QCOMPARE(d.flushPartial().n(), std::size_t(1));
-}
 
 void TestDeviceSources::bundledProfilesLoad() {
   const QDir dir(QString::fromStdString(test::resources("devices")));
@@ -132,36 +59,24 @@ void TestDeviceSources::bundledProfilesLoad() {
   for (const QString& f : files) {
     auto p = loadDeviceProfile(dir.filePath(f));
     QVERIFY2(p.has_value(), p ? "" : p.error().message.c_str());
-    QVERIFY(!p->name.isEmpty());
+    QVERIFY(!p->name.empty());
     QVERIFY(p->validate().empty());
   }
   auto nilspod = loadDeviceProfile(dir.filePath(QStringLiteral("bmi160-raw.json")));
   QVERIFY(nilspod.has_value());
   QVERIFY(std::abs(nilspod->accToSi() * 2048.0 - 9.81) < 1e-9);
   QVERIFY(std::abs(nilspod->gyrToSi() * 16.4 - core::math::kRadPerDeg) < 1e-9);
-  QVERIFY(!loadDeviceProfile(QStringLiteral("/nonexistent/profile.json")).has_value());
-}
-
-void TestDeviceSources::badProfilesNameTheField_data() {
-  QTest::addColumn<QByteArray>("json");
-  QTest::addColumn<QString>("expect");
-  QTest::newRow("not json") << QByteArray("{") << "not valid JSON";
-  QTest::newRow("no name") << QByteArray(R"({"rate_hz":100,"acc":{"unit":"g","scale":1},"gyr":{"unit":"deg/s","scale":1}})") << "'name'";
-  QTest::newRow("no rate") << QByteArray(R"({"name":"x","acc":{"unit":"g","scale":1},"gyr":{"unit":"deg/s","scale":1}})") << "'rate_hz'";
-  QTest::newRow("bad unit") << QByteArray(R"({"name":"x","rate_hz":100,"acc":{"unit":"mg","scale":1},"gyr":{"unit":"deg/s","scale":1}})") << "acc unit";
-  QTest::newRow("zero scale") << QByteArray(R"({"name":"x","rate_hz":100,"acc":{"unit":"g","scale":1},"gyr":{"unit":"deg/s","scale":0}})") << "gyr scale";
-  QTest::newRow("no gyr") << QByteArray(R"({"name":"x","rate_hz":100,"acc":{"unit":"g","scale":1}})") << "'gyr'";
-  QTest::newRow("text baud") << QByteArray(R"({"name":"x","baud":"fast","rate_hz":100,"acc":{"unit":"g","scale":1},"gyr":{"unit":"deg/s","scale":1}})") << "'baud'";
-}
-
-void TestDeviceSources::badProfilesNameTheField() {
-  QFETCH(QByteArray, json);
-  QFETCH(QString, expect);
-  auto p = parseDeviceProfile(json, QStringLiteral("my.json"));
-  QVERIFY(!p.has_value());
-  const QString msg = QString::fromStdString(p.error().message);
-  QVERIFY2(msg.startsWith(QStringLiteral("my.json")), qPrintable(msg));
-  QVERIFY2(msg.contains(expect), qPrintable(msg));
+  const auto missing = loadDeviceProfile(QStringLiteral("/nonexistent/profile.json"));
+  QVERIFY(!missing.has_value());
+  QVERIFY(missing.error().kind == core::ErrorKind::Io);
+  QVERIFY(missing.error().message.find("/nonexistent/profile.json") != std::string::npos);
+  // A path beyond ASCII reaches the file system in its local encoding.
+  const QString copy = QString::fromStdString(test::tempPath("devices", "profil-\u00e4\u00f6.json"));
+  QVERIFY(QFile::copy(dir.filePath(QStringLiteral("mpu6050-raw.json")), copy));
+  auto umlaut = loadDeviceProfile(copy);
+  QFile::remove(copy);
+  QVERIFY2(umlaut.has_value(), umlaut ? "" : umlaut.error().message.c_str());
+  QCOMPARE(umlaut->rate_hz, 100.0);
 }
 
 void TestDeviceSources::serialThroughPseudoTerminal() {

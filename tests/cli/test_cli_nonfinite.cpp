@@ -101,9 +101,10 @@ TEST(CliNonFinite, OrientWarnsOnStderrAndSucceeds) {
 }
 
 TEST(CliNonFinite, AFiniteRecordingHasNoSuchWarning) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin");
   const CliRun r =
       run("info '" +
-          gimballab::test::sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin") +
+          gimballab::test::testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin") +
           "' --json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out.find("not finite"), std::string::npos) << r.out;

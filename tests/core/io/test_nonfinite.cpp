@@ -113,18 +113,22 @@ TEST(NonFiniteSamples, LoadingACsvReportsThemInWarnings) {
 }
 
 TEST(NonFiniteSamples, RealFilesOfEveryReaderHaveNoneAndBroadReferenceNaNIsNotOne) {
-  using gimballab::test::sharedData;
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin",
+                                   "nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin",
+                                   "broad/25_disturbed_tapping_B.hdf5",
+                                   "imucal/annotated_session.csv");
+  using gimballab::test::testData;
   for (const char* rel : {"nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin",
                           "nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin",
                           "broad/25_disturbed_tapping_B.hdf5", "imucal/annotated_session.csv"}) {
     LoadOptions o;
     if (std::string(rel).find("imucal") != std::string::npos) o = *parseFromUnits("a.u.,a.u.");
     if (std::string(rel).find("imucal") != std::string::npos) o.rate_hz = 204.8;
-    auto rec = loadRecording(sharedData(rel), o);
+    auto rec = loadRecording(testData(rel), o);
     ASSERT_TRUE(rec.has_value()) << rel << ": " << rec.error().message;
     EXPECT_TRUE(containing(rec->warnings, "not finite").empty()) << rel;
   }
-  auto broad = loadRecording(sharedData("broad/25_disturbed_tapping_B.hdf5"));
+  auto broad = loadRecording(testData("broad/25_disturbed_tapping_B.hdf5"));
   ASSERT_TRUE(broad.has_value());
   EXPECT_TRUE(std::any_of(broad->ref_q_ES.begin(), broad->ref_q_ES.end(),
                           [](const Eigen::Quaterniond& q) { return std::isnan(q.w()); }))

@@ -37,16 +37,24 @@
 #include "core/calibration/auto_sections.hpp"
 #include "core/calibration/calibration_quality.hpp"
 #include "core/calibration/calibration_store.hpp"
+#include "core/calibration/section_source.hpp"
 #include "core/math/rotation.hpp"
 #include "core/protocols/protocol.hpp"
-#include "ui/calibration_grades.hpp"
-#include "ui/calibration_units_dialog.hpp"
+#include "core/calibration/calibration_grades.hpp"
+#include "ui/recording_loader_service.hpp"
 #include "widgets/section_band_editor.hpp"
 #include "widgets/time_series_plot.hpp"
 
 namespace gimballab::ui {
 
 namespace cal = core::calibration;
+using cal::Grade;
+using cal::GradedItem;
+using cal::GradeLimits;
+using cal::gradeStatic;
+using cal::gradeRotation;
+using cal::gradeResult;
+using cal::gradeValue;
 
 namespace {
 
@@ -112,15 +120,7 @@ class SectionsCommand : public QUndoCommand {
 CalibrationPage::CalibrationPage(QWidget* parent) : QWidget(parent) {
   m_bandOf.fill(-1);
   m_undo = new QUndoStack(this);
-  m_optionsProvider = [this](const QString& path, const QString& why) -> std::optional<core::io::LoadOptions> {
-    core::io::LoadOptions initial;
-    initial.from_acc_unit = "a.u.";
-    initial.from_gyr_unit = "a.u.";
-    initial.rate_hz = 204.8;
-    CalibrationUnitsDialog d(path, why, initial, this);
-    if (d.exec() != QDialog::Accepted) return std::nullopt;
-    return d.options();
-  };
+  m_loader = new RecordingLoaderService(this);  // asks with CalibrationUnitsDialog by default
   buildUi();
   refreshActions();
 }
@@ -175,10 +175,18 @@ void CalibrationPage::buildUi() {
   bar->addSeparator();
   bar->addWidget(m_showCal);
 
-  m_title = new QLabel(tr("<b>No calibration session open</b> — open one here, or use "
-                          "<i>Calibration › Calibrate this recording</i> on the Recording tab."),
-                       this);
+  m_title = new QLabel(this);
   m_title->setTextFormat(Qt::RichText);
+  m_offerButton = new QPushButton(this);
+  m_offerButton->setVisible(false);
+  connect(m_offerButton, &QPushButton::clicked, this, [this] {
+    if (m_offered && !m_rec) setRecording(m_offered);
+  });
+  auto* titleRow = new QHBoxLayout;
+  titleRow->setContentsMargins(0, 0, 0, 0);
+  titleRow->addWidget(m_title);
+  titleRow->addWidget(m_offerButton);
+  titleRow->addStretch(1);
 
   m_acc = new widgets::TimeSeriesPlot(tr("Accelerometer"), tr("acc"), this);
   m_gyr = new widgets::TimeSeriesPlot(tr("Gyroscope"), tr("gyr"), this);
@@ -322,10 +330,11 @@ void CalibrationPage::buildUi() {
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(4, 4, 4, 4);
   layout->addWidget(bar);
-  layout->addWidget(m_title);
+  layout->addLayout(titleRow);
   layout->addWidget(split, 1);
   layout->addWidget(m_status);
   connect(m_undo, &QUndoStack::indexChanged, this, [this] { refreshActions(); });
+  refreshOffer();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -343,6 +352,7 @@ void CalibrationPage::setRecording(std::shared_ptr<const core::Recording> rec) {
     const QSignalBlocker block(m_showCal);
     m_showCal->setChecked(false);
   }
+  refreshOffer();
   if (!m_rec) {
     m_acc->clear();
     m_gyr->clear();
@@ -384,34 +394,22 @@ void CalibrationPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   }
   m_calTime->setDateTime(when);
 
-  // Sections from the file, else from a section list next to it.
+  // Sections annotated in the file, else from a section list next to it; automatic detection
+  // is the user's choice (Auto-detect).
   QString from;
-  m_message.clear();
-  auto fromRec = cal::sectionsFromRecording(r);
-  if (!fromRec.has_value()) {
-    showMessage(QString::fromStdString(fromRec.error().message), true);
-  } else if (fromRec->has_value()) {
-    m_sections = **fromRec;
-    from = tr("sections from the file");
+  cal::SectionRequest request;
+  request.use_sidecar = true;
+  request.allow_automatic = false;
+  auto choice = cal::chooseSections(r, request);
+  if (choice.has_value()) {
+    m_sections = choice->sections;
+    from = QString::fromStdString(choice->description);
+  } else if (choice.error().kind != core::ErrorKind::Sections) {
+    showMessage(QString::fromStdString(choice.error().message), true);  // a source that cannot be read
+  } else {
+    // None, or none usable (the message says which source had what problem).
+    showMessage(tr("%1. Use Auto-detect or load a section list.").arg(QString::fromStdString(choice.error().message)));
   }
-  if (from.isEmpty() && !r.source_path.empty()) {
-    const QFileInfo fi(QString::fromStdString(r.source_path));
-    for (const QString& cand : {fi.filePath() + QStringLiteral(".sections.json"),
-                                fi.dir().filePath(fi.completeBaseName() + QStringLiteral("_sections.json"))}) {
-      if (!QFileInfo::exists(cand)) continue;
-      auto s = cal::readSectionsFile(cand.toStdString());
-      if (s.has_value()) {
-        m_sections = *s;
-        from = tr("sections from %1").arg(QFileInfo(cand).fileName());
-      } else {
-        showMessage(QString::fromStdString(s.error().message), true);
-      }
-      break;
-    }
-  }
-  const auto problems = m_sections.validate(r.n());
-  if (!problems.empty() && !from.isEmpty())
-    from += tr(" (%1 to fix: %2)").arg(problems.size()).arg(QString::fromStdString(problems.front()));
   rebuildBands();
   refreshTable();
   refreshHistory();
@@ -421,39 +419,61 @@ void CalibrationPage::setRecording(std::shared_ptr<const core::Recording> rec) {
                         "(Ctrl+Enter).</p>"));
   m_verdict->clear();
   m_verdict->setStyleSheet({});
-  if (m_message.isEmpty())
-    showMessage(from.isEmpty() ? tr("No sections in the file: use Auto-detect or load a section list.")
-                               : tr("Loaded %1.").arg(from));
+  if (!from.isEmpty()) showMessage(tr("Loaded %1.").arg(from));
 }
 
-bool CalibrationPage::openFile(const QString& path) {
-  core::io::LoadOptions options;
-  auto rec = core::io::loadRecording(path.toStdString(), options);
-  if (!rec.has_value()) {
-    const QString why = QString::fromStdString(rec.error().message);
-    if (!loadErrorNeedsOptions(why) || !m_optionsProvider) {
-      showMessage(why, true);
-      return false;
-    }
-    const auto asked = m_optionsProvider(path, why);
-    if (!asked) {
-      showMessage(tr("Opening %1 cancelled.").arg(path));
-      return false;
-    }
-    return loadFile(path, *asked);
-  }
-  setRecording(std::make_shared<const core::Recording>(std::move(*rec)));
-  return true;
+void CalibrationPage::openFile(const QString& path) { loadThroughService(path, {}); }
+
+void CalibrationPage::loadFile(const QString& path, const core::io::LoadOptions& options) {
+  loadThroughService(path, options);
 }
 
-bool CalibrationPage::loadFile(const QString& path, const core::io::LoadOptions& options) {
-  auto rec = core::io::loadRecording(path.toStdString(), options);
-  if (!rec.has_value()) {
-    showMessage(QString::fromStdString(rec.error().message), true);
-    return false;
+void CalibrationPage::loadThroughService(const QString& path, const core::io::LoadOptions& options) {
+  showMessage(tr("Opening %1…").arg(path));
+  m_loader->load(path, options, [this, path](core::Result<core::Recording> rec) {
+    if (!rec.has_value()) {
+      if (core::io::isCancelled(rec.error()))
+        showMessage(tr("Opening %1 cancelled.").arg(path));
+      else
+        showMessage(QString::fromStdString(rec.error().message), true);
+      emit openFinished(path, false);
+      return;
+    }
+    setRecording(std::make_shared<const core::Recording>(std::move(*rec)));
+    emit openFinished(path, true);
+  });
+}
+
+void CalibrationPage::setLoadOptionsProvider(LoadOptionsProvider provider) {
+  if (!provider) {
+    m_loader->setOptionsProvider({});
+    return;
   }
-  setRecording(std::make_shared<const core::Recording>(std::move(*rec)));
-  return true;
+  m_loader->setOptionsProvider([provider = std::move(provider)](const QString& path, const QString& why,
+                                                                const core::io::LoadOptions&) { return provider(path, why); });
+}
+
+void CalibrationPage::offerRecording(std::shared_ptr<const core::Recording> rec) {
+  m_offered = std::move(rec);
+  refreshOffer();
+}
+
+void CalibrationPage::refreshOffer() {
+  const bool offer = !m_rec && m_offered;
+  if (offer) {
+    const QString file = QFileInfo(QString::fromStdString(m_offered->source_path)).fileName();
+    QString text = file.isEmpty() ? tr("Calibrate the open recording") : tr("Calibrate %1").arg(file);
+    m_offerButton->setText(text.replace(QLatin1Char('&'), QStringLiteral("&&")));
+    m_offerButton->setToolTip(tr("Calibrate the recording open on the Recording tab (%1 samples, %2 s)")
+                                  .arg(m_offered->n())
+                                  .arg(m_offered->duration_s(), 0, 'f', 1));
+  }
+  m_offerButton->setVisible(offer);
+  if (m_rec) return;
+  m_title->setText(offer ? tr("<b>No calibration session open</b> — open one here, or calibrate the recording "
+                              "open on the Recording tab:")
+                         : tr("<b>No calibration session open</b> — open one here, or use "
+                              "<i>Calibration › Calibrate this recording</i> on the Recording tab."));
 }
 
 void CalibrationPage::plotRecording(const core::Recording& r, bool calibrated) {

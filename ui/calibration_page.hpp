@@ -26,6 +26,7 @@ class QDateTimeEdit;
 class QDoubleSpinBox;
 class QLabel;
 class QLineEdit;
+class QPushButton;
 class QTableWidget;
 class QTextBrowser;
 class QUndoStack;
@@ -39,6 +40,8 @@ class TimeSeriesPlot;
 
 namespace gimballab::ui {
 
+class RecordingLoaderService;
+
 class CalibrationPage : public QWidget {
   Q_OBJECT
  public:
@@ -49,17 +52,31 @@ class CalibrationPage : public QWidget {
   explicit CalibrationPage(QWidget* parent = nullptr);
   ~CalibrationPage() override;
 
-  /// Calibrates this recording: shows it, takes its sections from the file when it has them
-  /// (imucal annotated CSV, metadata "imucal_sections") or from a section file next to it
-  /// (`<file>.sections.json` or `<stem>_sections.json`), clears the undo history and the result.
+  /// Calibrates this recording: shows it, takes its sections through core::calibration's
+  /// chooseSections (sections annotated in the file, e.g. imucal's annotated CSV, else a
+  /// section list next to it, `<file>.sections.json` or `<stem>_sections.json`; automatic
+  /// detection only by the Auto-detect button), clears the undo history and the result.
   void setRecording(std::shared_ptr<const core::Recording> rec);
   std::shared_ptr<const core::Recording> recording() const { return m_rec; }
-  /// Loads a recording; when the file needs units or a rate, asks the LoadOptionsProvider and
-  /// loads again. False (message in lastMessage()) on failure or cancel.
-  bool openFile(const QString& path);
-  /// Loads with the given options (no questions).
-  bool loadFile(const QString& path, const core::io::LoadOptions& options);
-  void setLoadOptionsProvider(LoadOptionsProvider provider) { m_optionsProvider = std::move(provider); }
+  /// Opens a recording through the page's RecordingLoaderService (worker thread, progress
+  /// dialog with Cancel after a second; when the file needs units or a rate the
+  /// LoadOptionsProvider is asked and the file read again). Returns at once; openFinished
+  /// tells the outcome (message in lastMessage()). A failed or cancelled open keeps the
+  /// recording the page has.
+  void openFile(const QString& path);
+  /// Opens with the given options (asks only if they are not enough).
+  void loadFile(const QString& path, const core::io::LoadOptions& options);
+  void setLoadOptionsProvider(LoadOptionsProvider provider);
+  /// The service the page loads with.
+  RecordingLoaderService* loader() const { return m_loader; }
+
+  /// Offers a recording that is open elsewhere (the Recording tab): while the page has no
+  /// recording it shows a button "Calibrate <file name>" that calibrates it (no second read).
+  /// Null withdraws the offer.
+  void offerRecording(std::shared_ptr<const core::Recording> rec);
+  std::shared_ptr<const core::Recording> offeredRecording() const { return m_offered; }
+  /// The offer's button (visible only while it applies), for tests.
+  QPushButton* offerButton() const { return m_offerButton; }
 
   /// Replaces all sections from a section-list JSON file (one undo step).
   bool loadSectionsFile(const QString& path);
@@ -138,6 +155,8 @@ class CalibrationPage : public QWidget {
   void calibratedRecordingReady(std::shared_ptr<const core::Recording> rec);
   /// A calibration file was written.
   void calibrationSaved(const QString& path);
+  /// openFile / loadFile of `path` ended: ok = the page shows it now.
+  void openFinished(const QString& path, bool ok);
 
  private:
   friend class SectionsCommand;
@@ -147,6 +166,8 @@ class CalibrationPage : public QWidget {
   bool handleKey(QKeyEvent* e);
   void buildUi();
   void showMessage(const QString& text, bool error = false);
+  void loadThroughService(const QString& path, const core::io::LoadOptions& options);
+  void refreshOffer();
   void rebuildBands();
   void refreshTable();
   void refreshActions();
@@ -169,7 +190,9 @@ class CalibrationPage : public QWidget {
   int m_selected = -1;
   QString m_message;
   QString m_lastSaved;
-  LoadOptionsProvider m_optionsProvider;
+  std::shared_ptr<const core::Recording> m_offered;
+  RecordingLoaderService* m_loader;
+  QPushButton* m_offerButton;
   bool m_fillingTable = false;
 
   QUndoStack* m_undo;

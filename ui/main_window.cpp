@@ -7,14 +7,10 @@
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QMimeData>
-#include <QPointer>
-#include <QProgressDialog>
 #include <QSettings>
 #include <QStatusBar>
 #include <QTabWidget>
-#include <QThread>
 #include <QTimer>
-#include <atomic>
 #include <cstdio>
 #include <memory>
 
@@ -22,6 +18,7 @@
 #include "ui/calibration_page.hpp"
 #include "ui/evaluation_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/recording_loader_service.hpp"
 #include "ui/recording_page.hpp"
 #include "ui/session_wizard.hpp"
 
@@ -36,6 +33,8 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   setWindowTitle(tr("GimbalLab"));
   setAcceptDrops(true);
   m_quietErrors = options.quiet_errors;
+  m_loader = new RecordingLoaderService(this);
+  if (m_quietErrors) m_loader->setOptionsProvider({});  // no units question when nobody may be there
   m_tabs = new QTabWidget(this);
   m_tabs->setDocumentMode(true);
   m_gimbal = new InteractiveGimbalPage(this);
@@ -59,9 +58,14 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
     if (options.repetitions > 0) m_wizard->setRepetitions(options.repetitions);
     if (options.simulation) m_wizard->setSimulation(*options.simulation);
     if (options.speed > 0.0 && options.source == QLatin1String("simulator"))
-      m_wizard->setSource(WizardSource::SimulatorAuto, options.speed);
+      m_wizard->setSource(core::guided::SourceKind::Simulator, options.speed);
+    if (options.resume || options.start_session) m_wizard->setResumePrompt(false);
     if (options.quit_when_done)
-      connect(m_wizard, &SessionWizard::finished, this, [](bool ok) { QCoreApplication::exit(ok ? 0 : 1); });
+      connect(m_wizard, &SessionWizard::finished, this, [this](bool ok) {
+        // Every non-zero exit says why.
+        if (!ok) std::fprintf(stderr, "error: %s\n", qPrintable(m_wizard->lastError()));
+        QCoreApplication::exit(ok ? 0 : 1);
+      });
     if (options.resume) {
       QTimer::singleShot(0, this, [this, quit = options.quit_when_done] {
         const QString path = m_wizard->offerResume(false);
@@ -121,44 +125,14 @@ void MainWindow::buildMenus() {
 }
 
 void MainWindow::openFile(const QString& path) {
-  auto result = std::make_shared<core::Result<core::Recording>>(core::fail("not loaded"));
-  const std::string p = path.toStdString();
-  auto cancelled = std::make_shared<std::atomic<bool>>(false);
-  // Loads that take more than a second get a progress dialog (0..100 %) whose Cancel stops the
-  // reader: the worker's progress callback returns false once the flag is set.
-  QPointer<QProgressDialog> progress = new QProgressDialog(tr("Loading %1…").arg(QFileInfo(path).fileName()),
-                                                           tr("Cancel"), 0, 100, this);
-  QThread* worker = QThread::create([result, p, cancelled, progress, this] {
-    core::io::LoadOptions options;
-    int shown = -1;
-    options.progress = [&shown, cancelled, progress, this](double fraction) {
-      const int percent = static_cast<int>(fraction * 100.0);
-      if (percent != shown) {
-        shown = percent;
-        QMetaObject::invokeMethod(
-            this, [progress, percent] { if (progress && !progress->wasCanceled()) progress->setValue(percent); },
-            Qt::QueuedConnection);
-      }
-      return !cancelled->load();
-    };
-    *result = core::io::loadRecording(p, options);
-  });
-  progress->setWindowModality(Qt::WindowModal);
-  progress->setMinimumDuration(1000);
-  progress->setAutoClose(false);
-  connect(progress, &QProgressDialog::canceled, this, [cancelled, this, path] {
-    cancelled->store(true);
-    statusBar()->showMessage(tr("Loading %1 cancelled").arg(path), 5000);
-  });
-  connect(worker, &QThread::finished, this, [=, this] {
-    if (progress) progress->deleteLater();
-    worker->deleteLater();
-    if (*cancelled) {
-      if (!result->has_value() && core::io::isCancelled(result->error())) emit loadCancelled(path);
+  m_loader->load(path, {}, [this, path](core::Result<core::Recording> result) {
+    if (!result.has_value() && core::io::isCancelled(result.error())) {
+      statusBar()->showMessage(tr("Loading %1 cancelled").arg(path), 5000);
+      emit loadCancelled(path);
       return;
     }
-    if (!result->has_value()) {
-      m_lastError = QString::fromStdString(result->error().message);
+    if (!result.has_value()) {
+      m_lastError = QString::fromStdString(result.error().message);
       emit loadFailed(m_lastError);
       if (m_quietErrors) {
         std::fprintf(stderr, "error: %s\n", qPrintable(m_lastError));
@@ -170,15 +144,19 @@ void MainWindow::openFile(const QString& path) {
       return;
     }
     m_lastError.clear();
-    auto rec = std::make_shared<const core::Recording>(std::move(**result));
-    m_recording->setRecording(rec);
+    auto rec = std::make_shared<const core::Recording>(std::move(*result));
+    showRecording(rec);
     m_tabs->setCurrentWidget(m_recording);
     addRecent(QFileInfo(path).absoluteFilePath());
     statusBar()->showMessage(tr("Opened %1: %2 samples, %3 s")
                                  .arg(path).arg(rec->n()).arg(rec->duration_s(), 0, 'f', 1));
     emit recordingLoaded(path);
   });
-  worker->start();
+}
+
+void MainWindow::showRecording(std::shared_ptr<const core::Recording> rec) {
+  m_recording->setRecording(rec);
+  m_calibration->offerRecording(std::move(rec));
 }
 
 void MainWindow::addRecent(const QString& path) {

@@ -2,9 +2,11 @@
 /// \file main_window.hpp
 /// The GimbalLab main window: one tab per workspace, the menus, the status bar.
 #include <QMainWindow>
+#include <memory>
 #include <optional>
 
 #include "core/gimbal/imu_simulator.hpp"
+#include "core/recording.hpp"
 
 class QTabWidget;
 
@@ -15,6 +17,7 @@ class RecordingPage;
 class CalibrationPage;
 class EvaluationPage;
 class SessionWizard;
+class RecordingLoaderService;
 
 /// Start-up choices from the command line.
 struct StartOptions {
@@ -44,10 +47,15 @@ class MainWindow : public QMainWindow {
   CalibrationPage* calibrationPage() const { return m_calibration; }
   EvaluationPage* evaluationPage() const { return m_evaluation; }
   QTabWidget* tabs() const { return m_tabs; }
-  /// Loads a recording in a worker thread (progress dialog with cancel after one second; Cancel
-  /// stops the reader); errors go to a dialog naming the file. Emits recordingLoaded on
-  /// success, loadCancelled when Cancel stopped the reader.
+  /// Loads a recording through the window's RecordingLoaderService (worker thread, progress
+  /// dialog with Cancel after one second, the units dialog when the file needs units or a
+  /// rate); errors go to a dialog naming the file (stderr with quiet_errors, which also skips
+  /// the units question). Emits recordingLoaded on success, loadCancelled when the load was
+  /// cancelled (the recording shown stays). Menu, recent files and drag and drop come here.
   void openFile(const QString& path);
+  /// Shows `rec` on the Recording tab and offers it to the Calibration tab.
+  void showRecording(std::shared_ptr<const core::Recording> rec);
+  RecordingLoaderService* loader() const { return m_loader; }
   /// Last error shown (empty if none), for tests and the status bar.
   QString lastError() const { return m_lastError; }
 
@@ -71,6 +79,7 @@ class MainWindow : public QMainWindow {
   EvaluationPage* m_evaluation;
   SessionWizard* m_wizard = nullptr;
   QMenu* m_recentMenu = nullptr;
+  RecordingLoaderService* m_loader = nullptr;
   QString m_lastError;
   bool m_quietErrors = false;
 };

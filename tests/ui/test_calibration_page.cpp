@@ -1,13 +1,18 @@
 // The calibration workspace on real and simulated Ferraris sessions: sections from the file,
-// imucal's result, band dragging with undo, keyboard review, automatic sectioning, the store
-// and the sensor history, calibrated data.
+// imucal's result, opening through the loader service (units question, cancel), the offer of
+// the Recording tab's recording, band dragging with undo, keyboard review, automatic
+// sectioning, the store and the sensor history, calibrated data.
 #include <QDir>
+#include <QFile>
 #include <QMouseEvent>
+#include <QProgressDialog>
+#include <QPushButton>
 #include <QSignalSpy>
 #include <QTabWidget>
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QTextBrowser>
+#include <QThread>
 #include <QTimeZone>
 #include <QUndoStack>
 #include <QtTest>
@@ -18,9 +23,10 @@
 #include "core/calibration/calibration_store.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "test_paths.hpp"
-#include "ui/calibration_grades.hpp"
+#include "core/calibration/calibration_grades.hpp"
 #include "ui/calibration_page.hpp"
 #include "ui/main_window.hpp"
+#include "ui/recording_loader_service.hpp"
 #include "ui/recording_page.hpp"
 #include "widgets/section_band_editor.hpp"
 #include "widgets/time_series_plot.hpp"
@@ -40,6 +46,19 @@ gimballab::core::io::LoadOptions rawOptions() {
   o.from_gyr_unit = "a.u.";
   o.rate_hz = 204.8;
   return o;
+}
+
+/// Opens `path` on the page (with `options`: loadFile, else openFile) and waits for the
+/// outcome; true when the page shows the file.
+bool openAndWait(CalibrationPage& page, const QString& path,
+                 std::optional<gimballab::core::io::LoadOptions> options = std::nullopt) {
+  QSignalSpy done(&page, &CalibrationPage::openFinished);
+  if (options)
+    page.loadFile(path, *options);
+  else
+    page.openFile(path);
+  if (done.isEmpty() && !done.wait(30000)) return false;
+  return done.count() == 1 && done.first().at(0).toString() == path && done.first().at(1).toBool();
 }
 
 /// max |a_ij - e_ij| / max |e_ij|: relative to the matrix' size, so zero entries count too.
@@ -92,9 +111,9 @@ class TestCalibrationPage : public QObject {
       why = w;
       return rawOptions();
     });
-    QVERIFY2(page.openFile(annotatedPath()), qPrintable(page.lastMessage()));
+    QVERIFY2(openAndWait(page, annotatedPath()), qPrintable(page.lastMessage()));
     QCOMPARE(asked, 1);
-    QVERIFY2(why.contains(QLatin1String("from-units")), qPrintable(why));
+    QVERIFY2(why.contains(QLatin1String("declare the units")), qPrintable(why));
     QCOMPARE(QString::fromStdString(page.recording()->units.acc), QStringLiteral("a.u."));
     QCOMPARE(page.recording()->rate_hz, 204.8);
 
@@ -118,8 +137,8 @@ class TestCalibrationPage : public QObject {
     QCOMPARE(c.from_acc_unit.value_or(""), std::string("a.u."));
 
     // imucal's example session was turned the other way round: R_g ~ -I, a fail that says so.
-    const auto graded = gimballab::ui::gradeResult(*page.result());
-    QCOMPARE(graded.grade, gimballab::ui::Grade::Fail);
+    const auto graded = gimballab::core::calibration::gradeResult(*page.result());
+    QCOMPARE(graded.grade, gimballab::core::calibration::Grade::Fail);
     const QString html = page.resultsView()->toPlainText();
     QVERIFY2(html.contains(QLatin1String("negative diagonal")), qPrintable(html));
     QVERIFY(html.contains(QStringLiteral("a.u. per m/s²")));
@@ -155,9 +174,113 @@ class TestCalibrationPage : public QObject {
   void cancelledUnitsDialogLoadsNothing() {
     CalibrationPage page;
     page.setLoadOptionsProvider([](const QString&, const QString&) { return std::nullopt; });
-    QVERIFY(!page.openFile(annotatedPath()));
+    QVERIFY(!openAndWait(page, annotatedPath()));
     QVERIFY(page.recording() == nullptr);
     QVERIFY(page.lastMessage().contains(QLatin1String("cancelled")));
+  }
+
+  void openingRunsThroughTheLoaderServiceAndCancelKeepsTheRecording() {
+    CalibrationPage page;
+    int asked = 0;
+    bool onGuiThread = false;
+    page.setLoadOptionsProvider([&](const QString&, const QString&) -> std::optional<gimballab::core::io::LoadOptions> {
+      ++asked;
+      onGuiThread = QThread::currentThread() == qApp->thread();
+      return rawOptions();
+    });
+    QSignalSpy reads(page.loader(), &gimballab::ui::RecordingLoaderService::loadStarted);
+    QSignalSpy done(&page, &CalibrationPage::openFinished);
+    page.openFile(annotatedPath());
+    QVERIFY(page.recording() == nullptr);  // openFile returned before the file was read
+    QVERIFY(page.loader()->busy());
+    QVERIFY(done.wait(30000));
+    QVERIFY2(done.first().at(1).toBool(), qPrintable(page.lastMessage()));
+    QCOMPARE(asked, 1);  // raw counts: one question, then read again with the answer
+    QVERIFY(onGuiThread);
+    QCOMPARE(reads.count(), 2);
+    const auto before = page.recording();
+    QVERIFY(before != nullptr);
+    QCOMPARE(before->rate_hz, 204.8);
+
+    // A large file cancelled from its progress dialog: the session stays as it was.
+    QTemporaryDir dir;
+    const QString big = dir.filePath(QStringLiteral("big.csv"));
+    {
+      QFile f(big);
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      QByteArray chunk = "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n";
+      for (int i = 0; i < 600000; ++i) chunk += QByteArray::number(i * 0.005, 'f', 3) + ",0.0125,-0.25,9.8125,0.002,-0.5,0.0625\n";
+      QVERIFY(f.write(chunk) == chunk.size());
+    }
+    page.openFile(big);
+    auto* dialog = page.findChild<QProgressDialog*>();
+    QVERIFY(dialog != nullptr);
+    auto* cancel = dialog->findChild<QPushButton*>();
+    QVERIFY(cancel != nullptr);
+    cancel->click();
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 30000);
+    QCOMPARE(done.last().at(0).toString(), big);
+    QVERIFY(!done.last().at(1).toBool());
+    QCOMPARE(page.recording(), before);
+    QVERIFY(page.sections().missing().empty());
+    QVERIFY2(page.lastMessage().contains(QLatin1String("cancelled")), qPrintable(page.lastMessage()));
+    QCOMPARE(asked, 1);
+    QTRY_VERIFY(page.findChild<QProgressDialog*>() == nullptr);
+
+    // A file that is no recording: the message names it, the session stays too.
+    QVERIFY(!openAndWait(page, dir.filePath(QStringLiteral("missing.csv"))));
+    QCOMPARE(page.recording(), before);
+    QVERIFY2(page.lastMessage().contains(QLatin1String("missing.csv")), qPrintable(page.lastMessage()));
+  }
+
+  void calibrationTabOffersTheRecordingOpenOnTheRecordingTab() {
+    gimballab::ui::StartOptions opts;
+    opts.quiet_errors = true;
+    gimballab::ui::MainWindow w(opts);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    CalibrationPage* page = w.calibrationPage();
+    QPushButton* offer = page->offerButton();
+    QVERIFY(offer->isHidden());  // nothing open anywhere
+    QSignalSpy ok(&w, &gimballab::ui::MainWindow::recordingLoaded);
+    QSignalSpy pageReads(page->loader(), &gimballab::ui::RecordingLoaderService::loadStarted);
+
+    const QString bin = QString::fromStdString(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin"));
+    w.openFile(bin);
+    QTRY_COMPARE_WITH_TIMEOUT(ok.count(), 1, 20000);
+    QVERIFY(!offer->isHidden());
+    QCOMPARE(offer->text(), QStringLiteral("Calibrate NilsPodX-6F13_20210109_162824.bin"));
+    QCOMPARE(page->offeredRecording(), w.recordingPage()->recording());
+    w.tabs()->setCurrentWidget(page);
+    QVERIFY(offer->isVisible());
+    screenshot(&w, QStringLiteral("calibration_offer"));
+
+    // Another recording on the Recording tab: the offer follows it.
+    const QString csv = QString::fromStdString(sharedData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv"));
+    w.openFile(csv);
+    QTRY_COMPARE_WITH_TIMEOUT(ok.count(), 2, 20000);
+    QCOMPARE(offer->text(), QStringLiteral("Calibrate NilsPodX-6F13_20210109_162824_data.csv"));
+    w.tabs()->setCurrentWidget(page);
+
+    // One click: the very recording of the Recording tab, not read again.
+    QTest::mouseClick(offer, Qt::LeftButton);
+    QCOMPARE(page->recording(), w.recordingPage()->recording());
+    QCOMPARE(QString::fromStdString(page->recording()->source_path), csv);
+    QCOMPARE(pageReads.count(), 0);
+    QVERIFY(offer->isHidden());  // the page has a recording now
+    QVERIFY(page->lastMessage().contains(QLatin1String("Auto-detect")));  // no sections in that file
+
+    // While the page has its own recording, a new one elsewhere offers nothing here.
+    w.openFile(bin);
+    QTRY_COMPARE_WITH_TIMEOUT(ok.count(), 3, 20000);
+    QVERIFY(offer->isHidden());
+    QVERIFY(page->recording() != w.recordingPage()->recording());
+    // Closed on the page: offered again, the Recording tab's current one.
+    page->setRecording(nullptr);
+    QVERIFY(!offer->isHidden());
+    QCOMPARE(offer->text(), QStringLiteral("Calibrate NilsPodX-6F13_20210109_162824.bin"));
+    page->offerRecording(nullptr);
+    QVERIFY(offer->isHidden());
   }
 
   void draggingAnEdgeIsUndoable() {
@@ -165,7 +288,7 @@ class TestCalibrationPage : public QObject {
     page.resize(1280, 800);
     page.show();
     QVERIFY(QTest::qWaitForWindowExposed(&page));
-    QVERIFY(page.loadFile(annotatedPath(), rawOptions()));
+    QVERIFY2(openAndWait(page, annotatedPath(), rawOptions()), qPrintable(page.lastMessage()));
     const int z = 4;  // z_p
     page.selectSection(z);
     page.accPlot()->plot()->replot();
@@ -207,7 +330,7 @@ class TestCalibrationPage : public QObject {
     CalibrationPage page;
     page.show();
     QVERIFY(QTest::qWaitForWindowExposed(&page));
-    QVERIFY(page.loadFile(annotatedPath(), rawOptions()));
+    QVERIFY2(openAndWait(page, annotatedPath(), rawOptions()), qPrintable(page.lastMessage()));
     page.sectionTable()->setFocus();
     page.selectSection(0);
     QTest::keyClick(page.sectionTable(), Qt::Key_N);
@@ -234,7 +357,7 @@ class TestCalibrationPage : public QObject {
 
   void autoDetectFindsTheNineSections() {
     CalibrationPage page;
-    QVERIFY(page.loadFile(annotatedPath(), rawOptions()));
+    QVERIFY2(openAndWait(page, annotatedPath(), rawOptions()), qPrintable(page.lastMessage()));
     const cal::FerrarisSections fromFile = page.sections();
     page.setSections({}, QStringLiteral("clear"));
     QCOMPARE(page.accPlot()->bandCount(), 0);
@@ -259,7 +382,7 @@ class TestCalibrationPage : public QObject {
     page.resize(1280, 800);
     page.show();
     QVERIFY(QTest::qWaitForWindowExposed(&page));
-    QVERIFY(page.loadFile(annotatedPath(), rawOptions()));
+    QVERIFY2(openAndWait(page, annotatedPath(), rawOptions()), qPrintable(page.lastMessage()));
     page.setStoreRoot(store.path());
     page.setSensorId(QStringLiteral("Imucal01"));
     QVERIFY(!page.saveToStore());  // nothing computed yet
@@ -336,7 +459,7 @@ class TestCalibrationPage : public QObject {
     // A clean simulated session passes the rotation checks (known gyro unit: angles checked).
     for (const auto& rq : page.result()->quality.rotations) {
       QVERIFY(rq.angle_raw_deg.has_value());
-      QVERIFY2(gimballab::ui::gradeRotation(rq, page.result()->expected_angle_deg).grade != gimballab::ui::Grade::Fail,
+      QVERIFY2(gimballab::core::calibration::gradeRotation(rq, page.result()->expected_angle_deg).grade != gimballab::core::calibration::Grade::Fail,
                rq.label.c_str());
     }
     QVERIFY(page.showCalibrated(true));

@@ -15,3 +15,6 @@ if(TARGET gimballab)
   target_compile_definitions(test_app_kill_resume PRIVATE GIMBALLAB_APP="$<TARGET_FILE:gimballab>")
   add_dependencies(test_app_kill_resume gimballab)
 endif()
+
+# The GUI's recording loader service (worker thread, units question, cancel).
+gimballab_add_qtest(test_loader_service SOURCES ui/test_loader_service.cpp LINK gimballab_ui)

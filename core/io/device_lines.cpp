@@ -207,11 +207,17 @@ Recording DeviceLineDecoder::feed(std::string_view bytes) {
     from = nl + 1;
   }
   m_buffer.erase(0, from);
-  if (m_buffer.size() > kMaxLine) {
-    // No line end in sight: count it once and resynchronise at the next line end.
-    ++m_lineNo;
-    reject(m_buffer,
-           "line longer than " + std::to_string(kMaxLine) + " characters without a line end");
+  // A '\r' at the end may be the first half of "\r\n": it does not count yet.
+  const std::size_t pending =
+      m_buffer.size() - (!m_buffer.empty() && m_buffer.back() == '\r' ? 1 : 0);
+  if (pending > kMaxLine) {
+    // No line end in sight: count it once (however many pieces it comes in) and resynchronise
+    // at the next line end, so that the counts do not depend on how the bytes were split.
+    if (!m_skipToLineEnd) {
+      ++m_lineNo;
+      reject(m_buffer,
+             "line longer than " + std::to_string(kMaxLine) + " characters without a line end");
+    }
     m_buffer.clear();
     m_skipToLineEnd = true;
   }
@@ -242,10 +248,12 @@ void DeviceLineDecoder::decodeLine(std::string_view line, Recording& out) {
   }
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   ++m_lineNo;
-  const std::string_view trimmed = trim(line);
-  if (trimmed.empty() || trimmed.front() == '#') return;
+  // Checked before comments and blank lines: whether a line is too long must not depend on
+  // whether it arrived in one piece (feed() cannot see its start when it is cut).
   if (line.size() > kMaxLine)
     return reject(line, "line longer than " + std::to_string(kMaxLine) + " characters");
+  const std::string_view trimmed = trim(line);
+  if (trimmed.empty() || trimmed.front() == '#') return;
   double v[7];
   std::size_t fields = 0;
   std::size_t from = 0;

@@ -16,8 +16,10 @@
 ///          "g" or "m/s^2" and the gyr unit "deg/s" or "rad/s"
 ///   Empty lines and lines starting with '#' (banners, comments) are ignored. Any other line
 ///   that is not exactly seven finite numbers is malformed: it is counted and reported with
-///   its text and line number, and the stream goes on. A line longer than 256 characters is
-///   malformed as well (noise on the wire without line ends).
+///   its text and line number, and the stream goes on. Any line longer than 256 characters
+///   (a comment too) is malformed as well (noise on the wire without line ends); it is
+///   counted once and reading resumes at the next line end. The samples and the counts do
+///   not depend on how the bytes are split into the pieces fed.
 ///   UDP: the same lines, one or more per datagram; a datagram ends its last line even
 ///   without "\n" (DeviceLineDecoder::flushPartial).
 ///

@@ -141,6 +141,39 @@ TEST(DeviceLineDecoder, HandlesRestartsAndLongLines) {
   EXPECT_EQ(d.malformedCount(), 2);
 }
 
+TEST(DeviceLineDecoder, ResultDoesNotDependOnHowTheBytesAreSplit) {
+  // A sample line of exactly 256 characters ended by "\r\n" (a chunk may end between '\r'
+  // and '\n'), a comment and a noise line over 256 characters, and short good lines.
+  const std::string exact = "20," + std::string(239, '0') + "1,0,2048,0,0,0";
+  ASSERT_EQ(exact.size(), 256u);
+  const std::string input = "0,0,0,2048,0,0,0\n10,0,0,2048,0,0,0\r\n" + exact + "\r\n#" +
+                            std::string(300, 'c') + "\n" + std::string(1000, 'n') +
+                            "\n30,0,0,2048,0,0,0\r\nbad\n40,0,0,2048,0,0,0\n";
+  DeviceLineDecoder whole(rawProfile());
+  const Recording ref = whole.feed(input);
+  ASSERT_EQ(ref.n(), 5u);
+  EXPECT_EQ(ref.t_s[2], 0.02);
+  EXPECT_NEAR(ref.acc_m_s2[2].x(), 1.0 / 2048.0 * 9.81, 1e-15);
+  const auto refBad = whole.takeMalformed();
+  ASSERT_EQ(refBad.size(), 3u);
+  EXPECT_EQ(refBad[0].line_no, 4);  // the long comment
+  EXPECT_EQ(refBad[1].line_no, 5);  // the noise
+  EXPECT_EQ(refBad[2].line_no, 7);
+  for (std::size_t piece : {1u, 2u, 7u, 255u, 256u, 257u, 258u, 300u}) {
+    DeviceLineDecoder d(rawProfile());
+    std::vector<double> t;
+    for (std::size_t at = 0; at < input.size(); at += piece) {
+      const Recording c = d.feed(std::string_view(input).substr(at, piece));
+      ASSERT_TRUE(c.checkConsistent().empty());
+      t.insert(t.end(), c.t_s.begin(), c.t_s.end());
+    }
+    EXPECT_EQ(t, ref.t_s) << "pieces of " << piece;
+    const auto bad = d.takeMalformed();
+    ASSERT_EQ(bad.size(), refBad.size()) << "pieces of " << piece;
+    for (std::size_t i = 0; i < bad.size(); ++i) EXPECT_EQ(bad[i].line_no, refBad[i].line_no);
+  }
+}
+
 TEST(DeviceLineDecoder, RestartContinuesWithTheMeasuredInterval) {
   // A device at 102.4 Hz with a profile claiming 100 Hz: after a restart the time goes on one
   // measured interval (9.765625 ms) after the last sample, not a nominal 10 ms.

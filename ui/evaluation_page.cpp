@@ -1,11 +1,9 @@
 #include "ui/evaluation_page.hpp"
-#include "core/json_text.hpp"
 
+#include <qcustomplot.h>
 #include <QApplication>
 #include <QClipboard>
 #include <QComboBox>
-#include <QDir>
-#include <QFile>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QFormLayout>
@@ -27,9 +25,9 @@
 #include <QTimer>
 #include <QTreeWidget>
 #include <QVBoxLayout>
-#include <qcustomplot.h>
 
 #include "core/calibration/calibration_info.hpp"
+#include "core/evaluation/evaluation_tables.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol_simulator.hpp"
@@ -171,9 +169,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   left->setMaximumWidth(520);
 
   // --- results ------------------------------------------------------------------------
-  m_table = new QTableWidget(0, 9, this);
-  m_table->setHorizontalHeaderLabels({tr("Sensor"), tr("Filter"), tr("Reps"), tr("Roll RMSE (°)"), tr("Roll STD (°)"),
-                                      tr("Pitch RMSE (°)"), tr("Pitch STD (°)"), tr("Angle RMSE (°)"), tr("Angle STD (°)")});
+  m_table = new QTableWidget(0, 0, this);
   m_table->verticalHeader()->hide();
   m_table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   m_table->setSelectionMode(QAbstractItemView::ContiguousSelection);
@@ -437,28 +433,24 @@ void EvaluationPage::cancel() {
 
 void EvaluationPage::showResult() {
   const auto& r = *m_result;
-  m_table->setRowCount(static_cast<int>(r.table.size()));
-  auto num = [](double v) { return cell(QString::number(v, 'f', 3), true); };
-  for (int i = 0; i < static_cast<int>(r.table.size()); ++i) {
-    const auto& row = r.table[static_cast<std::size_t>(i)];
-    m_table->setItem(i, 0, cell(QString::fromStdString(row.sensor)));
-    m_table->setItem(i, 1, cell(QString::fromStdString(row.filter)));
-    m_table->setItem(i, 2, cell(QString::number(row.n_repetitions), true));
-    m_table->setItem(i, 3, num(row.roll.rmse_mean_deg));
-    m_table->setItem(i, 4, num(row.roll.rmse_std_deg));
-    m_table->setItem(i, 5, num(row.pitch.rmse_mean_deg));
-    m_table->setItem(i, 6, num(row.pitch.rmse_std_deg));
-    m_table->setItem(i, 7, num(row.angle.rmse_mean_deg));
-    m_table->setItem(i, 8, num(row.angle.rmse_std_deg));
-  }
-  const QString how = r.aggregation == ev::Aggregation::Steps
-                          ? tr("per-step RMSE over the repetitions, then mean and STD (N-1) over the steps")
-                          : tr("RMSE over the steps of each repetition, then mean and STD (N-1) over the repetitions");
-  m_tableNote->setText(tr("<b>%1</b> (%2 about %3) · static sections: %4 · the numbers are the %5. Roll and pitch "
-                          "are the Euler ZYX angles of the error rotation; angle is its geodesic size.")
-                           .arg(QString::fromStdString(r.protocol), QString::fromStdString(r.method),
-                                QString::fromStdString(r.axis == "roll" ? "X_S" : "Y_S"),
-                                QString::fromUtf8(ev::sectionMethodName(r.section_method)), how));
+  const auto& protocol =
+      m_protocols[static_cast<std::size_t>(std::max(0, m_protocol->currentIndex()))];
+  m_shown = protocol.name == r.protocol ? ev::evaluationTable(r, protocol) : ev::evaluationTable(r);
+  m_table->clear();
+  m_table->setColumnCount(static_cast<int>(m_shown.headers.size()));
+  QStringList headers;
+  for (const auto& h : m_shown.headers) headers << QString::fromStdString(h);
+  m_table->setHorizontalHeaderLabels(headers);
+  m_table->setRowCount(static_cast<int>(m_shown.rows.size()));
+  for (std::size_t i = 0; i < m_shown.rows.size(); ++i)
+    for (std::size_t c = 0; c < m_shown.rows[i].size(); ++c)
+      m_table->setItem(static_cast<int>(i), static_cast<int>(c),
+                       cell(QString::fromStdString(m_shown.rows[i][c]), m_shown.isNumber(i, c)));
+  QString note =
+      QStringLiteral("<b>%1</b>").arg(QString::fromStdString(m_shown.title).toHtmlEscaped());
+  for (const auto& n : m_shown.notes)
+    note += QStringLiteral("<br>") + QString::fromStdString(n).toHtmlEscaped();
+  m_tableNote->setText(note);
   for (auto [plot, which] : {std::pair{m_rollPlot, 0}, std::pair{m_pitchPlot, 1}}) {
     plot->clearGraphs();
     int colour = 0;
@@ -492,10 +484,8 @@ void EvaluationPage::showResult() {
                                   .arg(QFileInfo(QString::fromStdString(in.rec->source_path)).fileName()));
   }
   showSections(0);
-  QString notes;
-  for (const auto& d : r.diagnostics) notes += QString::fromStdString(d) + "\n";
-  m_status->setText(tr("Done: %1 recordings, %2 filters.").arg(m_inputs.size()).arg(r.filters.size()) +
-                    (notes.isEmpty() ? QString() : QStringLiteral("\n") + notes.trimmed()));
+  m_status->setText(
+      tr("Done: %1 recordings, %2 filters.").arg(m_inputs.size()).arg(r.filters.size()));
 }
 
 void EvaluationPage::showSections(int input) {
@@ -515,36 +505,15 @@ void EvaluationPage::showSections(int input) {
   }
 }
 
-QString EvaluationPage::tableText() const {
-  QStringList lines;
-  QStringList header;
-  for (int c = 0; c < m_table->columnCount(); ++c) header << m_table->horizontalHeaderItem(c)->text();
-  lines << header.join('\t');
-  for (int r = 0; r < m_table->rowCount(); ++r) {
-    QStringList row;
-    for (int c = 0; c < m_table->columnCount(); ++c) row << (m_table->item(r, c) ? m_table->item(r, c)->text() : QString());
-    lines << row.join('\t');
-  }
-  return lines.join('\n') + '\n';
-}
+QString EvaluationPage::tableText() const { return QString::fromStdString(ev::tsvText(m_shown)); }
 
 QString EvaluationPage::exportCsv(const QString& dir) const {
   if (!m_result) return tr("nothing to export yet: run the evaluation first");
-  QDir().mkpath(dir);
-  auto write = [&](const QString& name, const std::string& text) -> QString {
-    QFile f(QDir(dir).filePath(name));
-    if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) return tr("%1: cannot write (%2)").arg(f.fileName(), f.errorString());
-    f.write(text.data(), static_cast<qint64>(text.size()));
-    return {};
-  };
-  std::vector<std::string> names;
-  for (const auto& in : m_inputs) names.push_back(in.rec->source_path);
-  for (const auto& [name, text] : {std::pair{QStringLiteral("summary.csv"), ev::summaryCsv(*m_result)},
-                                   std::pair{QStringLiteral("steps.csv"), ev::stepsCsv(*m_result)},
-                                   std::pair{QStringLiteral("summary.json"), core::jsonText(ev::resultToJson(*m_result, names), 2) + "\n"}}) {
-    const QString err = write(name, text);
-    if (!err.isEmpty()) return err;
-  }
+  std::vector<ev::InputLabel> labels;
+  for (const auto& in : m_inputs)
+    labels.push_back({in.rec->source_path, in.sensor.toStdString(), in.repetition});
+  if (auto w = ev::writeEvaluationFolder(dir.toStdString(), *m_result, labels); !w)
+    return QString::fromStdString(w.error().message);
   return {};
 }
 

@@ -2,7 +2,8 @@
 /// \file evaluation_page.hpp
 /// Evaluation workspace: pick recordings (repetitions, sensor labels), protocol, calibration,
 /// filters and their parameters; run the thesis-style evaluation in a worker thread with
-/// progress and cancel; show the result table in the thesis layout (copyable, CSV export),
+/// progress and cancel; show the result table in the thesis layout (core's evaluationTable,
+/// copyable, exported as the evaluation folder of `gimballab-cli evaluate`),
 /// per-step error plots for roll and pitch, and the static sections on the recording's plot.
 #include <QWidget>
 #include <atomic>
@@ -10,6 +11,7 @@
 #include <optional>
 
 #include "core/evaluation/evaluation.hpp"
+#include "core/evaluation/result_table.hpp"
 
 class QComboBox;
 class QCustomPlot;
@@ -53,7 +55,10 @@ class EvaluationPage : public QWidget {
   QTableWidget* resultTable() const { return m_table; }
   /// The table as tab-separated text (what Copy puts on the clipboard).
   QString tableText() const;
-  /// Writes summary.csv, steps.csv and summary.json into `dir`; returns an error message or "".
+  /// The table shown (core/evaluation/evaluation_tables.hpp evaluationTable of the result).
+  const core::evaluation::ResultTable& shownTable() const { return m_shown; }
+  /// Writes the evaluation folder (summary.csv, steps.csv, summary.json) into `dir`; returns an
+  /// error message or "".
   QString exportCsv(const QString& dir) const;
   int recordingCount() const { return static_cast<int>(m_inputs.size()); }
 
@@ -76,6 +81,7 @@ class EvaluationPage : public QWidget {
   std::vector<Input> m_inputs;
   std::vector<core::protocols::Protocol> m_protocols;
   std::optional<core::evaluation::EvaluationResult> m_result;
+  core::evaluation::ResultTable m_shown;  ///< the result's table as shown
   QString m_lastError;
   bool m_running = false;
   std::shared_ptr<std::atomic<bool>> m_cancel;

@@ -17,11 +17,18 @@
 #include <set>
 #include <sstream>
 
+#include "core/calibration/calibration_report.hpp"
+#include "core/evaluation/evaluation.hpp"
+#include "core/evaluation/evaluation_tables.hpp"
+#include "core/evaluation/result_table.hpp"
+#include "core/protocols/protocol.hpp"
 #include "core/session/session_reader.hpp"
 
 namespace gimballab::ui {
 
 namespace fs = std::filesystem;
+namespace cal = core::calibration;
+namespace ev = core::evaluation;
 using nlohmann::json;
 
 namespace {
@@ -54,13 +61,46 @@ QString matrixHtml(const char* name, const Eigen::Matrix3d& m, int decimals) {
   return h + QStringLiteral("</table>");
 }
 
-QString vectorHtml(const char* name, const Eigen::Vector3d& v, int decimals, const QString& unit) {
-  return QStringLiteral("<p>%1 = [%2, %3, %4] %5</p>")
-      .arg(QString::fromLatin1(name), num(v(0), decimals), num(v(1), decimals), num(v(2), decimals), unit.toHtmlEscaped());
+/// A result table as an HTML table (numbers right-aligned) followed by its notes.
+QString tableHtml(const ev::ResultTable& t) {
+  QString h = QStringLiteral("<table class='t'><tr>");
+  for (const auto& head : t.headers) h += QStringLiteral("<th>%1</th>").arg(esc(head));
+  h += QStringLiteral("</tr>");
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    h += QStringLiteral("<tr>");
+    for (std::size_t c = 0; c < t.rows[r].size(); ++c)
+      h += QStringLiteral("<td%1>%2</td>")
+               .arg(t.isNumber(r, c) ? QStringLiteral(" class='num'") : QString(),
+                    esc(t.rows[r][c]));
+    h += QStringLiteral("</tr>");
+  }
+  h += QStringLiteral("</table>");
+  for (const auto& n : t.notes) h += QStringLiteral("<p class='note'>%1</p>").arg(esc(n));
+  return h;
+}
+
+/// The calibration with its grades: from its stored quality figures when there are some.
+cal::CalibrationOutcome outcomeOf(const ReportInputs::Calibration& c,
+                                  std::vector<std::string>& notes) {
+  if (c.quality.is_object()) {
+    cal::FerrarisResult r;
+    r.info = c.info;
+    if (auto q = cal::qualityFromJson(c.quality, c.name + " quality", r); q)
+      return cal::makeCalibrationOutcome(std::move(r), cal::SectionOrigin::Given, {});
+    else
+      notes.push_back(q.error().message);
+  }
+  return cal::ungradedOutcome(c.info);
+}
+
+/// The evaluation table of a stored summary, with its protocol's title when the protocol is known.
+ev::ResultTable evaluationTableOf(const ev::EvaluationResult& r) {
+  if (auto p = core::protocols::findProtocol(r.protocol)) return ev::evaluationTable(r, *p);
+  return ev::evaluationTable(r);
 }
 
 /// A simple line chart of per-step RMSE series (one line per sensor x filter).
-QImage stepChart(const json& perStep, const std::string& key, const QString& title) {
+QImage stepChart(const std::vector<ev::TableRow>& rows, bool roll, const QString& title) {
   const int w = 1400, h = 560, left = 110, right = 330, top = 60, bottom = 80;
   QImage img(w, h, QImage::Format_RGB32);
   img.fill(Qt::white);
@@ -68,12 +108,14 @@ QImage stepChart(const json& perStep, const std::string& key, const QString& tit
   p.setRenderHint(QPainter::Antialiasing);
   QFont f(QStringLiteral("DejaVu Sans"), 16);
   p.setFont(f);
+  const auto series = [roll](const ev::TableRow& row) -> const std::vector<double>& {
+    return roll ? row.roll.per_step_rmse_deg : row.pitch.per_step_rmse_deg;
+  };
   double ymax = 0;
   std::size_t nmax = 0;
-  for (const auto& s : perStep) {
-    if (!s.contains(key)) continue;
-    for (double v : s.at(key)) ymax = std::max(ymax, v);
-    nmax = std::max(nmax, s.at(key).size());
+  for (const auto& row : rows) {
+    for (double v : series(row)) ymax = std::max(ymax, v);
+    nmax = std::max(nmax, series(row).size());
   }
   if (ymax <= 0) ymax = 1;
   ymax *= 1.1;
@@ -104,30 +146,25 @@ QImage stepChart(const json& perStep, const std::string& key, const QString& tit
     p.drawText(QRectF(xAt(i) - 30, plot.bottom() + 5, 60, 30), Qt::AlignHCenter, QString::number(i + 1));
   int idx = 0;
   std::set<std::string> filters;
-  std::vector<std::string> sensors;
-  for (const auto& s : perStep) {
-    const std::string sensor = s.value("sensor", "");
-    if (std::find(sensors.begin(), sensors.end(), sensor) == sensors.end()) sensors.push_back(sensor);
-  }
-  for (const auto& s : perStep) {
-    if (!s.contains(key)) continue;
-    const auto& v = s.at(key);
-    const std::string filter = s.value("filter", "");
-    const std::string sensor = s.value("sensor", "");
-    const auto fi = static_cast<std::size_t>(std::distance(filters.begin(), filters.insert(filter).first));
+  for (const auto& row : rows) {
+    const auto& v = series(row);
+    if (v.empty()) continue;
+    const auto fi =
+        static_cast<std::size_t>(std::distance(filters.begin(), filters.insert(row.filter).first));
     QPen pen(colours[fi % 6], 3);
-    if (!sensors.empty() && sensor != sensors.front()) pen.setStyle(Qt::DashLine);
+    if (row.sensor != rows.front().sensor) pen.setStyle(Qt::DashLine);
     p.setPen(pen);
     QPainterPath path;
     for (std::size_t i = 0; i < v.size(); ++i) {
-      const QPointF pt(xAt(i), plot.bottom() - v[i].get<double>() / ymax * plot.height());
+      const QPointF pt(xAt(i), plot.bottom() - v[i] / ymax * plot.height());
       if (i == 0) path.moveTo(pt);
       else path.lineTo(pt);
     }
     p.drawPath(path);
     p.drawLine(plot.right() + 20, top + 20 + idx * 34, plot.right() + 70, top + 20 + idx * 34);
     p.setPen(Qt::black);
-    p.drawText(plot.right() + 80, top + 28 + idx * 34, QString::fromStdString(sensor + " · " + filter));
+    p.drawText(plot.right() + 80, top + 28 + idx * 34,
+               QString::fromStdString(row.sensor + " · " + row.filter));
     ++idx;
   }
   return img;
@@ -165,7 +202,10 @@ core::Result<ReportInputs> collectReportInputs(const std::string& src) {
         }
         in.calibrations.push_back({r.name, c->info, j.contains("quality") ? j.at("quality") : json()});
       } else if (r.kind == "evaluation" || looksLikeEvaluation(j)) {
-        in.evaluations.push_back({r.name, j});
+        if (auto e = ev::resultFromJson(j, src + " result " + r.name); e)
+          in.evaluations.push_back({r.name, j});
+        else
+          in.notes.push_back(e.error().message + "; left out");
       }
     }
     for (const auto& n : reader->notes()) in.notes.push_back("Note: " + n.text);
@@ -200,11 +240,17 @@ core::Result<ReportInputs> collectReportInputs(const std::string& src) {
             qs >> quality;
           } catch (const std::exception&) {
             quality = json();
+            in.notes.push_back(
+                q.string() +
+                ": not valid JSON; the calibration is shown without its quality figures");
           }
         }
         in.calibrations.push_back({rel, c->info, quality});
       } else if (looksLikeEvaluation(j)) {
-        in.evaluations.push_back({rel, j});
+        if (auto e = ev::resultFromJson(j, f.string()); e)
+          in.evaluations.push_back({rel, j});
+        else
+          in.notes.push_back(e.error().message + "; left out");
       }
     }
   }
@@ -238,42 +284,34 @@ core::Result<void> writeReportPdf(const ReportInputs& in, const std::string& pdf
             matrixHtml("R_a", i.R_a, 5) + QStringLiteral("</td></tr><tr><td>") + matrixHtml("K_g", i.K_g, 5) +
             QStringLiteral("</td><td>") + matrixHtml("R_g", i.R_g, 5) + QStringLiteral("</td></tr><tr><td>") +
             matrixHtml("K_ga", i.K_ga, 6) + QStringLiteral("</td><td></td></tr></table>");
-    html += vectorHtml("b_a", i.b_a, 5, QString::fromStdString(i.from_acc_unit.value_or("")));
-    html += vectorHtml("b_g", i.b_g, 5, QString::fromStdString(i.from_gyr_unit.value_or("")));
-    if (c.quality.is_object() && c.quality.contains("statics")) {
-      html += QStringLiteral("<table class='t'><tr><th>position</th><th>|acc| calibrated (m/s²)</th><th>gyro STD</th>"
-                             "<th>confidence</th></tr>");
-      for (const auto& s : c.quality.at("statics"))
-        html += QStringLiteral("<tr><td>%1</td><td class='num'>%2</td><td class='num'>%3</td><td class='num'>%4</td></tr>")
-                    .arg(esc(s.value("label", "")), num(s.value("acc_cal_norm_m_s2", 0.0)), num(s.value("gyr_std", 0.0)),
-                         num(s.value("confidence", 0.0), 2));
-      html += QStringLiteral("</table>");
-    }
+    std::vector<std::string> problems;
+    const cal::CalibrationOutcome outcome = outcomeOf(c, problems);
+    for (const auto& n : problems) html += QStringLiteral("<p class='note'>%1</p>").arg(esc(n));
+    html += tableHtml(cal::calibrationTable(outcome));
+    if (outcome.graded && !outcome.result.quality.statics.empty())
+      html += tableHtml(cal::sectionQualityTable(outcome));
   }
 
   int chart = 0;
   if (!in.evaluations.empty()) html += QStringLiteral("<h2>Orientation evaluations</h2>");
   for (const auto& e : in.evaluations) {
-    const json& s = e.summary;
-    html += QStringLiteral("<h3>%1 (%2)</h3><p class='note'>Static sections: %3. %4</p>")
-                .arg(esc(s.value("protocol", "")), esc(e.name), esc(s.value("sections_method", "")),
-                     esc(s.value("aggregation_description", std::string())));
-    html += QStringLiteral("<table class='t'><tr><th>Sensor</th><th>Filter</th><th>Reps</th><th>Roll RMSE (°)</th>"
-                           "<th>Roll STD (°)</th><th>Pitch RMSE (°)</th><th>Pitch STD (°)</th><th>Angle RMSE (°)</th></tr>");
-    for (const auto& row : s.value("tables", json::array()))
-      html += QStringLiteral("<tr><td>%1</td><td>%2</td><td class='num'>%3</td><td class='num'>%4</td><td class='num'>%5</td>"
-                             "<td class='num'>%6</td><td class='num'>%7</td><td class='num'>%8</td></tr>")
-                  .arg(esc(row.value("sensor", "")), esc(row.value("filter", "")))
-                  .arg(row.value("n_repetitions", 0))
-                  .arg(num(row.value("rmse_roll_deg", 0.0), 3), num(row.value("std_roll_deg", 0.0), 3),
-                       num(row.value("rmse_pitch_deg", 0.0), 3), num(row.value("std_pitch_deg", 0.0), 3),
-                       num(row.value("rmse_angle_deg", 0.0), 3));
-    html += QStringLiteral("</table>");
-    if (s.contains("per_step") && !s.at("per_step").empty()) {
-      const std::string key = s.value("axis", "") == "roll" ? "rmse_roll_deg" : "rmse_pitch_deg";
-      const QImage img = stepChart(s.at("per_step"), key,
-                                   QObject::tr("%1 error per step, RMSE over repetitions")
-                                       .arg(QString::fromStdString(s.value("axis", "") == "roll" ? "Roll" : "Pitch")));
+    auto r = ev::resultFromJson(e.summary, e.name);
+    if (!r) {
+      html += QStringLiteral("<h3>%1</h3><p class='note'>%2</p>")
+                  .arg(esc(e.name), esc(r.error().message));
+      continue;
+    }
+    const ev::ResultTable table = evaluationTableOf(*r);
+    html += QStringLiteral("<h3>%1 (%2)</h3>").arg(esc(table.title), esc(e.name));
+    html += tableHtml(table);
+    bool series = false;
+    for (const auto& row : r->table) series = series || !row.pitch.per_step_rmse_deg.empty();
+    if (series) {
+      const bool roll = r->axis == "roll";
+      const QImage img =
+          stepChart(r->table, roll,
+                    QObject::tr("%1 error per step, RMSE over repetitions")
+                        .arg(roll ? QStringLiteral("Roll") : QStringLiteral("Pitch")));
       const QUrl url(QStringLiteral("chart%1.png").arg(chart++));
       doc.addResource(QTextDocument::ImageResource, url, img);
       html += QStringLiteral("<p><img src='%1' width='620'></p>").arg(url.toString());
@@ -305,33 +343,38 @@ core::Result<void> writeReportPdf(const ReportInputs& in, const std::string& pdf
 core::Result<void> writeReportCsv(const ReportInputs& in, const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) return core::fail(dir + ": cannot create folder (" + ec.message() + ")");
-  {
-    std::ofstream f(fs::path(dir) / "calibrations.csv");
-    if (!f) return core::fail(dir + "/calibrations.csv: cannot write");
-    f << "calibration,matrix,row,col,value\n";
-    f.precision(17);
-    for (const auto& c : in.calibrations) {
-      const auto& i = c.info;
-      const std::pair<const char*, const Eigen::Matrix3d*> ms[] = {{"K_a", &i.K_a}, {"R_a", &i.R_a}, {"K_g", &i.K_g},
-                                                                   {"R_g", &i.R_g}, {"K_ga", &i.K_ga}};
-      for (const auto& [name, m] : ms)
-        for (int r = 0; r < 3; ++r)
-          for (int k = 0; k < 3; ++k) f << '"' << c.name << "\"," << name << ',' << r << ',' << k << ',' << (*m)(r, k) << '\n';
-      for (const auto& [name, v] : {std::pair{"b_a", &i.b_a}, std::pair{"b_g", &i.b_g}})
-        for (int r = 0; r < 3; ++r) f << '"' << c.name << "\"," << name << ',' << r << ",0," << (*v)(r) << '\n';
-    }
+  if (ec)
+    return core::fail(core::ErrorKind::Io, dir + ": cannot create folder (" + ec.message() + ")",
+                      {dir});
+  ev::ResultTable entries;
+  entries.title = "Calibration matrices and biases, one row per entry";
+  entries.headers = entries.keys = {"calibration", "matrix", "row", "col", "value"};
+  for (const auto& c : in.calibrations) {
+    const auto& i = c.info;
+    const std::pair<const char*, const Eigen::Matrix3d*> ms[] = {
+        {"K_a", &i.K_a}, {"R_a", &i.R_a}, {"K_g", &i.K_g}, {"R_g", &i.R_g}, {"K_ga", &i.K_ga}};
+    for (const auto& [name, m] : ms)
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k)
+          entries.addRow({ev::Cell::label(c.name), ev::Cell::label(name), ev::Cell::integer(r),
+                          ev::Cell::integer(k), ev::Cell::number((*m)(r, k), 6)});
+    for (const auto& [name, v] : {std::pair{"b_a", &i.b_a}, std::pair{"b_g", &i.b_g}})
+      for (int r = 0; r < 3; ++r)
+        entries.addRow({ev::Cell::label(c.name), ev::Cell::label(name), ev::Cell::integer(r),
+                        ev::Cell::integer(0), ev::Cell::number((*v)(r), 6)});
   }
+  if (auto w = ev::writeCsv(entries, (fs::path(dir) / "calibrations.csv").string()); !w) return w;
+  std::set<std::string> written;
   for (const auto& e : in.evaluations) {
-    const std::string name = e.summary.value("protocol", std::string("evaluation")) + "_summary.csv";
-    std::ofstream f(fs::path(dir) / name);
-    if (!f) return core::fail(dir + "/" + name + ": cannot write");
-    f.precision(10);
-    f << "sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions\n";
-    for (const auto& row : e.summary.value("tables", json::array()))
-      f << row.value("sensor", "") << ',' << row.value("filter", "") << ',' << row.value("rmse_roll_deg", 0.0) << ','
-        << row.value("rmse_pitch_deg", 0.0) << ',' << row.value("std_roll_deg", 0.0) << ','
-        << row.value("std_pitch_deg", 0.0) << ',' << row.value("n_repetitions", 0) << '\n';
+    auto r = ev::resultFromJson(e.summary, e.name);
+    if (!r) return std::unexpected(r.error());
+    std::string stem = r->protocol.empty() ? std::string("evaluation") : r->protocol;
+    for (char& ch : stem)
+      if (ch == '/' || ch == '\\') ch = '_';
+    std::string name = stem + "_summary.csv";
+    for (int k = 2; !written.insert(name).second; ++k)
+      name = stem + "_" + std::to_string(k) + "_summary.csv";
+    if (auto w = ev::writeCsv(ev::summaryTable(*r), (fs::path(dir) / name).string()); !w) return w;
   }
   return {};
 }

@@ -1,14 +1,16 @@
 // `calibrate FILE --out CAL.json [--sections SECTIONS.json | --auto] [--protocol NAME]
 // [--rate-hz HZ] [--from-units ACC,GYR] [--expected-angle DEG] [--gravity M_S2]
 // [--type ferraris|turntable] [--json]`: Ferraris calibration into imucal's calibration JSON.
-// Sections: --sections file, else the annotated sections of an imucal CSV, else automatic.
+// Sections (core/calibration/section_source.hpp): --sections file, else the annotated sections
+// of an imucal CSV, else automatic.
 #include <cmath>
 #include "core/json_text.hpp"
 
 #include "cli/command.hpp"
-#include "core/calibration/auto_sections.hpp"
 #include "core/calibration/calibration_quality.hpp"
+#include "core/calibration/calibration_report.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
+#include "core/calibration/section_source.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol.hpp"
 
@@ -35,52 +37,6 @@ struct CalibrateOptions {
 };
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
-
-nlohmann::json angles(const cal::ColumnAnglesDeg& a) {
-  return {{"xy", a.xy}, {"xz", a.xz}, {"yz", a.yz}};
-}
-
-nlohmann::json qualityJson(const cal::FerrarisResult& r) {
-  nlohmann::json statics = nlohmann::json::array(), rotations = nlohmann::json::array();
-  for (const auto& s : r.quality.statics)
-    statics.push_back(
-        {{"label", s.label},
-         {"start", s.range.start},
-         {"end", s.range.end},
-         {"n_samples", s.range.size()},
-         {"acc_mean", vec(s.acc_mean)},
-         {"acc_norm_mean", s.acc_norm_mean},
-         {"acc_norm_std_rel", s.acc_norm_std_rel},
-         {"gyr_mean", vec(s.gyr_mean)},
-         {"gyr_std", s.gyr_std},
-         {"gyr_std_dps", s.gyr_std_dps ? nlohmann::json(*s.gyr_std_dps) : nlohmann::json(nullptr)},
-         {"position_tilt_deg", s.position_tilt_deg},
-         {"acc_cal_norm_m_s2", s.acc_cal_norm_m_s2},
-         {"acc_cal_error_m_s2", s.acc_cal_error_m_s2},
-         {"motion", s.motion},
-         {"confidence", s.confidence}});
-  for (const auto& q : r.quality.rotations)
-    rotations.push_back({{"label", q.label},
-                         {"start", q.range.start},
-                         {"end", q.range.end},
-                         {"n_samples", q.range.size()},
-                         {"integral_raw", vec(q.integral_raw)},
-                         {"angle_raw_deg", q.angle_raw_deg ? nlohmann::json(*q.angle_raw_deg)
-                                                           : nlohmann::json(nullptr)},
-                         {"axis", vec(q.axis)},
-                         {"axis_dominance", q.axis_dominance},
-                         {"axis_offset_deg", q.axis_offset_deg},
-                         {"integral_cal_deg", vec(q.integral_cal_deg)},
-                         {"angle_cal_deg", q.angle_cal_deg},
-                         {"sense_matches", q.sense_matches},
-                         {"confidence", q.confidence}});
-  return {{"static", statics},
-          {"rotations", rotations},
-          {"R_a_non_orthogonality_deg", angles(r.quality.R_a_non_orthogonality_deg)},
-          {"R_g_non_orthogonality_deg", angles(r.quality.R_g_non_orthogonality_deg)},
-          {"reversed_rotation", r.quality.reversed_rotation},
-          {"confidence", r.quality.confidence}};
-}
 
 int runCalibrate(const CalibrateOptions& o) {
   if (o.rate_hz < 0.0 || !std::isfinite(o.rate_hz))
@@ -116,35 +72,15 @@ int runCalibrate(const CalibrateOptions& o) {
   if (!rec) return failed;
   if (o.rate_hz > 0.0) rec->rate_hz = o.rate_hz;
 
-  cal::FerrarisSections sections;
-  std::string source;
-  std::vector<std::string> notes;
-  if (!o.sections.empty()) {
-    auto s = cal::readSectionsFile(o.sections);
-    if (!s) return reportError(s.error().message);
-    sections = *s;
-    source = "file";
-  } else {
-    std::optional<cal::FerrarisSections> annotated;
-    if (!o.auto_sections) {
-      auto a = cal::sectionsFromRecording(*rec);
-      if (!a) return reportError(a.error().message);
-      annotated = *a;
-    }
-    if (annotated) {
-      sections = *annotated;
-      source = "annotated";
-    } else {
-      cal::AutoSectionParams ap;
-      ap.rate_hz = rec->rate_hz;
-      ap.expected_turn_deg = std::abs(params.expectedAngleDeg());
-      auto a = cal::autoSections(*rec, ap);
-      if (!a) return reportError(a.error().message);
-      sections = a->sections;
-      notes = a->notes;
-      source = "auto";
-    }
-  }
+  cal::SectionRequest request;
+  request.file = o.sections;
+  request.use_annotated = !o.auto_sections;
+  request.expected_turn_deg = std::abs(params.expectedAngleDeg());
+  auto chosen = cal::chooseSections(*rec, request);
+  if (!chosen) return reportError(chosen.error().message);
+  const cal::FerrarisSections& sections = chosen->sections;
+  const std::string source = cal::toString(chosen->origin);
+  const std::vector<std::string>& notes = chosen->notes;
 
   std::optional<cal::CalibrationInfo> previous;
   if (!o.previous.empty()) {
@@ -152,8 +88,11 @@ int runCalibrate(const CalibrateOptions& o) {
     if (!p) return reportError(p.error().message);
     previous = p->info;
   }
-  auto r = cal::computeFerraris(*rec, sections, params);
-  if (!r) return reportError(o.file + ": " + r.error().message);
+  auto computed = cal::computeFerraris(*rec, sections, params);
+  if (!computed) return reportError(o.file + ": " + computed.error().message);
+  const cal::CalibrationOutcome outcome =
+      cal::makeCalibrationOutcome(std::move(*computed), chosen->origin, chosen->description);
+  const cal::FerrarisResult* r = &outcome.result;
   nlohmann::json change = nullptr;
   if (previous) {
     auto c = cal::compareCalibrations(r->info, *previous);
@@ -181,7 +120,7 @@ int runCalibrate(const CalibrateOptions& o) {
         {"cal_type", std::string(cal::calTypeName(r->info.cal_type))},
         {"from_acc_unit", r->info.from_acc_unit.value_or("")},
         {"from_gyr_unit", r->info.from_gyr_unit.value_or("")},
-        {"quality", qualityJson(*r)},
+        {"quality", cal::qualityToJson(*r, outcome.grades)},
         {"warnings", r->warnings},
         {"notes", notes},
         {"load_warnings", rec->warnings},
@@ -202,7 +141,9 @@ int runCalibrate(const CalibrateOptions& o) {
       std::cout << "  " << q.label << " [" << q.range.start << ", " << q.range.end
                 << ")  calibrated angle " << q.angle_cal_deg << " deg, axis off by "
                 << q.axis_offset_deg << " deg" << (q.sense_matches ? "" : "  REVERSED") << "\n";
-    std::cout << "  confidence " << r->quality.confidence << "\n";
+    std::cout << "  confidence " << r->quality.confidence << ", grade "
+              << cal::gradeName(outcome.grades.overall.grade) << "\n";
+    for (const auto& why : outcome.grades.overall.reasons) std::cout << "    " << why << "\n";
     if (!change.is_null())
       std::cout << "  change vs " << o.previous << ": R_a column angles "
                 << core::jsonText(change["R_a_column_angle_deg"]) << " deg, R_g column angles "

@@ -2,14 +2,15 @@
 // calibration per sensor, then the 18 deg and defined-steps evaluations (repetitions x
 // sensors), writing calibration JSON, CSV tables and the PDF report into DIR.
 #include <filesystem>
-#include "core/json_text.hpp"
-#include <fstream>
 
 #include "cli/command.hpp"
-#include "core/calibration/auto_sections.hpp"
+#include "core/calibration/calibration_report.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
+#include "core/calibration/section_source.hpp"
 #include "core/evaluation/evaluation.hpp"
+#include "core/evaluation/result_table.hpp"
 #include "core/io/recording_csv.hpp"
+#include "core/json_text.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 
 namespace gimballab::cli {
@@ -30,23 +31,6 @@ struct DemoOptions {
   int repetitions = 5;
   bool json = false;
 };
-
-bool writeText(const fs::path& p, const std::string& text) {
-  std::ofstream f(p, std::ios::binary);
-  f << text;
-  return static_cast<bool>(f);
-}
-
-nlohmann::json qualitySummary(const cal::FerrarisResult& r) {
-  nlohmann::json statics = nlohmann::json::array();
-  for (const auto& s : r.quality.statics)
-    statics.push_back({{"label", s.label}, {"acc_cal_norm_m_s2", s.acc_cal_norm_m_s2},
-                       {"gyr_std", s.gyr_std}, {"confidence", s.confidence}});
-  nlohmann::json rotations = nlohmann::json::array();
-  for (const auto& q : r.quality.rotations)
-    rotations.push_back({{"label", q.label}, {"angle_cal_deg", q.angle_cal_deg}, {"confidence", q.confidence}});
-  return {{"statics", statics}, {"rotations", rotations}, {"warnings", r.warnings}};
-}
 
 /// Largest errors of a calibration against the simulator's truth.
 nlohmann::json recoveryErrors(const cal::CalibrationInfo& c, const core::gimbal::ImuErrors& t) {
@@ -88,18 +72,30 @@ int runDemo(const DemoOptions& o) {
     fs::create_directories(dir, ec);
     if (auto w = io::writeRecordingCsv(sim.recording, (dir / "ferraris-gimbal.csv").string()); !w)
       return reportError(w.error().message);
-    auto sections = cal::autoSections(sim.recording);
+    cal::SectionRequest request;
+    request.use_annotated = false;
+    request.expected_turn_deg = std::abs(ferraris->expected_angle_deg);
+    auto sections = cal::chooseSections(sim.recording, request);
     if (!sections) return reportError(label + " ferraris-gimbal: " + sections.error().message);
     cal::FerrarisParams fp;
     fp.comment = "GimbalLab demo, simulated " + label;
     auto result = cal::computeFerraris(sim.recording, sections->sections, fp);
     if (!result) return reportError(label + " ferraris-gimbal: " + result.error().message);
-    if (auto w = cal::writeCalibrationFile(result->info, (dir / (label + "_ferraris.json")).string()); !w)
+    const auto outcome =
+        cal::makeCalibrationOutcome(std::move(*result), sections->origin, sections->description);
+    const auto& info = outcome.result.info;
+    if (auto w = cal::writeCalibrationFile(info, (dir / (label + "_ferraris.json")).string()); !w)
       return reportError(w.error().message);
-    writeText(dir / (label + "_ferraris.quality.json"), core::jsonText(qualitySummary(*result), 2) + "\n");
-    cals[label] = result->info;
-    summary["sensors"].push_back({{"sensor", label}, {"calibration", (dir / (label + "_ferraris.json")).string()},
-                                  {"recovery", recoveryErrors(result->info, p.imu)}});
+    if (auto w = ev::writeTextFileAtomic(
+            (dir / (label + "_ferraris.quality.json")).string(),
+            core::jsonText(cal::qualityToJson(outcome.result, outcome.grades), 2) + "\n");
+        !w)
+      return reportError(w.error().message);
+    cals[label] = info;
+    summary["sensors"].push_back({{"sensor", label},
+                                  {"calibration", (dir / (label + "_ferraris.json")).string()},
+                                  {"grade", cal::gradeName(outcome.grades.overall.grade)},
+                                  {"recovery", recoveryErrors(info, p.imu)}});
   }
 
   for (const char* name : {"steps18-pitch", "steps18-roll", "defined-steps-pitch", "defined-steps-roll"}) {
@@ -121,12 +117,8 @@ int runDemo(const DemoOptions& o) {
     auto result = ev::evaluate(inputs, *protocol, eo);
     if (!result) return reportError(std::string(name) + ": " + result.error().message);
     const fs::path dir = fs::path(o.out) / name;
-    fs::create_directories(dir, ec);
-    std::vector<std::string> names;
-    for (const auto& in : inputs) names.push_back(in.recording.source_path);
-    if (!writeText(dir / "steps.csv", ev::stepsCsv(*result)) || !writeText(dir / "summary.csv", ev::summaryCsv(*result)) ||
-        !writeText(dir / "summary.json", core::jsonText(ev::resultToJson(*result, names), 2) + "\n"))
-      return reportError((dir / "summary.csv").string() + ": cannot write");
+    if (auto w = ev::writeEvaluationFolder(dir.string(), *result, ev::inputLabels(inputs)); !w)
+      return reportError(w.error().message);
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& row : result->table)
       rows.push_back({{"sensor", row.sensor}, {"filter", row.filter}, {"rmse_roll_deg", row.roll.rmse_mean_deg},
@@ -144,7 +136,10 @@ int runDemo(const DemoOptions& o) {
   summary["report"] = nullptr;
   std::cerr << "note: this gimballab-cli was built without Qt, so no PDF report was written\n";
 #endif
-  writeText(fs::path(o.out) / "demo.json", core::jsonText(summary, 2) + "\n");
+  if (auto w = ev::writeTextFileAtomic((fs::path(o.out) / "demo.json").string(),
+                                       core::jsonText(summary, 2) + "\n");
+      !w)
+    return reportError(w.error().message);
   if (o.json) printJson(summary);
   else std::cout << "demo written to " << o.out << "\n";
   return kExitOk;

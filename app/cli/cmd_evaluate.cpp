@@ -3,15 +3,14 @@
 // [--aggregate steps|repetitions] --out DIR [--json]`: the thesis-style evaluation of one or more
 // repetitions (CLI contract). Files with the same sensor label are the repetitions of that sensor,
 // in the order given. Writes DIR/steps.csv, DIR/summary.csv and DIR/summary.json.
-#include <cstdio>
-#include "core/json_text.hpp"
+#include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 
 #include "cli/command.hpp"
 #include "core/calibration/calibration_info.hpp"
 #include "core/evaluation/evaluation.hpp"
+#include "core/evaluation/evaluation_tables.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol.hpp"
@@ -47,21 +46,6 @@ std::vector<std::string> splitComma(const std::string& s) {
     a = b + 1;
   }
   return out;
-}
-
-bool writeText(const fs::path& path, const std::string& text, std::string& err) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (!f) {
-    err = path.string() + ": cannot open for writing";
-    return false;
-  }
-  f << text;
-  f.close();
-  if (!f) {
-    err = path.string() + ": write failed";
-    return false;
-  }
-  return true;
 }
 
 int runEvaluate(const EvaluateOptions& o) {
@@ -141,49 +125,21 @@ int runEvaluate(const EvaluateOptions& o) {
   if (!r) return reportError(r.error().message);
   for (const auto& w : warnings) r->diagnostics.push_back(w);
 
-  std::error_code ec;
-  fs::create_directories(o.out, ec);
-  if (ec) return reportError(o.out + ": cannot create directory: " + ec.message());
   const fs::path dir(o.out);
-  nlohmann::json j = ev::resultToJson(*r, o.files);
-  j["files"] = o.files;
-  nlohmann::json labels = nlohmann::json::array();
-  for (const auto& in : inputs)
-    labels.push_back({{"sensor", in.sensor}, {"repetition", in.repetition}});
-  j["inputs"] = labels;
-  std::string err;
-  if (!writeText(dir / "steps.csv", ev::stepsCsv(*r), err) ||
-      !writeText(dir / "summary.csv", ev::summaryCsv(*r), err) ||
-      !writeText(dir / "summary.json", core::jsonText(j, 2) + "\n", err))
-    return reportError(err);
+  std::vector<ev::InputLabel> labels = ev::inputLabels(inputs);
+  for (std::size_t i = 0; i < labels.size() && i < o.files.size(); ++i) labels[i].file = o.files[i];
+  if (auto w = ev::writeEvaluationFolder(o.out, *r, labels); !w)
+    return reportError(w.error().message);
 
   if (o.json) {
+    nlohmann::json j = ev::summaryJson(*r, labels);
     j["out"] = o.out;
     printJson(j);
     return kExitOk;
   }
   std::cout << r->protocol << ": " << inputs.size() << " recording(s), " << r->sensors.size()
-            << " sensor(s), sections " << ev::sectionMethodName(r->section_method) << "\n";
-  if (!r->table.empty()) {
-    std::cout << (r->aggregation == ev::Aggregation::Steps
-                      ? "RMSE = mean over steps of the per-step RMSE over repetitions; STD (N-1) "
-                        "over steps\n"
-                      : "RMSE = mean over repetitions of the RMSE over steps; STD (N-1) over "
-                        "repetitions\n");
-    std::printf("%-16s %-12s %10s %10s %10s %10s %5s\n", "sensor", "filter", "rmse_roll",
-                "rmse_pitch", "std_roll", "std_pitch", "reps");
-    for (const auto& row : r->table)
-      std::printf("%-16s %-12s %10.3f %10.3f %10.3f %10.3f %5d\n", row.sensor.c_str(),
-                  row.filter.c_str(), row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg,
-                  row.roll.rmse_std_deg, row.pitch.rmse_std_deg, row.n_repetitions);
-  }
-  for (const auto& z : r->z_turns)
-    std::printf("%s #%d: acc_z inner %.4f g (STD %.4f), bearing %.4f g (STD %.4f)\n",
-                z.sensor.c_str(), z.repetition, z.inner_mean_g, z.inner_std_g, z.bearing_mean_g,
-                z.bearing_std_g);
-  for (const auto& y : r->y_axis)
-    std::printf("%s #%d %s: max |q_x| %.4f, max |q_z| %.4f\n", y.sensor.c_str(), y.repetition,
-                y.filter.c_str(), y.max_abs_qx, y.max_abs_qz);
+            << " sensor(s)\n"
+            << ev::plainText(ev::evaluationTable(*r, *protocol));
   std::cout << "wrote " << (dir / "steps.csv").string() << ", " << (dir / "summary.csv").string()
             << ", " << (dir / "summary.json").string() << "\n";
   for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";

@@ -2,13 +2,15 @@
 
 #include <algorithm>
 #include <atomic>
-#include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <mutex>
 #include <set>
 #include <thread>
 
+#include "core/evaluation/evaluation_tables.hpp"
 #include "core/filters/filter_registry.hpp"
+#include "core/json_text.hpp"
 
 namespace gimballab::core::evaluation {
 
@@ -69,22 +71,6 @@ struct Prepared {
   std::vector<SampleRange> rest;
   std::optional<Error> error;
 };
-
-void putNumber(std::string& line, double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  line.append(buf, r.ptr);
-}
-
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + '"';
-}
 
 nlohmann::json statsJson(const ErrorStats& s) {
   return {{"rmse_mean_deg", s.rmse_mean_deg},
@@ -479,35 +465,268 @@ nlohmann::json resultToJson(const EvaluationResult& r,
   return j;
 }
 
-std::string stepsCsv(const EvaluationResult& r) {
-  std::string s =
-      "sensor,repetition,filter,step,expected_deg,roll_err_deg,pitch_err_deg,angle_err_deg\n";
-  for (const auto& row : r.steps) {
-    s += csvField(row.sensor) + ',' + std::to_string(row.repetition) + ',' + csvField(row.filter) +
-         ',' + std::to_string(row.step);
-    for (double v : {row.error.expected_deg, row.error.roll_err_deg, row.error.pitch_err_deg,
-                     row.error.angle_err_deg}) {
-      s += ',';
-      putNumber(s, v);
+namespace {
+
+/// Reads resultToJson's form; the first problem is kept with the key it concerns.
+class JsonReader {
+ public:
+  explicit JsonReader(std::string where) : where_(std::move(where)) {}
+  std::string str(const nlohmann::json& o, const char* key, const std::string& path) {
+    if (!o.contains(key) || o.at(key).is_null()) return {};
+    if (!o.at(key).is_string()) {
+      bad(path + key, "a string");
+      return std::string();
     }
-    s += '\n';
+    return o.at(key).get<std::string>();
   }
-  return s;
+  double num(const nlohmann::json& o, const char* key, const std::string& path) {
+    if (!o.contains(key) || o.at(key).is_null()) return 0.0;
+    if (!o.at(key).is_number()) {
+      bad(path + key, "a number");
+      return 0.0;
+    }
+    return o.at(key).get<double>();
+  }
+  int integer(const nlohmann::json& o, const char* key, const std::string& path) {
+    if (!o.contains(key) || o.at(key).is_null()) return 0;
+    if (!o.at(key).is_number_integer()) {
+      bad(path + key, "a whole number");
+      return 0;
+    }
+    return o.at(key).get<int>();
+  }
+  std::vector<double> nums(const nlohmann::json& o, const char* key, const std::string& path) {
+    std::vector<double> out;
+    for (const auto& v : array(o, key, path)) {
+      if (!v.is_number()) {
+        bad(path + key, "an array of numbers");
+        return std::vector<double>();
+      }
+      out.push_back(v.get<double>());
+    }
+    return out;
+  }
+  std::vector<std::string> strs(const nlohmann::json& o, const char* key, const std::string& path) {
+    std::vector<std::string> out;
+    for (const auto& v : array(o, key, path)) {
+      if (!v.is_string()) {
+        bad(path + key, "an array of strings");
+        return std::vector<std::string>();
+      }
+      out.push_back(v.get<std::string>());
+    }
+    return out;
+  }
+  const nlohmann::json& array(const nlohmann::json& o, const char* key, const std::string& path) {
+    static const nlohmann::json empty = nlohmann::json::array();
+    if (!o.contains(key) || o.at(key).is_null()) return empty;
+    if (!o.at(key).is_array()) {
+      bad(path + key, "an array");
+      return empty;
+    }
+    return o.at(key);
+  }
+  const nlohmann::json& object(const nlohmann::json& o, const char* key, const std::string& path) {
+    static const nlohmann::json empty = nlohmann::json::object();
+    if (!o.contains(key) || o.at(key).is_null()) return empty;
+    if (!o.at(key).is_object()) {
+      bad(path + key, "an object");
+      return empty;
+    }
+    return o.at(key);
+  }
+  ErrorStats stats(const nlohmann::json& o, const std::string& path) {
+    ErrorStats s;
+    s.rmse_mean_deg = num(o, "rmse_mean_deg", path);
+    s.rmse_std_deg = num(o, "rmse_std_deg", path);
+    s.mae_deg = num(o, "mae_deg", path);
+    s.mean_deg = num(o, "mean_deg", path);
+    s.std_deg = num(o, "std_deg", path);
+    s.max_abs_deg = num(o, "max_abs_deg", path);
+    s.per_step_rmse_deg = nums(o, "per_step_rmse_deg", path);
+    return s;
+  }
+  void bad(const std::string& key, const char* expected) {
+    if (!error)
+      error = Error{
+          where_ + ": " + key + " is not " + expected, ErrorKind::Format, {where_, {}, key, {}}};
+  }
+  std::optional<Error> error;
+
+ private:
+  std::string where_;
+};
+
+std::vector<SampleRange> rangePair(JsonReader& in, const nlohmann::json& o, const char* key,
+                                   const std::string& path) {
+  const auto v = in.nums(o, key, path);
+  if (v.size() != 2 || v[0] < 0 || v[1] < v[0]) return {};
+  return {SampleRange{static_cast<std::size_t>(v[0]), static_cast<std::size_t>(v[1])}};
 }
 
-std::string summaryCsv(const EvaluationResult& r) {
-  std::string s =
-      "sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions\n";
-  for (const auto& row : r.table) {
-    s += csvField(row.sensor) + ',' + csvField(row.filter);
-    for (double v : {row.roll.rmse_mean_deg, row.pitch.rmse_mean_deg, row.roll.rmse_std_deg,
-                     row.pitch.rmse_std_deg}) {
-      s += ',';
-      putNumber(s, v);
-    }
-    s += ',' + std::to_string(row.n_repetitions) + '\n';
+}  // namespace
+
+Result<EvaluationResult> resultFromJson(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object())
+    return fail(ErrorKind::Format, where + ": an evaluation result must be a JSON object", {where});
+  if (!j.contains("protocol") || !j.contains("tables"))
+    return fail(ErrorKind::Format, where + ": not an evaluation result (no 'protocol' or 'tables')",
+                {where, {}, j.contains("protocol") ? "tables" : "protocol", {}});
+  JsonReader in(where);
+  EvaluationResult r;
+  r.protocol = in.str(j, "protocol", "");
+  r.method = in.str(j, "method", "");
+  r.axis = in.str(j, "axis", "");
+  if (const std::string m = in.str(j, "sections_method", ""); !m.empty()) {
+    auto sm = sectionMethodFromName(m);
+    if (!sm)
+      return fail(ErrorKind::Format, where + ": sections_method: " + sm.error().message,
+                  {where, {}, "sections_method", {}});
+    r.section_method = *sm;
   }
-  return s;
+  if (const std::string a = in.str(j, "aggregation", ""); !a.empty()) {
+    auto ag = aggregationFromName(a);
+    if (!ag)
+      return fail(ErrorKind::Format, where + ": aggregation: " + ag.error().message,
+                  {where, {}, "aggregation", {}});
+    r.aggregation = *ag;
+  }
+  r.filters = in.strs(j, "filters", "");
+  r.sensors = in.strs(j, "sensors", "");
+  const auto& tables = in.array(j, "tables", "");
+  for (std::size_t k = 0; k < tables.size(); ++k) {
+    const auto& t = tables[k];
+    const std::string path = "tables[" + std::to_string(k) + "].";
+    if (!t.is_object()) {
+      in.bad(path.substr(0, path.size() - 1), "an object");
+      break;
+    }
+    TableRow row;
+    row.sensor = in.str(t, "sensor", path);
+    row.filter = in.str(t, "filter", path);
+    row.n_repetitions = in.integer(t, "n_repetitions", path);
+    row.n_steps = in.integer(t, "n_steps", path);
+    row.roll = in.stats(in.object(t, "roll", path), path + "roll.");
+    row.pitch = in.stats(in.object(t, "pitch", path), path + "pitch.");
+    row.angle = in.stats(in.object(t, "angle", path), path + "angle.");
+    // The flat keys are what every version wrote; they win over the nested statistics.
+    if (t.contains("rmse_roll_deg")) row.roll.rmse_mean_deg = in.num(t, "rmse_roll_deg", path);
+    if (t.contains("std_roll_deg")) row.roll.rmse_std_deg = in.num(t, "std_roll_deg", path);
+    if (t.contains("rmse_pitch_deg")) row.pitch.rmse_mean_deg = in.num(t, "rmse_pitch_deg", path);
+    if (t.contains("std_pitch_deg")) row.pitch.rmse_std_deg = in.num(t, "std_pitch_deg", path);
+    if (t.contains("rmse_angle_deg")) row.angle.rmse_mean_deg = in.num(t, "rmse_angle_deg", path);
+    if (t.contains("std_angle_deg")) row.angle.rmse_std_deg = in.num(t, "std_angle_deg", path);
+    r.table.push_back(std::move(row));
+  }
+  const auto& series = in.array(j, "per_step", "");
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const std::string path = "per_step[" + std::to_string(k) + "].";
+    if (!series[k].is_object()) continue;
+    const std::string sensor = in.str(series[k], "sensor", path),
+                      filter = in.str(series[k], "filter", path);
+    for (auto& row : r.table)
+      if (row.sensor == sensor && row.filter == filter) {
+        row.expected_deg = in.nums(series[k], "expected_deg", path);
+        if (row.roll.per_step_rmse_deg.empty())
+          row.roll.per_step_rmse_deg = in.nums(series[k], "rmse_roll_deg", path);
+        if (row.pitch.per_step_rmse_deg.empty())
+          row.pitch.per_step_rmse_deg = in.nums(series[k], "rmse_pitch_deg", path);
+        if (row.angle.per_step_rmse_deg.empty())
+          row.angle.per_step_rmse_deg = in.nums(series[k], "rmse_angle_deg", path);
+      }
+  }
+  const auto& secs = in.array(j, "sections", "");
+  for (std::size_t k = 0; k < secs.size(); ++k) {
+    const std::string path = "sections[" + std::to_string(k) + "].";
+    if (!secs[k].is_object()) continue;
+    SectionsFound sf;
+    sf.input = static_cast<std::size_t>(std::max(0, in.integer(secs[k], "input", path)));
+    sf.filter = in.str(secs[k], "filter", path);
+    for (const auto& v : in.nums(secs[k], "peaks", path))
+      sf.peaks.push_back(static_cast<std::size_t>(std::max(0.0, v)));
+    const auto& ranges = in.array(secs[k], "ranges", path);
+    for (std::size_t m = 0; m < ranges.size(); ++m) {
+      const std::string rp = path + "ranges[" + std::to_string(m) + "].";
+      if (!ranges[m].is_object()) continue;
+      const int a = in.integer(ranges[m], "start", rp), b = in.integer(ranges[m], "end", rp);
+      sf.ranges.push_back(
+          {static_cast<std::size_t>(std::max(0, a)), static_cast<std::size_t>(std::max(a, b))});
+      sf.step_ids.push_back(in.str(ranges[m], "step_id", rp));
+    }
+    r.sections.push_back(std::move(sf));
+  }
+  const auto& z = in.array(j, "construction_z", "");
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    const std::string path = "construction_z[" + std::to_string(k) + "].";
+    if (!z[k].is_object()) continue;
+    ZTurnStats t;
+    t.input = k;
+    t.sensor = in.str(z[k], "sensor", path);
+    t.repetition = in.integer(z[k], "repetition", path);
+    t.inner_mean_g = in.num(z[k], "inner_mean_g", path);
+    t.inner_std_g = in.num(z[k], "inner_std_g", path);
+    t.bearing_mean_g = in.num(z[k], "bearing_mean_g", path);
+    t.bearing_std_g = in.num(z[k], "bearing_std_g", path);
+    if (auto v = rangePair(in, z[k], "inner_turns", path); !v.empty()) t.inner_turns = v.front();
+    if (auto v = rangePair(in, z[k], "bearing_turns", path); !v.empty())
+      t.bearing_turns = v.front();
+    r.z_turns.push_back(t);
+  }
+  const auto& y = in.array(j, "construction_y", "");
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    const std::string path = "construction_y[" + std::to_string(k) + "].";
+    if (!y[k].is_object()) continue;
+    YAxisStats t;
+    t.sensor = in.str(y[k], "sensor", path);
+    t.repetition = in.integer(y[k], "repetition", path);
+    t.filter = in.str(y[k], "filter", path);
+    t.max_abs_qx = in.num(y[k], "max_abs_qx", path);
+    t.max_abs_qz = in.num(y[k], "max_abs_qz", path);
+    r.y_axis.push_back(t);
+  }
+  r.diagnostics = in.strs(j, "diagnostics", "");
+  if (in.error) return std::unexpected(*in.error);
+  return r;
+}
+
+std::string stepsCsv(const EvaluationResult& r) { return csvText(stepErrorTable(r)); }
+
+std::string summaryCsv(const EvaluationResult& r) { return csvText(summaryTable(r)); }
+
+std::vector<InputLabel> inputLabels(const std::vector<EvaluationInput>& inputs) {
+  std::vector<InputLabel> out;
+  out.reserve(inputs.size());
+  for (const auto& in : inputs) out.push_back({in.recording.source_path, in.sensor, in.repetition});
+  return out;
+}
+
+nlohmann::json summaryJson(const EvaluationResult& r, const std::vector<InputLabel>& inputs) {
+  std::vector<std::string> files;
+  nlohmann::json labels = nlohmann::json::array();
+  for (const auto& in : inputs) {
+    files.push_back(in.file);
+    labels.push_back({{"sensor", in.sensor}, {"repetition", in.repetition}});
+  }
+  nlohmann::json j = resultToJson(r, files);
+  if (!inputs.empty()) {
+    j["files"] = files;
+    j["inputs"] = labels;
+  }
+  return j;
+}
+
+Result<void> writeEvaluationFolder(const std::string& dir, const EvaluationResult& r,
+                                   const std::vector<InputLabel>& inputs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    return fail(ErrorKind::Io, dir + ": cannot create the folder (" + ec.message() + ")", {dir});
+  const fs::path d(dir);
+  if (auto w = writeCsv(stepErrorTable(r), (d / "steps.csv").string()); !w) return w;
+  if (auto w = writeCsv(summaryTable(r), (d / "summary.csv").string()); !w) return w;
+  return writeTextFileAtomic((d / "summary.json").string(),
+                             jsonText(summaryJson(r, inputs), 2) + "\n");
 }
 
 }  // namespace gimballab::core::evaluation

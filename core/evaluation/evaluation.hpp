@@ -190,11 +190,36 @@ std::vector<TableRow> combineRollPitch(const EvaluationResult& roll_result,
 nlohmann::json resultToJson(const EvaluationResult& r,
                             const std::vector<std::string>& input_names = {});
 
-/// steps.csv text:
+/// The result read back from resultToJson's form (a summary.json, a session's stored result):
+/// protocol, method, axis, detector, aggregation, filters, sensors, the tables with their
+/// per-step series, the sections, the construction checks and the diagnostics (the per-step
+/// rows are not in it and stay empty). Errors (ErrorKind::Format) name `where` and the key.
+Result<EvaluationResult> resultFromJson(const nlohmann::json& j, const std::string& where);
+
+/// steps.csv text (evaluation_tables.hpp stepErrorTable as CSV):
 /// sensor,repetition,filter,step,expected_deg,roll_err_deg,pitch_err_deg,angle_err_deg
 std::string stepsCsv(const EvaluationResult& r);
-/// summary.csv text:
+/// summary.csv text (evaluation_tables.hpp summaryTable as CSV):
 /// sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions
 std::string summaryCsv(const EvaluationResult& r);
+
+/// What summary.json says about each input: the file it came from and its labels.
+struct InputLabel {
+  std::string file;    ///< path or name of the recording
+  std::string sensor;  ///< sensor label
+  int repetition = 1;  ///< repetition number within the sensor
+};
+/// The labels of `inputs` (file: Recording::source_path).
+std::vector<InputLabel> inputLabels(const std::vector<EvaluationInput>& inputs);
+
+/// summary.json of an evaluation folder: resultToJson with the input file names, plus "files"
+/// (the names, in input order) and "inputs" ([{sensor, repetition}]) when inputs are given.
+nlohmann::json summaryJson(const EvaluationResult& r, const std::vector<InputLabel>& inputs = {});
+
+/// Writes the evaluation folder of the CLI contract into `dir` (created if needed):
+/// steps.csv, summary.csv and summary.json (summaryJson, indented), each written atomically.
+/// Errors: ErrorKind::Io naming the folder or file.
+Result<void> writeEvaluationFolder(const std::string& dir, const EvaluationResult& r,
+                                   const std::vector<InputLabel>& inputs = {});
 
 }  // namespace gimballab::core::evaluation

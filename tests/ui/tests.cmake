@@ -18,3 +18,6 @@ endif()
 
 # The GUI's recording loader service (worker thread, units question, cancel).
 gimballab_add_qtest(test_loader_service SOURCES ui/test_loader_service.cpp LINK gimballab_ui)
+
+# The report writer (QtGui only): collected results, CSV tables and the PDF.
+gimballab_add_qtest(test_report_writer SOURCES ui/test_report_writer.cpp LINK gimballab_report)

@@ -16,6 +16,7 @@ V sliceOf(const V& v, std::size_t b, std::size_t e) {
   if (v.empty()) return v;
   return V(v.begin() + static_cast<std::ptrdiff_t>(b), v.begin() + static_cast<std::ptrdiff_t>(e));
 }
+
 /// Appends the non-finite warnings of one three-axis track named `sensor` ("acc", ...).
 void checkTrack(const Recording& rec, const std::vector<Eigen::Vector3d>& track, const char* sensor,
                 std::vector<Warning>& out) {
@@ -89,6 +90,44 @@ Recording Recording::slice(std::size_t begin, std::size_t end) const {
   r.movement = sliceOf(movement, begin, end);
   for (auto& [name, values] : r.extra) values = sliceOf(extra.at(name), begin, end);
   return r;
+}
+
+namespace {
+
+/// Appends `add` to `all` when both tracks cover their recordings, else clears `all`.
+template <class T>
+void appendTrack(std::vector<T>& all, std::size_t n_before, const std::vector<T>& add, std::size_t n_add) {
+  if (all.size() == n_before && add.size() == n_add && !(n_before > 0 && all.empty()))
+    all.insert(all.end(), add.begin(), add.end());
+  else
+    all.clear();
+}
+
+}  // namespace
+
+void Recording::append(const Recording& chunk) {
+  if (t_s.empty()) {
+    *this = chunk;
+    return;
+  }
+  const std::size_t n0 = n(), n1 = chunk.n();
+  t_s.insert(t_s.end(), chunk.t_s.begin(), chunk.t_s.end());
+  acc_m_s2.insert(acc_m_s2.end(), chunk.acc_m_s2.begin(), chunk.acc_m_s2.end());
+  gyr_rad_s.insert(gyr_rad_s.end(), chunk.gyr_rad_s.begin(), chunk.gyr_rad_s.end());
+  appendTrack(true_q_ES, n0, chunk.true_q_ES, n1);
+  appendTrack(counter, n0, chunk.counter, n1);
+  appendTrack(mag_uT, n0, chunk.mag_uT, n1);
+  appendTrack(ref_q_ES, n0, chunk.ref_q_ES, n1);
+  appendTrack(movement, n0, chunk.movement, n1);
+  for (auto it = extra.begin(); it != extra.end();) {
+    const auto other = chunk.extra.find(it->first);
+    if (other == chunk.extra.end() || it->second.size() != n0 || other->second.size() != n1) {
+      it = extra.erase(it);
+    } else {
+      it->second.insert(it->second.end(), other->second.begin(), other->second.end());
+      ++it;
+    }
+  }
 }
 
 }  // namespace gimballab::core

@@ -54,6 +54,11 @@ struct Recording {
   std::string checkConsistent() const;
   /// Keeps samples [begin, end) of every track (end exclusive, clamped to n()).
   Recording slice(std::size_t begin, std::size_t end) const;
+  /// Appends the samples of `chunk` (same acc / gyr units assumed). An optional track
+  /// (counter, mag, ground truth) is kept only while every appended chunk has it; the
+  /// reference, movement and extra tracks are kept only while both sides have them. The
+  /// first chunk appended to an empty recording is taken whole (with its metadata).
+  void append(const Recording& chunk);
 };
 
 /// NaN and Inf samples in the IMU channels acc_x ... gyr_z (and mag_x ... mag_z when the

@@ -15,7 +15,12 @@ add_library(gimballab_ui STATIC
   device_source.cpp device_source.hpp
   recording_page.cpp recording_page.hpp
   evaluation_page.cpp evaluation_page.hpp
-  session_wizard.cpp session_wizard.hpp)
+  session_wizard.cpp session_wizard.hpp
+  wizard_setup_page.cpp wizard_setup_page.hpp
+  wizard_step_page.cpp wizard_step_page.hpp
+  wizard_result_page.cpp wizard_result_page.hpp
+  stream_source.cpp stream_source.hpp
+  result_table_view.cpp result_table_view.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
   PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network

@@ -145,8 +145,8 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
     out["measured_rate_hz"] = r.measured_rate_hz;
     if (r.calibration) {
       out["calibration"] = r.calibration->saved_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.calibration->saved_path);
-      out["calibration_grade"] = core::calibration::gradeName(r.calibration->grade.grade);
-      out["calibration_grade_reasons"] = r.calibration->grade.reasons;
+      out["calibration_grade"] = core::calibration::gradeName(r.calibration->outcome.grades.overall.grade);
+      out["calibration_grade_reasons"] = r.calibration->outcome.grades.overall.reasons;
       out["sections"] = core::calibration::toString(r.calibration->sections.origin);
     }
     if (r.evaluation) out["evaluation"] = core::evaluation::resultToJson(*r.evaluation);

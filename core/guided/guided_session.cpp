@@ -51,10 +51,6 @@ std::string fixed(double v, int prec) {
   return buf;
 }
 
-std::string vec(const Eigen::Vector3d& v, int prec) {
-  return "(" + fixed(v.x(), prec) + ", " + fixed(v.y(), prec) + ", " + fixed(v.z(), prec) + ")";
-}
-
 }  // namespace
 
 double measuredRate_hz(const Recording& rec, double fallback) {
@@ -538,30 +534,25 @@ bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
     return false;
   }
   GuidedCalibration gc;
-  gc.result = *r;
-  gc.grade = cal::gradeResult(*r);
+  gc.outcome = cal::makeCalibrationOutcome(*r, choice->origin, choice->description);
   gc.sections = *choice;
   const auto& c = r->info;
-  std::string s = "Computed from " + choice->description + ".\n";
+  std::string s = cal::calibrationSummaryText(gc.outcome);
   if (choice->origin == cal::SectionOrigin::Automatic && !out.problems.empty())
     s += "(The guided steps gave no sections: " + out.problems.back() + ")\n";
-  s += "Accelerometer bias b_a: " + vec(c.b_a, 4) + " " + c.from_acc_unit.value_or(c.acc_unit) + "\n";
-  s += "Accelerometer scale diag(K_a): " + vec(c.K_a.diagonal(), 5) + "\n";
-  s += "Gyroscope bias b_g: " + vec(c.b_g, 4) + " " + c.from_gyr_unit.value_or(c.gyr_unit) + "\n";
-  s += "Gyroscope scale diag(K_g): " + vec(c.K_g.diagonal(), 5) + "\n";
-  s += "Non-orthogonality R_a: " + fixed(r->quality.R_a_non_orthogonality_deg.xy, 3) +
-       " deg, R_g: " + fixed(r->quality.R_g_non_orthogonality_deg.xy, 3) + " deg\n";
-  s += "Confidence: " + fixed(r->quality.confidence, 2) + "\n";
-  s += std::string("Grade: ") + cal::gradeName(gc.grade.grade) + "\n";
-  for (const auto& why : gc.grade.reasons) s += "  " + why + "\n";
-  for (const auto& w : r->warnings) s += "Warning: " + w + "\n";
   bool ok = true;
+  // Stored with its quality figures and grades, as the report reads them.
   const auto json = cal::calibrationToJsonString(c);
   if (!json) {
     s += "Not stored in the session: " + json.error().message + "\n";
     ok = false;
   } else if (writer) {
-    if (auto a = writer->addResult({"calibration", "ferraris", *json, {}}); !a) {
+    nlohmann::ordered_json stored;
+    stored["calibration"] = nlohmann::ordered_json::parse(*json);
+    stored["quality"] = cal::qualityToJson(*r, gc.outcome.grades);
+    stored["sections"] = cal::sectionsToJson(choice->sections);
+    stored["sections_origin"] = cal::toString(choice->origin);
+    if (auto a = writer->addResult({"calibration", "ferraris", jsonText(stored), {}}); !a) {
       s += "Not stored in the session: " + a.error().message + "\n";
       ok = false;
     }

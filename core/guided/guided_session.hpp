@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "core/calibration/calibration_grades.hpp"
+#include "core/calibration/calibration_report.hpp"
 #include "core/calibration/calibration_info.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/calibration/section_source.hpp"
@@ -42,10 +42,9 @@ struct OperatorMessage {
 
 /// The calibration a Ferraris session produced.
 struct GuidedCalibration {
-  calibration::FerrarisResult result;
-  calibration::GradedItem grade;           ///< pass / warn / fail of the whole result
-  calibration::SectionChoice sections;     ///< which sections, and from where
-  std::string saved_path;                  ///< file in the calibration store, empty if not stored
+  calibration::CalibrationOutcome outcome;  ///< result, grades, origin of the sections
+  calibration::SectionChoice sections;      ///< the sections used
+  std::string saved_path;                   ///< file in the calibration store, empty if not stored
 };
 
 /// What finish() computed.

@@ -1,6 +1,9 @@
 #include "core/guided/source_factory.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
 #include <thread>
 
 namespace gimballab::core::guided {
@@ -28,6 +31,38 @@ Result<Recording> SimulatorStream::read(double max_wait_s) {
   const double wall = std::chrono::duration<double>(now - m_last).count();
   m_last = now;
   return m_stream.advance(wall);
+}
+
+std::vector<std::string> deviceProfileSearchPath() {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv("GIMBALLAB_DEVICES"); env && *env) dirs.emplace_back(env);
+  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg)
+    dirs.push_back(std::string(xdg) + "/GimbalLab/devices");
+  else if (const char* home = std::getenv("HOME"); home && *home)
+    dirs.push_back(std::string(home) + "/.local/share/GimbalLab/devices");
+  dirs.push_back(std::string(GIMBALLAB_RESOURCES_DIR) + "/devices");
+  return dirs;
+}
+
+std::vector<ProfileEntry> listDeviceProfiles() {
+  namespace fs = std::filesystem;
+  std::vector<ProfileEntry> out;
+  std::set<std::string> seen;
+  for (const auto& dir : deviceProfileSearchPath()) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+      if (it->path().extension() == ".json") files.push_back(it->path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      if (!seen.insert(f.filename().string()).second) continue;
+      ProfileEntry e{f.string(), f.stem().string(), {}};
+      if (auto p = io::loadDeviceProfile(f.string())) e.name = p->name;
+      else e.problem = p.error().message;
+      out.push_back(std::move(e));
+    }
+  }
+  return out;
 }
 
 Result<io::DeviceProfile> deviceProfile(const SourceSettings& source) {

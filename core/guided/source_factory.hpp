@@ -7,6 +7,8 @@
 /// LiveStream class plus one case in makeSource().
 #include <chrono>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "core/guided/guided_setup.hpp"
 #include "core/io/live_stream.hpp"
@@ -43,6 +45,19 @@ class SimulatorStream final : public io::LiveStream {
 /// Device / Io when the port cannot be opened.
 Result<std::unique_ptr<io::LiveStream>> makeSource(const GuidedSessionSetup& setup, const protocols::Protocol& protocol,
                                                    std::size_t skip_samples = 0);
+
+/// A device profile found on the search path.
+struct ProfileEntry {
+  std::string path;  ///< the JSON file
+  std::string name;  ///< its "name", or the file name when it cannot be read
+  std::string problem;  ///< why it cannot be used, empty when it can
+};
+/// Folders searched for device profiles, first match wins: GIMBALLAB_DEVICES (if set), the
+/// user's folder ($XDG_DATA_HOME or ~/.local/share)/GimbalLab/devices, the bundled
+/// resources/devices.
+std::vector<std::string> deviceProfileSearchPath();
+/// Every *.json profile on the search path (one per file name, user profiles first).
+std::vector<ProfileEntry> listDeviceProfiles();
 
 /// The device profile of a setup: its file, or the generic profile (g, deg/s); a serial baud
 /// rate in the setup overrides the profile's.

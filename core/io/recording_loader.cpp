@@ -109,9 +109,9 @@ Result<Recording> loadAny(const std::string& path, const LoadOptions& options) {
   const ProgressFn& progress = options.progress;
   // Readers without their own reporting: a call at start and one at the end.
   auto whole = [&](auto&& read) -> Result<Recording> {
-    if (progress && !progress(0.0)) return fail(std::string(kCancelledMessage));
+    if (progress && !progress(0.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage), {path});
     auto rec = read();
-    if (rec && progress && !progress(1.0)) return fail(std::string(kCancelledMessage));
+    if (rec && progress && !progress(1.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage), {path});
     return rec;
   };
   if (format == "hdf5-broad") return whole([&] { return readBroadHdf5(path); });

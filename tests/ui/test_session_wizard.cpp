@@ -1,6 +1,8 @@
-// The guided session wizard runs whole protocols on the simulated operator: a Ferraris
-// calibration against the simulated sensor's known errors, an evaluation on an ideal IMU, and
-// an interrupted session that is resumed where it stopped.
+// The guided-session wizard's pages over a running GuidedSession (whose logic is tested
+// without a window in tests/core/guided): whole protocols with the simulated operator, a
+// Ferraris calibration against the simulated sensor's known errors, an evaluation on an ideal
+// IMU, an interrupted session resumed where it stopped, live devices over UDP and a serial
+// port, the hand-driven dials, and a sensor that records internally.
 #include "core/protocols/session_engine.hpp"  // before Qt: a member is named like `emit`
 //
 #include "ui/session_wizard.hpp"
@@ -21,7 +23,7 @@
 #include "pty_pair.hpp"
 
 using gimballab::ui::SessionWizard;
-using gimballab::ui::WizardSource;
+using SourceKind = gimballab::core::guided::SourceKind;
 namespace core = gimballab::core;
 namespace ses = gimballab::core::session;
 namespace proto = gimballab::core::protocols;
@@ -92,6 +94,7 @@ void prepare(SessionWizard& w, const QTemporaryDir& dir) {
   w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
   w.setSensorId(QStringLiteral("s1"));
   w.setOperatorName(QStringLiteral("tester"));
+  w.setResumePrompt(false);
   w.resize(1500, 950);
   w.show();
 }
@@ -169,7 +172,6 @@ class TestSessionWizard : public QObject {
  private slots:
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);
-    qputenv("GIMBALLAB_NO_RESUME_PROMPT", "1");
   }
 
   void ferrarisCalibrationMatchesTheSimulatedSensor() {
@@ -181,7 +183,7 @@ class TestSessionWizard : public QObject {
     w.setRepetitions(1);
     const auto sp = biasedSensor();
     w.setSimulation(sp);
-    w.setSource(WizardSource::SimulatorAuto, 50.0);
+    w.setSource(SourceKind::Simulator, 50.0);
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
     // The step view while a hold runs, for the screenshot.
@@ -207,7 +209,7 @@ class TestSessionWizard : public QObject {
     maybeScreenshot(w, QStringLiteral("session_wizard_calibration.png"));
 
     // The calibration against the truth.
-    QVERIFY(w.calibrationResult().has_value());
+    QVERIFY(w.calibrationResult() != nullptr);
     const auto& c = w.calibrationResult()->info;
     for (int i = 0; i < 3; ++i) {
       QVERIFY2(std::abs(c.b_a[i] - sp.imu.b_a[i]) < 0.01, qPrintable(QStringLiteral("b_a[%1] = %2").arg(i).arg(c.b_a[i])));
@@ -241,14 +243,14 @@ class TestSessionWizard : public QObject {
     QVERIFY(w.setProtocol(QStringLiteral("steps18-pitch")));
     w.setRepetitions(2);
     w.setSimulation({});
-    w.setSource(WizardSource::SimulatorAuto, 100.0);
+    w.setSource(SourceKind::Simulator, 100.0);
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
     QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().repetition == 1, 40000);  // "repetition 2 of 2"
     QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 60000);
     QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
     maybeScreenshot(w, QStringLiteral("session_wizard_evaluation.png"));
-    QVERIFY(w.evaluationResult().has_value());
+    QVERIFY(w.evaluationResult() != nullptr);
     const auto& r = *w.evaluationResult();
     QCOMPARE(static_cast<int>(r.table.size()), 3);  // gyro, madgwick, mahony
     QCOMPARE(w.resultTable()->rowCount(), 3);
@@ -282,13 +284,12 @@ class TestSessionWizard : public QObject {
       QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
       w.setRepetitions(1);
       w.setSimulation(sp);
-      w.setSource(WizardSource::SimulatorAuto, 50.0);
+      w.setSource(SourceKind::Simulator, 50.0);
       QVERIFY2(w.start(), qPrintable(w.lastError()));
       QTRY_VERIFY_WITH_TIMEOUT(w.engine()->progress().step >= 4, 30000);
       stoppedAt = w.engine()->progress().step;
       path = w.sessionPath();
-      w.abandonForTest();  // as if the app had died: the session stays open
-    }
+    }  // the wizard goes away without finishing, as if the app had died: the session stays open
     SessionWizard w2;
     prepare(w2, dir);
     w2.setSimulation(sp);
@@ -323,7 +324,7 @@ class TestSessionWizard : public QObject {
       QVERIFY(w.setProtocol(QString::fromStdString(p.name)));
       w.setRepetitions(1);
       w.setSimulation({});
-      w.setSource(WizardSource::SimulatorAuto, 400.0);
+      w.setSource(SourceKind::Simulator, 400.0);
       QSignalSpy done(&w, &SessionWizard::finished);
       if (p.name == "steps18-pitch") maybeScreenshot(w, QStringLiteral("session_wizard_setup.png"));
       QVERIFY2(w.start(), qPrintable(w.lastError()));
@@ -341,7 +342,7 @@ class TestSessionWizard : public QObject {
         QVERIFY2((c.K_a - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 2e-3, p.name.c_str());
         QVERIFY2(c.b_a.norm() < 0.01, p.name.c_str());
       } else {
-        QVERIFY2(w.evaluationResult().has_value(), p.name.c_str());
+        QVERIFY2(w.evaluationResult() != nullptr, p.name.c_str());
         const auto& r = *w.evaluationResult();
         if (p.method == "construction-z")
           QVERIFY2(!r.z_turns.empty() && std::abs(r.z_turns.front().inner_mean_g - 1.0) < 0.01 &&
@@ -369,7 +370,7 @@ class TestSessionWizard : public QObject {
     QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
     w.setRepetitions(1);
     w.setSimulation(biasedSensor());
-    w.setSource(WizardSource::SimulatorManual);
+    w.setSource(SourceKind::SimulatorManual);
     QSignalSpy messages(&w, &SessionWizard::message);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
     const auto& st0 = w.engine()->protocol().steps[0];
@@ -403,7 +404,6 @@ class TestSessionWizard : public QObject {
     QVERIFY(skipped && skipped->status == proto::EngineStepStatus::Skipped);
     QCOMPARE(QString::fromStdString(skipped->note), QStringLiteral("bolt stuck"));
     // The step log in the session file has the skip with its reason.
-    w.abandonForTest();
     auto reader = ses::SessionReader::open(w.sessionPath().toStdString());
     QVERIFY(reader.has_value());
     bool logged = false;
@@ -428,10 +428,10 @@ class TestSessionWizard : public QObject {
     {
       SessionWizard w;
       prepare(w, dir);
-      w.setClockForTest([&clock] { return clock; });
+      w.setClock([&clock] { return clock; });
       QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
       w.setRepetitions(1);
-      w.setSource(WizardSource::Internal);
+      w.setSource(SourceKind::Internal);
       QVERIFY2(w.start(), qPrintable(w.lastError()));
       QVERIFY(w.timedLog() != nullptr);
       // A hold in progress, for the screenshot.
@@ -447,11 +447,10 @@ class TestSessionWizard : public QObject {
       operateSteps(w, sim, *p, clock0, clock, 0, half);
       QCOMPARE(w.timedLog()->step(), half);
       path = w.sessionPath();
-      w.abandonForTest();
-    }
+    }  // gone without finishing: the session stays open
     SessionWizard w;
     prepare(w, dir);
-    w.setClockForTest([&clock] { return clock; });
+    w.setClock([&clock] { return clock; });
     QSignalSpy done(&w, &SessionWizard::finished);
     QCOMPARE(w.offerResume(false), path);
     QVERIFY2(w.lastError().isEmpty(), qPrintable(w.lastError()));
@@ -468,8 +467,8 @@ class TestSessionWizard : public QObject {
       QVERIFY(f.open(QIODevice::WriteOnly));
       f.write("this is not a recording\n");
     }
-    QVERIFY(!w.importRecording(junk));
-    QVERIFY2(w.lastError().contains(QStringLiteral("notes.txt")), qPrintable(w.lastError()));
+    w.importRecording(junk);  // read on a worker thread
+    QTRY_VERIFY_WITH_TIMEOUT(w.lastError().contains(QStringLiteral("notes.txt")), 10000);
     QCOMPARE(done.count(), 0);
 
     // The sensor's own file: its clock says it started 3.2 s later than it did.
@@ -479,7 +478,7 @@ class TestSessionWizard : public QObject {
     const QString csv = dir.filePath(QStringLiteral("sensor.csv"));
     QVERIFY(core::io::writeRecordingCsv(rec, csv.toStdString()).has_value());
     QVERIFY2(w.importRecording(csv), qPrintable(w.lastError()));
-    QCOMPARE(done.count(), 1);
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 20000);
     QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
     maybeScreenshot(w, QStringLiteral("session_wizard_internal_result.png"));
     QVERIFY(w.alignment().has_value());

@@ -87,7 +87,20 @@ TEST(CalibrationStore, SavesListsAndFindsClosest) {
   ASSERT_FALSE(none.has_value());
   EXPECT_NE(none.error().message.find("'4bfa'"), std::string::npos);
   EXPECT_FALSE(store.closest("abcd", rec_time).has_value());
-  EXPECT_FALSE(store.save(cal(1.0), "4b-fa", rec_time).has_value());
+  // Ids name a folder: '/', spaces and a leading '-' are refused by name; NilsPod names
+  // with '-' and '_' are taken (in lower case).
+  for (const char* bad : {"4b/fa", "4b fa", "-4bfa", ""}) {
+    auto refused = store.save(cal(1.0), bad, rec_time);
+    ASSERT_FALSE(refused.has_value()) << bad;
+    EXPECT_EQ(refused.error().kind, ErrorKind::Usage) << bad;
+    EXPECT_NE(refused.error().message.find("sensor id"), std::string::npos) << refused.error().message;
+  }
+  auto hyphen = store.save(cal(1.0), "NilsPodX-6F13", rec_time);
+  ASSERT_TRUE(hyphen.has_value()) << hyphen.error().message;
+  EXPECT_NE(hyphen->find("nilspodx-6f13"), std::string::npos);
+  auto listed = store.list("NILSPODX-6f13");
+  ASSERT_TRUE(listed.has_value());
+  EXPECT_EQ(listed->size(), 1u);
 
   Recording rec;
   rec.sensor_id = "4BFA";

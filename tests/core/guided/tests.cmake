@@ -1,0 +1,1 @@
+gimballab_add_gtest(test_guided_session SOURCES core/guided/test_guided_session.cpp LINK gimballab_core_guided)

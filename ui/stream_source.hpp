@@ -1,0 +1,37 @@
+#pragma once
+/// \file stream_source.hpp
+/// Any core live stream (core/io/live_stream.hpp: UDP, serial; core/guided/source_factory.hpp:
+/// the simulator) as a SampleSource for the GUI: read when its descriptor becomes readable
+/// (QSocketNotifier), or every 20 ms for streams without one (the simulator). The stream is
+/// made by core::guided::makeSource, the one factory for every source kind, so the wizard and
+/// `gimballab-cli session run` read the same sources.
+#include <QSocketNotifier>
+#include <QTimer>
+#include <memory>
+
+#include "core/io/live_stream.hpp"
+#include "ui/device_source.hpp"
+
+namespace gimballab::ui {
+
+class StreamSource : public SampleSource {
+  Q_OBJECT
+ public:
+  /// Takes an opened stream.
+  explicit StreamSource(std::unique_ptr<core::io::LiveStream> stream, QObject* parent = nullptr);
+  ~StreamSource() override;
+  bool start() override;
+  void stop() override;
+  qint64 malformedCount() const override;
+  /// The stream (for the simulator's dials and the decoder's counts).
+  core::io::LiveStream& stream() { return *m_stream; }
+  const core::io::LiveStream& stream() const { return *m_stream; }
+
+ private:
+  void readNow();
+  std::unique_ptr<core::io::LiveStream> m_stream;
+  QSocketNotifier* m_notifier = nullptr;
+  QTimer m_timer;
+};
+
+}  // namespace gimballab::ui

@@ -1,0 +1,239 @@
+#include "ui/wizard_setup_page.hpp"
+
+#include <QComboBox>
+#include <QDir>
+#include <QDoubleSpinBox>
+#include <QFormLayout>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPushButton>
+#include <QSettings>
+#include <QSpinBox>
+#include <QVBoxLayout>
+#include <algorithm>
+
+#include "core/calibration/calibration_store.hpp"
+#include "core/guided/source_factory.hpp"
+#include "core/protocols/protocol.hpp"
+
+namespace gimballab::ui {
+
+namespace {
+namespace gd = core::guided;
+namespace cal = core::calibration;
+QString q(const std::string& s) { return QString::fromStdString(s); }
+}  // namespace
+
+WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
+  m_sim.imu = core::gimbal::ImuErrors::none();
+  auto* outer = new QVBoxLayout(this);
+  outer->addWidget(new QLabel(tr("<h1>Guided session</h1>"), this));
+  auto* form = new QFormLayout;
+  QSettings settings;
+  m_sensor = new QLineEdit(settings.value(QStringLiteral("session/sensor")).toString(), this);
+  m_sensor->setPlaceholderText(tr("e.g. NilsPodX-6F13"));
+  m_sensorProblem = new QLabel(this);
+  m_sensorProblem->setStyleSheet(QStringLiteral("color:#b71c1c;"));
+  m_sensorProblem->setVisible(false);
+  m_operator = new QLineEdit(settings.value(QStringLiteral("session/operator")).toString(), this);
+  m_protocol = new QComboBox(this);
+  for (const auto& p : core::protocols::loadAllProtocols())
+    m_protocol->addItem(QStringLiteral("%1 — %2").arg(q(p.name), q(p.title)), q(p.name));
+  m_protocolInfo = new QLabel(this);
+  m_protocolInfo->setWordWrap(true);
+  m_reps = new QSpinBox(this);
+  m_reps->setRange(1, 50);
+  m_source = new QComboBox(this);
+  m_source->addItem(tr("Simulator, automatic operator"), static_cast<int>(gd::SourceKind::Simulator));
+  m_source->addItem(tr("Simulator, driven by hand through dials"), static_cast<int>(gd::SourceKind::SimulatorManual));
+  m_source->addItem(tr("Serial port"), static_cast<int>(gd::SourceKind::Serial));
+  m_source->addItem(tr("UDP port"), static_cast<int>(gd::SourceKind::Udp));
+  m_source->addItem(tr("Sensor records internally (import its file afterwards)"), static_cast<int>(gd::SourceKind::Internal));
+  m_speed = new QDoubleSpinBox(this);
+  m_speed->setRange(0.1, 1000.0);
+  m_speed->setDecimals(1);
+  m_speed->setValue(1.0);
+  m_speed->setSuffix(QStringLiteral("×"));
+  m_serialPort = new QLineEdit(QStringLiteral("/dev/ttyUSB0"), this);
+  m_baud = new QSpinBox(this);
+  m_baud->setRange(0, 4000000);
+  m_baud->setSpecialValueText(tr("as the device profile"));
+  m_baud->setValue(0);
+  m_profile = new QComboBox(this);
+  m_profile->addItem(tr("generic (g, deg/s, 100 Hz)"), QString());
+  for (const auto& e : gd::listDeviceProfiles()) {
+    m_profile->addItem(e.problem.empty() ? q(e.name) : tr("%1 (unusable: %2)").arg(q(e.name), q(e.problem)), q(e.path));
+    m_profile->setItemData(m_profile->count() - 1, q(e.path), Qt::ToolTipRole);
+  }
+  m_udpPort = new QSpinBox(this);
+  m_udpPort->setRange(1, 65535);
+  m_udpPort->setValue(5005);
+  m_calibration = new QComboBox(this);
+  m_sessionDir = new QLineEdit(
+      settings.value(QStringLiteral("session/dir"), QDir::home().filePath(QStringLiteral("GimbalLab/sessions"))).toString(),
+      this);
+  m_storeRoot = new QLineEdit(settings
+                                  .value(QStringLiteral("calibration/storeRoot"),
+                                         QDir::home().filePath(QStringLiteral("GimbalLab/calibrations")))
+                                  .toString(),
+                              this);
+  form->addRow(tr("Sensor id"), m_sensor);
+  form->addRow(QString(), m_sensorProblem);
+  form->addRow(tr("Operator"), m_operator);
+  form->addRow(tr("Protocol"), m_protocol);
+  form->addRow(QString(), m_protocolInfo);
+  form->addRow(tr("Repetitions"), m_reps);
+  form->addRow(tr("Data source"), m_source);
+  form->addRow(tr("Simulator speed"), m_speed);
+  form->addRow(tr("Serial port"), m_serialPort);
+  form->addRow(tr("Baud rate"), m_baud);
+  form->addRow(tr("Device profile"), m_profile);
+  form->addRow(tr("UDP port"), m_udpPort);
+  form->addRow(tr("Calibration to apply"), m_calibration);
+  form->addRow(tr("Calibration store"), m_storeRoot);
+  form->addRow(tr("Session folder"), m_sessionDir);
+  auto* formBox = new QWidget(this);
+  formBox->setLayout(form);
+  formBox->setMaximumWidth(1100);
+  outer->addWidget(formBox);
+  auto* start = new QPushButton(tr("Start session"), this);
+  start->setStyleSheet(QStringLiteral("font-size:16pt; padding:10px;"));
+  auto* resume = new QPushButton(tr("Resume last interrupted session…"), this);
+  auto* row = new QHBoxLayout;
+  row->addWidget(start);
+  row->addWidget(resume);
+  row->addStretch();
+  outer->addLayout(row);
+  outer->addStretch();
+  setStyleSheet(QStringLiteral("QLabel, QLineEdit, QComboBox, QSpinBox, QDoubleSpinBox { font-size:12pt; }"));
+
+  connect(m_protocol, &QComboBox::currentIndexChanged, this, [this] {
+    const auto p = core::protocols::findProtocol(protocolName().toStdString());
+    if (!p) return;
+    m_protocolInfo->setText(q(p->description));
+    m_reps->setValue(std::max(1, p->repetitions));
+  });
+  emit m_protocol->currentIndexChanged(m_protocol->currentIndex());
+  connect(m_source, &QComboBox::currentIndexChanged, this, [this] { updateSourceFields(); });
+  connect(m_sensor, &QLineEdit::textChanged, this, [this] {
+    const auto why = cal::sensorIdProblem(m_sensor->text().trimmed().toStdString());
+    const bool bad = !m_sensor->text().trimmed().isEmpty() && !why.empty();
+    m_sensorProblem->setText(bad ? q(why) : QString());
+    m_sensorProblem->setVisible(bad);
+  });
+  connect(m_sensor, &QLineEdit::editingFinished, this, [this] { reloadCalibrations(); });
+  connect(m_storeRoot, &QLineEdit::editingFinished, this, [this] { reloadCalibrations(); });
+  connect(start, &QPushButton::clicked, this, &WizardSetupPage::startRequested);
+  connect(resume, &QPushButton::clicked, this, &WizardSetupPage::resumeRequested);
+  updateSourceFields();
+  reloadCalibrations();
+}
+
+gd::SourceKind WizardSetupPage::sourceKind() const {
+  return static_cast<gd::SourceKind>(m_source->currentData().toInt());
+}
+
+void WizardSetupPage::updateSourceFields() {
+  const auto k = sourceKind();
+  m_speed->setEnabled(k == gd::SourceKind::Simulator);
+  m_serialPort->setEnabled(k == gd::SourceKind::Serial);
+  m_baud->setEnabled(k == gd::SourceKind::Serial);
+  m_profile->setEnabled(k == gd::SourceKind::Serial || k == gd::SourceKind::Udp);
+  m_udpPort->setEnabled(k == gd::SourceKind::Udp);
+}
+
+void WizardSetupPage::reloadCalibrations() {
+  m_calibration->clear();
+  m_calibration->addItem(tr("none (data as it comes)"), QString());
+  const QString id = m_sensor->text().trimmed();
+  if (id.isEmpty() || m_storeRoot->text().isEmpty()) return;
+  const cal::CalibrationStore store(m_storeRoot->text().toStdString());
+  const auto list = store.list(id.toStdString());
+  if (!list) return;
+  for (const auto& c : *list)
+    m_calibration->addItem(tr("%1 (%2)").arg(q(cal::formatCalTime(c.time)), q(std::string(cal::calTypeName(c.cal_type)))),
+                           q(c.path));
+  // Propose the newest one (the list is in time order).
+  if (m_calibration->count() > 1) m_calibration->setCurrentIndex(m_calibration->count() - 1);
+}
+
+gd::GuidedSessionSetup WizardSetupPage::setup() const {
+  gd::GuidedSessionSetup s;
+  s.sensor_id = m_sensor->text().trimmed().toStdString();
+  s.operator_name = m_operator->text().trimmed().toStdString();
+  s.protocol = protocolName().toStdString();
+  s.repetitions = m_reps->value();
+  s.source.kind = sourceKind();
+  s.source.speed = m_speed->value();
+  s.source.serial_port = m_serialPort->text().trimmed().toStdString();
+  s.source.baud = m_baud->value();
+  s.source.udp_port = m_udpPort->value();
+  s.source.device_profile = m_profile->currentData().toString().toStdString();
+  s.calibration_path = m_calibration->currentData().toString().toStdString();
+  s.simulation = m_sim;
+  s.session_dir = sessionDir().toStdString();
+  s.store_root = calibrationStoreRoot().toStdString();
+  return s;
+}
+
+void WizardSetupPage::setSetup(const gd::GuidedSessionSetup& s) {
+  setProtocol(q(s.protocol));
+  m_sensor->setText(q(s.sensor_id));
+  m_operator->setText(q(s.operator_name));
+  if (s.repetitions > 0) m_reps->setValue(s.repetitions);
+  setSource(s.source);
+  m_sim = s.simulation;
+  if (!s.session_dir.empty()) m_sessionDir->setText(q(s.session_dir));
+  if (!s.store_root.empty()) m_storeRoot->setText(q(s.store_root));
+  reloadCalibrations();
+  const int c = m_calibration->findData(q(s.calibration_path));
+  m_calibration->setCurrentIndex(c >= 0 ? c : 0);
+}
+
+bool WizardSetupPage::setProtocol(const QString& name) {
+  const int i = m_protocol->findData(name);
+  if (i < 0) return false;
+  m_protocol->setCurrentIndex(i);
+  return true;
+}
+QString WizardSetupPage::protocolName() const { return m_protocol->currentData().toString(); }
+void WizardSetupPage::setSensorId(const QString& id) {
+  m_sensor->setText(id);
+  reloadCalibrations();
+}
+void WizardSetupPage::setOperatorName(const QString& name) { m_operator->setText(name); }
+void WizardSetupPage::setRepetitions(int n) { m_reps->setValue(n); }
+void WizardSetupPage::setSessionDir(const QString& dir) { m_sessionDir->setText(dir); }
+QString WizardSetupPage::sessionDir() const { return m_sessionDir->text(); }
+void WizardSetupPage::setCalibrationStoreRoot(const QString& root) {
+  m_storeRoot->setText(root);
+  reloadCalibrations();
+}
+QString WizardSetupPage::calibrationStoreRoot() const { return m_storeRoot->text(); }
+
+void WizardSetupPage::setSource(const gd::SourceSettings& source) {
+  m_source->setCurrentIndex(std::max(0, m_source->findData(static_cast<int>(source.kind))));
+  if (source.speed > 0.0) m_speed->setValue(source.speed);
+  if (!source.serial_port.empty()) m_serialPort->setText(q(source.serial_port));
+  m_baud->setValue(source.baud);
+  if (source.udp_port > 0) m_udpPort->setValue(source.udp_port);
+  if (!source.device_profile.empty()) {
+    int i = m_profile->findData(q(source.device_profile));
+    if (i < 0) {
+      m_profile->addItem(q(source.device_profile), q(source.device_profile));
+      i = m_profile->count() - 1;
+    }
+    m_profile->setCurrentIndex(i);
+  }
+  updateSourceFields();
+}
+
+void WizardSetupPage::remember() const {
+  QSettings s;
+  s.setValue(QStringLiteral("session/sensor"), m_sensor->text().trimmed());
+  s.setValue(QStringLiteral("session/operator"), m_operator->text());
+  s.setValue(QStringLiteral("session/dir"), sessionDir());
+}
+
+}  // namespace gimballab::ui

@@ -1,0 +1,72 @@
+#pragma once
+/// \file wizard_setup_page.hpp
+/// The first page of the guided-session wizard: sensor, operator, protocol, repetitions, data
+/// source (simulator with its speed, hand-driven simulator, serial port, UDP port, sensor
+/// records internally; device profile from the bundled and the user's profiles), the
+/// calibration to apply (from the sensor's store) and the folders. It only edits a
+/// core::guided::GuidedSessionSetup; starting the session is the wizard's job.
+#include <QString>
+#include <QWidget>
+
+#include "core/guided/guided_setup.hpp"
+
+class QComboBox;
+class QDoubleSpinBox;
+class QLabel;
+class QLineEdit;
+class QSpinBox;
+
+namespace gimballab::ui {
+
+class WizardSetupPage : public QWidget {
+  Q_OBJECT
+ public:
+  explicit WizardSetupPage(QWidget* parent = nullptr);
+
+  /// The setup as entered (simulation parameters as set by setSimulation()).
+  core::guided::GuidedSessionSetup setup() const;
+  /// Shows a setup (a resumed session's, or the command line's).
+  void setSetup(const core::guided::GuidedSessionSetup& s);
+
+  bool setProtocol(const QString& name);
+  QString protocolName() const;
+  void setSensorId(const QString& id);
+  void setOperatorName(const QString& name);
+  void setRepetitions(int n);
+  void setSource(const core::guided::SourceSettings& source);
+  void setSimulation(const core::gimbal::SimulationParams& params) { m_sim = params; }
+  void setSessionDir(const QString& dir);
+  QString sessionDir() const;
+  void setCalibrationStoreRoot(const QString& root);
+  QString calibrationStoreRoot() const;
+  /// Remembers sensor, operator and folders for the next start of the app.
+  void remember() const;
+
+ signals:
+  void startRequested();
+  void resumeRequested();
+
+ private:
+  void reloadCalibrations();
+  void updateSourceFields();
+  core::guided::SourceKind sourceKind() const;
+
+  QLineEdit* m_sensor;
+  QLabel* m_sensorProblem;
+  QLineEdit* m_operator;
+  QComboBox* m_protocol;
+  QLabel* m_protocolInfo;
+  QSpinBox* m_reps;
+  QComboBox* m_source;
+  QDoubleSpinBox* m_speed;
+  QLineEdit* m_serialPort;
+  QSpinBox* m_baud;
+  QComboBox* m_profile;
+  QSpinBox* m_udpPort;
+  QComboBox* m_calibration;
+  QLineEdit* m_sessionDir;
+  QLineEdit* m_storeRoot;
+  core::gimbal::SimulationParams m_sim;
+};
+
+}  // namespace gimballab::ui

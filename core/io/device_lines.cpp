@@ -35,6 +35,10 @@ std::vector<Problem> problemsOf(const DeviceProfile& p) {
     out.push_back({"acc.scale", "acc scale must be a positive number"});
   if (!std::isfinite(p.gyr_scale) || p.gyr_scale <= 0.0)
     out.push_back({"gyr.scale", "gyr scale must be a positive number"});
+  if (std::isfinite(p.acc_scale) && !std::isfinite(p.accToSi()))
+    out.push_back({"acc.scale", "acc scale is too large"});
+  if (std::isfinite(p.gyr_scale) && !std::isfinite(p.gyrToSi()))
+    out.push_back({"gyr.scale", "gyr scale is too large"});
   if (p.baud <= 0) out.push_back({"baud", "baud must be positive"});
   if (!std::isfinite(p.rate_hz) || p.rate_hz <= 0.0)
     out.push_back({"rate_hz", "rate_hz must be a positive number"});
@@ -99,7 +103,8 @@ Result<DeviceProfile> parseDeviceProfile(std::string_view text, std::string wher
   json o;
   try {
     o = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error for broken text, out_of_range for a number beyond double ("1e400").
     // e.what() reads "[json.exception.parse_error.101] parse error at line 1, ...": keep the
     // part after the library's tag.
     std::string what = e.what();

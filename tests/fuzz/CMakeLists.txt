@@ -1,5 +1,5 @@
-# libFuzzer targets for the file readers (GIMBALLAB_FUZZ=ON, clang only). The readers' own code
-# must be instrumented too: configure with
+# libFuzzer targets for the file readers and the live-device decoders (GIMBALLAB_FUZZ=ON,
+# clang only). The readers' own code must be instrumented too: configure with
 #   CMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address
 # as tests/fuzz/run_fuzz.sh does in its own build directory.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -18,3 +18,5 @@ endfunction()
 gimballab_add_fuzzer(fuzz_nilspod fuzz_nilspod.cpp gimballab_core_io)
 gimballab_add_fuzzer(fuzz_csv fuzz_csv.cpp gimballab_core_io)
 gimballab_add_fuzzer(fuzz_session fuzz_session.cpp gimballab_core_session)
+gimballab_add_fuzzer(fuzz_device_lines fuzz_device_lines.cpp gimballab_core_io)
+gimballab_add_fuzzer(fuzz_device_profile fuzz_device_profile.cpp gimballab_core_io)

@@ -1,21 +1,22 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (address sanitizer, ccache) in their own build
-# directory and runs each one for a bounded time on a seed corpus: the shared real data when
-# present, a few inline seeds and a session file written by fuzz_session itself.
+# directory and runs each one for a bounded time on a seed corpus: the real recordings when
+# present, the seeds committed in tests/fuzz/corpus/<target>/, the bundled device profiles, a
+# few inline seeds and a session file written by fuzz_session itself.
 #   tests/fuzz/run_fuzz.sh [SECONDS_PER_TARGET]   (default 20)
 # Environment: GIMBALLAB_FUZZ_BUILD (build directory, default <repo>/build-fuzz),
-# GIMBALLAB_SHARED_DATA (real data, default <repo>/../shared/data; optional),
-# GIMBALLAB_JOBS (build jobs, default 2).
+# GIMBALLAB_SHARED_DATA (real recordings, default <repo>/tests/data; optional: without it the
+# other seeds are used), GIMBALLAB_JOBS (build jobs, default 2).
 # Prints one summary line "fuzz: ..." and exits non-zero when a target crashed, leaked, hung
 # or could not be built.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 build="${GIMBALLAB_FUZZ_BUILD:-$root/build-fuzz}"
-data="${GIMBALLAB_SHARED_DATA:-$root/../shared/data}"
+data="${GIMBALLAB_SHARED_DATA:-$root/tests/data}"
 seconds="${1:-20}"
 jobs="${GIMBALLAB_JOBS:-2}"
-targets=(fuzz_nilspod fuzz_csv fuzz_session)
+targets=(fuzz_nilspod fuzz_csv fuzz_session fuzz_device_lines fuzz_device_profile)
 
 # std::expected (core/result.hpp) needs clang >= 16 with libstdc++ 12 (conditionally trivial
 # destructors); Debian 12 ships clang-16 / libclang-rt-16-dev next to its default clang 14.
@@ -59,6 +60,11 @@ for t in "${targets[@]}"; do mkdir -p "$corpus/$t"; done
 printf '\000t_s,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n0,0,0,9.81,0,0,0\n0.01,0.1,0,9.8,0.01,0,0\n' \
   >"$corpus/fuzz_csv/inline_0.csv"
 printf '\001acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n0;0;1;0;0;0\n1,2,3,4,5,6\n' >"$corpus/fuzz_csv/inline_1.csv"
+# Seeds kept in the repository (one folder per target) and the bundled device profiles.
+for t in "${targets[@]}"; do
+  if [ -d "$here/corpus/$t" ]; then cp -f "$here/corpus/$t"/* "$corpus/$t/"; fi
+done
+cp -f "$root"/resources/devices/*.json "$corpus/fuzz_device_profile/" 2>/dev/null || true
 if [ -d "$data" ]; then
   find "$data" -name '*.bin' -size -2M -exec cp -f {} "$corpus/fuzz_nilspod/" \;
   # Short CSV seeds: the first 4 KiB of every CSV (libFuzzer mutates small inputs best).
@@ -70,8 +76,24 @@ if [ -d "$data" ]; then
     done
     i=$((i + 1))
   done < <(find "$data" -name '*.csv' -print0 | sort -z)
+  # Device lines from real recordings: NilsPod exports (t in s, gyr, acc) become
+  # t_ms,ax,ay,az,gx,gy,gz; the first byte (see fuzz_device_lines.cpp) selects SI units at
+  # 102.4 Hz and a piece size.
+  i=0
+  while IFS= read -r -d '' f; do
+    header="$(head -n 1 "$f")"
+    if [[ "$header" == t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z* ]]; then
+      for mode in 50 59; do
+        out="$corpus/fuzz_device_lines/real_${i}_${mode}.txt"
+        printf "\\$(printf '%03o' "$mode")" >"$out"
+        LC_ALL=C awk -F, 'NR > 1 && NR <= 300 { printf "%.3f,%s,%s,%s,%s,%s,%s\n", $1 * 1000, $5, $6, $7, $2, $3, $4 }' \
+          "$f" >>"$out"
+      done
+      i=$((i + 1))
+    fi
+  done < <(find "$data" -name '*_data.csv' -print0 | sort -z)
 else
-  echo "fuzz: no shared data at $data; using inline seeds only"
+  echo "fuzz: no real recordings at $data; using the committed and inline seeds only"
 fi
 GIMBALLAB_FUZZ_WRITE_SEED="$corpus/fuzz_session/seed.gimbal" "$build/tests/fuzz/fuzz_session" \
   >/dev/null 2>&1 || echo "fuzz: could not write the session seed; fuzz_session starts empty"

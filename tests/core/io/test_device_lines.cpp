@@ -367,7 +367,12 @@ TEST_P(BadProfiles, NameTheField) {
 INSTANTIATE_TEST_SUITE_P(
     DeviceProfile, BadProfiles,
     testing::Values(
-        BadProfile{"{", "not valid JSON", ""}, BadProfile{"[1,2]", "must be a JSON object", ""},
+        BadProfile{"{", "not valid JSON", ""},
+        BadProfile{R"({"name":"x","rate_hz":1e400})", "not valid JSON", ""},
+        BadProfile{
+            R"({"name":"x","rate_hz":100,"acc":{"unit":"g","scale":1e308},"gyr":{"unit":"deg/s","scale":1}})",
+            "acc scale is too large", "acc.scale"},
+        BadProfile{"[1,2]", "must be a JSON object", ""},
         BadProfile{R"({"format":"other","name":"x"})", "'format'", "format"},
         BadProfile{
             R"({"rate_hz":100,"acc":{"unit":"g","scale":1},"gyr":{"unit":"deg/s","scale":1}})",

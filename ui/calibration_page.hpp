@@ -6,7 +6,8 @@
 /// Enter: accept it and go on); automatic sectioning; undo / redo of every section edit;
 /// compute; a results panel (matrices, biases, quality figures graded pass / warn / fail);
 /// saving into the sensor's calibration store; applying the result to view calibrated data;
-/// and a table comparing the sensor's stored calibrations over time.
+/// and a table comparing the sensor's stored calibrations over time. Files open through
+/// RecordingLoaderService; with no session open, the page offers the Recording tab's recording.
 #include <QDateTime>
 #include <QWidget>
 #include <array>

@@ -1,4 +1,4 @@
-// gimballab-cli: every computation of the GUI as a scriptable command (CLI contract).
+// gimballab-cli: every computation of the GUI as a scriptable command (docs/CLI.md).
 #include <CLI/CLI.hpp>
 #include "core/json_text.hpp"
 #include <cmath>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file recording.hpp
-/// The one sample container used everywhere in GimbalLab (ARCHITECTURE.md, data flow).
+/// The one sample container used everywhere in GimbalLab (docs/ARCHITECTURE.md, "Data flow").
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>

@@ -1,6 +1,6 @@
 #pragma once
 // Shared plumbing of gimballab-cli commands: exit codes, error lines and JSON output
-// (docs: CLI contract). Each command lives in its own cmd_<name>.cpp with an add<Name>().
+// (docs/CLI.md). Each command lives in its own cmd_<name>.cpp with an add<Name>().
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>

@@ -1,8 +1,8 @@
 #pragma once
 /// \file calibration_grades.hpp
 /// Pass / warn / fail judgement of the quality figures of a Ferraris calibration, as shown in
-/// the calibration workspace. The limits follow ALGORITHMS.md ("things that go wrong") and the
-/// magnitudes of DOMAIN.md (BMI160 rest noise, misalignment up to about 1 deg): "warn" means
+/// the calibration workspace. The limits follow docs/ALGORITHMS.md ("Calibration grades") and the
+/// magnitudes of docs/DOMAIN.md (BMI160 rest noise, misalignment up to about 1 deg): "warn" means
 /// worth a look, "fail" means the section or the result should not be used as it is.
 #include <string>
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file calibration_store.hpp
-/// A folder of calibration files in imucal's suggested layout (FORMATS.md; imucal.management):
+/// A folder of calibration files in imucal's suggested layout (docs/FORMATS.md; imucal.management):
 ///   {root}/{sensor_id}/{cal_type}/{sensor_id}_YYYY-MM-DD_HH-MM.json   (time in UTC)
 /// with the sensor id lower-case and alphanumeric. Finds the calibrations of a sensor and the one
 /// closest in time to a recording.

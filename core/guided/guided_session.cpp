@@ -570,8 +570,17 @@ bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
       ok = false;
     }
   } else {
-    s += setup.sensor_id.empty() ? "No sensor id: not saved to the calibration store.\n"
-                                 : "No calibration store: not saved to a store.\n";
+    // Without a sensor id (or a store) the calibration is kept next to the session file.
+    const std::string file = (fs::path(path).parent_path() / (fs::path(path).stem().string() + "_calibration.json")).string();
+    if (auto w = cal::writeCalibrationFile(c, file); w) {
+      gc.saved_path = file;
+      s += std::string(setup.sensor_id.empty() ? "No sensor id" : "No calibration store") +
+           ": not saved to a store; written to " + file + "\n";
+    } else {
+      s += "Not written: " + w.error().message + "\n";
+      out.problems.push_back(w.error().message);
+      ok = false;
+    }
   }
   out.summary = s;
   out.calibration = std::move(gc);

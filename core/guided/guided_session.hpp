@@ -44,7 +44,9 @@ struct OperatorMessage {
 struct GuidedCalibration {
   calibration::CalibrationOutcome outcome;  ///< result, grades, origin of the sections
   calibration::SectionChoice sections;      ///< the sections used
-  std::string saved_path;                   ///< file in the calibration store, empty if not stored
+  /// The calibration file: in the calibration store, or (no sensor id or store) next to the
+  /// session file as <session>_calibration.json; empty when it could not be written.
+  std::string saved_path;
 };
 
 /// What finish() computed.

@@ -10,3 +10,18 @@ gimballab_add_gtest(test_cli_nonfinite SOURCES cli/test_cli_nonfinite.cpp LINK g
 add_dependencies(test_cli_nonfinite gimballab-cli)
 set_property(TEST test_cli_nonfinite APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_nonfinite PROPERTIES LABELS cli)
+
+# The GUI binary started without a display (help, version and the no-display message).
+if(TARGET gimballab)
+  gimballab_add_gtest(test_gui_headless SOURCES cli/test_gui_headless.cpp LINK gimballab_core_base)
+  add_dependencies(test_gui_headless gimballab)
+  set_property(TEST test_gui_headless APPEND PROPERTY ENVIRONMENT "GIMBALLAB_GUI_APP=$<TARGET_FILE:gimballab>")
+  set_tests_properties(test_gui_headless PROPERTIES LABELS cli)
+endif()
+
+# `session run` / `session resume`: whole guided sessions without a window, a kill and resume,
+# a UDP device on 127.0.0.1.
+gimballab_add_gtest(test_cli_session SOURCES cli/test_cli_session.cpp LINK gimballab_core_protocols)
+add_dependencies(test_cli_session gimballab-cli)
+set_property(TEST test_cli_session APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+set_tests_properties(test_cli_session PROPERTIES LABELS cli TIMEOUT 300)

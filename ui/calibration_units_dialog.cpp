@@ -14,8 +14,10 @@ CalibrationUnitsDialog::CalibrationUnitsDialog(const QString& file, const QStrin
                                                const core::io::LoadOptions& initial, QWidget* parent)
     : QDialog(parent) {
   setWindowTitle(tr("Units of %1").arg(QFileInfo(file).fileName()));
-  auto* text = new QLabel(tr("<p><b>%1</b> does not say in which units its samples are.</p><p style='color:#555'>%2</p>"
-                             "<p>Raw sensor counts are <tt>a.u.</tt>; the calibration then maps counts to m/s² and °/s.</p>")
+  auto* text = new QLabel(tr("<p><b>%1</b> does not say everything needed to read it: the units of its "
+                             "samples or its sampling rate.</p><p style='color:#555'>%2</p>"
+                             "<p>Raw sensor counts are <tt>a.u.</tt>; the calibration then maps counts to "
+                             "m/s² and °/s.</p>")
                               .arg(QFileInfo(file).fileName().toHtmlEscaped(), why.toHtmlEscaped()),
                           this);
   text->setWordWrap(true);

@@ -29,7 +29,8 @@ class CalibrationUnitsDialog : public QDialog {
   QDoubleSpinBox* m_rate;
 };
 
-/// True when a loader error says that from-units or the sampling rate must be declared.
+/// True when a loader error says that from-units or the sampling rate must be declared
+/// (ErrorKind::Units or ErrorKind::Rate); RecordingLoaderService asks this dialog then.
 bool loadErrorNeedsOptions(const core::Error& error);
 
 }  // namespace gimballab::ui

@@ -17,7 +17,8 @@ namespace {
 constexpr int kPollMs = 50;  // how often the dialog takes the reader's progress
 
 bool sameDeclaration(const core::io::LoadOptions& a, const core::io::LoadOptions& b) {
-  return a.from_acc_unit == b.from_acc_unit && a.from_gyr_unit == b.from_gyr_unit && a.rate_hz == b.rate_hz;
+  return a.from_acc_unit == b.from_acc_unit && a.from_gyr_unit == b.from_gyr_unit &&
+         a.rate_hz == b.rate_hz;
 }
 
 }  // namespace
@@ -32,7 +33,8 @@ struct RecordingLoaderService::Job {
   core::Result<core::Recording> result = core::fail(core::ErrorKind::Other, "not read");
 };
 
-RecordingLoaderService::RecordingLoaderService(QWidget* dialogParent) : QObject(dialogParent), m_dialogParent(dialogParent) {
+RecordingLoaderService::RecordingLoaderService(QWidget* dialogParent)
+    : QObject(dialogParent), m_dialogParent(dialogParent) {
   m_provider = [this](const QString& path, const QString& why,
                       const core::io::LoadOptions& tried) -> std::optional<core::io::LoadOptions> {
     core::io::LoadOptions initial = tried;
@@ -63,7 +65,9 @@ RecordingLoaderService::~RecordingLoaderService() {
   if (m_progress) delete m_progress.data();
 }
 
-QString RecordingLoaderService::currentPath() const { return m_current ? m_current->path : QString(); }
+QString RecordingLoaderService::currentPath() const {
+  return m_current ? m_current->path : QString();
+}
 
 void RecordingLoaderService::load(const QString& path, core::io::LoadOptions options, Done done) {
   auto request = std::make_shared<Request>();
@@ -102,11 +106,12 @@ void RecordingLoaderService::startRead(std::shared_ptr<Request> request) {
     return !j->cancelled.load();
   };
   m_job = job;
-  m_thread = QThread::create([job] { job->result = core::io::loadRecording(job->path, job->options); });
+  m_thread =
+      QThread::create([job] { job->result = core::io::loadRecording(job->path, job->options); });
   connect(m_thread, &QThread::finished, this, &RecordingLoaderService::onReadFinished);
 
-  m_progress = new QProgressDialog(tr("Loading %1…").arg(QFileInfo(request->path).fileName()), tr("Cancel"), 0, 100,
-                                   m_dialogParent);
+  m_progress = new QProgressDialog(tr("Loading %1…").arg(QFileInfo(request->path).fileName()),
+                                   tr("Cancel"), 0, 100, m_dialogParent);
   m_progress->setWindowModality(Qt::WindowModal);
   m_progress->setAutoClose(false);
   m_progress->setAutoReset(false);
@@ -140,17 +145,19 @@ void RecordingLoaderService::onReadFinished() {
   if (job->cancelled.load()) {
     // Cancel never delivers a recording, even when the reader got to the end first.
     if (result.has_value() || result.error().kind != core::ErrorKind::Cancelled)
-      result = core::fail(core::ErrorKind::Cancelled, file + ": loading cancelled", {file, {}, {}, {}});
+      result =
+          core::fail(core::ErrorKind::Cancelled, file + ": loading cancelled", {file, {}, {}, {}});
     finish(std::move(result));
     return;
   }
   if (!result.has_value() && loadErrorNeedsOptions(result.error()) && m_provider) {
     const QPointer<RecordingLoaderService> self(this);
-    const auto answer = m_provider(m_current->path, QString::fromStdString(result.error().message), m_current->options);
+    const auto answer = m_provider(m_current->path, QString::fromStdString(result.error().message),
+                                   m_current->options);
     if (!self) return;
     if (!answer) {
-      finish(core::fail(core::ErrorKind::Cancelled, file + ": loading cancelled (units not declared)",
-                        {file, {}, {}, {}}));
+      finish(core::fail(core::ErrorKind::Cancelled,
+                        file + ": loading cancelled (units not declared)", {file, {}, {}, {}}));
       return;
     }
     // Asked before and told the same again: the declaration itself is what the reader refuses.

@@ -23,8 +23,13 @@ using gimballab::ui::RecordingLoaderService;
 
 namespace {
 
-QString nilspodBin() { return QString::fromStdString(testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin")); }
-QString nilspodCsv() { return QString::fromStdString(testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv")); }
+QString nilspodBin() {
+  return QString::fromStdString(testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin"));
+}
+QString nilspodCsv() {
+  return QString::fromStdString(
+      testData("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824_data.csv"));
+}
 QString imucalCsv() { return QString::fromStdString(testData("imucal/annotated_session.csv")); }
 
 /// A recording CSV of about `mb` megabytes: far more than the reader gets through before a
@@ -34,7 +39,8 @@ bool writeBigCsv(const QString& path, int mb) {
   if (!f.open(QIODevice::WriteOnly)) return false;
   QByteArray chunk = "t_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s\n";
   for (int i = 0; f.size() + chunk.size() < qint64{mb} << 20; ++i) {
-    chunk += QByteArray::number(i * 0.005, 'f', 3) + ",0.0125,-0.25,9.8125,0.001953125,-0.5,0.0625\n";
+    chunk +=
+        QByteArray::number(i * 0.005, 'f', 3) + ",0.0125,-0.25,9.8125,0.001953125,-0.5,0.0625\n";
     if (chunk.size() > (1 << 20)) {
       if (f.write(chunk) != chunk.size()) return false;
       chunk.clear();
@@ -82,7 +88,10 @@ RecordingLoaderService::Done into(Outcome& out, std::vector<int>* order = nullpt
 class TestLoaderService : public QObject {
   Q_OBJECT
  private slots:
-  void init() { GIMBALLAB_QSKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin", "imucal/annotated_session.csv"); }
+  void init() {
+    GIMBALLAB_QSKIP_WITHOUT_TEST_DATA("nilspod/18_0_sample/NilsPodX-6F13_20210109_162824.bin",
+                                      "imucal/annotated_session.csv");
+  }
 
   void deliversAfterReturningOneAtATimeInOrder() {
     QWidget owner;
@@ -116,8 +125,10 @@ class TestLoaderService : public QObject {
     std::vector<QString> whys;
     std::vector<LoadOptions> tried;
     bool onGuiThread = true;
-    loader.setOptionsProvider([&](const QString& path, const QString& why, const LoadOptions& t) -> std::optional<LoadOptions> {
-      onGuiThread = onGuiThread && QThread::currentThread() == qApp->thread() && path == imucalCsv();
+    loader.setOptionsProvider([&](const QString& path, const QString& why,
+                                  const LoadOptions& t) -> std::optional<LoadOptions> {
+      onGuiThread =
+          onGuiThread && QThread::currentThread() == qApp->thread() && path == imucalCsv();
       whys.push_back(why);
       tried.push_back(t);
       return units(0.0);
@@ -136,10 +147,11 @@ class TestLoaderService : public QObject {
 
     // The rate on the second question: loaded, after two questions.
     whys.clear();
-    loader.setOptionsProvider([&](const QString&, const QString& why, const LoadOptions&) -> std::optional<LoadOptions> {
-      whys.push_back(why);
-      return units(whys.size() == 1 ? 0.0 : 204.8);
-    });
+    loader.setOptionsProvider(
+        [&](const QString&, const QString& why, const LoadOptions&) -> std::optional<LoadOptions> {
+          whys.push_back(why);
+          return units(whys.size() == 1 ? 0.0 : 204.8);
+        });
     Outcome loaded;
     loader.load(imucalCsv(), {}, into(loaded));
     QTRY_VERIFY_WITH_TIMEOUT(loaded.called, 30000);
@@ -168,7 +180,8 @@ class TestLoaderService : public QObject {
 
   void aCancelledUnitsQuestionIsACancelledLoad() {
     RecordingLoaderService loader;
-    loader.setOptionsProvider([](const QString&, const QString&, const LoadOptions&) { return std::nullopt; });
+    loader.setOptionsProvider(
+        [](const QString&, const QString&, const LoadOptions&) { return std::nullopt; });
     Outcome out;
     loader.load(imucalCsv(), {}, into(out));
     QTRY_VERIFY_WITH_TIMEOUT(out.called, 30000);

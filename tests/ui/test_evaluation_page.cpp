@@ -5,6 +5,7 @@
 #include <QTemporaryDir>
 #include <QtTest>
 
+#include "core/evaluation/evaluation_tables.hpp"
 #include "ui/evaluation_page.hpp"
 #include "widgets/vtk_gl_widget.hpp"
 
@@ -49,14 +50,29 @@ class TestEvaluationPage : public QObject {
       QVERIFY(mahony < 0.5);
       QVERIFY2(gyro > madgwick, qPrintable(QString("gyro %1 vs madgwick %2").arg(gyro).arg(madgwick)));
     }
+    // The table is core's evaluation table of the result (thesis layout), cell for cell.
+    const auto core = gimballab::core::evaluation::evaluationTable(r);
+    QCOMPARE(page.shownTable().rows, core.rows);
+    QCOMPARE(page.resultTable()->columnCount(), 9);
+    QCOMPARE(page.resultTable()->horizontalHeaderItem(8)->text(), QStringLiteral("Worst |error| (deg)"));
+    QCOMPARE(page.resultTable()->item(1, 6)->text(), QString::fromStdString(core.rows[1][6]));
+    QVERIFY(page.shownTable().notes.front() == "6 repetition(s) evaluated.");
     // Copy gives a header plus one line per row; export writes the three files.
     QCOMPARE(page.tableText().count('\n'), 7);
+    QVERIFY(page.tableText().startsWith("Sensor\tFilter\tRepetitions\tSteps\t"));
     QTemporaryDir dir;
     QCOMPARE(page.exportCsv(dir.path()), QString());
     for (const char* f : {"summary.csv", "steps.csv", "summary.json"}) QVERIFY(QFile::exists(dir.filePath(f)));
     QFile summary(dir.filePath("summary.csv"));
     QVERIFY(summary.open(QIODevice::ReadOnly));
     QVERIFY(summary.readLine().startsWith("sensor,filter,rmse_roll_deg,rmse_pitch_deg,std_roll_deg,std_pitch_deg,n_repetitions"));
+    summary.seek(0);
+    QCOMPARE(summary.readAll().toStdString(), gimballab::core::evaluation::summaryCsv(r));
+    QFile json(dir.filePath("summary.json"));
+    QVERIFY(json.open(QIODevice::ReadOnly));
+    const auto summaryJson = nlohmann::json::parse(json.readAll().toStdString());
+    QCOMPARE(summaryJson["files"].size(), std::size_t{6});
+    QCOMPARE(summaryJson["inputs"][3]["sensor"].get<std::string>(), std::string("Sensor 2"));
     maybeScreenshot(page, "evaluation-page.png");
 
     // Changing a parameter recomputes by itself.

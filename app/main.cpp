@@ -2,6 +2,10 @@
 #include <QApplication>
 #include <QCommandLineParser>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <string_view>
+#include <tuple>
 
 #include "core/io/recording_loader.hpp"
 #include "core/session/session_reader.hpp"
@@ -10,97 +14,173 @@
 #include "ui/screenshot.hpp"
 #include "widgets/vtk_gl_widget.hpp"
 
-int main(int argc, char** argv) {
-  gimballab::widgets::VtkGlWidget::setDefaultSurfaceFormat();
-  QApplication app(argc, argv);
-  gimballab::core::io::setSessionRecordingLoader(gimballab::core::session::loadSessionRecording);
-  QApplication::setApplicationName(QStringLiteral("GimbalLab"));
-  QApplication::setOrganizationName(QStringLiteral("GimbalLab"));
-  QApplication::setApplicationVersion(QStringLiteral(GIMBALLAB_VERSION));
+namespace {
 
+/// The command line of the GUI: one definition for `--help` (answered before the GUI starts)
+/// and for the run.
+struct CommandLine {
   QCommandLineParser parser;
-  parser.setApplicationDescription(QStringLiteral("Lab assistant for IMU sessions on a 3-axis gimbal"));
-  parser.addHelpOption();
-  parser.addVersionOption();
-  parser.addPositionalArgument(QStringLiteral("file"), QStringLiteral("Recording or session to open"), QStringLiteral("[FILE]"));
-  QCommandLineOption mode(QStringLiteral("mode"), QStringLiteral("guided, replay or teach"), QStringLiteral("mode"), QStringLiteral("teach"));
-  QCommandLineOption protocol(QStringLiteral("protocol"), QStringLiteral("Protocol for guided mode"), QStringLiteral("name"));
-  QCommandLineOption source(QStringLiteral("source"), QStringLiteral("simulator, serial:PORT, udp:PORT or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator"));
-  QCommandLineOption shot(QStringLiteral("screenshot"), QStringLiteral("Render the window to a PNG after start-up and exit"), QStringLiteral("out.png"));
-  QCommandLineOption after(QStringLiteral("after-ms"), QStringLiteral("Delay before the screenshot, ms"), QStringLiteral("ms"), QStringLiteral("1500"));
-  QCommandLineOption dials(QStringLiteral("dials"), QStringLiteral("Start the interactive gimbal at BEARING,OUTER,INNER degrees"), QStringLiteral("b,o,i"));
-  QCommandLineOption start(QStringLiteral("start"), QStringLiteral("Guided mode: start the session right away"));
-  QCommandLineOption resume(QStringLiteral("resume"), QStringLiteral("Guided mode: resume the newest interrupted session without asking"));
-  QCommandLineOption quitDone(QStringLiteral("quit-when-done"), QStringLiteral("Guided mode: exit when the session ends (status 0 when its results were saved)"));
-  QCommandLineOption speed(QStringLiteral("speed"), QStringLiteral("Simulated operator's speed factor (default 1)"), QStringLiteral("x"));
-  QCommandLineOption reps(QStringLiteral("repetitions"), QStringLiteral("Repetitions of the protocol"), QStringLiteral("n"));
-  QCommandLineOption sensor(QStringLiteral("sensor"), QStringLiteral("Sensor id of the session"), QStringLiteral("id"));
-  QCommandLineOption sessionDir(QStringLiteral("session-dir"), QStringLiteral("Folder of the session files"), QStringLiteral("dir"));
-  QCommandLineOption store(QStringLiteral("store"), QStringLiteral("Calibration store folder"), QStringLiteral("dir"));
-  QCommandLineOption simImu(QStringLiteral("sim-imu"), QStringLiteral("Simulated sensor's errors: none (default) or typical"), QStringLiteral("errors"));
-  QCommandLineOption simGimbal(QStringLiteral("sim-gimbal"), QStringLiteral("Simulated gimbal's construction errors: none (default) or typical"), QStringLiteral("errors"));
-  QCommandLineOption seed(QStringLiteral("seed"), QStringLiteral("Seed of the simulated errors and noise"), QStringLiteral("n"), QStringLiteral("1"));
-  parser.addOptions({mode, protocol, source, shot, after, dials, start, resume, quitDone, speed, reps, sensor, sessionDir,
-                     store, simImu, simGimbal, seed});
+  QCommandLineOption mode{QStringLiteral("mode"), QStringLiteral("guided, replay or teach"), QStringLiteral("mode"), QStringLiteral("teach")};
+  QCommandLineOption protocol{QStringLiteral("protocol"), QStringLiteral("Protocol for guided mode"), QStringLiteral("name")};
+  QCommandLineOption source{QStringLiteral("source"), QStringLiteral("simulator, serial:PORT, udp:PORT or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator")};
+  QCommandLineOption shot{QStringLiteral("screenshot"), QStringLiteral("Render the window to a PNG after start-up and exit"), QStringLiteral("out.png")};
+  QCommandLineOption after{QStringLiteral("after-ms"), QStringLiteral("Delay before the screenshot, ms"), QStringLiteral("ms"), QStringLiteral("1500")};
+  QCommandLineOption dials{QStringLiteral("dials"), QStringLiteral("Start the interactive gimbal at BEARING,OUTER,INNER degrees"), QStringLiteral("b,o,i")};
+  QCommandLineOption start{QStringLiteral("start"), QStringLiteral("Guided mode: start the session right away")};
+  QCommandLineOption resume{QStringLiteral("resume"), QStringLiteral("Guided mode: resume the newest interrupted session without asking")};
+  QCommandLineOption quitDone{QStringLiteral("quit-when-done"), QStringLiteral("Guided mode: exit when the session ends (status 0 when its results were saved)")};
+  QCommandLineOption speed{QStringLiteral("speed"), QStringLiteral("Simulated operator's speed factor (default 1)"), QStringLiteral("x")};
+  QCommandLineOption reps{QStringLiteral("repetitions"), QStringLiteral("Repetitions of the protocol"), QStringLiteral("n")};
+  QCommandLineOption sensor{QStringLiteral("sensor"), QStringLiteral("Sensor id of the session"), QStringLiteral("id")};
+  QCommandLineOption sessionDir{QStringLiteral("session-dir"), QStringLiteral("Folder of the session files"), QStringLiteral("dir")};
+  QCommandLineOption store{QStringLiteral("store"), QStringLiteral("Calibration store folder"), QStringLiteral("dir")};
+  QCommandLineOption simImu{QStringLiteral("sim-imu"), QStringLiteral("Simulated sensor's errors: none (default) or typical"), QStringLiteral("errors")};
+  QCommandLineOption simGimbal{QStringLiteral("sim-gimbal"), QStringLiteral("Simulated gimbal's construction errors: none (default) or typical"), QStringLiteral("errors")};
+  QCommandLineOption seed{QStringLiteral("seed"), QStringLiteral("Seed of the simulated errors and noise"), QStringLiteral("n"), QStringLiteral("1")};
+
+  CommandLine() {
+    parser.setApplicationDescription(QStringLiteral("Lab assistant for IMU sessions on a 3-axis gimbal"));
+    parser.addHelpOption();
+    parser.addVersionOption();
+    parser.addPositionalArgument(QStringLiteral("file"), QStringLiteral("Recording or session to open"), QStringLiteral("[FILE]"));
+    parser.addOptions({mode, protocol, source, shot, after, dials, start, resume, quitDone, speed, reps, sensor, sessionDir,
+                       store, simImu, simGimbal, seed});
+  }
+};
+
+/// True when the command line asks for the help or the version (options before a "--").
+bool asksForHelpOrVersion(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if (a == "--") return false;
+    if (a == "-h" || a == "--help" || a == "-?" || a == "--help-all" || a == "-v" || a == "--version") return true;
+  }
+  return false;
+}
+
+constexpr const char* kNoDisplayHint =
+    "run it with QT_QPA_PLATFORM=offscreen (e.g. for --screenshot or an unattended --quit-when-done session) or under "
+    "a virtual X server: xvfb-run -a gimballab ...";
+
+/// Why the GUI cannot find a display, or empty when it may have one: on X11 / Wayland systems
+/// a display needs DISPLAY or WAYLAND_DISPLAY unless a platform is chosen (QT_QPA_PLATFORM or
+/// -platform).
+std::string missingDisplay(int argc, char** argv) {
+#if defined(Q_OS_UNIX) && !defined(Q_OS_MACOS) && !defined(Q_OS_ANDROID)
+  const auto set = [](const char* name) {
+    const char* v = std::getenv(name);
+    return v && *v;
+  };
+  if (set("QT_QPA_PLATFORM") || set("DISPLAY") || set("WAYLAND_DISPLAY")) return {};
+  for (int i = 1; i < argc; ++i)
+    if (std::string_view(argv[i]) == "-platform") return {};
+  return "no display found (DISPLAY and WAYLAND_DISPLAY are not set)";
+#else
+  (void)argc;
+  (void)argv;
+  return {};
+#endif
+}
+
+/// While the QApplication starts, a fatal message (the platform plugin cannot open the display
+/// named by DISPLAY, ...) ends the program with exit status 1 and a hint instead of an abort.
+QtMessageHandler g_previousHandler = nullptr;
+void startupMessageHandler(QtMsgType type, const QMessageLogContext& context, const QString& message) {
+  if (type != QtFatalMsg) {
+    if (g_previousHandler) g_previousHandler(type, context, message);
+    return;
+  }
+  const char* display = std::getenv("DISPLAY");
+  std::fprintf(stderr, "error: the GUI could not start on display '%s' (%s); %s\n", display ? display : "",
+               qPrintable(message.simplified()), kNoDisplayHint);
+  std::fflush(stderr);
+  std::_Exit(1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  QCoreApplication::setApplicationName(QStringLiteral("GimbalLab"));
+  QCoreApplication::setOrganizationName(QStringLiteral("GimbalLab"));
+  QCoreApplication::setApplicationVersion(QStringLiteral(GIMBALLAB_VERSION));
+  // Help and version need no display: answered by a QCoreApplication, before the GUI exists.
+  if (asksForHelpOrVersion(argc, argv)) {
+    QCoreApplication core(argc, argv);
+    CommandLine cl;
+    cl.parser.process(core);  // prints the help or the version and exits
+    return 0;
+  }
+  if (const std::string why = missingDisplay(argc, argv); !why.empty()) {
+    std::fprintf(stderr, "error: %s; %s\n", why.c_str(), kNoDisplayHint);
+    return 1;
+  }
+  gimballab::widgets::VtkGlWidget::setDefaultSurfaceFormat();
+  g_previousHandler = qInstallMessageHandler(startupMessageHandler);
+  QApplication app(argc, argv);
+  qInstallMessageHandler(g_previousHandler);
+  gimballab::core::io::setSessionRecordingLoader(gimballab::core::session::loadSessionRecording);
+
+  CommandLine cl;
+  QCommandLineParser& parser = cl.parser;
   parser.process(app);
 
   gimballab::ui::StartOptions opts;
-  opts.mode = parser.value(mode);
+  opts.mode = parser.value(cl.mode);
   if (opts.mode != QLatin1String("guided") && opts.mode != QLatin1String("replay") && opts.mode != QLatin1String("teach")) {
     std::fprintf(stderr, "error: --mode must be guided, replay or teach, not '%s'\n", qPrintable(opts.mode));
     return 2;
   }
-  opts.protocol = parser.value(protocol);
-  opts.source = parser.value(source);
+  opts.protocol = parser.value(cl.protocol);
+  opts.source = parser.value(cl.source);
   if (!parser.positionalArguments().isEmpty()) opts.file = parser.positionalArguments().first();
-  opts.quiet_errors = parser.isSet(shot);
-  opts.start_session = parser.isSet(start);
-  opts.resume = parser.isSet(resume);
-  opts.quit_when_done = parser.isSet(quitDone);
-  opts.sensor_id = parser.value(sensor);
-  opts.session_dir = parser.value(sessionDir);
-  opts.store_root = parser.value(store);
-  if (parser.isSet(speed)) {
+  opts.quiet_errors = parser.isSet(cl.shot);
+  opts.start_session = parser.isSet(cl.start);
+  opts.resume = parser.isSet(cl.resume);
+  opts.quit_when_done = parser.isSet(cl.quitDone);
+  opts.sensor_id = parser.value(cl.sensor);
+  opts.session_dir = parser.value(cl.sessionDir);
+  opts.store_root = parser.value(cl.store);
+  if (parser.isSet(cl.speed)) {
     bool ok = false;
-    opts.speed = parser.value(speed).toDouble(&ok);
+    opts.speed = parser.value(cl.speed).toDouble(&ok);
     if (!ok || !(opts.speed > 0.0)) {
       std::fprintf(stderr, "error: --speed must be a number > 0\n");
       return 2;
     }
   }
-  if (parser.isSet(reps)) {
+  if (parser.isSet(cl.reps)) {
     bool ok = false;
-    opts.repetitions = parser.value(reps).toInt(&ok);
+    opts.repetitions = parser.value(cl.reps).toInt(&ok);
     if (!ok || opts.repetitions < 1) {
       std::fprintf(stderr, "error: --repetitions must be an integer >= 1\n");
       return 2;
     }
   }
-  if (parser.isSet(simImu) || parser.isSet(simGimbal)) {
+  if (parser.isSet(cl.simImu) || parser.isSet(cl.simGimbal)) {
     bool ok = false;
-    const qulonglong n = parser.value(seed).toULongLong(&ok);
+    const qulonglong n = parser.value(cl.seed).toULongLong(&ok);
     if (!ok) {
       std::fprintf(stderr, "error: --seed must be a non-negative integer\n");
       return 2;
     }
     gimballab::core::gimbal::SimulationParams sp;
     sp.seed = n;
-    for (const auto& [opt, name] : {std::pair{&simImu, "--sim-imu"}, std::pair{&simGimbal, "--sim-gimbal"}}) {
+    for (const auto& [opt, name] : {std::pair{&cl.simImu, "--sim-imu"}, std::pair{&cl.simGimbal, "--sim-gimbal"}}) {
       const QString v = parser.value(*opt);
       if (!v.isEmpty() && v != QLatin1String("none") && v != QLatin1String("typical")) {
         std::fprintf(stderr, "error: %s must be none or typical, not '%s'\n", name, qPrintable(v));
         return 2;
       }
     }
-    if (parser.value(simImu) == QLatin1String("typical")) sp.imu = gimballab::core::gimbal::ImuErrors::typical(n);
-    if (parser.value(simGimbal) == QLatin1String("typical"))
+    if (parser.value(cl.simImu) == QLatin1String("typical")) sp.imu = gimballab::core::gimbal::ImuErrors::typical(n);
+    if (parser.value(cl.simGimbal) == QLatin1String("typical"))
       sp.gimbal = gimballab::core::gimbal::GimbalErrors::typical(n + 100);
     opts.simulation = sp;
   }
 
   gimballab::ui::MainWindow window(opts);
-  if (parser.isSet(dials)) {
-    const QStringList parts = parser.value(dials).split(QLatin1Char(','));
+  if (parser.isSet(cl.dials)) {
+    const QStringList parts = parser.value(cl.dials).split(QLatin1Char(','));
     bool ok = parts.size() == 3;
     double v[3] = {0, 0, 0};
     for (int i = 0; ok && i < 3; ++i) v[i] = parts[i].toDouble(&ok);
@@ -111,14 +191,14 @@ int main(int argc, char** argv) {
     window.gimbalPage()->setDials({v[0], v[1], v[2]}, false);
   }
   window.show();
-  if (parser.isSet(shot)) {
+  if (parser.isSet(cl.shot)) {
     bool ok = false;
-    const int ms = parser.value(after).toInt(&ok);
+    const int ms = parser.value(cl.after).toInt(&ok);
     if (!ok || ms < 0) {
       std::fprintf(stderr, "error: --after-ms must be a non-negative integer\n");
       return 2;
     }
-    gimballab::ui::scheduleScreenshot(&window, parser.value(shot), ms);
+    gimballab::ui::scheduleScreenshot(&window, parser.value(cl.shot), ms);
   }
   return app.exec();
 }

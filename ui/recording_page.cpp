@@ -1,5 +1,6 @@
 #include "ui/recording_page.hpp"
 
+#include <QCoreApplication>
 #include <QFileInfo>
 #include <QGroupBox>
 #include <QHBoxLayout>
@@ -13,6 +14,52 @@
 #include "widgets/time_series_plot.hpp"
 
 namespace gimballab::ui {
+
+namespace {
+/// A unit as the user reads it.
+QString pretty(const std::string& unit) {
+  if (unit == "m/s^2") return QStringLiteral("m/s²");
+  if (unit == "deg/s") return QStringLiteral("°/s");
+  return QString::fromStdString(unit);
+}
+
+/// The unit the gyroscope plot shows: rad/s is drawn in °/s, anything else as it is.
+QString shownGyrUnit(const core::Recording& r) {
+  return r.units.gyr == "rad/s" ? QStringLiteral("°/s") : pretty(r.units.gyr);
+}
+QString shownMagUnit(const core::Recording& r) {
+  return r.format == "hdf5-broad" ? QStringLiteral("µT") : QCoreApplication::translate("RecordingPage", "raw");
+}
+bool hasMag(const core::Recording& r) { return r.mag_uT.size() == r.n() && r.n() > 0; }
+
+QString shownAccGyr(const core::Recording& r) {
+  return QStringLiteral("acc %1 · gyr %2").arg(pretty(r.units.acc), shownGyrUnit(r));
+}
+}  // namespace
+
+QString RecordingPage::shownUnits(const core::Recording& r) {
+  QString s = shownAccGyr(r);
+  if (hasMag(r)) s += QStringLiteral(" · mag %1").arg(shownMagUnit(r));
+  return s;
+}
+
+QString RecordingPage::fileUnits(const core::Recording& r) {
+  QString file;
+  auto dialect = r.metadata.find("csv_dialect");
+  if (r.format == "nilspod") {
+    file = tr("raw counts; factory scaling to m/s² and °/s applied");
+  } else if (r.format == "hdf5-broad") {
+    file = QStringLiteral("acc m/s² · gyr rad/s · mag µT");
+  } else if (r.format == "session") {
+    file = QStringLiteral("acc %1 · gyr %2").arg(pretty(r.units.acc), pretty(r.units.gyr));
+  } else if (r.format == "csv" && dialect != r.metadata.end() && dialect->second == "nilspodlib" && r.units.isSi()) {
+    file = QStringLiteral("acc m/s² · gyr °/s");  // NilsPodLib's convention
+  } else if (!r.units.isSi()) {
+    file = QStringLiteral("acc %1 · gyr %2").arg(pretty(r.units.acc), pretty(r.units.gyr));
+  }
+  // Only where the file differs from what the plots show.
+  return file == shownAccGyr(r) ? QString() : file;
+}
 
 RecordingPage::RecordingPage(QWidget* parent) : QWidget(parent) {
   m_summary = new QLabel(this);
@@ -68,14 +115,14 @@ void RecordingPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   m_empty->hide();
   m_acc->show();
   m_gyr->show();
-  const bool si = r.units.isSi();
-  m_acc->setValueLabel(si ? tr("acc (m/s²)") : tr("acc (%1)").arg(QString::fromStdString(r.units.acc)));
-  m_gyr->setValueLabel(si ? tr("gyr (°/s)") : tr("gyr (%1)").arg(QString::fromStdString(r.units.gyr)));
+  // The axis labels say the units drawn (as shownUnits() does).
+  m_acc->setValueLabel(tr("acc (%1)").arg(pretty(r.units.acc)));
+  m_gyr->setValueLabel(tr("gyr (%1)").arg(shownGyrUnit(r)));
   m_acc->setData(r.t_s, r.acc_m_s2, 1.0, {"acc_x", "acc_y", "acc_z"});
   m_gyr->setData(r.t_s, r.gyr_rad_s, r.units.gyr == "rad/s" ? core::math::kDegPerRad : 1.0, {"gyr_x", "gyr_y", "gyr_z"});
-  if (r.mag_uT.size() == r.n() && r.n() > 0) {
+  if (hasMag(r)) {
     m_mag->setData(r.t_s, r.mag_uT, 1.0, {"mag_x", "mag_y", "mag_z"});
-    m_mag->setValueLabel(r.format == "hdf5-broad" ? tr("mag (µT)") : tr("mag (raw)"));
+    m_mag->setValueLabel(tr("mag (%1)").arg(shownMagUnit(r)));
     m_mag->show();
   } else {
     m_mag->hide();
@@ -102,7 +149,8 @@ void RecordingPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   if (!r.ref_q_ES.empty()) sensors << tr("reference orientation");
   if (!r.true_q_ES.empty()) sensors << tr("ground truth");
   html += row(tr("Channels"), sensors.join(QStringLiteral(", ")));
-  html += row(tr("Units"), QStringLiteral("%1, %2").arg(QString::fromStdString(r.units.acc), QString::fromStdString(r.units.gyr)));
+  html += row(tr("Units shown"), shownUnits(r));
+  if (const QString file = fileUnits(r); !file.isEmpty()) html += row(tr("Units in file"), file);
   if (!meta("start_time_utc").isEmpty()) html += row(tr("Start (UTC)"), meta("start_time_utc"));
   if (!meta("acc_range_g").isEmpty()) html += row(tr("Ranges"), tr("±%1 g, ±%2 °/s").arg(meta("acc_range_g"), meta("gyro_range_dps")));
   html += QStringLiteral("</table>");

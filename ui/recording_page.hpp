@@ -27,6 +27,13 @@ class RecordingPage : public QWidget {
   widgets::TimeSeriesPlot* gyrPlot() const { return m_gyr; }
   /// The summary as shown (plain text), for tests and copying.
   QString summaryText() const;
+  /// The units the plots show, e.g. "acc m/s² · gyr °/s · mag µT" (gyr in rad/s is drawn in
+  /// °/s; raw units are drawn as they are).
+  static QString shownUnits(const core::Recording& r);
+  /// The units stored in the file when they differ from shownUnits() (e.g. a NilsPod file's
+  /// "raw counts; factory scaling to m/s² and °/s applied", BROAD's "gyr rad/s"); empty when
+  /// they are the same or not known.
+  static QString fileUnits(const core::Recording& r);
 
  private:
   std::shared_ptr<const core::Recording> m_rec;

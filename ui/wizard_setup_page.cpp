@@ -49,6 +49,7 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_source->addItem(tr("Simulator, driven by hand through dials"), static_cast<int>(gd::SourceKind::SimulatorManual));
   m_source->addItem(tr("Serial port"), static_cast<int>(gd::SourceKind::Serial));
   m_source->addItem(tr("UDP port"), static_cast<int>(gd::SourceKind::Udp));
+  m_source->addItem(tr("Recording played back as if live"), static_cast<int>(gd::SourceKind::Replay));
   m_source->addItem(tr("Sensor records internally (import its file afterwards)"), static_cast<int>(gd::SourceKind::Internal));
   m_speed = new QDoubleSpinBox(this);
   m_speed->setRange(0.1, 1000.0);
@@ -69,6 +70,8 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_udpPort = new QSpinBox(this);
   m_udpPort->setRange(1, 65535);
   m_udpPort->setValue(5005);
+  m_replayFile = new QLineEdit(this);
+  m_replayFile->setPlaceholderText(tr("NilsPod .bin, CSV or session file (SI units)"));
   m_calibration = new QComboBox(this);
   m_sessionDir = new QLineEdit(
       settings.value(QStringLiteral("session/dir"), QDir::home().filePath(QStringLiteral("GimbalLab/sessions"))).toString(),
@@ -90,6 +93,7 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   form->addRow(tr("Baud rate"), m_baud);
   form->addRow(tr("Device profile"), m_profile);
   form->addRow(tr("UDP port"), m_udpPort);
+  form->addRow(tr("Recording to play back"), m_replayFile);
   form->addRow(tr("Calibration to apply"), m_calibration);
   form->addRow(tr("Calibration store"), m_storeRoot);
   form->addRow(tr("Session folder"), m_sessionDir);
@@ -136,7 +140,8 @@ gd::SourceKind WizardSetupPage::sourceKind() const {
 
 void WizardSetupPage::updateSourceFields() {
   const auto k = sourceKind();
-  m_speed->setEnabled(k == gd::SourceKind::Simulator);
+  m_speed->setEnabled(k == gd::SourceKind::Simulator || k == gd::SourceKind::Replay);
+  m_replayFile->setEnabled(k == gd::SourceKind::Replay);
   m_serialPort->setEnabled(k == gd::SourceKind::Serial);
   m_baud->setEnabled(k == gd::SourceKind::Serial);
   m_profile->setEnabled(k == gd::SourceKind::Serial || k == gd::SourceKind::Udp);
@@ -169,6 +174,7 @@ gd::GuidedSessionSetup WizardSetupPage::setup() const {
   s.source.serial_port = m_serialPort->text().trimmed().toStdString();
   s.source.baud = m_baud->value();
   s.source.udp_port = m_udpPort->value();
+  s.source.replay_file = m_replayFile->text().trimmed().toStdString();
   s.source.device_profile = m_profile->currentData().toString().toStdString();
   s.calibration_path = m_calibration->currentData().toString().toStdString();
   s.simulation = m_sim;
@@ -218,6 +224,7 @@ void WizardSetupPage::setSource(const gd::SourceSettings& source) {
   if (!source.serial_port.empty()) m_serialPort->setText(q(source.serial_port));
   m_baud->setValue(source.baud);
   if (source.udp_port > 0) m_udpPort->setValue(source.udp_port);
+  if (!source.replay_file.empty()) m_replayFile->setText(q(source.replay_file));
   if (!source.device_profile.empty()) {
     int i = m_profile->findData(q(source.device_profile));
     if (i < 0) {

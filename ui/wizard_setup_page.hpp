@@ -63,6 +63,7 @@ class WizardSetupPage : public QWidget {
   QSpinBox* m_baud;
   QComboBox* m_profile;
   QSpinBox* m_udpPort;
+  QLineEdit* m_replayFile;
   QComboBox* m_calibration;
   QLineEdit* m_sessionDir;
   QLineEdit* m_storeRoot;

@@ -117,10 +117,11 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
         stalled = true;
         session.dataTimeout(silent);
       }
-      if (sim && sim->stream().finished() && !session.readyToFinish()) {
+      const auto* replay = dynamic_cast<const gd::ReplayStream*>(&source);
+      if (((sim && sim->stream().finished()) || (replay && replay->finished())) && !session.readyToFinish()) {
         state = "interrupted";
-        why = "the simulated operator is done but the session is not: " +
-              (session.engine() ? session.engine()->progress().text : std::string());
+        why = std::string(sim ? "the simulated operator is done" : "the recording has been played to its end") +
+              " but the session is not: " + (session.engine() ? session.engine()->progress().text : std::string());
         break;
       }
     }
@@ -227,7 +228,7 @@ int resumeSession(const SessionOptions& o) {
 void addSourceFlags(CLI::App* sub, SessionOptions* o) {
   sub->add_option("--device-profile", o->device_profile, "Device profile JSON (units, scale, rate) for serial / udp");
   sub->add_option("--baud", o->baud, "Serial baud rate (default: the device profile's)");
-  sub->add_option("--speed", o->speed, "Simulator speed factor (1 = real time)")->check(CLI::PositiveNumber);
+  sub->add_option("--speed", o->speed, "Speed of the simulator or of a replayed recording (1 = real time)")->check(CLI::PositiveNumber);
   sub->add_option("--timeout-s", o->timeout_s, "Give up after S seconds of wall time (session stays resumable)");
   sub->add_option("--stall-s", o->stall_s, "Silence after which the steps pause, s")->capture_default_str();
   sub->add_flag("--json", o->json, "Print one JSON object (contract keys) on stdout");
@@ -243,7 +244,7 @@ void addSession(CLI::App& app) {
 
   auto* run = cmd->add_subcommand("run", "Run a guided session; steps advance from the data as in the app");
   run->add_option("--protocol", o->protocol, "Protocol name (see `protocols`)")->required();
-  run->add_option("--source", o->source, "simulator | simulator-manual | serial:DEVICE | udp:PORT")->capture_default_str();
+  run->add_option("--source", o->source, "simulator | simulator-manual | serial:DEVICE | udp:PORT | replay:FILE")->capture_default_str();
   run->add_option("--sensor", o->sensor, "Sensor id, e.g. NilsPodX-6F13 (names its calibration store folder)");
   run->add_option("--operator", o->operator_name, "Who runs the session");
   run->add_option("--repetitions", o->repetitions, "Repetitions of the protocol (default: the protocol's)")
@@ -259,7 +260,7 @@ void addSession(CLI::App& app) {
 
   auto* res = cmd->add_subcommand("resume", "Continue an interrupted guided session");
   res->add_option("SESSION", o->path, "The session file (*.gimbal)")->required();
-  res->add_option("--source", o->source, "Another source than the stored one: serial:DEVICE | udp:PORT | simulator")
+  res->add_option("--source", o->source, "Another source than the stored one: serial:DEVICE | udp:PORT | replay:FILE | simulator")
       ->each([o](const std::string&) { o->source_given = true; });
   addSourceFlags(res, o.get());
   res->callback([o] { exitCode() = resumeSession(*o); });

@@ -78,6 +78,7 @@ std::string_view toString(SourceKind k) {
     case SourceKind::SimulatorManual: return "simulator-manual";
     case SourceKind::Serial: return "serial";
     case SourceKind::Udp: return "udp";
+    case SourceKind::Replay: return "replay";
     case SourceKind::Internal: return "internal";
   }
   return "simulator";
@@ -85,7 +86,7 @@ std::string_view toString(SourceKind k) {
 
 std::optional<SourceKind> parseSourceKind(std::string_view text) {
   for (const auto k : {SourceKind::Simulator, SourceKind::SimulatorManual, SourceKind::Serial, SourceKind::Udp,
-                       SourceKind::Internal})
+                       SourceKind::Replay, SourceKind::Internal})
     if (toString(k) == text) return k;
   return std::nullopt;
 }
@@ -95,7 +96,7 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
   const auto bad = [&](const std::string& why) {
     return fail(ErrorKind::Usage,
                 "source '" + std::string(spec) + "': " + why +
-                    " (expected simulator, simulator-manual, internal, serial:PORT or udp:PORT)",
+                    " (expected simulator, simulator-manual, internal, serial:PORT, udp:PORT or replay:FILE)",
                 {{}, {}, "source", {}});
   };
   const auto colon = spec.find(':');
@@ -115,6 +116,10 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
       s.udp_port = static_cast<int>(*port);
       break;
     }
+    case SourceKind::Replay:
+      if (arg.empty()) return bad("the recording to play back is missing");
+      s.replay_file = std::string(arg);
+      break;
     default:
       if (colon != std::string_view::npos) return bad("this source takes no ':' argument");
       break;
@@ -126,6 +131,7 @@ std::string SourceSettings::spec() const {
   switch (kind) {
     case SourceKind::Serial: return "serial:" + serial_port;
     case SourceKind::Udp: return "udp:" + std::to_string(udp_port);
+    case SourceKind::Replay: return "replay:" + replay_file;
     default: return std::string(toString(kind));
   }
 }
@@ -137,6 +143,7 @@ std::vector<std::string> SourceSettings::validate() const {
   if (kind == SourceKind::Serial && baud < 0) out.push_back("baud rate " + std::to_string(baud) + " is negative");
   if (kind == SourceKind::Udp && (udp_port < 1 || udp_port > 65535))
     out.push_back("UDP port " + std::to_string(udp_port) + " is not in 1..65535");
+  if (kind == SourceKind::Replay && replay_file.empty()) out.push_back("the recording to play back is missing");
   return out;
 }
 
@@ -169,6 +176,7 @@ session::SessionMeta GuidedSessionSetup::toMetadata() const {
     v["baud"] = std::to_string(source.baud);
   }
   if (source.kind == SourceKind::Udp) v["udp_port"] = std::to_string(source.udp_port);
+  if (source.kind == SourceKind::Replay) v["replay_file"] = source.replay_file;
   if (!source.device_profile.empty()) v["device_profile"] = source.device_profile;
   if (!calibration_path.empty()) v["calibration_applied"] = calibration_path;
   if (!store_root.empty()) v["store_root"] = store_root;
@@ -221,6 +229,7 @@ Result<GuidedSessionSetup> GuidedSessionSetup::fromMetadata(const session::Sessi
     if (!kind) return bad("source_kind", kindText, "a known source (simulator, serial, udp, internal, ...)");
     s.source.kind = *kind;
     s.source.serial_port = value(meta, "serial_port");
+    s.source.replay_file = value(meta, "replay_file");
     if (auto r = integer("baud", 0, 100000000, s.source.baud); !r) return std::unexpected(r.error());
     if (auto r = integer("udp_port", 0, 65535, s.source.udp_port); !r) return std::unexpected(r.error());
   } else if (value(meta, "source_kind") == "internal") {

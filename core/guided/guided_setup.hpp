@@ -8,7 +8,7 @@
 ///
 /// Metadata keys (format "guided_setup_version" = "2"):
 ///   repetitions, source_kind (see toString(SourceKind)), source_spec ("udp:5005"), speed,
-///   serial_port, baud, udp_port, device_profile, calibration_applied, store_root,
+///   serial_port, baud, udp_port, replay_file, device_profile, calibration_applied, store_root,
 ///   sim_rate_hz, sim_gravity_m_s2, sim_seed, sim_sensor_id, sim_imu, sim_gimbal (JSON),
 ///   log_started_unix_s (sensor records internally).
 /// Files written before version 2 stored the source as the index of the app's source list
@@ -32,11 +32,14 @@ enum class SourceKind {
   SimulatorManual,  ///< simulated gimbal driven by hand through three dials
   Serial,           ///< a device on a serial port, device line protocol
   Udp,              ///< a device sending the device line protocol to a UDP port
+  /// A recording file (NilsPod .bin, CSV, session, ...) played back as if it were live, at
+  /// `speed` times real time: the operator's steps are found in it as in live data.
+  Replay,
   /// The sensor records to its own memory (NilsPod): the operator confirms each step, the
   /// step times are logged on the computer clock and the sensor's file is imported at the end.
   Internal
 };
-/// "simulator", "simulator-manual", "serial", "udp", "internal".
+/// "simulator", "simulator-manual", "serial", "udp", "replay", "internal".
 std::string_view toString(SourceKind k);
 /// Inverse of toString(SourceKind).
 std::optional<SourceKind> parseSourceKind(std::string_view text);
@@ -48,10 +51,11 @@ struct SourceSettings {
   std::string serial_port;     ///< serial: "ttyACM0" or a path ("/dev/pts/3")
   int baud = 0;                ///< serial: baud rate; 0 = the device profile's
   int udp_port = 0;            ///< udp: local port (1..65535)
+  std::string replay_file;     ///< replay: the recording to play back
   std::string device_profile;  ///< serial / udp: device profile file; empty = generic (g, deg/s)
 
   /// Parses a command-line spec: "simulator", "simulator-manual", "internal", "serial:PORT",
-  /// "udp:PORT". Errors (ErrorKind::Usage) name the spec and what is expected.
+  /// "udp:PORT", "replay:FILE". Errors (ErrorKind::Usage) name the spec and what is expected.
   static Result<SourceSettings> fromSpec(std::string_view spec);
   /// The spec of these settings (inverse of fromSpec).
   std::string spec() const;

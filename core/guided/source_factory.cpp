@@ -6,6 +6,8 @@
 #include <set>
 #include <thread>
 
+#include "core/io/recording_loader.hpp"
+
 namespace gimballab::core::guided {
 
 SimulatorStream::SimulatorStream(protocols::SimulatedStream stream) : m_stream(std::move(stream)) {}
@@ -65,6 +67,54 @@ std::vector<ProfileEntry> listDeviceProfiles() {
   return out;
 }
 
+ReplayStream::ReplayStream(std::string path, double speed, std::size_t skip_samples)
+    : m_path(std::move(path)), m_speed(speed > 0.0 ? speed : 1.0), m_next(skip_samples) {}
+
+Result<void> ReplayStream::open() {
+  if (!m_loaded) {
+    auto rec = io::loadRecording(m_path);
+    if (!rec) return std::unexpected(rec.error());
+    if (!rec->units.isSi())
+      return fail(ErrorKind::Units,
+                  m_path + ": the recording is in raw units (" + rec->units.acc + ", " + rec->units.gyr +
+                      "); play back a recording in SI units (convert it with its calibration first)",
+                  {m_path});
+    if (rec->n() == 0) return fail(ErrorKind::Format, m_path + ": the recording has no samples", {m_path});
+    m_rec = std::move(*rec);
+    m_rec.ref_q_ES.clear();
+    m_rec.movement.clear();
+    m_rec.extra.clear();
+    m_loaded = true;
+    if (m_next > 0 && m_next <= m_rec.n()) m_played_s = m_rec.t_s[m_next - 1] - m_rec.t_s.front();
+  }
+  m_last = Clock::now();
+  return {};
+}
+
+Result<Recording> ReplayStream::read(double max_wait_s) {
+  if (!m_loaded) return fail(ErrorKind::State, name() + ": not open");
+  if (finished()) {
+    if (max_wait_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(max_wait_s, 0.05)));
+    return Recording{};
+  }
+  const double t0 = m_rec.t_s.front();
+  const double due = m_rec.t_s[m_next] - t0;  // recording time of the next sample
+  const double since = std::chrono::duration<double>(Clock::now() - m_last).count() * m_speed;
+  if (m_played_s + since < due && max_wait_s > 0)
+    std::this_thread::sleep_for(std::chrono::duration<double>(std::min(max_wait_s, (due - m_played_s - since) / m_speed)));
+  const auto now = Clock::now();
+  m_played_s += std::chrono::duration<double>(now - m_last).count() * m_speed;
+  m_last = now;
+  std::size_t end = m_next;
+  while (end < m_rec.n() && m_rec.t_s[end] - t0 <= m_played_s) ++end;
+  Recording out = m_rec.slice(m_next, end);
+  for (double& t : out.t_s) t -= t0;
+  out.metadata.clear();
+  out.warnings.clear();
+  m_next = end;
+  return out;
+}
+
 Result<io::DeviceProfile> deviceProfile(const SourceSettings& source) {
   io::DeviceProfile profile;
   if (!source.device_profile.empty()) {
@@ -102,6 +152,11 @@ Result<std::unique_ptr<io::LiveStream>> makeSource(const GuidedSessionSetup& set
       auto profile = deviceProfile(src);
       if (!profile) return std::unexpected(profile.error());
       return io::openUdpStream(src.udp_port, *profile);
+    }
+    case SourceKind::Replay: {
+      auto out = std::make_unique<ReplayStream>(src.replay_file, src.speed, skip_samples);
+      if (auto r = out->open(); !r) return std::unexpected(r.error());
+      return std::unique_ptr<io::LiveStream>(std::move(out));
     }
     case SourceKind::Internal: break;
   }

@@ -39,6 +39,29 @@ class SimulatorStream final : public io::LiveStream {
   bool m_open = false;
 };
 
+/// A recording played back as if live: paced by the wall clock times `speed`, with the
+/// recording's own time stamps (from its first sample). Loaded at open().
+class ReplayStream final : public io::LiveStream {
+ public:
+  ReplayStream(std::string path, double speed, std::size_t skip_samples = 0);
+  /// Reads the file. Errors name it (as loadRecording does); raw units are refused.
+  Result<void> open() override;
+  Result<Recording> read(double max_wait_s) override;
+  std::string name() const override { return "replay " + m_path; }
+  /// All samples played.
+  bool finished() const { return m_loaded && m_next >= m_rec.n(); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::string m_path;
+  double m_speed;
+  Recording m_rec;
+  std::size_t m_next = 0;
+  bool m_loaded = false;
+  double m_played_s = 0.0;  // recording time played so far
+  Clock::time_point m_last{};
+};
+
 /// Creates and opens the source of `setup` for `protocol`. A resumed session passes the
 /// samples it already has in `skip_samples`: the simulated operator continues after them.
 /// Errors: Usage for SourceKind::Internal (no live data), Format for a bad device profile,

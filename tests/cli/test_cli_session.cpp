@@ -225,6 +225,28 @@ TEST(CliSession, UdpDeviceTimeStampsGiveTheRateAndTheGyroScale) {
     EXPECT_NEAR(cal.at("K_g")[i][i].get<double>(), sp.imu.K_g(i, i), 3e-3) << "K_g " << i << " (2.4 % off = nominal rate)";
 }
 
+TEST(CliSession, ARecordingPlayedBackAsIfLiveRunsTheSession) {
+  // A recording made elsewhere (here: a simulated Ferraris session in the recording CSV),
+  // played back at 100x: the steps are found in it as in live data.
+  Dir d("replay");
+  const std::string csv = (d.path / "ferraris.csv").string();
+  const CliRun sim = run("simulate --protocol ferraris-gimbal --imu-errors typical --seed 21 --json --out '" + csv + "'");
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  const json truth = parse(sim);
+  const CliRun r = run("session run --protocol ferraris-gimbal --source 'replay:" + csv + "' --speed 100 --json " + d.flags());
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  json out = parse(r);
+  EXPECT_EQ(out.at("state"), "finished");
+  EXPECT_FALSE(out.contains("simulated_imu"));
+  const json imu = truth.contains("imu_errors") ? truth.at("imu_errors") : truth.at("imu");
+  out["simulated_imu"] = imu;
+  expectNearTruth(out);
+  // A file that is not there is named.
+  const CliRun missing = run("session run --protocol ferraris-gimbal --source replay:/nonexistent/x.bin " + d.flags());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("/nonexistent/x.bin"), std::string::npos) << missing.err;
+}
+
 TEST(CliSession, UsageAndFileErrorsSayWhatIsWrong) {
   Dir d("usage");
   const CliRun noProtocol = run("session run " + d.flags());

@@ -38,7 +38,9 @@ struct Rgb {
 };
 constexpr Rgb kBase{0.35, 0.37, 0.40}, kBearing{0.55, 0.58, 0.62}, kYoke{0.30, 0.45, 0.70},
     kInner{0.85, 0.55, 0.20}, kPlate{0.70, 0.70, 0.72}, kSensor{0.15, 0.15, 0.17},
-    kHighlight{1.0, 0.85, 0.10};
+    kHighlight{1.0, 0.85, 0.10}, kCube{0.88, 0.86, 0.80}, kTable{0.62, 0.50, 0.38}, kTableEdge{0.45, 0.35, 0.26};
+/// Edge length of the drawn calibration cube, m (the sensor sits at its centre).
+constexpr double kCubeSide = 0.22;
 
 vtkSmartPointer<vtkActor> actorFrom(vtkAlgorithm* source, const Rgb& c, vtkTransform* place = nullptr) {
   vtkSmartPointer<vtkPolyDataMapper> mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
@@ -116,7 +118,12 @@ void setPose(vtkProp3D* prop, const Quat& q) {
 
 struct GimbalView3D::Parts {
   std::vector<vtkSmartPointer<vtkActor>> yoke, inner, sensor, ghost;
-  std::vector<vtkSmartPointer<vtkActor>> bearingRing;
+  std::vector<vtkSmartPointer<vtkActor>> base, bearingRing;
+  // Without the gimbal: the cube (posed as the sensor), the table it stands on, and the
+  // turntable's fixed stand and turning disc (posed as the yoke: it turns with the bearing).
+  std::vector<vtkSmartPointer<vtkActor>> cube, table, turntableStand, turntableDisc;
+  vtkSmartPointer<vtkTextActor> legend;
+  vtkSmartPointer<vtkAxesActor> earth;
   vtkSmartPointer<vtkActor> axisBearing, axisOuter, axisInner;
   vtkSmartPointer<vtkLineSource> lineBearing, lineOuter, lineInner;
   // Sense of a rotation: an arc with a cone at its end.
@@ -137,7 +144,7 @@ void GimbalView3D::build() {
   Parts& p = *m_parts;
 
   // Fixed base and bearing ring (the ring turns with the bearing: drawn with the yoke's pose).
-  ren->AddActor(box(0.62, 0.62, 0.03, Vec3(0, 0, -0.335), kBase));
+  p.base.push_back(box(0.62, 0.62, 0.03, Vec3(0, 0, -0.335), kBase));
   auto ring = cylinder(0.20, 0.03, 2, Vec3(0, 0, -0.305), kBearing);
   p.bearingRing.push_back(ring);
   // Yoke: a turntable disc, two posts carrying the outer pivots at (0, +-0.26, 0).
@@ -172,7 +179,34 @@ void GimbalView3D::build() {
     a->GetProperty()->SetOpacity(0.35);
     a->SetVisibility(false);
   }
-  for (auto* group : {&p.bearingRing, &p.yoke, &p.inner, &p.sensor, &p.ghost})
+
+  // Calibration cube: the sensor sits at its centre, axes along the cube's edges. A coloured
+  // sticker on each positive face tells the faces apart; the negative faces are plain.
+  const double half = kCubeSide / 2;
+  p.cube.push_back(box(kCubeSide, kCubeSide, kCubeSide, Vec3::Zero(), kCube));
+  const Rgb axisColours[3] = {{0.85, 0.15, 0.15}, {0.15, 0.65, 0.20}, {0.15, 0.30, 0.90}};
+  for (int k = 0; k < 3; ++k) {
+    Vec3 size = Vec3::Constant(0.7 * kCubeSide);
+    size(k) = 0.006;
+    const Vec3 centre = Vec3::Unit(k) * (half + 0.002);
+    p.cube.push_back(box(size.x(), size.y(), size.z(), centre, axisColours[k]));
+  }
+  for (int k = 0; k < 3; ++k)
+    for (const auto& a : arrow(Vec3::Zero(), Vec3::Unit(k), half + 0.12, axisColours[k])) p.cube.push_back(a);
+  // The table the cube is placed on (its top touches the cube's lowest face).
+  p.table.push_back(box(0.70, 0.62, 0.03, Vec3(0, 0, -half - 0.015), kTable));
+  p.table.push_back(box(0.70, 0.03, 0.05, Vec3(0, 0.295, -half + 0.025), kTableEdge));  // the edge to press against
+  // Turntable: a fixed stand, and the disc with a marker so that its turning shows.
+  const double discTop = -half;
+  p.turntableStand.push_back(box(0.56, 0.56, 0.04, Vec3(0, 0, discTop - 0.13), kBase));
+  p.turntableStand.push_back(cylinder(0.06, 0.09, 2, Vec3(0, 0, discTop - 0.065), kBearing));
+  p.turntableDisc.push_back(cylinder(0.25, 0.025, 2, Vec3(0, 0, discTop - 0.0125), kYoke));
+  p.turntableDisc.push_back(box(0.07, 0.03, 0.012, Vec3(0.205, 0, discTop + 0.002), kSensor));
+  for (auto* group : {&p.cube, &p.table, &p.turntableStand, &p.turntableDisc})
+    for (auto& a : *group) a->SetVisibility(false);
+
+  for (auto* group : {&p.base, &p.bearingRing, &p.yoke, &p.inner, &p.sensor, &p.ghost, &p.cube, &p.table,
+                      &p.turntableStand, &p.turntableDisc})
     for (auto& a : *group) ren->AddActor(a);
 
   // Joint axes as long thin lines through the centre.
@@ -213,26 +247,25 @@ void GimbalView3D::build() {
     ren->AddActor(p.arcTip);
   }
 
-  // Earth axes in a corner of the base.
-  auto earth = vtkSmartPointer<vtkAxesActor>::New();
+  // Earth axes (placed in a corner of the base, table or stand by updatePoses()).
+  p.earth = vtkSmartPointer<vtkAxesActor>::New();
+  auto& earth = p.earth;
   earth->SetTotalLength(0.12, 0.12, 0.12);
   earth->SetXAxisLabelText("X_E");
   earth->SetYAxisLabelText("Y_E");
   earth->SetZAxisLabelText("Z_E");
   earth->SetShaftTypeToCylinder();
   earth->SetCylinderRadius(0.03);
-  earth->SetPosition(-0.27, -0.27, -0.32);
   earth->AxisLabelsOff();
   ren->AddActor(earth);
 
-  auto legend = vtkSmartPointer<vtkTextActor>::New();
-  legend->SetInput("sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes");
-  legend->GetTextProperty()->SetFontSize(14);
-  legend->GetTextProperty()->SetColor(0.2, 0.2, 0.25);
-  legend->GetTextProperty()->SetVerticalJustificationToTop();
-  legend->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
-  legend->SetPosition(0.015, 0.985);
-  ren->AddActor2D(legend);
+  p.legend = vtkSmartPointer<vtkTextActor>::New();
+  p.legend->GetTextProperty()->SetFontSize(14);
+  p.legend->GetTextProperty()->SetColor(0.2, 0.2, 0.25);
+  p.legend->GetTextProperty()->SetVerticalJustificationToTop();
+  p.legend->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+  p.legend->SetPosition(0.015, 0.985);
+  ren->AddActor2D(p.legend);
 
   resetCamera();
   updatePoses();
@@ -246,6 +279,17 @@ void GimbalView3D::resetCamera() {
   cam->SetViewAngle(30);
   renderer()->ResetCameraClippingRange();
   render();
+}
+
+Apparatus GimbalView3D::apparatusFromName(const std::string& device) {
+  if (device == "cube") return Apparatus::Cube;
+  if (device == "turntable") return Apparatus::Turntable;
+  return Apparatus::Gimbal;
+}
+
+void GimbalView3D::setApparatus(Apparatus apparatus) {
+  m_apparatus = apparatus;
+  updatePoses();
 }
 
 void GimbalView3D::setDials(const core::gimbal::DialAngles& d) {
@@ -310,8 +354,9 @@ void GimbalView3D::updateRotationArrow(const core::gimbal::GimbalModel::StagePos
   double radius = 0.19, offset = 0.06;
   Vec3 along = jointAxes.inner_E;
   if (*m_arrowJoint == Joint::Bearing) {
-    radius = 0.34;
-    offset = -0.25;
+    // Gimbal: around the base; cube: around the cube; turntable: around the disc.
+    radius = m_apparatus == Apparatus::Gimbal ? 0.34 : m_apparatus == Apparatus::Cube ? 0.24 : 0.31;
+    offset = m_apparatus == Apparatus::Gimbal ? -0.25 : m_apparatus == Apparatus::Cube ? 0.0 : -kCubeSide / 2;
     along = jointAxes.bearing_E.z() < 0 ? Vec3(-jointAxes.bearing_E) : jointAxes.bearing_E;
   } else if (*m_arrowJoint == Joint::Outer) {
     radius = 0.33;
@@ -352,6 +397,30 @@ void GimbalView3D::updatePoses() {
   using core::gimbal::Joint;
   Parts& p = *m_parts;
   const auto poses = m_model.stagePoses(m_dials);
+  const bool gimbal = m_apparatus == Apparatus::Gimbal, turntable = m_apparatus == Apparatus::Turntable;
+  const auto show = [](std::vector<vtkSmartPointer<vtkActor>>& parts, bool on) {
+    for (auto& a : parts) a->SetVisibility(on);
+  };
+  for (auto* group : {&p.base, &p.bearingRing, &p.yoke, &p.inner, &p.sensor}) show(*group, gimbal);
+  show(p.cube, !gimbal);
+  show(p.table, m_apparatus == Apparatus::Cube);
+  show(p.turntableStand, turntable);
+  show(p.turntableDisc, turntable);
+  // The cube is where the gimbal would hold the sensor: the step's expected orientation.
+  for (auto& a : p.cube) setPose(a, poses.sensor_E);
+  for (auto& a : p.turntableDisc) setPose(a, poses.yoke_E);
+  // Earth axes in a corner of whatever stands on the ground (by a user transform: with
+  // SetPosition the axes were drawn at the origin, inside the sensor).
+  const Vec3 corner = gimbal      ? Vec3(-0.27, -0.27, -0.32)
+                      : turntable ? Vec3(-0.25, -0.25, -kCubeSide / 2 - 0.11)
+                                  : Vec3(-0.31, -0.27, -kCubeSide / 2);
+  auto place = vtkSmartPointer<vtkTransform>::New();
+  place->Translate(corner.x(), corner.y(), corner.z());
+  p.earth->SetUserTransform(place);
+  p.legend->SetInput(gimbal ? "sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes"
+                     : turntable
+                         ? "sensor axes:  X_S red   Y_S green   Z_S blue   (faces +X, +Y, +Z)    line: turntable axis"
+                         : "sensor axes:  X_S red   Y_S green   Z_S blue   (coloured faces of the cube: +X, +Y, +Z)");
   for (auto& a : p.bearingRing) setPose(a, poses.yoke_E);
   for (auto& a : p.yoke) setPose(a, poses.yoke_E);
   for (auto& a : p.inner) setPose(a, poses.innerFrame_E);
@@ -370,6 +439,7 @@ void GimbalView3D::updatePoses() {
   tint(p.yoke, kYoke, m_highlight == Joint::Bearing, p.yoke.size());
   tint(p.inner, kInner, m_highlight == Joint::Outer, p.inner.size());
   tint(p.sensor, kPlate, m_highlight == Joint::Inner, 1);
+  tint(p.turntableDisc, kYoke, m_highlight == Joint::Bearing, 1);
 
   const auto axes = m_model.axes(m_dials);
   const double lock = m_model.lockMargin_deg(m_dials);
@@ -377,12 +447,13 @@ void GimbalView3D::updatePoses() {
     const Vec3 a = -dir * len, b = dir * len;
     src->SetPoint1(a.data());
     src->SetPoint2(b.data());
-    actor->SetVisibility(m_showAxes);
+    actor->SetVisibility(m_showAxes && gimbal);
     if (locked) actor->GetProperty()->SetColor(0.9, 0.1, 0.1);
   };
   const bool locked = lock < 5.0;
-  setLine(p.lineBearing, p.axisBearing, axes.bearing_E, 0.45, locked);
-  if (!locked) p.axisBearing->GetProperty()->SetColor(0.3, 0.3, 0.3);
+  setLine(p.lineBearing, p.axisBearing, axes.bearing_E, 0.45, locked && gimbal);
+  if (!locked || !gimbal) p.axisBearing->GetProperty()->SetColor(0.3, 0.3, 0.3);
+  if (turntable) p.axisBearing->SetVisibility(m_showAxes);  // the turntable's own axis
   setLine(p.lineOuter, p.axisOuter, axes.outer_E, 0.42, false);
   setLine(p.lineInner, p.axisInner, axes.inner_E, 0.40, locked);
   if (!locked) p.axisInner->GetProperty()->SetColor(kInner.r, kInner.g, kInner.b);

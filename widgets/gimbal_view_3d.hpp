@@ -3,7 +3,10 @@
 /// The 3D gimbal: base, bearing ring, yoke (turns on the bearing), inner frame (turns on the
 /// outer device), sensor plate and box with coloured X/Y/Z axes (turns on the inner device),
 /// earth axes. Poses come from core's kinematic chain, so a dial moves exactly the right parts.
+/// Protocols done without the gimbal draw their own device instead (setApparatus): a
+/// calibration cube on a table, or a cube on a turntable.
 #include <optional>
+#include <string>
 
 #include "core/gimbal/gimbal_model.hpp"
 #include "widgets/vtk_gl_widget.hpp"
@@ -15,11 +18,30 @@ class vtkTextActor;
 
 namespace gimballab::widgets {
 
+/// The device the operator works with, as a protocol names it (Protocol::device).
+enum class Apparatus {
+  Gimbal,    ///< the 3-axis gimbal (bearing, outer and inner turning devices)
+  Cube,      ///< the sensor in a calibration cube, placed by hand on a table on each face
+  Turntable  ///< the cube on a turntable that turns about the vertical
+};
+
 class GimbalView3D : public VtkGlWidget {
   Q_OBJECT
  public:
   explicit GimbalView3D(QWidget* parent = nullptr);
   ~GimbalView3D() override;
+
+  /// The apparatus of a protocol's `device` field: "gimbal", "cube" or "turntable" (anything
+  /// else: Gimbal).
+  static Apparatus apparatusFromName(const std::string& device);
+  /// Draws this device. Gimbal (default): the whole gimbal. Cube: a cube (coloured stickers on
+  /// its +X red, +Y green and +Z blue faces, sensor axes) on a table, posed at the sensor's
+  /// orientation for the dials, i.e. the step's expected q_ES. Turntable: the cube on a disc
+  /// that turns with the bearing dial (the joint of the protocol's turns) about the vertical.
+  void setApparatus(Apparatus apparatus);
+  /// setApparatus(apparatusFromName(device)), e.g. `setApparatus(protocol.device)`.
+  void setApparatus(const std::string& device) { setApparatus(apparatusFromName(device)); }
+  Apparatus apparatus() const { return m_apparatus; }
 
   /// Poses the model at these dial readings.
   void setDials(const core::gimbal::DialAngles& d);
@@ -56,6 +78,7 @@ class GimbalView3D : public VtkGlWidget {
   double m_arrowTravel_deg = 0.0;
   std::optional<core::math::Vec3> m_arrowAxis;
   bool m_showAxes = true;
+  Apparatus m_apparatus = Apparatus::Gimbal;
 };
 
 }  // namespace gimballab::widgets

@@ -19,6 +19,7 @@ function(gimballab_add_qtest name)
 endfunction()
 
 gimballab_add_qtest(test_gimbal_view SOURCES widgets/test_gimbal_view.cpp LINK gimballab_ui GL)
+gimballab_add_qtest(test_gimbal_view_apparatus SOURCES widgets/test_gimbal_view_apparatus.cpp LINK gimballab_widgets GL)
 gimballab_add_qtest(test_time_series_plot SOURCES widgets/test_time_series_plot.cpp LINK gimballab_widgets)
 gimballab_add_qtest(test_recording_page SOURCES ui/test_recording_page.cpp LINK gimballab_ui GL)
 gimballab_add_qtest(test_recording_page_units SOURCES ui/test_recording_page_units.cpp LINK gimballab_ui)

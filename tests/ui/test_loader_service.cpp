@@ -2,7 +2,9 @@
 // question asked again only when the answer changes, cancel that never delivers a recording,
 // and a service destroyed in the middle of a read.
 #include <QApplication>
+#include <QElapsedTimer>
 #include <QFile>
+#include <QPointer>
 #include <QProgressDialog>
 #include <QPushButton>
 #include <QSignalSpy>
@@ -222,6 +224,31 @@ class TestLoaderService : public QObject {
     QVERIFY(!viaDialog.value);
     QCOMPARE(viaDialog.kind, QStringLiteral("cancelled"));
     QTRY_VERIFY(owner.findChild<QProgressDialog*>() == nullptr);
+  }
+
+  void theProgressDialogShowsOnlyAfterTheDelay() {
+    QTemporaryDir dir;
+    const QString big = dir.filePath(QStringLiteral("big.csv"));
+    QVERIFY(writeBigCsv(big, 40));
+    QWidget owner;
+    owner.show();
+    RecordingLoaderService loader(&owner);
+    loader.setProgressDelay(300);
+    Outcome out;
+    QElapsedTimer clock;
+    clock.start();
+    loader.load(big, {}, into(out));
+    QPointer<QProgressDialog> dialog = owner.findChild<QProgressDialog*>();
+    QVERIFY(dialog != nullptr);
+    QVERIFY(!dialog->isVisible());  // not at once
+    QTRY_VERIFY_WITH_TIMEOUT(out.called || (dialog && dialog->isVisible()), 10000);
+    if (out.called) QSKIP("the read ended before the dialog's delay");
+    QVERIFY2(clock.elapsed() >= 300, qPrintable(QString::number(clock.elapsed())));
+    QCOMPARE(dialog->windowModality(), Qt::WindowModal);
+    loader.cancel();
+    QTRY_VERIFY_WITH_TIMEOUT(out.called, 30000);
+    QCOMPARE(out.kind, QStringLiteral("cancelled"));
+    QTRY_VERIFY(dialog == nullptr);
   }
 
   void destroyedWhileReadingStopsTheReaderAndCallsNothing() {

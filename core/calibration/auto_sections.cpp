@@ -5,7 +5,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/math/moving_mean.hpp"
 #include "core/math/rotation.hpp"
+#include "core/math/stillness.hpp"
 
 namespace gimballab::core::calibration {
 
@@ -61,22 +63,6 @@ double otsu(const std::vector<double>& x) {
   return lo + (best_b + 1.0) * (hi - lo) / kBins;
 }
 
-/// Centred moving average of x with half width h (shorter at the ends).
-std::vector<double> movingMean(const std::vector<double>& x, std::size_t h) {
-  const std::size_t n = x.size();
-  std::vector<double> prefix(n + 1, 0.0), out(n);
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + x[i];
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t b = i >= h ? i - h : 0, e = std::min(n, i + h + 1);
-    out[i] = (prefix[e] - prefix[b]) / static_cast<double>(e - b);
-  }
-  return out;
-}
-
-double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * math::kDegPerRad;
-}
-
 }  // namespace
 
 std::vector<std::string> AutoSectionParams::validate() const {
@@ -130,25 +116,23 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
   const double acc_scale = median(norms);
   if (!(acc_scale > 0.0) || !std::isfinite(acc_scale))
     return fail("automatic sectioning: acc is zero or not finite");
+  // The stillness measure of core/math/stillness.hpp over a centred window of 2h + 1 samples:
+  // first for the acc STD (its gyro part is measured again below, with the bias removed).
   const std::size_t h = std::max<std::size_t>(1, samples(params.window_s) / 2);
-  std::vector<double> acc_var(n, 0.0);
-  for (int c = 0; c < 3; ++c) {
-    std::vector<double> x(n), x2(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      x[i] = rec.acc_m_s2[i](c) / acc_scale;
-      x2[i] = x[i] * x[i];
-    }
-    const auto m = movingMean(x, h), m2 = movingMean(x2, h);
-    for (std::size_t i = 0; i < n; ++i) acc_var[i] += std::max(0.0, m2[i] - m[i] * m[i]);
+  std::vector<Eigen::Vector3d> acc_g(n);
+  for (std::size_t i = 0; i < n; ++i) acc_g[i] = rec.acc_m_s2[i] / acc_scale;
+  std::vector<double> acc_std(n);
+  {
+    const auto w = math::slidingStillness(acc_g, math::gyroNorms(g), h, h);
+    for (std::size_t i = 0; i < n; ++i) acc_std[i] = w[i].acc_std;
   }
   std::vector<bool> acc_quiet(n);
-  for (std::size_t i = 0; i < n; ++i) acc_quiet[i] = std::sqrt(acc_var[i]) < params.acc_std_limit;
+  for (std::size_t i = 0; i < n; ++i) acc_quiet[i] = acc_std[i] < params.acc_std_limit;
 
-  // Gyro activity: windowed mean of |gyr - bias|, bias first from the acc-quiet samples.
+  // Gyro activity: the same windowed mean of |gyr - bias|, bias first from the acc-quiet
+  // samples.
   const auto activity = [&](const Eigen::Vector3d& bias) {
-    std::vector<double> a(n);
-    for (std::size_t i = 0; i < n; ++i) a[i] = (g[i] - bias).norm();
-    return movingMean(a, h);
+    return math::movingMean(math::gyroNorms(g, bias), h, h);
   };
   Eigen::Vector3d bias;
   {
@@ -172,7 +156,8 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
     threshold = std::exp(otsu(logs));
     if (gyr_known)
       threshold = std::clamp(threshold, 1.0, 10.0);  // deg/s: rest noise ~0.1, turns ~50
-    for (std::size_t i = 0; i < n; ++i) rest[i] = act[i] < threshold && acc_quiet[i];
+    const math::StillnessLimits limits{threshold, params.acc_std_limit};
+    for (std::size_t i = 0; i < n; ++i) rest[i] = limits.still({act[i], acc_std[i], {}});
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     std::size_t cnt = 0;
     for (std::size_t i = 0; i < n; ++i)
@@ -275,7 +260,7 @@ Result<AutoSectionResult> segmentRestMotion(const Recording& rec, const AutoSect
       if (segs[k].rest || !segs[k - 1].rest || !segs[k + 1].rest || segs[k].gyro_active < 0.5)
         continue;
       if (cut[segs[k].range.start] || cut[segs[k + 1].range.start]) continue;
-      const double theta = angleDeg(segs[k - 1].acc_dir, segs[k + 1].acc_dir);
+      const double theta = math::angleBetween_deg(segs[k - 1].acc_dir, segs[k + 1].acc_dir);
       const double mag = segs[k].integral.norm();
       if (theta > 45.0 && theta < 175.0 && mag > 0.0) ratios.push_back(theta / mag);
     }

@@ -1,9 +1,12 @@
 #pragma once
 /// \file auto_sections.hpp
 /// Automatic sectioning of a Ferraris session (docs/ALGORITHMS.md, "Automatic sectioning"):
-/// 1. rest / motion segmentation from the windowed gyro activity (bias removed, threshold by
-///    Otsu's method on its logarithm, so it works in any unit) and the windowed STD of the
-///    normalised acc (in units of the data's own rest |acc|, the median |acc|);
+/// 1. rest / motion segmentation by the stillness measure of core/math/stillness.hpp: the
+///    windowed gyro activity (mean of |gyr - bias|; threshold by Otsu's method on its
+///    logarithm, so it works in any unit) and the windowed STD of the normalised acc (in units
+///    of the data's own rest |acc|, the median |acc|). Unlike the session engine and the
+///    evaluation's rest sections, whose data are in SI units with fixed limits, this one must
+///    work on raw counts of an unknown scale, so both limits are relative to the data;
 /// 2. rest segments matched to the six gravity directions +-X, +-Y, +-Z up (longest wins);
 /// 3. motion segments matched to the three rotation axes by the dominant axis of their
 ///    integrated gyro vector; with a known gyro unit (or a gyro scale estimated from the
@@ -22,11 +25,18 @@ namespace gimballab::core::calibration {
 /// Settings of the automatic sectioning.
 struct AutoSectionParams {
   double rate_hz = 0.0;         ///< sampling rate, Hz. Default 0: Recording::rate_hz.
-  double window_s = 0.25;       ///< window of the activity measures, s. Default 0.25.
+  /// Centred window of the activity measures, s. Default 0.25, half the session engine's: the
+  /// segment ends become the section boundaries (trimmed by only rest_margin_s), so they
+  /// should follow the start and stop of a turn closely.
+  double window_s = 0.25;
   double min_rest_s = 1.0;      ///< shortest rest segment kept, s. Default 1.0.
   double rest_margin_s = 0.25;  ///< trimmed off both ends of each static section, s. Default 0.25.
   double rotation_margin_s = 1.0;  ///< added to both ends of each rotation section, s. Default 1.0.
-  double acc_std_limit = 0.02;     ///< max windowed acc STD at rest, in units of |g|. Default 0.02.
+  /// Max windowed acc STD at rest, in units of the data's |g| (so raw counts work). Default
+  /// 0.02 (about 0.2 m/s^2): the same fraction of g as the calibration's own motion flag of a
+  /// static section (FerrarisParams::static_acc_std_limit), so that what is taken as rest here
+  /// is not flagged as moving there.
+  double acc_std_limit = 0.02;
   /// Max angle between a rest segment's gravity direction and a sensor axis, deg. Default 20.
   double max_tilt_deg = 20.0;
   /// Min fraction of the integrated gyro vector on one sensor axis, for a rotation. Default 0.9.

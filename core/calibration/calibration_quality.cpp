@@ -9,13 +9,6 @@ namespace gimballab::core::calibration {
 
 namespace {
 
-double angleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const double na = a.norm(), nb = b.norm();
-  if (na == 0.0 || nb == 0.0) return 0.0;
-  // atan2 of |a x b| and a.b stays accurate for tiny angles, unlike acos.
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * math::kDegPerRad;
-}
-
 bool sameFromUnits(const CalibrationInfo& a, const CalibrationInfo& b) {
   return a.from_acc_unit == b.from_acc_unit && a.from_gyr_unit == b.from_gyr_unit;
 }
@@ -30,14 +23,14 @@ std::string unitsText(const CalibrationInfo& c) {
 ColumnAnglesDeg columnNonOrthogonalityDeg(const Eigen::Matrix3d& m) {
   const auto f = [&](int i, int j) {
     if (m.col(i).norm() == 0.0 || m.col(j).norm() == 0.0) return 0.0;
-    return 90.0 - angleBetweenDeg(m.col(i), m.col(j));
+    return 90.0 - math::angleBetween_deg(m.col(i), m.col(j));
   };
   return {f(0, 1), f(0, 2), f(1, 2)};
 }
 
 Eigen::Vector3d columnAnglesDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  return {angleBetweenDeg(a.col(0), b.col(0)), angleBetweenDeg(a.col(1), b.col(1)),
-          angleBetweenDeg(a.col(2), b.col(2))};
+  return {math::angleBetween_deg(a.col(0), b.col(0)), math::angleBetween_deg(a.col(1), b.col(1)),
+          math::angleBetween_deg(a.col(2), b.col(2))};
 }
 
 Result<CalibrationChange> compareCalibrations(const CalibrationInfo& now,

@@ -39,11 +39,6 @@ Eigen::Vector3d axisOf(std::size_t i) {
   return Eigen::Vector3d::Unit(static_cast<Eigen::Index>(i));
 }
 
-double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  if (a.norm() == 0.0 || b.norm() == 0.0) return 180.0;
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * math::kDegPerRad;
-}
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -213,7 +208,11 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     sq.gyr_std = std::sqrt(var.mean(sq.range.size()).sum());
     if (gyr_known) sq.gyr_std_dps = sq.gyr_std;  // gyr is in deg/s after the factor
     const double sign = s % 2 == 0 ? 1.0 : -1.0;
-    sq.position_tilt_deg = angleDeg(sq.acc_mean, sign * axisOf(s / 2));
+    // A zero mean acc (a sensor that was not enabled) points along no axis: 180 deg, so the
+    // tilt check questions the section, where angleBetween_deg's 0 for a zero vector would
+    // pass it as perfectly aligned.
+    sq.position_tilt_deg =
+        sq.acc_mean.isZero(0.0) ? 180.0 : math::angleBetween_deg(sq.acc_mean, sign * axisOf(s / 2));
     sq.acc_cal_norm_m_s2 = static_cast<double>(cal_norm / n);
     sq.acc_cal_error_m_s2 = sq.acc_cal_norm_m_s2 - std::abs(g);
     gyr_stds.push_back(sq.gyr_std);

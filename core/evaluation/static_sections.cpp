@@ -4,6 +4,9 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/math/moving_mean.hpp"
+#include "core/math/stillness.hpp"
+
 namespace gimballab::core::evaluation {
 
 const char* sectionMethodName(SectionMethod m) {
@@ -42,23 +45,6 @@ std::vector<std::string> RestSectionParams::validate() const {
 
 namespace {
 
-/// Centred moving average of x over `len` samples (len odd or even; the window is clipped at
-/// the ends), by a running sum.
-std::vector<double> movingAverage(const std::vector<double>& x, std::size_t len) {
-  const std::size_t n = x.size();
-  if (len <= 1 || n == 0) return x;
-  std::vector<double> prefix(n + 1, 0.0);
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + x[i];
-  const std::size_t half = len / 2;
-  std::vector<double> out(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t a = i >= half ? i - half : 0;
-    const std::size_t b = std::min(n, i + (len - half));
-    out[i] = (prefix[b] - prefix[a]) / static_cast<double>(b - a);
-  }
-  return out;
-}
-
 /// Median of x[a, b) (copy; b > a).
 double medianOf(const std::vector<double>& x, std::size_t a, std::size_t b,
                 std::vector<double>& scratch) {
@@ -90,8 +76,10 @@ ThesisSectionDetection detectSectionsThesis(std::span<const Quat> q_ES, double r
     d[k] = std::isfinite(v) ? v : 0.0;
   }
   d[0] = d[1];
+  // A centred window of smooth_len samples (for an even length one more before than after).
   const auto smooth_len = static_cast<std::size_t>(std::llround(params.smooth_s * rate_hz));
-  std::vector<double> s = movingAverage(d, smooth_len);
+  std::vector<double> s =
+      smooth_len <= 1 ? d : math::movingMean(d, smooth_len / 2, smooth_len - smooth_len / 2 - 1);
   for (double& v : s) v = std::abs(v);
 
   // Local maxima (plateaus: first sample of the plateau).
@@ -163,38 +151,15 @@ std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSect
   const auto win =
       std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(params.window_s * fs)));
 
-  // Running sums over a trailing window: gyro norm, acc and acc squared.
+  // The window [k - win + 1, k] decides for its centre c = k - win / 2, so c looks
+  // win - 1 - win / 2 samples back and win / 2 ahead; only full windows count.
+  const std::size_t before = win - 1 - win / 2, after = win / 2;
+  const std::span<const Vec3> acc(rec.acc_m_s2.data(), n), gyr(rec.gyr_rad_s.data(), n);
+  const std::vector<math::WindowStillness> w =
+      math::slidingStillness(acc, math::gyroNorms(gyr), before, after);
+  const math::StillnessLimits limits{params.gyr_threshold_rad_s, params.acc_threshold_m_s2};
   std::vector<char> still(n, 0);
-  double gsum = 0.0;
-  Vec3 asum = Vec3::Zero(), a2sum = Vec3::Zero();
-  auto finiteOr0 = [](const Vec3& v) {
-    return (std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()))
-               ? v
-               : Vec3(Vec3::Zero());
-  };
-  // The mean acc is subtracted from each sample to keep the running variance well conditioned.
-  const Vec3 ref = finiteOr0(rec.acc_m_s2[0]);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 g = rec.gyr_rad_s[k];
-    const Vec3 a = finiteOr0(rec.acc_m_s2[k]) - ref;
-    gsum += std::isfinite(g.squaredNorm()) ? g.norm() : 1e9;
-    asum += a;
-    a2sum += a.cwiseProduct(a);
-    if (k >= win) {
-      const Vec3 go = rec.gyr_rad_s[k - win];
-      const Vec3 ao = finiteOr0(rec.acc_m_s2[k - win]) - ref;
-      gsum -= std::isfinite(go.squaredNorm()) ? go.norm() : 1e9;
-      asum -= ao;
-      a2sum -= ao.cwiseProduct(ao);
-    }
-    const double m = static_cast<double>(std::min(k + 1, win));
-    if (k + 1 < win) continue;
-    const Vec3 mean = asum / m;
-    const double var = std::max(0.0, (a2sum / m - mean.cwiseProduct(mean)).sum());
-    // The window [k - win + 1, k] is still: mark its centre.
-    if (gsum / m < params.gyr_threshold_rad_s && std::sqrt(var) < params.acc_threshold_m_s2)
-      still[k - win / 2] = 1;
-  }
+  for (std::size_t c = before; c + after < n; ++c) still[c] = limits.still(w[c]) ? 1 : 0;
   // Extend to the recording ends where the first / last full window was still.
   if (n >= win) {
     if (still[win - 1 - win / 2])

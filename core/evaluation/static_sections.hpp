@@ -9,8 +9,8 @@
 ///   rotations, and each static section is the span between two peaks (or a recording end) minus
 ///   the protocol's margin (static_margin_samples) at both ends.
 /// - SectionMethod::Rest: a rest detector on the sensor data (gyro norm and accelerometer
-///   spread over a sliding window, minimum duration); independent of any filter, so every
-///   filter is judged on the same samples.
+///   spread over a sliding window, core/math/stillness.hpp, then a minimum duration);
+///   independent of any filter, so every filter is judged on the same samples.
 #include <cstddef>
 #include <span>
 #include <string>
@@ -70,15 +70,25 @@ struct ThesisSectionParams {
   std::vector<std::string> validate() const;
 };
 
-/// Settings of the rest detector.
+/// Settings of the rest detector: the stillness measure of core/math/stillness.hpp (mean gyro
+/// norm and acc STD over a window) on a whole recording, then a least duration and a trim.
+/// Its limits are tighter than the session engine's (0.05 rad/s, 0.15 m/s^2): the engine
+/// decides live, while the operator waits, and its static spans are shortened afterwards
+/// (section_settle_s); these sections are averaged as they are (only trim_s) into the
+/// orientation that is evaluated, and the recording is complete, so a strict limit costs no
+/// more than a shorter section.
 struct RestSectionParams {
-  /// Sliding window for the gyro mean norm and the accelerometer spread, s. Default 0.5.
+  /// Window for the gyro mean norm and the accelerometer spread, s; each window decides for
+  /// its centre. Default 0.5 (as the session engine: long enough to average the noise, short
+  /// against the 2 s moves of the 18 deg method).
   double window_s = 0.5;
   /// Rest when the windowed mean gyro norm is below this, rad/s. Default 0.035 (2 deg/s: above
-  /// uncalibrated gyro biases of about 0.6 deg/s, below the 9 deg/s of an 18 deg step in 2 s).
+  /// uncalibrated gyro biases of about 0.6 deg/s, which are not removed here, below the 9 deg/s
+  /// of an 18 deg step in 2 s).
   double gyr_threshold_rad_s = 0.035;
-  /// Rest when the windowed RMS deviation of acc from its window mean is below this, m/s^2.
-  /// Default 0.1 (BMI160 noise is about 0.02 m/s^2 per sample at 204.8 Hz).
+  /// Rest when the windowed RMS deviation of acc from its window mean (root of the summed
+  /// per-axis variances) is below this, m/s^2. Default 0.1 (BMI160 noise is about 0.02 m/s^2
+  /// per axis and sample at 204.8 Hz, 0.035 m/s^2 summed over the axes).
   double acc_threshold_m_s2 = 0.1;
   /// Least duration of a rest, s (shorter still phases inside moves are ignored). Default 3.
   double min_duration_s = 3.0;

@@ -54,9 +54,11 @@ Quat rotationBetween(const Vec3& from, const Vec3& to) {
 }
 
 double angleBetween_deg(const Vec3& a, const Vec3& b) {
-  if (a.isZero() || b.isZero()) return 0.0;
+  if (a.isZero(0.0) || b.isZero(0.0)) return 0.0;
   return std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad;
 }
+
+Vec3 upInSensor(const Quat& q_ES) { return q_ES.conjugate() * Vec3::UnitZ(); }
 
 double geodesicAngle(const Quat& q, const Quat& p) {
   const double d = q.normalized().dot(p.normalized());

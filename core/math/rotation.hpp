@@ -48,8 +48,13 @@ Quat rotationBetween(const Vec3& from, const Vec3& to);
 double geodesicAngle(const Quat& q, const Quat& p);
 
 /// Angle between two directions in degrees, in [0, 180] (atan2 form, accurate near 0 and
-/// 180); 0 when either vector is zero.
+/// 180, so no clamping is needed); 0 when either vector is exactly zero (a tiny vector still
+/// has a direction). The one helper for unsigned angles between vectors in core.
 double angleBetween_deg(const Vec3& a, const Vec3& b);
+
+/// The earth's up direction Z_E seen in the sensor frame, q_ES* Z_E: the axis along which a
+/// resting accelerometer reads +g when the sensor has orientation q_ES (unit for a unit q_ES).
+Vec3 upInSensor(const Quat& q_ES);
 
 /// Inclination and heading parts of an earth-frame error quaternion (BROAD definitions):
 /// inclination = 2 acos(sqrt(w^2 + z^2)), heading = 2 atan(|z / w|), both in radians.

@@ -1,5 +1,7 @@
 #include "core/protocols/session_engine.hpp"
 
+#include "core/math/rotation.hpp"
+#include "core/math/stillness.hpp"
 #include "core/protocols/step_log_alignment.hpp"
 
 #include <algorithm>
@@ -28,8 +30,6 @@ double dialDistance(double a_deg, double b_deg) {
   const double d = std::fmod(std::abs(a_deg - b_deg), 360.0);
   return std::min(d, 360.0 - d);
 }
-
-Vec3 upOf(const Quat& q_ES) { return q_ES.conjugate() * Vec3::UnitZ(); }
 
 std::string sense(double angle_deg) { return angle_deg < 0 ? "clockwise" : "counter-clockwise"; }
 
@@ -102,11 +102,11 @@ SessionEngine::SessionEngine(Protocol protocol, EngineParams params)
   for (int o = 0; o < 20; ++o)
     for (int i = 0; i < 20; ++i) {
       const double outer = o * gimbal::kDetent_deg, inner = i * gimbal::kDetent_deg;
-      m_detentPoses.push_back({outer, inner, upOf(gimbal::GimbalModel::idealQ_ES({0.0, outer, inner}))});
+      m_detentPoses.push_back({outer, inner, math::upInSensor(gimbal::GimbalModel::idealQ_ES({0.0, outer, inner}))});
     }
   for (const auto& st : m_protocol.steps) {
-    m_stepUps.push_back(upOf(st.expected_q_ES));
-    m_stepUps.push_back(upOf(gimbal::GimbalModel::idealQ_ES(st.end_dials)));
+    m_stepUps.push_back(math::upInSensor(st.expected_q_ES));
+    m_stepUps.push_back(math::upInSensor(gimbal::GimbalModel::idealQ_ES(st.end_dials)));
   }
   if (m_protocol.steps.empty()) {
     m_finished = true;
@@ -341,28 +341,30 @@ void SessionEngine::evaluate(std::size_t k, double t, const Eigen::Vector3d& acc
   }
   m_win.full = m_windowN > 1 && m_winAcc.size() >= m_windowN;
   if (m_win.full) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), gsum = Eigen::Vector3d::Zero(), gfirst = Eigen::Vector3d::Zero();
-    double gnorm = 0.0;
-    const std::size_t half = m_winAcc.size() / 2;
-    for (std::size_t i = 0; i < m_winAcc.size(); ++i) {
-      sum += m_winAcc[i];
+    // The stillness measure of core/math/stillness.hpp on the raw gyro (the bias is not known
+    // yet when the first window decides; still_gyr_rad_s lies above any BMI160 bias). The
+    // limits are looser than the evaluation's rest sections (0.035 rad/s, 0.1 m/s^2): the
+    // engine must accept a hold live while the operator waits, and its static spans are
+    // shortened by section_settle_s afterwards.
+    const math::WindowStillness ws = math::windowStillness(m_winAcc, m_winGyr);
+    const math::StillnessLimits limits{m_params.still_gyr_rad_s, m_params.still_acc_std_m_s2};
+    Eigen::Vector3d gsum = Eigen::Vector3d::Zero(), gfirst = Eigen::Vector3d::Zero();
+    const std::size_t half = m_winGyr.size() / 2;
+    for (std::size_t i = 0; i < m_winGyr.size(); ++i) {
       gsum += m_winGyr[i];
       if (i < half) gfirst += m_winGyr[i];
-      gnorm += m_winGyr[i].norm();
     }
-    const double n = static_cast<double>(m_winAcc.size());
-    m_win.acc_mean = sum / n;
+    const double n = static_cast<double>(m_winGyr.size());
+    m_win.acc_mean = ws.acc_mean;
     m_win.gyr_mean_vec = gsum / n;
     // Difference of the mean rate between the two halves: a slow start of a motion shows as a
     // trend long before it crosses the stillness threshold.
     const double nh = static_cast<double>(half), n2 = n - nh;
     m_win.gyr_trend = half > 0 ? (gfirst / nh - (gsum - gfirst) / n2).norm() : 0.0;
-    m_win.gyr_mean = gnorm / n;
-    double var = 0.0;
-    for (const auto& a : m_winAcc) var += (a - m_win.acc_mean).squaredNorm();
-    m_win.acc_std = std::sqrt(var / n);
-    m_win.still = m_win.gyr_mean < m_params.still_gyr_rad_s && m_win.acc_std < m_params.still_acc_std_m_s2 &&
-                  m_win.acc_mean.norm() > 1e-6;
+    m_win.gyr_mean = ws.gyr_norm_mean;
+    m_win.acc_std = ws.acc_std;
+    // An all-zero accelerometer (sensor not enabled) measures as perfectly still: not a rest.
+    m_win.still = limits.still(ws) && m_win.acc_mean.norm() > 1e-6;
   } else {
     m_win.still = false;
   }
@@ -552,7 +554,7 @@ void SessionEngine::stepStatic(std::size_t k, double t) {
   const ProtocolStep& s = m_protocol.steps[m_step];
   StepMarker& m = current();
   if (m.status == EngineStepStatus::Done) return;  // waiting for next() (auto_advance off)
-  const Vec3 up_exp = upOf(s.expected_q_ES);
+  const Vec3 up_exp = math::upInSensor(s.expected_q_ES);
   if (m_phase == Phase::Waiting) {
     if (!m_win.still) return;
     if (m_requireMotion && !m_movedSinceActivation) return;  // the new setting is not reached yet
@@ -627,7 +629,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
     // Before the operator has moved, the sensor still rests where the last step left it: not
     // a wrong pose yet.
     if (!atRest) return;
-    if (!poseMatches(upOf(s.expected_q_ES), k, t, m_movedSinceActivation)) return;
+    if (!poseMatches(math::upInSensor(s.expected_q_ES), k, t, m_movedSinceActivation)) return;
     m_needStartPose = false;
     m_restAngle_rad = m_angle_rad;
     m_rotvec.setZero();
@@ -648,7 +650,7 @@ void SessionEngine::stepRotation(std::size_t k, double t, const Eigen::Vector3d&
       m_restAngle_rad = m_angle_rad;
       m_rotvec.setZero();
       m_restIndex = k;
-      poseMatches(upOf(s.expected_q_ES), k, t);  // reported only: the axis check catches the rest
+      poseMatches(math::upInSensor(s.expected_q_ES), k, t);  // reported only: the axis check catches the rest
     }
     // Any rotation counts as a start, so that one about the wrong axis is caught too.
     const double rel = (m_angle_rad - m_restAngle_rad) * math::kDegPerRad;
@@ -737,7 +739,7 @@ void SessionEngine::stepMove(std::size_t k, double t) {
   if (m.status == EngineStepStatus::Done) return;
   if (!m_win.still) return;
   if (m_requireMotion && !m_movedSinceActivation) return;
-  if (!poseMatches(upOf(gimbal::GimbalModel::idealQ_ES(s.end_dials)), k, t)) return;
+  if (!poseMatches(math::upInSensor(gimbal::GimbalModel::idealQ_ES(s.end_dials)), k, t)) return;
   m.start = m_floorStart;
   m.end = k + 1;
   m.t1_s = t;
@@ -756,7 +758,7 @@ void SessionEngine::activate(std::size_t step, std::size_t k, double t) {
     prevDials = m_protocol.steps[step - 1].end_dials;
   } else if (m_rep > 0) {
     const auto& last = m_protocol.steps.back();
-    prevUp = upOf(gimbal::GimbalModel::idealQ_ES(last.end_dials));
+    prevUp = math::upInSensor(gimbal::GimbalModel::idealQ_ES(last.end_dials));
   }
   const DialAngles target = s.kind == StepKind::Move ? s.end_dials : s.dials;
   if (prevDials && m_protocol.steps[step - 1].kind == StepKind::Rotation) {
@@ -770,7 +772,7 @@ void SessionEngine::activate(std::size_t step, std::size_t k, double t) {
   } else if (prevDials) {
     m_requireMotion = !(*prevDials == target);
   } else if (prevUp) {
-    m_requireMotion = math::angleBetween_deg(*prevUp, upOf(gimbal::GimbalModel::idealQ_ES(target))) > m_params.pose_tolerance_deg;
+    m_requireMotion = math::angleBetween_deg(*prevUp, math::upInSensor(gimbal::GimbalModel::idealQ_ES(target))) > m_params.pose_tolerance_deg;
   } else {
     m_requireMotion = false;
   }

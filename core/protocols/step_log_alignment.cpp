@@ -18,8 +18,6 @@ std::string fmt(double v, int prec = 1) {
   return buf;
 }
 
-Vec3 upOf(const Quat& q_ES) { return q_ES.conjugate() * Vec3::UnitZ(); }
-
 std::string stepName(const Protocol& p, const TimedStep& s) {
   std::string name = "step " + std::to_string(s.step + 1) + " '" + s.step_id + "'";
   if (s.step < p.steps.size() && !p.steps[s.step].section.empty())
@@ -78,7 +76,7 @@ double stepScore(const Protocol& p, const TimedStep& s, const WindowSums& w, dou
     if (r.size() == 0) return 0.0;
     const Vec3 dir = w.accDirection(r);
     if (dir.isZero()) return 0.0;
-    const double off = math::angleBetween_deg(dir, upOf(ps.expected_q_ES)) / prm.pose_width_deg;
+    const double off = math::angleBetween_deg(dir, math::upInSensor(ps.expected_q_ES)) / prm.pose_width_deg;
     return w.restFraction(r) * std::exp(-off * off);
   }
   if (ps.kind == StepKind::Rotation) {
@@ -402,7 +400,7 @@ Result<StepAlignment> alignStepLog(const Protocol& protocol, const std::vector<T
       if (best && hold.size() > 0 && 2 * bestOverlap >= hold.size()) {
         span = {std::max(best->range.start, bound.start), std::min(best->range.end, bound.end)};
         ++out.refined;
-        const double off = math::angleBetween_deg(best->acc_dir, upOf(ps.expected_q_ES));
+        const double off = math::angleBetween_deg(best->acc_dir, math::upInSensor(ps.expected_q_ES));
         if (off > 3.0 * params.pose_width_deg)
           out.warnings.push_back(name + ": held still, but gravity is " + fmt(off) + " deg from the expected " +
                                  ps.up_axis + " up");

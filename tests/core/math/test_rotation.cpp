@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "core/math/rotation.hpp"
@@ -158,4 +159,26 @@ TEST(Rotation, AngleBetweenDirections) {
   // acos would lose this angle entirely; atan2 keeps it.
   EXPECT_NEAR(angleBetween_deg(Vec3::UnitZ(), Vec3(1e-9, 0, 1)), 1e-9 * kDegPerRad, 1e-15);
   EXPECT_EQ(angleBetween_deg(Vec3::Zero(), Vec3::UnitX()), 0.0);
+  EXPECT_EQ(angleBetween_deg(Vec3::UnitX(), Vec3::Zero()), 0.0);
+  // Only an exactly zero vector has no direction: a tiny one keeps its angle.
+  EXPECT_NEAR(angleBetween_deg(Vec3(1e-13, 0, 0), Vec3::UnitY()), 90.0, 1e-12);
+  EXPECT_NEAR(angleBetween_deg(Vec3(0, 0, -1e-200), Vec3::UnitZ()), 180.0, 1e-12);
+  EXPECT_TRUE(std::isnan(angleBetween_deg(Vec3(NAN, 0, 0), Vec3::UnitX())));
+}
+
+TEST(Rotation, UpInSensor) {
+  // Identity: earth and sensor frames agree, up is +Z_S.
+  EXPECT_NEAR((upInSensor(Quat::Identity()) - Vec3::UnitZ()).norm(), 0.0, 1e-15);
+  // Rolled by +90 deg about X_E: q_ES maps Y_S onto Z_E, so up is +Y_S.
+  EXPECT_NEAR((upInSensor(rotX(kPi / 2)) - Vec3::UnitY()).norm(), 0.0, 1e-15);
+  // Pitched by +90 deg about Y_E: X_S is mapped onto -Z_E, so up is -X_S.
+  EXPECT_NEAR((upInSensor(rotY(kPi / 2)) + Vec3::UnitX()).norm(), 0.0, 1e-15);
+  // Heading does not change where up is.
+  EXPECT_NEAR((upInSensor(rotZ(1.1) * rotY(0.4)) - upInSensor(rotY(0.4))).norm(), 0.0, 1e-15);
+  // What a resting accelerometer reads (+g along up) gives back the same up direction.
+  const Quat q = fromEulerZyxDeg({25.0, -40.0, 130.0});
+  EXPECT_NEAR(
+      (orientationFromGravity(upInSensor(q) * kGravity_m_s2) * upInSensor(q) - Vec3::UnitZ())
+          .norm(),
+      0.0, 1e-12);
 }

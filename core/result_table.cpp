@@ -1,4 +1,4 @@
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -10,7 +10,7 @@
 #include <cstring>
 #include <filesystem>
 
-namespace gimballab::core::evaluation {
+namespace gimballab::core {
 
 namespace {
 
@@ -148,4 +148,4 @@ Result<void> writeCsv(const ResultTable& t, const std::string& path) {
   return writeTextFileAtomic(path, csvText(t));
 }
 
-}  // namespace gimballab::core::evaluation
+}  // namespace gimballab::core

@@ -9,9 +9,8 @@
 /// '.' decimal point whatever the locale; the numbers are kept as doubles so that CSV files
 /// carry full precision (shortest text that reads back to the same double).
 ///
-/// ResultTable and Cell are plain values defined entirely in this header, so a module below
-/// evaluation (calibration) can build one without linking it; the writers live in the
-/// evaluation module.
+/// It lives at the root of core, beside Recording, because every module that produces results
+/// (calibration, evaluation) builds one.
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -20,7 +19,7 @@
 
 #include "core/result.hpp"
 
-namespace gimballab::core::evaluation {
+namespace gimballab::core {
 
 /// One cell: the text shown and, for numbers, the value (NaN for text cells).
 struct Cell {
@@ -111,4 +110,4 @@ Result<void> writeTextFileAtomic(const std::string& path, const std::string& tex
 /// Writes csvText(t) to `path` atomically (see writeTextFileAtomic).
 Result<void> writeCsv(const ResultTable& t, const std::string& path);
 
-}  // namespace gimballab::core::evaluation
+}  // namespace gimballab::core

@@ -505,7 +505,7 @@ void EvaluationPage::showSections(int input) {
   }
 }
 
-QString EvaluationPage::tableText() const { return QString::fromStdString(ev::tsvText(m_shown)); }
+QString EvaluationPage::tableText() const { return QString::fromStdString(core::tsvText(m_shown)); }
 
 QString EvaluationPage::exportCsv(const QString& dir) const {
   if (!m_result) return tr("nothing to export yet: run the evaluation first");

@@ -11,7 +11,7 @@
 #include <optional>
 
 #include "core/evaluation/evaluation.hpp"
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 
 class QComboBox;
 class QCustomPlot;
@@ -56,7 +56,7 @@ class EvaluationPage : public QWidget {
   /// The table as tab-separated text (what Copy puts on the clipboard).
   QString tableText() const;
   /// The table shown (core/evaluation/evaluation_tables.hpp evaluationTable of the result).
-  const core::evaluation::ResultTable& shownTable() const { return m_shown; }
+  const core::ResultTable& shownTable() const { return m_shown; }
   /// Writes the evaluation folder (summary.csv, steps.csv, summary.json) into `dir`; returns an
   /// error message or "".
   QString exportCsv(const QString& dir) const;
@@ -81,7 +81,7 @@ class EvaluationPage : public QWidget {
   std::vector<Input> m_inputs;
   std::vector<core::protocols::Protocol> m_protocols;
   std::optional<core::evaluation::EvaluationResult> m_result;
-  core::evaluation::ResultTable m_shown;  ///< the result's table as shown
+  core::ResultTable m_shown;  ///< the result's table as shown
   QString m_lastError;
   bool m_running = false;
   std::shared_ptr<std::atomic<bool>> m_cancel;

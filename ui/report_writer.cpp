@@ -20,7 +20,7 @@
 #include "core/calibration/calibration_report.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/evaluation/evaluation_tables.hpp"
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 #include "core/protocols/protocol.hpp"
 #include "core/session/session_reader.hpp"
 
@@ -62,7 +62,7 @@ QString matrixHtml(const char* name, const Eigen::Matrix3d& m, int decimals) {
 }
 
 /// A result table as an HTML table (numbers right-aligned) followed by its notes.
-QString tableHtml(const ev::ResultTable& t) {
+QString tableHtml(const core::ResultTable& t) {
   QString h = QStringLiteral("<table class='t'><tr>");
   for (const auto& head : t.headers) h += QStringLiteral("<th>%1</th>").arg(esc(head));
   h += QStringLiteral("</tr>");
@@ -94,7 +94,7 @@ cal::CalibrationOutcome outcomeOf(const ReportInputs::Calibration& c,
 }
 
 /// The evaluation table of a stored summary, with its protocol's title when the protocol is known.
-ev::ResultTable evaluationTableOf(const ev::EvaluationResult& r) {
+core::ResultTable evaluationTableOf(const ev::EvaluationResult& r) {
   if (auto p = core::protocols::findProtocol(r.protocol)) return ev::evaluationTable(r, *p);
   return ev::evaluationTable(r);
 }
@@ -301,7 +301,7 @@ core::Result<void> writeReportPdf(const ReportInputs& in, const std::string& pdf
                   .arg(esc(e.name), esc(r.error().message));
       continue;
     }
-    const ev::ResultTable table = evaluationTableOf(*r);
+    const core::ResultTable table = evaluationTableOf(*r);
     html += QStringLiteral("<h3>%1 (%2)</h3>").arg(esc(table.title), esc(e.name));
     html += tableHtml(table);
     bool series = false;
@@ -346,7 +346,7 @@ core::Result<void> writeReportCsv(const ReportInputs& in, const std::string& dir
   if (ec)
     return core::fail(core::ErrorKind::Io, dir + ": cannot create folder (" + ec.message() + ")",
                       {dir});
-  ev::ResultTable entries;
+  core::ResultTable entries;
   entries.title = "Calibration matrices and biases, one row per entry";
   entries.headers = entries.keys = {"calibration", "matrix", "row", "col", "value"};
   for (const auto& c : in.calibrations) {
@@ -356,14 +356,14 @@ core::Result<void> writeReportCsv(const ReportInputs& in, const std::string& dir
     for (const auto& [name, m] : ms)
       for (int r = 0; r < 3; ++r)
         for (int k = 0; k < 3; ++k)
-          entries.addRow({ev::Cell::label(c.name), ev::Cell::label(name), ev::Cell::integer(r),
-                          ev::Cell::integer(k), ev::Cell::number((*m)(r, k), 6)});
+          entries.addRow({core::Cell::label(c.name), core::Cell::label(name), core::Cell::integer(r),
+                          core::Cell::integer(k), core::Cell::number((*m)(r, k), 6)});
     for (const auto& [name, v] : {std::pair{"b_a", &i.b_a}, std::pair{"b_g", &i.b_g}})
       for (int r = 0; r < 3; ++r)
-        entries.addRow({ev::Cell::label(c.name), ev::Cell::label(name), ev::Cell::integer(r),
-                        ev::Cell::integer(0), ev::Cell::number((*v)(r), 6)});
+        entries.addRow({core::Cell::label(c.name), core::Cell::label(name), core::Cell::integer(r),
+                        core::Cell::integer(0), core::Cell::number((*v)(r), 6)});
   }
-  if (auto w = ev::writeCsv(entries, (fs::path(dir) / "calibrations.csv").string()); !w) return w;
+  if (auto w = core::writeCsv(entries, (fs::path(dir) / "calibrations.csv").string()); !w) return w;
   std::set<std::string> written;
   for (const auto& e : in.evaluations) {
     auto r = ev::resultFromJson(e.summary, e.name);
@@ -374,7 +374,7 @@ core::Result<void> writeReportCsv(const ReportInputs& in, const std::string& dir
     std::string name = stem + "_summary.csv";
     for (int k = 2; !written.insert(name).second; ++k)
       name = stem + "_" + std::to_string(k) + "_summary.csv";
-    if (auto w = ev::writeCsv(ev::summaryTable(*r), (fs::path(dir) / name).string()); !w) return w;
+    if (auto w = core::writeCsv(ev::summaryTable(*r), (fs::path(dir) / name).string()); !w) return w;
   }
   return {};
 }

@@ -3,11 +3,11 @@
 #include <QHeaderView>
 #include <QTableWidget>
 
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 
 namespace gimballab::ui {
 
-void showResultTable(QTableWidget* w, const core::evaluation::ResultTable& t) {
+void showResultTable(QTableWidget* w, const core::ResultTable& t) {
   w->clear();
   w->setColumnCount(static_cast<int>(t.headers.size()));
   QStringList headers;

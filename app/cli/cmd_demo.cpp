@@ -8,7 +8,7 @@
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/calibration/section_source.hpp"
 #include "core/evaluation/evaluation.hpp"
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 #include "core/io/recording_csv.hpp"
 #include "core/json_text.hpp"
 #include "core/protocols/protocol_simulator.hpp"
@@ -86,7 +86,7 @@ int runDemo(const DemoOptions& o) {
     const auto& info = outcome.result.info;
     if (auto w = cal::writeCalibrationFile(info, (dir / (label + "_ferraris.json")).string()); !w)
       return reportError(w.error().message);
-    if (auto w = ev::writeTextFileAtomic(
+    if (auto w = core::writeTextFileAtomic(
             (dir / (label + "_ferraris.quality.json")).string(),
             core::jsonText(cal::qualityToJson(outcome.result, outcome.grades), 2) + "\n");
         !w)
@@ -136,7 +136,7 @@ int runDemo(const DemoOptions& o) {
   summary["report"] = nullptr;
   std::cerr << "note: this gimballab-cli was built without Qt, so no PDF report was written\n";
 #endif
-  if (auto w = ev::writeTextFileAtomic((fs::path(o.out) / "demo.json").string(),
+  if (auto w = core::writeTextFileAtomic((fs::path(o.out) / "demo.json").string(),
                                        core::jsonText(summary, 2) + "\n");
       !w)
     return reportError(w.error().message);

@@ -139,7 +139,7 @@ int runEvaluate(const EvaluateOptions& o) {
   }
   std::cout << r->protocol << ": " << inputs.size() << " recording(s), " << r->sensors.size()
             << " sensor(s)\n"
-            << ev::plainText(ev::evaluationTable(*r, *protocol));
+            << core::plainText(ev::evaluationTable(*r, *protocol));
   std::cout << "wrote " << (dir / "steps.csv").string() << ", " << (dir / "summary.csv").string()
             << ", " << (dir / "summary.json").string() << "\n";
   for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";

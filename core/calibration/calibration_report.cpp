@@ -7,9 +7,6 @@ namespace gimballab::core::calibration {
 
 namespace {
 
-using evaluation::Cell;
-using evaluation::formatFixed;
-using evaluation::ResultTable;
 using nlohmann::json;
 
 constexpr int kBiasDecimals = 4;

@@ -11,7 +11,7 @@
 #include "core/calibration/calibration_grades.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/calibration/section_source.hpp"
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 #include "core/result.hpp"
 
 namespace gimballab::core::calibration {
@@ -64,11 +64,11 @@ Result<void> qualityFromJson(const nlohmann::json& j, const std::string& where, 
 /// the non-orthogonality of R_a and R_g (deg, column pairs xy, xz, yz), the confidence and
 /// the grades (overall and per section), with notes: what the numbers are and why a grade is
 /// not a pass.
-evaluation::ResultTable calibrationTable(const CalibrationOutcome& c);
+ResultTable calibrationTable(const CalibrationOutcome& c);
 
 /// One row per section: its figures (|acc| after calibration, gyro STD, tilt, turn angle,
 /// axis offset), its confidence and its grade.
-evaluation::ResultTable sectionQualityTable(const CalibrationOutcome& c);
+ResultTable sectionQualityTable(const CalibrationOutcome& c);
 
 /// The lines the guided session shows for a calibration: where the sections came from,
 /// b_a, diag(K_a), b_g, diag(K_g), the non-orthogonality (largest column-pair angle of R_a

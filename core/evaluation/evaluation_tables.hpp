@@ -3,7 +3,7 @@
 /// The tables of an evaluation, built once from an EvaluationResult and shown or written by
 /// the guided session, the evaluation workspace, the CLI and the report (result_table.hpp).
 #include "core/evaluation/evaluation.hpp"
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 #include "core/protocols/protocol.hpp"
 
 namespace gimballab::core::evaluation {

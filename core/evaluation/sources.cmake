@@ -4,6 +4,5 @@ gimballab_core_module(evaluation
     evaluation/step_errors.cpp
     evaluation/aggregation.cpp
     evaluation/evaluation.cpp
-    evaluation/result_table.cpp
     evaluation/evaluation_tables.cpp
   DEPS math protocols filters io calibration)

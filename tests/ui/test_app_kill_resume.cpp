@@ -103,7 +103,10 @@ class TestAppKillResume : public QObject {
     for (const auto& res : r->results())
       if (res.kind == "calibration") calJson = res.json;
     QVERIFY(!calJson.empty());
-    const auto j = nlohmann::json::parse(calJson);
+    // Stored with its quality figures: {"calibration": imucal JSON, "quality": ...}.
+    const auto stored = nlohmann::json::parse(calJson);
+    QVERIFY(stored.contains("quality"));
+    const auto& j = stored.at("calibration");
     for (int i = 0; i < 3; ++i) {
       const double b = j.at("b_a").at(i).get<double>();
       QVERIFY2(std::abs(b - truth.b_a[i]) < 0.02, qPrintable(QStringLiteral("b_a[%1] = %2, true %3").arg(i).arg(b).arg(truth.b_a[i])));

@@ -18,6 +18,7 @@
 #include "ui/report_writer.hpp"
 
 namespace fs = std::filesystem;
+namespace core = gimballab::core;
 namespace cal = gimballab::core::calibration;
 namespace ev = gimballab::core::evaluation;
 namespace pr = gimballab::core::protocols;
@@ -98,7 +99,7 @@ class TestReportWriter : public QObject {
     QCOMPARE(QString::fromStdString(cals.substr(0, cals.find('\n'))),
              QStringLiteral("calibration,matrix,row,col,value"));
     const auto& info = m_outcome.result.info;
-    const std::string k00 = "\n\"cal,1.json\",K_a,0,0," + ev::formatShortest(info.K_a(0, 0)) + "\n";
+    const std::string k00 = "\n\"cal,1.json\",K_a,0,0," + core::formatShortest(info.K_a(0, 0)) + "\n";
     QVERIFY2(cals.find(k00) != std::string::npos, cals.substr(0, 200).c_str());
     QCOMPARE(std::count(cals.begin(), cals.end(), '\n'), 1 + 5 * 9 + 2 * 3);
     // The evaluation summary is exactly what core writes into the evaluation folder.

@@ -1,7 +1,7 @@
 // The one result model: CSV quoting, precision and locale independence, atomic writes, the
 // evaluation tables of known results, the evaluation folder and its read-back, and the
 // calibration outcome (quality JSON, table, text).
-#include "core/evaluation/result_table.hpp"
+#include "core/result_table.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>
@@ -54,22 +54,22 @@ struct CommaDecimal : std::numpunct<char> {
   std::string do_grouping() const override { return "\3"; }
 };
 
-ev::ResultTable sampleTable() {
-  ev::ResultTable t;
+core::ResultTable sampleTable() {
+  core::ResultTable t;
   t.headers = {"Name", "Value (deg)"};
   t.keys = {"name", "value_deg"};
-  t.addRow({ev::Cell::label("plain"), ev::Cell::number(0.1 + 0.2, 3)});
-  t.addRow({ev::Cell::label("a,b"), ev::Cell::number(-1234.5, 3)});
-  t.addRow({ev::Cell::label("say \"hi\""), ev::Cell::integer(7)});
-  t.addRow({ev::Cell::label("two\nlines"), ev::Cell::label("cr\rhere")});
+  t.addRow({core::Cell::label("plain"), core::Cell::number(0.1 + 0.2, 3)});
+  t.addRow({core::Cell::label("a,b"), core::Cell::number(-1234.5, 3)});
+  t.addRow({core::Cell::label("say \"hi\""), core::Cell::integer(7)});
+  t.addRow({core::Cell::label("two\nlines"), core::Cell::label("cr\rhere")});
   return t;
 }
 
 }  // namespace
 
 TEST(ResultTable, CsvQuotesFieldsAsRfc4180AndKeepsFullPrecision) {
-  const ev::ResultTable t = sampleTable();
-  EXPECT_EQ(ev::csvText(t),
+  const core::ResultTable t = sampleTable();
+  EXPECT_EQ(core::csvText(t),
             "name,value_deg\n"
             "plain,0.30000000000000004\n"
             "\"a,b\",-1234.5\n"
@@ -83,9 +83,9 @@ TEST(ResultTable, CsvQuotesFieldsAsRfc4180AndKeepsFullPrecision) {
   EXPECT_FALSE(t.isNumber(0, 0));
   EXPECT_FALSE(t.isNumber(3, 1));
   // Without keys the headers name the columns, quoted when needed.
-  ev::ResultTable h;
+  core::ResultTable h;
   h.headers = {"a", "b, c"};
-  EXPECT_EQ(ev::csvText(h), "a,\"b, c\"\n");
+  EXPECT_EQ(core::csvText(h), "a,\"b, c\"\n");
 }
 
 TEST(ResultTable, NumbersDoNotFollowTheLocale) {
@@ -94,38 +94,38 @@ TEST(ResultTable, NumbersDoNotFollowTheLocale) {
   std::ostringstream probe;
   probe << 0.5;
   const std::string streamed = probe.str();
-  const ev::ResultTable t = sampleTable();
-  const std::string csv = ev::csvText(t);
-  const std::string fixed = ev::formatFixed(1234.5678, 2);
+  const core::ResultTable t = sampleTable();
+  const std::string csv = core::csvText(t);
+  const std::string fixed = core::formatFixed(1234.5678, 2);
   std::locale::global(before);
   ASSERT_EQ(streamed, "0,5");  // the locale is in effect for streams
   EXPECT_EQ(fixed, "1234.57");
   EXPECT_NE(csv.find("plain,0.30000000000000004\n"), std::string::npos) << csv;
   EXPECT_EQ(t.rows[1][1], "-1234.500");
-  EXPECT_EQ(ev::formatFixed(-0.0004, 3), "0.000");  // no "-0.000"
-  EXPECT_EQ(ev::formatFixed(std::nan(""), 3), "nan");
+  EXPECT_EQ(core::formatFixed(-0.0004, 3), "0.000");  // no "-0.000"
+  EXPECT_EQ(core::formatFixed(std::nan(""), 3), "nan");
 }
 
 TEST(ResultTable, TabAndPlainTextCarryTheDisplayText) {
-  const ev::ResultTable t = sampleTable();
-  const std::string tsv = ev::tsvText(t);
+  const core::ResultTable t = sampleTable();
+  const std::string tsv = core::tsvText(t);
   EXPECT_EQ(tsv.substr(0, tsv.find('\n')), "Name\tValue (deg)");
   EXPECT_EQ(std::count(tsv.begin(), tsv.end(), '\n'),
             5);  // header + 4 rows (the LF in a cell is blanked)
   EXPECT_NE(tsv.find("plain\t0.300\n"), std::string::npos);
-  const std::string text = ev::plainText(t);
+  const std::string text = core::plainText(t);
   EXPECT_NE(text.find("     0.300"), std::string::npos) << text;  // right-aligned to "-1234.500"
 }
 
 TEST(ResultTable, WriteCsvReplacesTheFileAtomically) {
   const fs::path dir = freshDir("atomic");
   const fs::path file = dir / "table.csv";
-  ASSERT_TRUE(ev::writeCsv(sampleTable(), file.string()).has_value());
-  EXPECT_EQ(slurp(file), ev::csvText(sampleTable()));
+  ASSERT_TRUE(core::writeCsv(sampleTable(), file.string()).has_value());
+  EXPECT_EQ(slurp(file), core::csvText(sampleTable()));
   EXPECT_EQ(entries(dir), 1u);  // no temporary file left
 
   // A folder that does not exist: an Io error naming the file, nothing written.
-  const auto missing = ev::writeCsv(sampleTable(), (dir / "no" / "such.csv").string());
+  const auto missing = core::writeCsv(sampleTable(), (dir / "no" / "such.csv").string());
   ASSERT_FALSE(missing.has_value());
   EXPECT_EQ(missing.error().kind, core::ErrorKind::Io);
   EXPECT_NE(missing.error().message.find("such.csv"), std::string::npos) << missing.error().message;
@@ -133,16 +133,16 @@ TEST(ResultTable, WriteCsvReplacesTheFileAtomically) {
 
   // The write itself fails (file size limit): the old file is kept whole, no temporary left.
   const std::string old = slurp(file);
-  ev::ResultTable big;
+  core::ResultTable big;
   big.headers = {"x"};
-  for (int k = 0; k < 2000; ++k) big.addRow({ev::Cell::number(k * 0.001, 3)});
+  for (int k = 0; k < 2000; ++k) big.addRow({core::Cell::number(k * 0.001, 3)});
   rlimit saved{};
   ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
   const auto previous = std::signal(SIGXFSZ, SIG_IGN);
   rlimit small = saved;
   small.rlim_cur = 64;
   ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
-  const auto cut = ev::writeCsv(big, file.string());
+  const auto cut = core::writeCsv(big, file.string());
   setrlimit(RLIMIT_FSIZE, &saved);
   std::signal(SIGXFSZ, previous);
   ASSERT_FALSE(cut.has_value());
@@ -152,7 +152,7 @@ TEST(ResultTable, WriteCsvReplacesTheFileAtomically) {
 
   // A path that is a folder: the rename fails, the folder stays, no temporary left.
   fs::create_directories(dir / "taken.csv");
-  const auto taken = ev::writeCsv(sampleTable(), (dir / "taken.csv").string());
+  const auto taken = core::writeCsv(sampleTable(), (dir / "taken.csv").string());
   ASSERT_FALSE(taken.has_value());
   EXPECT_EQ(taken.error().kind, core::ErrorKind::Io);
   EXPECT_TRUE(fs::is_directory(dir / "taken.csv"));
@@ -168,7 +168,7 @@ TEST(ResultTable, ReadOnlyFolderFailsWithIoAndLeavesNothing) {
     fs::remove_all(dir);
     GTEST_SKIP() << "running as root: folder permissions do not stop writes";
   }
-  const auto r = ev::writeCsv(sampleTable(), (dir / "t.csv").string());
+  const auto r = core::writeCsv(sampleTable(), (dir / "t.csv").string());
   fs::permissions(dir, fs::perms::owner_all);
   ASSERT_FALSE(r.has_value());
   EXPECT_EQ(r.error().kind, core::ErrorKind::Io);
@@ -198,7 +198,7 @@ TEST(EvaluationTable, ThesisLayoutOfAKnownResult) {
   row.expected_deg.assign(20, 18.0);
   r.table.push_back(row);
   r.diagnostics = {"calibration applied: none"};
-  const ev::ResultTable t = ev::evaluationTable(r);
+  const core::ResultTable t = ev::evaluationTable(r);
   EXPECT_EQ(t.headers,
             (std::vector<std::string>{"Sensor", "Filter", "Repetitions", "Steps", "RMSE roll (deg)",
                                       "STD roll (deg)", "RMSE pitch (deg)", "STD pitch (deg)",
@@ -212,8 +212,8 @@ TEST(EvaluationTable, ThesisLayoutOfAKnownResult) {
   EXPECT_NE(t.notes[1].find("minus the 18° step"), std::string::npos) << t.notes[1];
   EXPECT_NE(t.notes[2].find("then the mean over the steps"), std::string::npos) << t.notes[2];
   EXPECT_EQ(t.notes.back(), "calibration applied: none");
-  EXPECT_EQ(ev::csvText(t).substr(0, 14), "sensor,filter,");
-  EXPECT_NE(ev::csvText(t).find("\n\"S, 1\",madgwick,5,20,0.12345,0.0205,1.9996,0.5,3.14159\n"),
+  EXPECT_EQ(core::csvText(t).substr(0, 14), "sensor,filter,");
+  EXPECT_NE(core::csvText(t).find("\n\"S, 1\",madgwick,5,20,0.12345,0.0205,1.9996,0.5,3.14159\n"),
             std::string::npos);
 
   r.aggregation = ev::Aggregation::Repetitions;
@@ -233,7 +233,7 @@ TEST(EvaluationTable, SimulatedSessionsOfEveryMethod) {
   }
   const auto r = ev::evaluate(in, p, {});
   ASSERT_TRUE(r) << r.error().message;
-  const ev::ResultTable t = ev::evaluationTable(*r, p);
+  const core::ResultTable t = ev::evaluationTable(*r, p);
   EXPECT_EQ(t.title, p.title + " (defined-steps-roll)");
   ASSERT_EQ(t.rows.size(), 3u);
   for (std::size_t k = 0; k < 3; ++k) {
@@ -242,16 +242,16 @@ TEST(EvaluationTable, SimulatedSessionsOfEveryMethod) {
     EXPECT_EQ(t.rows[k][1], row.filter);
     EXPECT_EQ(t.rows[k][2], "2");
     EXPECT_EQ(t.rows[k][3], std::to_string(row.n_steps));
-    EXPECT_EQ(t.rows[k][4], ev::formatFixed(row.roll.rmse_mean_deg, 3));
+    EXPECT_EQ(t.rows[k][4], core::formatFixed(row.roll.rmse_mean_deg, 3));
     EXPECT_EQ(t.values[k][6], row.pitch.rmse_mean_deg);
     EXPECT_EQ(t.values[k][8], row.angle.max_abs_deg);
   }
   EXPECT_EQ(t.notes[0], "2 repetition(s) evaluated.");
   EXPECT_NE(t.notes[1].find("expected orientation"), std::string::npos);
 
-  const ev::ResultTable steps = ev::stepErrorTable(*r);
+  const core::ResultTable steps = ev::stepErrorTable(*r);
   EXPECT_EQ(steps.rows.size(), r->steps.size());
-  EXPECT_EQ(ev::csvText(steps), ev::stepsCsv(*r));
+  EXPECT_EQ(core::csvText(steps), ev::stepsCsv(*r));
 
   // Construction check Z: acc_z in g with 4 decimals.
   const auto pz = protocolNamed("construction-check-z");
@@ -260,7 +260,7 @@ TEST(EvaluationTable, SimulatedSessionsOfEveryMethod) {
   iz[0].sensor = "S";
   const auto rz = ev::evaluate(iz, pz, {});
   ASSERT_TRUE(rz) << rz.error().message;
-  const ev::ResultTable tz = ev::evaluationTable(*rz, pz);
+  const core::ResultTable tz = ev::evaluationTable(*rz, pz);
   EXPECT_EQ(tz.headers[2], "Inner turns: mean acc_z (g)");
   ASSERT_EQ(tz.rows.size(), 1u);
   EXPECT_EQ(tz.rows[0][2], "1.0000");  // ideal IMU, sensor flat
@@ -276,7 +276,7 @@ TEST(EvaluationTable, SimulatedSessionsOfEveryMethod) {
   oy.filters = {{"madgwick", {}}};
   const auto ry = ev::evaluate(iy, py, oy);
   ASSERT_TRUE(ry) << ry.error().message;
-  const ev::ResultTable ty = ev::evaluationTable(*ry, py);
+  const core::ResultTable ty = ev::evaluationTable(*ry, py);
   EXPECT_EQ(ty.headers,
             (std::vector<std::string>{"Sensor", "Repetition", "Filter", "max |q_x|", "max |q_z|"}));
   ASSERT_EQ(ty.rows.size(), 1u);
@@ -320,7 +320,7 @@ TEST(EvaluationFolder, ContractFilesAndTheirReadBack) {
   // Read back, the same table.
   const auto back = ev::resultFromJson(j, "summary.json");
   ASSERT_TRUE(back) << back.error().message;
-  const ev::ResultTable a = ev::evaluationTable(*r), b = ev::evaluationTable(*back);
+  const core::ResultTable a = ev::evaluationTable(*r), b = ev::evaluationTable(*back);
   EXPECT_EQ(a.rows, b.rows);
   EXPECT_EQ(a.title, b.title);
   EXPECT_EQ(b.notes[0], "1 repetition(s) evaluated.");
@@ -400,7 +400,7 @@ TEST(CalibrationReport, QualityJsonKeysGradesAndReadBack) {
   // The table: b_a with 4 decimals in the from-unit, grades at the end.
   const auto t = cal::calibrationTable(*c);
   EXPECT_EQ(t.rows[0][0], "Accelerometer bias b_a");
-  EXPECT_EQ(t.rows[0][1], core::evaluation::formatFixed(c->result.info.b_a.x(), 4));
+  EXPECT_EQ(t.rows[0][1], core::formatFixed(c->result.info.b_a.x(), 4));
   EXPECT_EQ(t.rows[0][4], "m/s^2");
   EXPECT_EQ(t.rows.back()[0], "Overall");
   EXPECT_EQ(t.rows.back()[5], "pass");

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <tuple>
 
+#include "core/guided/guided_setup.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/session/session_reader.hpp"
 #include "ui/interactive_gimbal_page.hpp"
@@ -22,7 +23,8 @@ struct CommandLine {
   QCommandLineParser parser;
   QCommandLineOption mode{QStringLiteral("mode"), QStringLiteral("guided, replay or teach"), QStringLiteral("mode"), QStringLiteral("teach")};
   QCommandLineOption protocol{QStringLiteral("protocol"), QStringLiteral("Protocol for guided mode"), QStringLiteral("name")};
-  QCommandLineOption source{QStringLiteral("source"), QStringLiteral("simulator, serial:PORT, udp:PORT or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator")};
+  QCommandLineOption source{QStringLiteral("source"), QStringLiteral("simulator, simulator-manual, serial:PORT, udp:PORT, replay:FILE or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator")};
+  QCommandLineOption deviceProfile{QStringLiteral("device-profile"), QStringLiteral("Device profile JSON (units, scale, rate) of a serial or UDP device"), QStringLiteral("file")};
   QCommandLineOption shot{QStringLiteral("screenshot"), QStringLiteral("Render the window to a PNG after start-up and exit"), QStringLiteral("out.png")};
   QCommandLineOption after{QStringLiteral("after-ms"), QStringLiteral("Delay before the screenshot, ms"), QStringLiteral("ms"), QStringLiteral("1500")};
   QCommandLineOption dials{QStringLiteral("dials"), QStringLiteral("Start the interactive gimbal at BEARING,OUTER,INNER degrees"), QStringLiteral("b,o,i")};
@@ -34,8 +36,8 @@ struct CommandLine {
   QCommandLineOption sensor{QStringLiteral("sensor"), QStringLiteral("Sensor id of the session"), QStringLiteral("id")};
   QCommandLineOption sessionDir{QStringLiteral("session-dir"), QStringLiteral("Folder of the session files"), QStringLiteral("dir")};
   QCommandLineOption store{QStringLiteral("store"), QStringLiteral("Calibration store folder"), QStringLiteral("dir")};
-  QCommandLineOption simImu{QStringLiteral("sim-imu"), QStringLiteral("Simulated sensor's errors: none (default) or typical"), QStringLiteral("errors")};
-  QCommandLineOption simGimbal{QStringLiteral("sim-gimbal"), QStringLiteral("Simulated gimbal's construction errors: none (default) or typical"), QStringLiteral("errors")};
+  QCommandLineOption simImu{QStringLiteral("sim-imu"), QStringLiteral("Simulated sensor's errors: none (default), typical or a JSON file"), QStringLiteral("errors")};
+  QCommandLineOption simGimbal{QStringLiteral("sim-gimbal"), QStringLiteral("Simulated gimbal's construction errors: none (default), typical or a JSON file"), QStringLiteral("errors")};
   QCommandLineOption seed{QStringLiteral("seed"), QStringLiteral("Seed of the simulated errors and noise"), QStringLiteral("n"), QStringLiteral("1")};
 
   CommandLine() {
@@ -43,7 +45,7 @@ struct CommandLine {
     parser.addHelpOption();
     parser.addVersionOption();
     parser.addPositionalArgument(QStringLiteral("file"), QStringLiteral("Recording or session to open"), QStringLiteral("[FILE]"));
-    parser.addOptions({mode, protocol, source, shot, after, dials, start, resume, quitDone, speed, reps, sensor, sessionDir,
+    parser.addOptions({mode, protocol, source, deviceProfile, shot, after, dials, start, resume, quitDone, speed, reps, sensor, sessionDir,
                        store, simImu, simGimbal, seed});
   }
 };
@@ -59,8 +61,8 @@ bool asksForHelpOrVersion(int argc, char** argv) {
 }
 
 constexpr const char* kNoDisplayHint =
-    "run it with QT_QPA_PLATFORM=offscreen (e.g. for --screenshot or an unattended --quit-when-done session) or under "
-    "a virtual X server: xvfb-run -a gimballab ...";
+    "run it under a virtual X server: xvfb-run -a gimballab ... (or, for --screenshot only, with "
+    "QT_QPA_PLATFORM=offscreen, which has no OpenGL for the 3D views)";
 
 /// Why the GUI cannot find a display, or empty when it may have one: on X11 / Wayland systems
 /// a display needs DISPLAY or WAYLAND_DISPLAY unless a platform is chosen (QT_QPA_PLATFORM or
@@ -123,6 +125,13 @@ int main(int argc, char** argv) {
   CommandLine cl;
   QCommandLineParser& parser = cl.parser;
   parser.process(app);
+  // Qt's offscreen platform has no OpenGL: the 3D views cannot draw and Qt crashes when it
+  // composes them into a shown window. A screenshot is rendered without them; anything else
+  // needs a display (a virtual one is enough).
+  if (QGuiApplication::platformName() == QLatin1String("offscreen") && !parser.isSet(cl.shot)) {
+    std::fprintf(stderr, "error: the offscreen platform cannot show the 3D views; %s\n", kNoDisplayHint);
+    return 1;
+  }
 
   gimballab::ui::StartOptions opts;
   opts.mode = parser.value(cl.mode);
@@ -132,6 +141,7 @@ int main(int argc, char** argv) {
   }
   opts.protocol = parser.value(cl.protocol);
   opts.source = parser.value(cl.source);
+  opts.device_profile = parser.value(cl.deviceProfile);
   if (!parser.positionalArguments().isEmpty()) opts.file = parser.positionalArguments().first();
   opts.quiet_errors = parser.isSet(cl.shot);
   opts.start_session = parser.isSet(cl.start);
@@ -163,19 +173,14 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "error: --seed must be a non-negative integer\n");
       return 2;
     }
-    gimballab::core::gimbal::SimulationParams sp;
-    sp.seed = n;
-    for (const auto& [opt, name] : {std::pair{&cl.simImu, "--sim-imu"}, std::pair{&cl.simGimbal, "--sim-gimbal"}}) {
-      const QString v = parser.value(*opt);
-      if (!v.isEmpty() && v != QLatin1String("none") && v != QLatin1String("typical")) {
-        std::fprintf(stderr, "error: %s must be none or typical, not '%s'\n", name, qPrintable(v));
-        return 2;
-      }
+    // The same specs as `gimballab-cli session run`: none, typical or a JSON file of errors.
+    auto sp = gimballab::core::guided::simulationFromSpecs(parser.value(cl.simImu).toStdString(),
+                                                           parser.value(cl.simGimbal).toStdString(), n);
+    if (!sp) {
+      std::fprintf(stderr, "error: %s\n", sp.error().message.c_str());
+      return sp.error().kind == gimballab::core::ErrorKind::Usage ? 2 : 1;
     }
-    if (parser.value(cl.simImu) == QLatin1String("typical")) sp.imu = gimballab::core::gimbal::ImuErrors::typical(n);
-    if (parser.value(cl.simGimbal) == QLatin1String("typical"))
-      sp.gimbal = gimballab::core::gimbal::GimbalErrors::typical(n + 100);
-    opts.simulation = sp;
+    opts.simulation = *sp;
   }
 
   gimballab::ui::MainWindow window(opts);

@@ -52,6 +52,7 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
       std::fprintf(stderr, "warning: unknown protocol '%s'\n", qPrintable(options.protocol));
     if (!m_wizard->setSourceSpec(options.source))
       std::fprintf(stderr, "warning: unknown source '%s'\n", qPrintable(options.source));
+    if (!options.device_profile.isEmpty()) m_wizard->setDeviceProfile(options.device_profile);
     if (!options.session_dir.isEmpty()) m_wizard->setSessionDir(options.session_dir);
     if (!options.store_root.isEmpty()) m_wizard->setCalibrationStoreRoot(options.store_root);
     if (!options.sensor_id.isEmpty()) m_wizard->setSensorId(options.sensor_id);

@@ -24,7 +24,8 @@ struct StartOptions {
   QString file;                 ///< recording or session to open
   QString mode = "teach";       ///< guided, replay or teach
   QString protocol;             ///< protocol for guided mode
-  QString source = "simulator"; ///< simulator, serial:PORT or udp:PORT
+  QString source = "simulator"; ///< a source spec (core::guided::SourceSettings::fromSpec)
+  QString device_profile;       ///< device profile file for serial / UDP, empty = generic
   bool quiet_errors = false;    ///< report load errors on stderr instead of a dialog (screenshots)
   // Guided mode, unattended (demos, kiosk set-ups, tests):
   bool start_session = false;   ///< start the guided session right away

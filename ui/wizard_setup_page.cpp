@@ -29,7 +29,7 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_sim.imu = core::gimbal::ImuErrors::none();
   auto* outer = new QVBoxLayout(this);
   outer->addWidget(new QLabel(tr("<h1>Guided session</h1>"), this));
-  auto* form = new QFormLayout;
+  auto* form = m_form = new QFormLayout;
   QSettings settings;
   m_sensor = new QLineEdit(settings.value(QStringLiteral("session/sensor")).toString(), this);
   m_sensor->setPlaceholderText(tr("e.g. NilsPodX-6F13"));
@@ -139,13 +139,15 @@ gd::SourceKind WizardSetupPage::sourceKind() const {
 }
 
 void WizardSetupPage::updateSourceFields() {
+  // Only the fields of the chosen source are shown.
   const auto k = sourceKind();
-  m_speed->setEnabled(k == gd::SourceKind::Simulator || k == gd::SourceKind::Replay);
-  m_replayFile->setEnabled(k == gd::SourceKind::Replay);
-  m_serialPort->setEnabled(k == gd::SourceKind::Serial);
-  m_baud->setEnabled(k == gd::SourceKind::Serial);
-  m_profile->setEnabled(k == gd::SourceKind::Serial || k == gd::SourceKind::Udp);
-  m_udpPort->setEnabled(k == gd::SourceKind::Udp);
+  const bool device = k == gd::SourceKind::Serial || k == gd::SourceKind::Udp;
+  m_form->setRowVisible(m_speed, k == gd::SourceKind::Simulator || k == gd::SourceKind::Replay);
+  m_form->setRowVisible(m_serialPort, k == gd::SourceKind::Serial);
+  m_form->setRowVisible(m_baud, k == gd::SourceKind::Serial);
+  m_form->setRowVisible(m_profile, device);
+  m_form->setRowVisible(m_udpPort, k == gd::SourceKind::Udp);
+  m_form->setRowVisible(m_replayFile, k == gd::SourceKind::Replay);
 }
 
 void WizardSetupPage::reloadCalibrations() {

@@ -11,6 +11,7 @@
 #include "core/guided/guided_setup.hpp"
 
 class QComboBox;
+class QFormLayout;
 class QDoubleSpinBox;
 class QLabel;
 class QLineEdit;
@@ -51,6 +52,7 @@ class WizardSetupPage : public QWidget {
   void updateSourceFields();
   core::guided::SourceKind sourceKind() const;
 
+  QFormLayout* m_form;
   QLineEdit* m_sensor;
   QLabel* m_sensorProblem;
   QLineEdit* m_operator;

@@ -171,7 +171,7 @@ double GimbalModel::lockMargin_deg(const DialAngles& d) const {
 }
 
 AxisUp axisUp(const Quat& q_ES) {
-  const Vec3 up_S = q_ES.conjugate() * Vec3::UnitZ();
+  const Vec3 up_S = math::upInSensor(q_ES);
   int best = 0;
   for (int k = 1; k < 3; ++k)
     if (std::abs(up_S(k)) > std::abs(up_S(best))) best = k;

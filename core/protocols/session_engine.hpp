@@ -65,7 +65,11 @@ struct EngineParams {
   /// (2.9 deg/s: well above BMI160 noise and bias, below the swing right after a move).
   double still_gyr_rad_s = 0.05;
   /// Still if the accelerometer standard deviation over the window (sqrt of the sum of the
-  /// per-axis variances) is below this, m/s^2. Default: 0.15.
+  /// per-axis variances) is below this, m/s^2. Default: 0.15 (above BMI160 noise, about
+  /// 0.035 m/s^2 summed over the axes; looser than the evaluation's rest sections, 0.1, because
+  /// the engine must accept a hold live and its spans are shortened by section_settle_s later).
+  /// The window measures are core/math/stillness.hpp's, shared with the rest detection of the
+  /// evaluation and of the automatic calibration sections.
   double still_acc_std_m_s2 = 0.15;
   /// A sample is "moving" when its own gyro norm exceeds this, rad/s; the first moving sample
   /// of a run marks where a motion began. Default: 0.05.

@@ -99,3 +99,13 @@ TEST(GuiWithoutDisplay, AnUnreachableDisplayIsAnErrorNotAnAbort) {
   EXPECT_NE(r.err.find("error: the GUI could not start"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("QT_QPA_PLATFORM=offscreen"), std::string::npos) << r.err;
 }
+
+// Qt's offscreen platform has no OpenGL: a guided session there would crash when Qt composes
+// the 3D view; the app refuses with a message instead (a screenshot is still allowed).
+TEST(GuiWithoutDisplay, OffscreenRefusesAnythingButAScreenshot) {
+  const AppRun r = run("--mode guided --protocol ferraris-gimbal --start --quit-when-done", "QT_QPA_PLATFORM=offscreen");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_FALSE(r.signalled) << r.err;
+  EXPECT_NE(r.err.find("error: the offscreen platform cannot show the 3D views"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("xvfb-run"), std::string::npos) << r.err;
+}

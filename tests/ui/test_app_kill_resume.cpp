@@ -16,7 +16,6 @@ namespace {
 
 QProcessEnvironment childEnv(const QTemporaryDir& dir) {
   QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
-  env.insert(QStringLiteral("GIMBALLAB_NO_RESUME_PROMPT"), QStringLiteral("1"));
   env.insert(QStringLiteral("XDG_CONFIG_HOME"), dir.filePath(QStringLiteral("config")));
   return env;
 }

@@ -92,7 +92,7 @@ using Pty = gimballab::test::PtyPair;
 void prepare(SessionWizard& w, const QTemporaryDir& dir) {
   w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
   w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
-  w.setSensorId(QStringLiteral("s1"));
+  w.setSensorId(QStringLiteral("NilsPodX-6F13"));  // a real NilsPod name, with a hyphen
   w.setOperatorName(QStringLiteral("tester"));
   w.setResumePrompt(false);
   w.resize(1500, 950);
@@ -217,6 +217,8 @@ class TestSessionWizard : public QObject {
     }
     QVERIFY(QFileInfo::exists(w.savedCalibrationPath()));
     QVERIFY(w.savedCalibrationPath().startsWith(dir.filePath(QStringLiteral("store"))));
+    // The sensor id with a hyphen names its store folder (in lower case).
+    QVERIFY2(w.savedCalibrationPath().contains(QStringLiteral("/nilspodx-6f13/")), qPrintable(w.savedCalibrationPath()));
 
     // The session file: every sample, the step log, the calibration; closed.
     auto reader = ses::SessionReader::open(w.sessionPath().toStdString());

@@ -23,6 +23,6 @@ add_library(gimballab_ui STATIC
   result_table_view.cpp result_table_view.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
-  PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::SerialPort Qt6::Network
+  PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::Network
   PRIVATE gimballab_warnings)
 set_target_properties(gimballab_ui PROPERTIES AUTOMOC ON)

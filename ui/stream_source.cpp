@@ -4,6 +4,9 @@ namespace gimballab::ui {
 
 StreamSource::StreamSource(std::unique_ptr<core::io::LiveStream> stream, QObject* parent)
     : SampleSource(parent), m_stream(std::move(stream)) {
+  // A device reports silence after its profile's stall_s; the simulator and a replay after
+  // the default.
+  if (const auto* d = m_stream->decoder()) setStallTimeout(d->profile().stall_s);
   m_timer.setInterval(20);
   connect(&m_timer, &QTimer::timeout, this, &StreamSource::readNow);
 }
@@ -18,7 +21,8 @@ bool StreamSource::start() {
     return false;
   }
   if (m_stream->fd() >= 0) {
-    m_notifier = new QSocketNotifier(static_cast<qintptr>(m_stream->fd()), QSocketNotifier::Read, this);
+    m_notifier =
+        new QSocketNotifier(static_cast<qintptr>(m_stream->fd()), QSocketNotifier::Read, this);
     connect(m_notifier, &QSocketNotifier::activated, this, &StreamSource::readNow);
   } else {
     m_timer.start();
@@ -48,11 +52,14 @@ qint64 StreamSource::malformedCount() const {
 void StreamSource::readNow() {
   if (!m_running) return;
   auto chunk = m_stream->read(0.0);
-  for (const auto& m : m_stream->takeMalformed())
-    emit error(tr("%1: line %2 malformed (%3): %4")
+  for (const auto& m : m_stream->takeMalformed()) {
+    // The text is the bytes as received, quoted; Latin-1 shows any byte.
+    const QString text = QString::fromLatin1(m.text.data(), static_cast<qsizetype>(m.text.size()));
+    emit error(tr("%1: line %2 malformed (%3): \"%4\"")
                    .arg(QString::fromStdString(m_stream->name()))
                    .arg(m.line_no)
-                   .arg(QString::fromStdString(m.reason), QString::fromStdString(m.text)));
+                   .arg(QString::fromStdString(m.reason), text));
+  }
   if (!chunk) {
     const QString why = QString::fromStdString(chunk.error().message);
     stop();

@@ -1,6 +1,6 @@
 #pragma once
 // A pseudo-terminal pair for serial-port tests: the test writes to the master, the code under
-// test opens the slave as its serial port.
+// test opens the slave as its serial port. Closing the master is a device that goes away.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -23,13 +23,16 @@ struct PtyPair {
     }
     slavePath = QString::fromLocal8Bit(::ptsname(master));
   }
-  ~PtyPair() {
-    if (master >= 0) ::close(master);
-  }
+  ~PtyPair() { closeMaster(); }
   PtyPair(const PtyPair&) = delete;
   PtyPair& operator=(const PtyPair&) = delete;
   bool write(const QByteArray& bytes) const {
     return ::write(master, bytes.constData(), static_cast<size_t>(bytes.size())) == bytes.size();
+  }
+  /// The device goes away: the slave's reader sees the other end closed.
+  void closeMaster() {
+    if (master >= 0) ::close(master);
+    master = -1;
   }
 };
 

@@ -1,11 +1,13 @@
 # ui tests (QtTest, offscreen platform). gimballab_add_qtest comes from tests/widgets/tests.cmake,
 # which is included first.
-# The device sources need only QtCore, QtNetwork and QtSerialPort and the core protocols module,
-# so their test compiles ui/device_source.cpp itself instead of linking the whole gimballab_ui
-# (which pulls in the VTK widgets).
+# The live source (StreamSource over the core streams) needs only QtCore and the core guided
+# module, so its test compiles ui/device_source.cpp and ui/stream_source.cpp itself instead of
+# linking the whole gimballab_ui (which pulls in the VTK widgets).
 gimballab_add_qtest(test_device_sources
-  SOURCES ui/test_device_sources.cpp ${PROJECT_SOURCE_DIR}/ui/device_source.cpp ${PROJECT_SOURCE_DIR}/ui/device_source.hpp
-  LINK gimballab_core_protocols Qt6::Core Qt6::Network Qt6::SerialPort)
+  SOURCES ui/test_device_sources.cpp
+    ${PROJECT_SOURCE_DIR}/ui/device_source.cpp ${PROJECT_SOURCE_DIR}/ui/device_source.hpp
+    ${PROJECT_SOURCE_DIR}/ui/stream_source.cpp ${PROJECT_SOURCE_DIR}/ui/stream_source.hpp
+  LINK gimballab_core_guided Qt6::Core)
 target_include_directories(test_device_sources PRIVATE ${PROJECT_SOURCE_DIR})
 
 # The app itself, killed in the middle of a session and started again with --resume.

@@ -8,6 +8,10 @@ target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Gui PRIVATE gi
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
   calibration_page.cpp calibration_page.hpp
+  calibration_display.cpp calibration_display.hpp
+  calibration_history_table.cpp calibration_history_table.hpp
+  calibration_results_view.cpp calibration_results_view.hpp
+  calibration_section_table.cpp calibration_section_table.hpp
   calibration_units_dialog.cpp calibration_units_dialog.hpp
   recording_loader_service.cpp recording_loader_service.hpp
   interactive_gimbal_page.cpp interactive_gimbal_page.hpp

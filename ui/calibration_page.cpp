@@ -1,5 +1,4 @@
 #include "ui/calibration_page.hpp"
-#include "core/json_text.hpp"
 
 #include <QAction>
 #include <QApplication>
@@ -10,11 +9,9 @@
 #include <QDoubleSpinBox>
 #include <QFileDialog>
 #include <QFileInfo>
-#include <QFontDatabase>
 #include <QFormLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
-#include <QHeaderView>
 #include <QKeyEvent>
 #include <QLabel>
 #include <QLineEdit>
@@ -22,25 +19,25 @@
 #include <QSettings>
 #include <QSplitter>
 #include <QTabWidget>
-#include <QTableWidget>
-#include <QTextBrowser>
 #include <QTimeZone>
 #include <QToolBar>
 #include <QUndoStack>
 #include <QVBoxLayout>
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cmath>
 #include <qcustomplot.h>
 
 #include "core/calibration/auto_sections.hpp"
-#include "core/calibration/calibration_quality.hpp"
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/section_source.hpp"
+#include "core/json_text.hpp"
 #include "core/math/rotation.hpp"
 #include "core/protocols/protocol.hpp"
-#include "core/calibration/calibration_grades.hpp"
+#include "ui/calibration_display.hpp"
+#include "ui/calibration_history_table.hpp"
+#include "ui/calibration_results_view.hpp"
+#include "ui/calibration_section_table.hpp"
 #include "ui/recording_loader_service.hpp"
 #include "widgets/section_band_editor.hpp"
 #include "widgets/time_series_plot.hpp"
@@ -49,57 +46,6 @@ namespace gimballab::ui {
 
 namespace cal = core::calibration;
 using cal::Grade;
-using cal::GradedItem;
-using cal::GradeLimits;
-using cal::gradeStatic;
-using cal::gradeRotation;
-using cal::gradeResult;
-using cal::gradeValue;
-
-namespace {
-
-// Band colours: one hue per sensor axis, as the curves (x red, y green, z blue); the "+ up"
-// position strong, the "- up" position light, the turn about the axis dark.
-const QColor kSectionColours[9] = {QColor(214, 64, 64),  QColor(240, 150, 140), QColor(60, 150, 70),
-                                   QColor(140, 200, 120), QColor(60, 100, 200), QColor(130, 170, 235),
-                                   QColor(130, 30, 30),  QColor(25, 95, 40),    QColor(30, 50, 130)};
-const char* kSectionText[9] = {"+X up", "−X up", "+Y up", "−Y up", "+Z up", "−Z up", "turn about X", "turn about Y", "turn about Z"};
-
-struct GradeStyle {
-  QColor bg, fg;
-  const char* symbol;
-};
-// Pass green, warn amber, fail red; a symbol too, so the grade does not rest on colour alone.
-GradeStyle styleOf(Grade g) {
-  switch (g) {
-    case Grade::Pass: return {QColor(221, 242, 226), QColor(25, 105, 50), "✓"};
-    case Grade::Warn: return {QColor(255, 238, 190), QColor(125, 82, 0), "!"};
-    case Grade::Fail: return {QColor(250, 215, 212), QColor(160, 25, 25), "✗"};
-  }
-  return {Qt::white, Qt::black, "?"};
-}
-
-QString gradeLabel(Grade g) {
-  switch (g) {
-    case Grade::Pass: return QObject::tr("pass");
-    case Grade::Warn: return QObject::tr("warn");
-    case Grade::Fail: return QObject::tr("fail");
-  }
-  return {};
-}
-
-QString num(double v, int decimals) { return QString::number(v, 'f', decimals); }
-
-/// Unit shown for data in `unit` (the Recording's "rad/s" is shown as deg/s, as plotted).
-QString unitText(const std::string& unit) {
-  if (unit == "m/s^2") return QStringLiteral("m/s²");
-  if (unit == "deg/s") return QStringLiteral("°/s");
-  return QString::fromStdString(unit);
-}
-
-enum Column { kColLabel, kColWhat, kColStart, kColEnd, kColLength, kColStatus, kColQuality, kColCount };
-
-}  // namespace
 
 /// One edit of the sections: the full section set and review marks before and after.
 class SectionsCommand : public QUndoCommand {
@@ -204,25 +150,15 @@ void CalibrationPage::buildUi() {
     ed->plot()->plot()->setFocusPolicy(Qt::ClickFocus);
   }
 
-  m_table = new QTableWidget(9, kColCount, this);
-  m_table->setHorizontalHeaderLabels(
-      {tr("Section"), tr("Position"), tr("Start (s)"), tr("End (s)"), tr("Length (s)"), tr("Status"), tr("Quality")});
-  m_table->verticalHeader()->hide();
-  m_table->verticalHeader()->setDefaultSectionSize(fontMetrics().height() + 8);
-  m_table->setSelectionBehavior(QAbstractItemView::SelectRows);
-  m_table->setSelectionMode(QAbstractItemView::SingleSelection);
-  m_table->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed);
-  m_table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
-  m_table->horizontalHeader()->setStretchLastSection(true);
-  m_table->setWordWrap(false);
+  m_table = new CalibrationSectionTable(this);
   m_table->installEventFilter(this);
-  m_table->setToolTip(tr("N / Page Down: next section · P / Page Up: previous · Enter: accept and go on · "
-                         "double-click Start / End to type a time · drag band edges on the plots"));
-  connect(m_table, &QTableWidget::itemChanged, this, [this](QTableWidgetItem* it) {
-    if (!m_fillingTable) onTableEdited(it->row(), it->column());
+  connect(m_table, &CalibrationSectionTable::sectionChosen, this, [this](int index) {
+    if (index != m_selected) selectSection(index);
   });
-  connect(m_table, &QTableWidget::currentCellChanged, this, [this](int row, int, int prev, int) {
-    if (!m_fillingTable && row != prev && row != m_selected) selectSection(row);
+  connect(m_table, &CalibrationSectionTable::timeTyped, this, &CalibrationPage::onTimeTyped);
+  connect(m_table, &CalibrationSectionTable::timeRejected, this, [this](const QString& text) {
+    showMessage(tr("%1: not a time in seconds").arg(text), true);
+    refreshTable();
   });
 
   auto* plots = new QWidget(this);
@@ -293,18 +229,9 @@ void CalibrationPage::buildUi() {
   m_verdict->setTextFormat(Qt::RichText);
   m_verdict->setWordWrap(true);
   m_verdict->setMargin(6);
-  m_results = new QTextBrowser(this);
-  m_results->setOpenLinks(false);
-  m_results->setHtml(tr("<p style='color:#666'>Set or detect the nine sections, review them, then <b>Compute</b> "
-                        "(Ctrl+Enter).</p>"));
-  m_history = new QTableWidget(0, 0, this);
-  m_history->verticalHeader()->hide();
-  m_history->verticalHeader()->setDefaultSectionSize(fontMetrics().height() + 6);
-  m_history->setToolTip(tr("The sensor's stored calibrations, oldest first (times in UTC); changes against the previous one"));
-  m_history->setEditTriggers(QAbstractItemView::NoEditTriggers);
-  m_history->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
-  m_history->setAlternatingRowColors(true);
-  m_history->setWordWrap(false);
+  m_results = new CalibrationResultsView(this);
+  m_results->showHint(tr("Set or detect the nine sections, review them, then <b>Compute</b> (Ctrl+Enter)."));
+  m_history = new CalibrationHistoryTable(this);
   m_sideTabs = new QTabWidget(this);
   m_sideTabs->addTab(m_results, tr("Result"));
   m_sideTabs->addTab(m_history, tr("Sensor history"));
@@ -415,8 +342,7 @@ void CalibrationPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   refreshHistory();
   refreshActions();
   selectSection(m_sections.ranges[0] ? 0 : -1);
-  m_results->setHtml(tr("<p style='color:#666'>Review the sections (N / P, Enter accepts), then <b>Compute</b> "
-                        "(Ctrl+Enter).</p>"));
+  m_results->showHint(tr("Review the sections (N / P, Enter accepts), then <b>Compute</b> (Ctrl+Enter)."));
   m_verdict->clear();
   m_verdict->setStyleSheet({});
   if (!from.isEmpty()) showMessage(tr("Loaded %1.").arg(from));
@@ -623,7 +549,7 @@ void CalibrationPage::rebuildBands() {
     const QString name = QString::fromUtf8(cal::kFerrarisLabels[i].data(), static_cast<qsizetype>(cal::kFerrarisLabels[i].size()));
     m_bandOf[i] = static_cast<int>(bands.size());
     m_labelOf.push_back(static_cast<int>(i));
-    bands.push_back({t0, t1, name, kSectionColours[i]});
+    bands.push_back({t0, t1, name, sectionColour(i)});
   }
   const int sel = m_selected >= 0 ? m_bandOf[static_cast<std::size_t>(m_selected)] : -1;
   for (auto* ed : {m_accBands, m_gyrBands}) {
@@ -635,11 +561,7 @@ void CalibrationPage::rebuildBands() {
 void CalibrationPage::onEdgeMoving(int band, double t0, double t1) {
   for (auto* ed : {m_accBands, m_gyrBands})
     if (ed != sender()) ed->setBandRange(band, t0, t1);
-  const int label = m_labelOf[static_cast<std::size_t>(band)];
-  const QSignalBlocker block(m_table);
-  if (auto* it = m_table->item(label, kColStart)) it->setText(num(t0, 3));
-  if (auto* it = m_table->item(label, kColEnd)) it->setText(num(t1, 3));
-  if (auto* it = m_table->item(label, kColLength)) it->setText(num(t1 - t0, 2));
+  m_table->showTimes(m_labelOf[static_cast<std::size_t>(band)], t0, t1);
 }
 
 void CalibrationPage::onEdgeMoved(int band, double old_t0, double, double t0, double t1) {
@@ -649,109 +571,35 @@ void CalibrationPage::onEdgeMoved(int band, double old_t0, double, double t0, do
              t0 != old_t0 ? tr("Move start of %1").arg(name) : tr("Move end of %1").arg(name));
 }
 
-void CalibrationPage::onTableEdited(int row, int column) {
-  if (column != kColStart && column != kColEnd) return;
-  bool ok = false;
-  const double t = m_table->item(row, column)->text().trimmed().replace(QLatin1Char(','), QLatin1Char('.')).toDouble(&ok);
-  if (!ok || !m_rec) {
-    showMessage(tr("%1: not a time in seconds").arg(m_table->item(row, column)->text()), true);
+void CalibrationPage::onTimeTyped(int index, bool start, double t) {
+  if (!m_rec) {
+    showMessage(tr("Open a calibration session first."), true);
     refreshTable();
     return;
   }
-  auto cur = m_sections.ranges[static_cast<std::size_t>(row)];
+  const auto cur = m_sections.ranges[static_cast<std::size_t>(index)];
   double t0 = cur ? timeOfSample(cur->start) : t, t1 = cur ? timeOfSample(cur->end) : t + 5.0;
-  (column == kColStart ? t0 : t1) = t;
+  (start ? t0 : t1) = t;
   if (t1 <= t0) {
     showMessage(tr("The end of a section must be after its start."), true);
     refreshTable();
     return;
   }
-  const QString name = QString::fromUtf8(cal::kFerrarisLabels[static_cast<std::size_t>(row)].data());
-  setSection(row, rangeForTimes(t0, t1), tr("Type %1 of %2").arg(column == kColStart ? tr("start") : tr("end"), name));
+  const QString name = QString::fromUtf8(cal::kFerrarisLabels[static_cast<std::size_t>(index)].data());
+  setSection(index, rangeForTimes(t0, t1), tr("Type %1 of %2").arg(start ? tr("start") : tr("end"), name));
 }
 
 void CalibrationPage::refreshTable() {
-  m_fillingTable = true;
-  const QSignalBlocker block(m_table);
-  for (int row = 0; row < 9; ++row) {
-    const auto i = static_cast<std::size_t>(row);
-    auto set = [&](int col, const QString& text, bool editable = false) {
-      auto* it = m_table->item(row, col);
-      if (!it) {
-        it = new QTableWidgetItem;
-        m_table->setItem(row, col, it);
-      }
-      it->setText(text);
-      it->setFlags(editable ? (Qt::ItemIsSelectable | Qt::ItemIsEnabled | Qt::ItemIsEditable)
-                            : (Qt::ItemIsSelectable | Qt::ItemIsEnabled));
-      it->setBackground(QBrush());
-      it->setForeground(QBrush());
-      it->setToolTip({});
-      if (col >= kColStart && col <= kColLength) it->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
-      return it;
-    };
-    auto* name = set(kColLabel, QString::fromUtf8(cal::kFerrarisLabels[i].data()));
-    QFont bold = name->font();
-    bold.setBold(true);
-    name->setFont(bold);
-    name->setForeground(kSectionColours[i].darker(130));
-    set(kColWhat, QString::fromUtf8(kSectionText[i]));
-    const auto& r = m_sections.ranges[i];
-    if (r && m_rec) {
-      const auto [t0, t1] = sectionTimes(row);
-      set(kColStart, num(t0, 3), true);
-      set(kColEnd, num(t1, 3), true);
-      set(kColLength, num(t1 - t0, 2));
-    } else {
-      set(kColStart, QStringLiteral("—"), true);
-      set(kColEnd, QStringLiteral("—"), true);
-      set(kColLength, QString());
-    }
-    QString status;
-    if (!r) {
-      status = tr("missing");
-    } else if (m_rec && (r->end > m_rec->n() || r->size() == 0)) {
-      status = tr("out of range");
-    } else {
-      status = m_accepted[i] ? tr("✓ reviewed") : tr("to review");
-    }
-    auto* st = set(kColStatus, status);
-    if (!r) st->setForeground(styleOf(Grade::Fail).fg);
-    else if (m_accepted[i]) st->setForeground(styleOf(Grade::Pass).fg);
-
-    auto* q = set(kColQuality, QString());
-    if (!m_result) continue;
-    const std::string& gu = m_result->info.from_gyr_unit.value_or("?");
-    GradedItem g;
-    QString text;
-    if (i < cal::kStaticSections) {
-      const auto& s = m_result->quality.statics[i];
-      g = gradeStatic(s);
-      text = tr("|a| σ %1 %  ·  gyr σ %2  ·  tilt %3°  ·  |a_cal|−g %4 m/s²")
-                 .arg(num(s.acc_norm_std_rel * 100.0, 2))
-                 .arg(s.gyr_std_dps ? tr("%1 °/s").arg(num(*s.gyr_std_dps, 2))
-                                    : tr("%1 %2").arg(num(s.gyr_std, 2), unitText(gu)))
-                 .arg(num(s.position_tilt_deg, 1))
-                 .arg(QString::number(s.acc_cal_error_m_s2, 'f', 3));
-    } else {
-      const auto& s = m_result->quality.rotations[i - cal::kStaticSections];
-      g = gradeRotation(s, m_result->expected_angle_deg);
-      if (!s.sense_matches) text = tr("turned the other way  ·  ");
-      text += tr("axis %1° off  ·  ").arg(num(s.axis_offset_deg, 2));
-      text += s.angle_raw_deg ? tr("turned %1°").arg(num(*s.angle_raw_deg, 1))
-                              : tr("∫ %1 %2·s").arg(num(s.integral_raw.norm(), 0), unitText(gu));
-    }
-    const GradeStyle gs = styleOf(g.grade);
-    q->setText(QStringLiteral("%1 %2  ·  %3").arg(QString::fromUtf8(gs.symbol), gradeLabel(g.grade), text));
-    q->setBackground(gs.bg);
-    q->setForeground(gs.fg);
-    QStringList why;
-    for (const auto& w : g.reasons) why << QString::fromStdString(w);
-    q->setToolTip(why.isEmpty() ? tr("All figures within limits") : why.join(QLatin1Char('\n')));
-    st->setBackground(gs.bg);
+  CalibrationSectionTable::Content c;
+  c.sections = &m_sections;
+  c.accepted = m_accepted;
+  if (m_rec) c.samples = m_rec->n();
+  c.times = [this](int index) { return sectionTimes(index); };
+  if (m_result) {
+    c.result = &*m_result;
+    c.grades = &m_grades;
   }
-  m_fillingTable = false;
-  if (m_selected >= 0) m_table->selectRow(m_selected);
+  m_table->showContent(c);
 }
 
 void CalibrationPage::selectSection(int index, bool zoom) {
@@ -759,10 +607,7 @@ void CalibrationPage::selectSection(int index, bool zoom) {
   m_selected = index;
   const int band = index >= 0 ? m_bandOf[static_cast<std::size_t>(index)] : -1;
   for (auto* ed : {m_accBands, m_gyrBands}) ed->setSelected(band);
-  m_fillingTable = true;
-  if (index >= 0) m_table->selectRow(index);
-  else m_table->clearSelection();
-  m_fillingTable = false;
+  m_table->selectSection(index);
   if (zoom && index >= 0 && m_rec && m_sections.ranges[static_cast<std::size_t>(index)]) {
     const auto [t0, t1] = sectionTimes(index);
     // The section with room on both sides for its neighbours' edges.
@@ -871,6 +716,7 @@ bool CalibrationPage::compute() {
   const double kg = m_result->info.K_g.diagonal().cwiseAbs().mean();
   for (auto& st : m_result->quality.statics)
     if (!st.gyr_std_dps && kg > 0 && std::isfinite(kg)) st.gyr_std_dps = st.gyr_std / kg;
+  m_grades = cal::gradeCalibration(*m_result);  // the section list, verdict and panel all show these
   m_calibrated.reset();
   showResult();
   refreshTable();
@@ -882,134 +728,10 @@ bool CalibrationPage::compute() {
 
 void CalibrationPage::showResult() {
   if (!m_result) return;
-  const auto& res = *m_result;
-  const auto& c = res.info;
-  const GradedItem overall = gradeResult(res);
-  const GradeStyle gs = styleOf(overall.grade);
-  const int nwarn = static_cast<int>(overall.reasons.size());
-  m_verdict->setText(tr("<span style='font-size:13pt'><b>%1 %2</b></span> &nbsp; %3")
-                         .arg(QString::fromUtf8(gs.symbol), gradeLabel(overall.grade).toUpper(),
-                              overall.grade == Grade::Pass ? tr("every figure is within its limits")
-                                                           : tr("%n point(s) to look at, listed under Checks", "", nwarn)));
-  m_verdict->setStyleSheet(QStringLiteral("background:%1; color:%2; border-radius:4px").arg(gs.bg.name(), gs.fg.name()));
-
-  const QString ua = unitText(c.from_acc_unit.value_or("?"));
-  const QString ug = unitText(c.from_gyr_unit.value_or("?"));
-  auto cell = [](const QString& v, const QString& style = {}) {
-    return QStringLiteral("<td align='right' style='padding:2px 8px; %1'>%2</td>").arg(style, v);
-  };
-  auto vec = [&](const Eigen::Vector3d& v, int d) {
-    QString h = QStringLiteral("<table cellspacing='0' style='font-family:monospace; background:#f4f6f9'><tr>");
-    for (int k = 0; k < 3; ++k) h += cell(num(v(k), d));
-    return h + QStringLiteral("</tr></table>");
-  };
-  auto mat = [&](const Eigen::Matrix3d& m, int d) {
-    QString h = QStringLiteral("<table cellspacing='0' style='font-family:monospace; background:#f4f6f9'>");
-    for (int r = 0; r < 3; ++r) {
-      h += QStringLiteral("<tr>");
-      for (int k = 0; k < 3; ++k) h += cell(num(m(r, k), d), r == k ? QStringLiteral("font-weight:bold") : QString());
-      h += QStringLiteral("</tr>");
-    }
-    return h + QStringLiteral("</table>");
-  };
-  auto row = [](const QString& name, const QString& unit, const QString& value) {
-    return QStringLiteral("<tr><td valign='middle' style='padding-right:8px'><b>%1</b><br/><span style='color:#666'>%2</span></td>"
-                          "<td>%3</td></tr>")
-        .arg(name, unit, value);
-  };
-  QString h;
-  h += QStringLiteral("<p style='color:#444'>") +
-       tr("%1 · %2 Hz · expected turn %3° · g = %4 m/s² · raw units acc %5, gyr %6 → m/s², °/s")
-           .arg(QString::fromStdString(std::string(cal::calTypeName(c.cal_type))))
-           .arg(res.rate_hz, 0, 'g', 6)
-           .arg(num(res.expected_angle_deg, 0), num(res.gravity_m_s2, 4), ua.toHtmlEscaped(), ug.toHtmlEscaped()) +
-       QStringLiteral("</p>");
-  h += QStringLiteral("<h4 style='margin-bottom:2px'>") + tr("Accelerometer") +
-       QStringLiteral("</h4><p style='color:#666; margin-top:0'>acc_raw = K_a R_a acc + b_a</p><table cellspacing='4'>");
-  h += row(tr("K_a (diag)"), tr("%1 per m/s²").arg(ua.toHtmlEscaped()), vec(c.K_a.diagonal(), 4));
-  h += row(tr("R_a"), tr("unit rows"), mat(c.R_a, 5));
-  h += row(tr("b_a"), ua.toHtmlEscaped(), vec(c.b_a, 3));
-  h += QStringLiteral("</table><h4 style='margin-bottom:2px'>") + tr("Gyroscope") +
-       QStringLiteral("</h4><p style='color:#666; margin-top:0'>gyr_raw = K_g R_g gyr + K_ga acc + b_g</p><table cellspacing='4'>");
-  h += row(tr("K_g (diag)"), tr("%1 per °/s").arg(ug.toHtmlEscaped()), vec(c.K_g.diagonal(), 4));
-  h += row(tr("R_g"), tr("unit rows"), mat(c.R_g, 5));
-  h += row(tr("K_ga"), tr("%1 per m/s²").arg(ug.toHtmlEscaped()), mat(c.K_ga, 5));
-  h += row(tr("b_g"), ug.toHtmlEscaped(), vec(c.b_g, 3));
-  h += QStringLiteral("</table>");
-
-  // Quality figures, graded.
-  auto graded = [&](const QString& text, Grade g, const QString& tip = {}) {
-    const GradeStyle s = styleOf(g);
-    return QStringLiteral("<td align='right' bgcolor='%1' style='color:%2; padding:2px 6px' title='%4'>%3</td>")
-        .arg(s.bg.name(), s.fg.name(), text, tip.toHtmlEscaped());
-  };
-  const GradeLimits lim;
-  h += QStringLiteral("<h4 style='margin-bottom:2px'>") + tr("Static positions") + QStringLiteral("</h4>");
-  h += QStringLiteral("<table cellspacing='1' cellpadding='0'><tr style='color:#555'><td>") + tr("section") +
-       QStringLiteral("</td><td align='right'>") + tr("|acc| STD") + QStringLiteral("</td><td align='right'>") + tr("gyr STD") +
-       QStringLiteral("</td><td align='right'>") + tr("tilt") + QStringLiteral("</td><td align='right'>") + tr("|acc_cal| − g") +
-       QStringLiteral("</td></tr>");
-  for (const auto& s : res.quality.statics) {
-    h += QStringLiteral("<tr><td style='padding-right:8px'><b>%1</b></td>").arg(QString::fromStdString(s.label));
-    h += graded(tr("%1 %").arg(num(s.acc_norm_std_rel * 100.0, 2)),
-                gradeValue(s.acc_norm_std_rel, lim.acc_std_rel_warn, lim.acc_std_rel_fail));
-    if (s.gyr_std_dps)
-      h += graded(tr("%1 °/s").arg(num(*s.gyr_std_dps, 2)),
-                  s.motion ? Grade::Fail : gradeValue(*s.gyr_std_dps, lim.gyr_std_dps_warn, lim.gyr_std_dps_fail));
-    else
-      h += graded(tr("%1 %2").arg(num(s.gyr_std, 2), ug.toHtmlEscaped()), s.motion ? Grade::Fail : Grade::Pass);
-    h += graded(tr("%1°").arg(num(s.position_tilt_deg, 1)), gradeValue(s.position_tilt_deg, lim.tilt_deg_warn, lim.tilt_deg_fail));
-    h += graded(tr("%1 m/s²").arg(QString::number(s.acc_cal_error_m_s2, 'f', 3)),
-                gradeValue(s.acc_cal_error_m_s2, lim.acc_cal_error_warn, lim.acc_cal_error_fail));
-    h += QStringLiteral("</tr>");
-  }
-  h += QStringLiteral("</table>");
-  h += QStringLiteral("<h4 style='margin-bottom:2px'>") + tr("Turns") + QStringLiteral("</h4>");
-  h += QStringLiteral("<table cellspacing='1' cellpadding='0'><tr style='color:#555'><td>") + tr("section") +
-       QStringLiteral("</td><td align='right'>") + tr("raw turn") + QStringLiteral("</td><td align='right'>") + tr("axis offset") +
-       QStringLiteral("</td><td align='right'>") + tr("calibrated turn") + QStringLiteral("</td><td align='right'>") + tr("sense") +
-       QStringLiteral("</td></tr>");
-  for (const auto& s : res.quality.rotations) {
-    h += QStringLiteral("<tr><td style='padding-right:8px'><b>%1</b></td>").arg(QString::fromStdString(s.label));
-    if (s.angle_raw_deg) {
-      const double rel = std::abs(*s.angle_raw_deg) / std::abs(res.expected_angle_deg) - 1.0;
-      h += graded(tr("%1°").arg(num(*s.angle_raw_deg, 1)), gradeValue(rel, lim.angle_rel_warn, lim.angle_rel_fail));
-    } else {
-      h += graded(tr("%1 %2·s").arg(num(s.integral_raw.norm(), 0), ug.toHtmlEscaped()), Grade::Pass,
-                  tr("raw gyro unit has no known scale: the angle is not checked"));
-    }
-    h += graded(tr("%1°").arg(num(s.axis_offset_deg, 2)), gradeValue(s.axis_offset_deg, lim.axis_offset_deg_warn, lim.axis_offset_deg_fail));
-    h += graded(tr("%1°").arg(num(s.angle_cal_deg, 1)), Grade::Pass);
-    h += graded(s.sense_matches ? tr("as expected") : tr("reversed"), s.sense_matches ? Grade::Pass : Grade::Fail);
-    h += QStringLiteral("</tr>");
-  }
-  h += QStringLiteral("</table>");
-  h += QStringLiteral("<h4 style='margin-bottom:2px'>") + tr("Non-orthogonality (90° − angle between columns)") +
-       QStringLiteral("</h4><table cellspacing='1' cellpadding='0'><tr style='color:#555'><td></td><td align='right'>x–y</td>"
-                      "<td align='right'>x–z</td><td align='right'>y–z</td></tr>");
-  for (const auto& [name, a] : {std::pair{QStringLiteral("R_a"), res.quality.R_a_non_orthogonality_deg},
-                                std::pair{QStringLiteral("R_g"), res.quality.R_g_non_orthogonality_deg}}) {
-    h += QStringLiteral("<tr><td style='padding-right:8px'><b>%1</b></td>").arg(name);
-    for (double v : {a.xy, a.xz, a.yz})
-      h += graded(tr("%1°").arg(QString::number(v, 'f', 3)), gradeValue(v, lim.non_orth_deg_warn, lim.non_orth_deg_fail));
-    h += QStringLiteral("</tr>");
-  }
-  h += QStringLiteral("</table>");
-  h += QStringLiteral("<h4 style='margin-bottom:2px'>") + tr("Checks") + QStringLiteral("</h4>");
-  if (overall.reasons.empty()) {
-    h += QStringLiteral("<p style='color:%1'>").arg(styleOf(Grade::Pass).fg.name()) + tr("✓ nothing to report") +
-         QStringLiteral("</p>");
-  } else {
-    h += QStringLiteral("<ul style='margin-left:-20px'>");
-    for (const auto& w : overall.reasons) h += QStringLiteral("<li>%1</li>").arg(QString::fromStdString(w).toHtmlEscaped());
-    h += QStringLiteral("</ul>");
-  }
-  h += QStringLiteral("<p style='color:#777'>") +
-       tr("Limits: pass ≤ warn limit < warn ≤ fail limit < fail. |acc| STD 0.5 / 2 % of g, gyr STD 0.5 / 1 °/s, tilt "
-          "5 / 20°, |acc_cal| − g 0.02 / 0.1 m/s², turn 4 / 10 % off, axis 3 / 10°, non-orthogonality 1 / 3°.").toHtmlEscaped() +
-       QStringLiteral("</p>");
-  m_results->setHtml(h);
-  showMessage(tr("Computed: %1.").arg(gradeLabel(overall.grade)));
+  m_verdict->setText(calibrationVerdictHtml(m_grades.overall));
+  m_verdict->setStyleSheet(gradeStyleSheet(m_grades.overall.grade));
+  m_results->showResult(*m_result, m_grades);
+  showMessage(tr("Computed: %1.").arg(gradeLabel(m_grades.overall.grade)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1058,127 +780,10 @@ bool CalibrationPage::saveToStore() {
 }
 
 void CalibrationPage::refreshHistory() {
-  m_history->clear();
-  m_history->setRowCount(0);
-  m_history->setColumnCount(0);
-  const QString id = sensorId();
-  if (id.isEmpty() || storeRoot().isEmpty()) return;
-  const cal::CalibrationStore store(storeRoot().toStdString());
-  std::vector<std::string> skipped;
-  auto list = store.list(id.toStdString(), std::nullopt, &skipped);
-  if (!list.has_value() || list->empty()) return;
-  std::vector<cal::CalibrationInfo> infos;
-  std::vector<const cal::StoredCalibration*> entries;
-  for (const auto& s : *list) {
-    auto r = cal::readCalibrationFile(s.path);
-    if (!r.has_value()) {
-      skipped.push_back(s.path + ": " + r.error().message);
-      continue;
-    }
-    infos.push_back(r->info);
-    entries.push_back(&s);
-  }
-  // One column per calibration (oldest first) and, for two or more, the spread: reads as
-  // "how did this sensor change over time".
-  const auto n = static_cast<int>(infos.size());
-  std::optional<cal::CalibrationRepeatability> rep;
-  if (n >= 2)
-    if (auto r = cal::calibrationRepeatability(infos); r.has_value()) rep = *r;
-  const int cols = 2 + n + (rep ? 1 : 0);
-  m_history->setColumnCount(cols);
-  QStringList headers{tr("Quantity"), tr("Unit")};
-  for (int i = 0; i < n; ++i)
-    headers << QDateTime::fromSecsSinceEpoch(entries[static_cast<std::size_t>(i)]->time.time_since_epoch().count(), QTimeZone::utc())
-                   .toString(QStringLiteral("yyyy-MM-dd HH:mm"));
-  if (rep) headers << tr("STD over %1").arg(rep->n);
-  m_history->setHorizontalHeaderLabels(headers);
-  for (int i = 0; i < n; ++i)
-    m_history->horizontalHeaderItem(2 + i)->setToolTip(QString::fromStdString(entries[static_cast<std::size_t>(i)]->path));
-
-  std::vector<std::optional<cal::CalibrationChange>> changes(infos.size());
-  std::vector<QString> changeErrors(infos.size());
-  for (std::size_t i = 1; i < infos.size(); ++i) {
-    auto ch = cal::compareCalibrations(infos[i], infos[i - 1]);
-    if (ch.has_value()) changes[i] = *ch;
-    else changeErrors[i] = QString::fromStdString(ch.error().message);
-  }
-  const QFont mono = QFontDatabase::systemFont(QFontDatabase::FixedFont);
-  const QString ua = unitText(infos.front().from_acc_unit.value_or("?"));
-  const QString ug = unitText(infos.front().from_gyr_unit.value_or("?"));
-  auto addRow = [&](const QString& name, const QString& unit, const std::function<QString(std::size_t)>& value,
-                    const std::function<std::optional<Grade>(std::size_t)>& grade, const QString& spread) {
-    const int row = m_history->rowCount();
-    m_history->insertRow(row);
-    m_history->setItem(row, 0, new QTableWidgetItem(name));
-    m_history->setItem(row, 1, new QTableWidgetItem(unit));
-    for (std::size_t i = 0; i < infos.size(); ++i) {
-      auto* it = new QTableWidgetItem(value(i));
-      it->setFont(mono);
-      it->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
-      if (QString::fromStdString(entries[i]->path) == m_lastSaved) {
-        QFont f = mono;
-        f.setBold(true);
-        it->setFont(f);
-      }
-      if (!changeErrors[i].isEmpty()) it->setToolTip(changeErrors[i]);
-      if (auto g = grade(i)) {
-        const GradeStyle gs = styleOf(*g);
-        it->setBackground(gs.bg);
-        it->setForeground(gs.fg);
-      }
-      m_history->setItem(row, 2 + static_cast<int>(i), it);
-    }
-    if (rep) {
-      auto* it = new QTableWidgetItem(spread);
-      QFont f = mono;
-      f.setItalic(true);
-      it->setFont(f);
-      it->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
-      it->setBackground(QColor(238, 241, 245));
-      m_history->setItem(row, cols - 1, it);
-    }
-  };
-  auto none = [](std::size_t) { return std::optional<Grade>{}; };
-  addRow(tr("Type"), QString(), [&](std::size_t i) { return QString::fromStdString(std::string(cal::calTypeName(infos[i].cal_type))); },
-         none, QString());
-  addRow(tr("Raw units"), QString(), [&](std::size_t i) {
-    return QStringLiteral("%1, %2").arg(unitText(infos[i].from_acc_unit.value_or("?")), unitText(infos[i].from_gyr_unit.value_or("?")));
-  }, none, QString());
-  const char* axes[3] = {"x", "y", "z"};
-  for (int k = 0; k < 3; ++k)
-    addRow(tr("K_a %1").arg(QLatin1String(axes[k])), tr("%1 per m/s²").arg(ua), [&](std::size_t i) { return num(infos[i].K_a(k, k), 4); },
-           none, rep ? num(rep->K_a_std(k, k), 4) : QString());
-  for (int k = 0; k < 3; ++k)
-    addRow(tr("b_a %1").arg(QLatin1String(axes[k])), ua, [&](std::size_t i) { return num(infos[i].b_a(k), 3); }, none,
-           rep ? num(rep->b_a_std(k), 3) : QString());
-  for (int k = 0; k < 3; ++k)
-    addRow(tr("K_g %1").arg(QLatin1String(axes[k])), tr("%1 per °/s").arg(ug), [&](std::size_t i) { return num(infos[i].K_g(k, k), 4); },
-           none, rep ? num(rep->K_g_std(k, k), 4) : QString());
-  for (int k = 0; k < 3; ++k)
-    addRow(tr("b_g %1").arg(QLatin1String(axes[k])), ug, [&](std::size_t i) { return num(infos[i].b_g(k), 3); }, none,
-           rep ? num(rep->b_g_std(k), 3) : QString());
-  // Change against the previous calibration: a misalignment column that moved by more than
-  // 1 deg (fail: 3 deg), or a scale that changed by more than 0.5 % (fail: 2 %), deserves a look.
-  auto changeRow = [&](const QString& name, const QString& unit, const std::function<double(const cal::CalibrationChange&)>& f,
-                       double warn, double fail, int decimals) {
-    addRow(name, unit, [&](std::size_t i) {
-      if (i == 0) return tr("first");
-      return changes[i] ? num(f(*changes[i]), decimals) : tr("not comparable");
-    }, [&](std::size_t i) { return changes[i] ? std::optional<Grade>(gradeValue(f(*changes[i]), warn, fail)) : std::nullopt; },
-           QString());
-  };
-  changeRow(tr("R_a columns moved"), tr("° (max)"), [](const cal::CalibrationChange& c) { return c.R_a_column_angle_deg.maxCoeff(); },
-            1.0, 3.0, 3);
-  changeRow(tr("R_g columns moved"), tr("° (max)"), [](const cal::CalibrationChange& c) { return c.R_g_column_angle_deg.maxCoeff(); },
-            1.0, 3.0, 3);
-  changeRow(tr("K_a changed"), tr("% (max)"), [](const cal::CalibrationChange& c) { return 100.0 * c.K_a_relative.cwiseAbs().maxCoeff(); },
-            0.5, 2.0, 3);
-  changeRow(tr("K_g changed"), tr("% (max)"), [](const cal::CalibrationChange& c) { return 100.0 * c.K_g_relative.cwiseAbs().maxCoeff(); },
-            0.5, 2.0, 3);
-  m_history->resizeColumnsToContents();
-  if (!skipped.empty()) showMessage(tr("%n stored file(s) could not be read: %1", "", static_cast<int>(skipped.size()))
-                                        .arg(QString::fromStdString(skipped.front())),
-                                    true);
+  const QStringList unreadable = m_history->showSensor(storeRoot(), sensorId(), m_lastSaved);
+  if (!unreadable.isEmpty())
+    showMessage(tr("%n stored file(s) could not be read: %1", "", static_cast<int>(unreadable.size())).arg(unreadable.front()),
+                true);
 }
 
 bool CalibrationPage::showCalibrated(bool on) {
@@ -1215,7 +820,7 @@ bool CalibrationPage::showCalibrated(bool on) {
 void CalibrationPage::showMessage(const QString& text, bool error) {
   m_message = text;
   m_status->setText(text);
-  m_status->setStyleSheet(error ? QStringLiteral("color:%1").arg(styleOf(Grade::Fail).fg.name()) : QString());
+  m_status->setStyleSheet(error ? QStringLiteral("color:%1").arg(gradeStyle(Grade::Fail).fg.name()) : QString());
 }
 
 void CalibrationPage::refreshActions() {

@@ -1,13 +1,14 @@
 #pragma once
 /// \file calibration_page.hpp
 /// The calibration workspace: a Ferraris session (ALGORITHMS.md) on time-linked acc / gyr plots
-/// with its nine sections as coloured, named bands whose edges can be dragged; a section list
-/// with status and quality; keyboard review (N / P or Page Down / Up: next / previous section,
-/// Enter: accept it and go on); automatic sectioning; undo / redo of every section edit;
-/// compute; a results panel (matrices, biases, quality figures graded pass / warn / fail);
-/// saving into the sensor's calibration store; applying the result to view calibrated data;
-/// and a table comparing the sensor's stored calibrations over time. Files open through
-/// RecordingLoaderService; with no session open, the page offers the Recording tab's recording.
+/// with its nine sections as coloured, named bands whose edges can be dragged; the section list
+/// with status and quality (CalibrationSectionTable); keyboard review (N / P or Page Down / Up:
+/// next / previous section, Enter: accept it and go on); automatic sectioning; undo / redo of
+/// every section edit; compute; the results panel (CalibrationResultsView: matrices, biases,
+/// quality figures graded pass / warn / fail); saving into the sensor's calibration store;
+/// applying the result to view calibrated data; and the sensor's stored calibrations compared
+/// over time (CalibrationHistoryTable). Files open through RecordingLoaderService; with no
+/// session open, the page offers the Recording tab's recording.
 #include <QDateTime>
 #include <QWidget>
 #include <array>
@@ -16,9 +17,13 @@
 #include <optional>
 #include <vector>
 
+#include "core/calibration/calibration_report.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/recording.hpp"
+#include "ui/calibration_history_table.hpp"
+#include "ui/calibration_results_view.hpp"
+#include "ui/calibration_section_table.hpp"
 
 class QAction;
 class QKeyEvent;
@@ -29,7 +34,6 @@ class QLabel;
 class QLineEdit;
 class QPushButton;
 class QTableWidget;
-class QTextBrowser;
 class QUndoStack;
 class QCheckBox;
 class QTabWidget;
@@ -176,7 +180,7 @@ class CalibrationPage : public QWidget {
   void plotRecording(const core::Recording& r, bool calibrated);
   void onEdgeMoving(int index, double t0, double t1);
   void onEdgeMoved(int index, double old_t0, double old_t1, double t0, double t1);
-  void onTableEdited(int row, int column);
+  void onTimeTyped(int index, bool start, double t_s);
   void invalidateResult();
   double timeOfSample(std::size_t i) const;
   std::size_t sampleAtTime(double t) const;
@@ -188,22 +192,22 @@ class CalibrationPage : public QWidget {
   std::array<int, 9> m_bandOf{};   // band index of each label (-1: missing)
   std::vector<int> m_labelOf;      // label index of each band
   std::optional<core::calibration::FerrarisResult> m_result;
+  core::calibration::CalibrationGrades m_grades;  // of m_result, when there is one
   int m_selected = -1;
   QString m_message;
   QString m_lastSaved;
   std::shared_ptr<const core::Recording> m_offered;
   RecordingLoaderService* m_loader;
   QPushButton* m_offerButton;
-  bool m_fillingTable = false;
 
   QUndoStack* m_undo;
   widgets::TimeSeriesPlot* m_acc;
   widgets::TimeSeriesPlot* m_gyr;
   widgets::SectionBandEditor* m_accBands;
   widgets::SectionBandEditor* m_gyrBands;
-  QTableWidget* m_table;
-  QTextBrowser* m_results;
-  QTableWidget* m_history;
+  CalibrationSectionTable* m_table;
+  CalibrationResultsView* m_results;
+  CalibrationHistoryTable* m_history;
   QTabWidget* m_sideTabs;
   QLabel* m_title;
   QLabel* m_status;

@@ -31,6 +31,7 @@
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol_simulator.hpp"
+#include "ui/recording_loader_service.hpp"
 #include "widgets/time_series_plot.hpp"
 
 namespace gimballab::ui {
@@ -63,6 +64,7 @@ QTableWidgetItem* cell(const QString& text, bool number = false) {
 }  // namespace
 
 EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
+  m_loader = new RecordingLoaderService(this);  // asks with CalibrationUnitsDialog by default
   // --- inputs -------------------------------------------------------------------------
   m_protocol = new QComboBox(this);
   for (auto& p : core::protocols::loadAllProtocols())
@@ -82,21 +84,14 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
       refreshInputTable();
     }
   });
-  auto* addFiles = new QPushButton(tr("Add recordings…"), this);
+  auto* addButton = new QPushButton(tr("Add recordings…"), this);
   auto* simulate = new QPushButton(tr("Simulate 2 × 5"), this);
   simulate->setToolTip(tr("Replace the list by five simulated repetitions of two sensors with typical errors"));
   auto* remove = new QPushButton(tr("Remove"), this);
-  connect(addFiles, &QPushButton::clicked, this, [this] {
+  connect(addButton, &QPushButton::clicked, this, [this] {
     const QStringList files = QFileDialog::getOpenFileNames(this, tr("Add recordings"), QString(),
                                                             tr("Recordings (*.bin *.csv *.hdf5 *.gimbal);;All files (*)"));
-    for (const QString& f : files) {
-      auto r = core::io::loadRecording(f.toStdString());
-      if (!r) {
-        QMessageBox::warning(this, tr("Cannot add recording"), QString::fromStdString(r.error().message));
-        continue;
-      }
-      addRecording(std::make_shared<const core::Recording>(std::move(*r)));
-    }
+    addFiles(files);
   });
   connect(simulate, &QPushButton::clicked, this, [this] { addSimulated(2, 5); });
   connect(remove, &QPushButton::clicked, this, [this] {
@@ -150,7 +145,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   auto* rl = new QVBoxLayout(recBox);
   rl->addWidget(m_inputTable);
   auto* recButtons = new QHBoxLayout;
-  recButtons->addWidget(addFiles);
+  recButtons->addWidget(addButton);
   recButtons->addWidget(simulate);
   recButtons->addWidget(remove);
   rl->addLayout(recButtons);
@@ -278,6 +273,20 @@ void EvaluationPage::addRecording(std::shared_ptr<const core::Recording> rec, co
                                                       : QString::fromStdString(rec->sensor_id);
   m_inputs.push_back({std::move(rec), label, 1});
   refreshInputTable();
+}
+
+void EvaluationPage::addFiles(const QStringList& files) {
+  for (const QString& f : files)
+    m_loader->load(f, {}, [this, f](core::Result<core::Recording> r) {
+      if (!r) {
+        if (!core::io::isCancelled(r.error()))
+          QMessageBox::warning(this, tr("Cannot add recording"), QString::fromStdString(r.error().message));
+        emit fileAdded(f, false);
+        return;
+      }
+      addRecording(std::make_shared<const core::Recording>(std::move(*r)));
+      emit fileAdded(f, true);
+    });
 }
 
 void EvaluationPage::addSimulated(int sensors, int repetitions) {

@@ -5,6 +5,7 @@
 /// progress and cancel; show the result table in the thesis layout (core's evaluationTable,
 /// copyable, exported as the evaluation folder of `gimballab-cli evaluate`),
 /// per-step error plots for roll and pitch, and the static sections on the recording's plot.
+/// Files are read through RecordingLoaderService (worker thread, progress, units question).
 #include <QWidget>
 #include <atomic>
 #include <memory>
@@ -30,6 +31,8 @@ class TimeSeriesPlot;
 
 namespace gimballab::ui {
 
+class RecordingLoaderService;
+
 class EvaluationPage : public QWidget {
   Q_OBJECT
  public:
@@ -37,6 +40,13 @@ class EvaluationPage : public QWidget {
 
   /// Adds a recording as a repetition of `sensor` (empty: sensor id or file name).
   void addRecording(std::shared_ptr<const core::Recording> rec, const QString& sensor = {});
+  /// Adds the recordings in `files`, in this order, each under its sensor id or file name.
+  /// Returns at once: the page's RecordingLoaderService reads them one after the other and
+  /// fileAdded tells each outcome. A file that cannot be read adds nothing and is named in a
+  /// warning; a cancelled read adds nothing and says nothing.
+  void addFiles(const QStringList& files);
+  /// The service the page reads files with.
+  RecordingLoaderService* loader() const { return m_loader; }
   /// Replaces the list by simulated repetitions of the current protocol: `sensors` sensors with
   /// their own typical IMU errors x `repetitions` runs (seeded, reproducible).
   void addSimulated(int sensors, int repetitions);
@@ -61,9 +71,13 @@ class EvaluationPage : public QWidget {
   /// error message or "".
   QString exportCsv(const QString& dir) const;
   int recordingCount() const { return static_cast<int>(m_inputs.size()); }
+  /// The list of recordings: file name, sensor, repetition.
+  QTableWidget* inputTable() const { return m_inputTable; }
 
  signals:
   void finished(bool ok);
+  /// A file given to addFiles was read and added (ok) or not.
+  void fileAdded(const QString& path, bool ok);
 
  private:
   void buildFilterTree();
@@ -85,6 +99,7 @@ class EvaluationPage : public QWidget {
   QString m_lastError;
   bool m_running = false;
   std::shared_ptr<std::atomic<bool>> m_cancel;
+  RecordingLoaderService* m_loader;
 
   QComboBox* m_protocol;
   QTableWidget* m_inputTable;

@@ -1,12 +1,19 @@
-// The evaluation workspace runs the thesis-style evaluation on simulated sessions.
+// The evaluation workspace runs the thesis-style evaluation on simulated sessions and reads
+// recording files through the loader service (asynchronously, in the order given, a file that is
+// no recording named in a warning).
 #include <QDir>
+#include <QMessageBox>
 #include <QSignalSpy>
 #include <QTableWidget>
 #include <QTemporaryDir>
+#include <QThread>
+#include <QTimer>
 #include <QtTest>
 
 #include "core/evaluation/evaluation_tables.hpp"
+#include "test_paths.hpp"
 #include "ui/evaluation_page.hpp"
+#include "ui/recording_loader_service.hpp"
 #include "widgets/vtk_gl_widget.hpp"
 
 using gimballab::ui::EvaluationPage;
@@ -16,6 +23,32 @@ void maybeScreenshot(QWidget& w, const QString& name) {
   const QByteArray dir = qgetenv("GIMBALLAB_SCREENSHOT_DIR");
   if (!dir.isEmpty()) w.grab().save(QDir(QString::fromLocal8Bit(dir)).filePath(name));
 }
+
+QString dataFile(const char* rel) { return QString::fromStdString(gimballab::test::testData(rel)); }
+
+// Two NilsPod recordings of different sensors; the first is the larger (slower to read), so a
+// page that added whichever finished first would list them the wrong way round.
+const char* kLargerBin = "nilspod/12_0_legacy_sample/NilsPodX-7FAD_20190430_0933.bin";
+const char* kSmallerBin = "nilspod/14_1_legacy_sample/NilsPodX-4BFA_20190611_1348.bin";
+
+/// Watches for message boxes: records the text of each one that opens and closes it.
+class MessageBoxCloser {
+ public:
+  MessageBoxCloser() {
+    m_timer.setInterval(20);
+    QObject::connect(&m_timer, &QTimer::timeout, [this] {
+      if (auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget())) {
+        texts << box->text();
+        box->done(QMessageBox::Ok);
+      }
+    });
+    m_timer.start();
+  }
+  QStringList texts;
+
+ private:
+  QTimer m_timer;
+};
 }  // namespace
 
 class TestEvaluationPage : public QObject {
@@ -79,6 +112,51 @@ class TestEvaluationPage : public QObject {
     page.setFilterParam("madgwick", "beta", 0.05);
     QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 60000);
     QVERIFY(done.last().first().toBool());
+  }
+
+  void addsFilesThroughTheLoaderInTheOrderGiven() {
+    GIMBALLAB_QSKIP_WITHOUT_TEST_DATA(kLargerBin, kSmallerBin);
+    EvaluationPage page;
+    page.loader()->setOptionsProvider({});  // NilsPod files say their units: never ask
+    QSignalSpy added(&page, &EvaluationPage::fileAdded);
+    QSignalSpy reads(page.loader(), &gimballab::ui::RecordingLoaderService::loadStarted);
+    page.addFiles({dataFile(kLargerBin), dataFile(kSmallerBin)});
+    QCOMPARE(page.recordingCount(), 0);  // addFiles returned before a file was read
+    QVERIFY(page.loader()->busy());
+    QTRY_COMPARE_WITH_TIMEOUT(added.count(), 2, 30000);
+    QVERIFY(added.at(0).at(1).toBool());
+    QVERIFY(added.at(1).at(1).toBool());
+    QCOMPARE(reads.count(), 2);
+    QCOMPARE(page.recordingCount(), 2);
+    QTableWidget* inputs = page.inputTable();
+    QCOMPARE(inputs->rowCount(), 2);
+    QCOMPARE(inputs->item(0, 0)->text(), QStringLiteral("NilsPodX-7FAD_20190430_0933.bin"));
+    QCOMPARE(inputs->item(1, 0)->text(), QStringLiteral("NilsPodX-4BFA_20190611_1348.bin"));
+    // Each under its own sensor, first repetition.
+    QVERIFY(inputs->item(0, 1)->text() != inputs->item(1, 1)->text());
+    QCOMPARE(inputs->item(0, 2)->text(), QStringLiteral("1"));
+    QCOMPARE(inputs->item(1, 2)->text(), QStringLiteral("1"));
+  }
+
+  void aFileThatIsNoRecordingIsNamedAndAddsNothing() {
+    QTemporaryDir dir;
+    const QString notes = dir.filePath(QStringLiteral("notes.txt"));
+    QFile f(notes);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write("gimbal lab notes\nnothing measured here\n");
+    f.close();
+    EvaluationPage page;
+    page.loader()->setOptionsProvider({});
+    MessageBoxCloser closer;
+    QSignalSpy added(&page, &EvaluationPage::fileAdded);
+    page.addFiles({notes});
+    QTRY_COMPARE_WITH_TIMEOUT(added.count(), 1, 30000);
+    QCOMPARE(added.first().at(0).toString(), notes);
+    QVERIFY(!added.first().at(1).toBool());
+    QCOMPARE(page.recordingCount(), 0);
+    QCOMPARE(closer.texts.size(), 1);
+    QVERIFY2(closer.texts.first().contains(notes), qPrintable(closer.texts.first()));
+    QVERIFY2(closer.texts.first().contains(QLatin1String("not a recognised recording")), qPrintable(closer.texts.first()));
   }
 
   void explainsWhatIsMissing() {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <ostream>
 
 namespace gimballab::core {
 
@@ -61,6 +62,23 @@ std::vector<Warning> nonFiniteSampleWarnings(const Recording& rec) {
   checkTrack(rec, rec.mag_uT, "mag", out);
   return out;
 }
+
+std::vector<std::string> warningTexts(const Recording& rec) {
+  std::vector<std::string> out;
+  out.reserve(rec.warnings.size());
+  for (const auto& w : rec.warnings) out.push_back(w.message);
+  return out;
+}
+
+std::optional<WarningKind> warningKindFromString(std::string_view name) {
+  for (auto k : {WarningKind::Other, WarningKind::Truncated, WarningKind::SamplesLost,
+                 WarningKind::NonFinite, WarningKind::Timing, WarningKind::Units,
+                 WarningKind::Metadata})
+    if (toString(k) == name) return k;
+  return std::nullopt;
+}
+
+std::ostream& operator<<(std::ostream& os, const Warning& w) { return os << w.message; }
 
 std::string Recording::checkConsistent() const {
   const std::size_t count = n();

@@ -4,9 +4,11 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <iosfwd>
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/result.hpp"
@@ -44,7 +46,7 @@ struct Recording {
   std::string source_path;                   ///< file it came from, if any
   std::string sensor_id;                     ///< e.g. "6f13"
   std::map<std::string, std::string> metadata;  ///< free key/value metadata for display
-  std::vector<std::string> warnings;         ///< problems found while reading (never hidden)
+  std::vector<Warning> warnings;             ///< problems found while reading (never hidden)
 
   /// Number of samples.
   std::size_t n() const { return t_s.size(); }
@@ -70,5 +72,22 @@ struct Recording {
 /// A NilsPod sensor that was not enabled is NaN in every sample; its reader says so, so such
 /// an all-NaN sensor of a NilsPod recording is not reported again here.
 std::vector<Warning> nonFiniteSampleWarnings(const Recording& rec);
+
+/// The messages of `rec.warnings`, in order, for lists that show text only.
+std::vector<std::string> warningTexts(const Recording& rec);
+
+/// The kind named by toString(WarningKind) ("samples_lost", ...); nullopt for any other text.
+std::optional<WarningKind> warningKindFromString(std::string_view name);
+
+/// A warning written as text (a log line, "warning: ..." on stderr) is its message.
+std::ostream& operator<<(std::ostream& os, const Warning& w);
+/// `prefix + w` is the prefix followed by the warning's message.
+inline std::string operator+(const std::string& prefix, const Warning& w) { return prefix + w.message; }
+/// A warning in a JSON list of warnings is its message (the CLI's "warnings": [text, ...]);
+/// the kind and location are written where a format asks for them ("warning_details").
+template <class BasicJson>
+void to_json(BasicJson& j, const Warning& w) {
+  j = w.message;
+}
 
 }  // namespace gimballab::core

@@ -80,6 +80,20 @@ enum class WarningKind {
   Metadata         ///< a header field is missing or inconsistent
 };
 
+/// "other", "truncated", "samples_lost", "non_finite", "timing", "units", "metadata".
+constexpr std::string_view toString(WarningKind k) {
+  switch (k) {
+    case WarningKind::Truncated: return "truncated";
+    case WarningKind::SamplesLost: return "samples_lost";
+    case WarningKind::NonFinite: return "non_finite";
+    case WarningKind::Timing: return "timing";
+    case WarningKind::Units: return "units";
+    case WarningKind::Metadata: return "metadata";
+    case WarningKind::Other: break;
+  }
+  return "other";
+}
+
 /// A problem that does not stop the work (shown, never hidden), with kind and location.
 struct Warning {
   Warning() = default;

@@ -156,7 +156,7 @@ void RecordingPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   html += QStringLiteral("</table>");
   m_summary->setText(html);
   m_warnings->clear();
-  for (const auto& w : r.warnings) m_warnings->addItem(QString::fromStdString(w));
+  for (const auto& w : r.warnings) m_warnings->addItem(QString::fromStdString(w.message));
   if (r.warnings.empty()) m_warnings->addItem(tr("none"));
 }
 

@@ -48,12 +48,12 @@ int runApplyCal(const ApplyCalOptions& o) {
                {"cal_type", std::string(cal::calTypeName(c->info.cal_type))},
                {"cal_format_version", c->format_version},
                {"notices", c->notices},
-               {"warnings", rec->warnings}});
+               {"warnings", core::warningTexts(*rec)}});
   } else {
     std::cout << o.out << ": " << out->n() << " calibrated samples (acc m/s^2, gyr deg/s) from "
               << o.file << " with " << o.cal << "\n";
     for (const auto& n : c->notices) std::cerr << "note: " << n << "\n";
-    for (const auto& w : rec->warnings) std::cerr << "warning: " << w << "\n";
+    for (const auto& w : rec->warnings) std::cerr << "warning: " << w.message << "\n";
   }
   return kExitOk;
 }

@@ -88,7 +88,16 @@ int runInfo(const InfoOptions& o) {
   }
   if (auto it = r.metadata.find("imucal_sections"); it != r.metadata.end())
     j["imucal_sections"] = nlohmann::ordered_json::parse(it->second, nullptr, false);
-  j["warnings"] = r.warnings;
+  j["warnings"] = core::warningTexts(r);
+  nlohmann::ordered_json details = nlohmann::ordered_json::array();
+  for (const auto& w : r.warnings) {
+    nlohmann::ordered_json d = {
+        {"kind", std::string(core::toString(w.kind))}, {"message", w.message}, {"file", w.where.file}};
+    d["line"] = w.where.line ? nlohmann::ordered_json(*w.where.line) : nlohmann::ordered_json(nullptr);
+    d["field"] = w.where.field;
+    details.push_back(std::move(d));
+  }
+  j["warning_details"] = std::move(details);
   if (o.json) {
     printJson(j);
     return kExitOk;
@@ -117,7 +126,7 @@ int runInfo(const InfoOptions& o) {
   if (r.format == "hdf5-broad")
     std::cout << "  reference NaN rows: " << meta(r, "reference_nan_rows") << "\n";
   if (r.warnings.empty()) std::cout << "  warnings:       none\n";
-  for (const auto& w : r.warnings) std::cout << "  warning: " << w << "\n";
+  for (const auto& w : r.warnings) std::cout << "  warning: " << w.message << "\n";
   return kExitOk;
 }
 }  // namespace

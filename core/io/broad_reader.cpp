@@ -210,8 +210,10 @@ Result<Recording> readBroadHdf5(const std::string& path) {
         for (std::size_t i = 0; i < n; ++i) v[i] = (*pos)[3 * i + static_cast<std::size_t>(k)];
       }
     } else {
-      rec.warnings.push_back(pos ? path + ": dataset 'opt_pos' has a different length; ignored"
-                                 : pos.error().message);
+      rec.warnings.push_back({WarningKind::Metadata,
+                              pos ? path + ": dataset 'opt_pos' has a different length; ignored"
+                                  : pos.error().message,
+                              {path, std::nullopt, "opt_pos"}});
     }
   }
   rec.metadata["info"] = readStringAttr(file.get(), "info");

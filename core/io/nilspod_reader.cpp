@@ -425,8 +425,10 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
     // The first value itself is off: anchor on sample 1.
     ref_val = cv(1) - 1;
     rec.warnings.push_back(
-        path + ": counter of sample 0 (" + hex32(c[0]) +
-        ") does not fit the following samples; its time is taken as one sample before sample 1");
+        {WarningKind::Timing,
+         path + ": counter of sample 0 (" + hex32(c[0]) +
+             ") does not fit the following samples; its time is taken as one sample before sample 1",
+         {path, 0, "counter"}});
   }
   const std::int64_t c0 = ref_val;
   rec.t_s.clear();
@@ -445,7 +447,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
   std::vector<Jump> jumps;
   std::int64_t lost_total = 0;
   std::size_t corrupted_total = 0, corrupted_runs = 0;
-  std::vector<std::string> corrupt_msgs;
+  std::vector<Warning> corrupt_msgs;
   std::size_t i = start;
   while (i < n) {
     const std::int64_t expected = ref_val + static_cast<std::int64_t>(i - ref_idx);
@@ -503,25 +505,32 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
     } else {
       msg += "; the counter never recovers before the end of the file";
     }
-    if (corrupt_msgs.size() < 10) corrupt_msgs.push_back(msg);
+    if (corrupt_msgs.size() < 10)
+      corrupt_msgs.push_back({WarningKind::SamplesLost, std::move(msg), {path, i, "counter"}});
     i = j + 1;
   }
   for (auto& m : corrupt_msgs) rec.warnings.push_back(std::move(m));
   if (corrupted_runs > corrupt_msgs.size())
-    rec.warnings.push_back(path + ": " + std::to_string(corrupted_runs - corrupt_msgs.size()) +
-                           " more runs of corrupted counter values");
+    rec.warnings.push_back({WarningKind::SamplesLost,
+                            path + ": " + std::to_string(corrupted_runs - corrupt_msgs.size()) +
+                                " more runs of corrupted counter values",
+                            {path, std::nullopt, "counter"}});
   const std::size_t kShown = 20;
   for (std::size_t k = 0; k < jumps.size() && k < kShown; ++k) {
     const auto& jmp = jumps[k];
-    rec.warnings.push_back(path + ": counter jump " + std::to_string(jmp.from) + " -> " +
-                           std::to_string(jmp.to) + ": " + std::to_string(jmp.lost) +
-                           " samples lost between samples " + std::to_string(jmp.index - 1) +
-                           " and " + std::to_string(jmp.index));
+    rec.warnings.push_back({WarningKind::SamplesLost,
+                            path + ": counter jump " + std::to_string(jmp.from) + " -> " +
+                                std::to_string(jmp.to) + ": " + std::to_string(jmp.lost) +
+                                " samples lost between samples " + std::to_string(jmp.index - 1) +
+                                " and " + std::to_string(jmp.index),
+                            {path, jmp.index, "counter"}});
   }
   if (jumps.size() > kShown)
-    rec.warnings.push_back(path + ": " + std::to_string(jumps.size() - kShown) +
-                           " more counter jumps; " + std::to_string(lost_total) +
-                           " samples lost in total");
+    rec.warnings.push_back({WarningKind::SamplesLost,
+                            path + ": " + std::to_string(jumps.size() - kShown) +
+                                " more counter jumps; " + std::to_string(lost_total) +
+                                " samples lost in total",
+                            {path, std::nullopt, "counter"}});
   nlohmann::json jj = nlohmann::json::array();
   for (const auto& jmp : jumps) jj.push_back({{"index", jmp.index}, {"lost", jmp.lost}});
   rec.metadata["counter_jumps"] = jsonText(jj);
@@ -579,39 +588,53 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
   fillMetadata(h, rec);
   std::size_t n = n_complete;
   if (trailing > 0)
-    rec.warnings.push_back(path + ": file ends in a partial sample (" + std::to_string(trailing) +
-                           " of " + std::to_string(h.sample_size) +
-                           " bytes); the partial sample is ignored");
+    rec.warnings.push_back({WarningKind::Truncated,
+                            path + ": file ends in a partial sample (" + std::to_string(trailing) +
+                                " of " + std::to_string(h.sample_size) +
+                                " bytes); the partial sample is ignored",
+                            {path, n}});
   if (h.n_samples == 0 && n > 0) {
-    rec.warnings.push_back(path +
-                           ": header sample count is 0 (session not closed properly?); all " +
-                           std::to_string(n) + " complete samples are kept");
+    rec.warnings.push_back({WarningKind::Metadata,
+                            path + ": header sample count is 0 (session not closed properly?); all " +
+                                std::to_string(n) + " complete samples are kept",
+                            {path, std::nullopt, "n_samples"}});
   } else if (n < h.n_samples) {
-    rec.warnings.push_back(path + ": header says " + std::to_string(h.n_samples) +
-                           " samples, the file holds " + std::to_string(n) + " complete samples (" +
-                           std::to_string(h.n_samples - n) + " missing)");
+    rec.warnings.push_back({WarningKind::Truncated,
+                            path + ": header says " + std::to_string(h.n_samples) +
+                                " samples, the file holds " + std::to_string(n) +
+                                " complete samples (" + std::to_string(h.n_samples - n) +
+                                " missing)",
+                            {path, n, "n_samples"}});
   } else if (n > h.n_samples) {
     const std::size_t k = h.n_samples;
     const bool continues = rec.counter[k] == rec.counter[k - 1] + 1;
     if (continues) {
-      rec.warnings.push_back(path + ": header says " + std::to_string(k) +
-                             " samples, the file holds " + std::to_string(n) +
-                             "; the extra samples continue the counter and are kept");
+      rec.warnings.push_back({WarningKind::Metadata,
+                              path + ": header says " + std::to_string(k) +
+                                  " samples, the file holds " + std::to_string(n) +
+                                  "; the extra samples continue the counter and are kept",
+                              {path, k, "n_samples"}});
     } else {
-      rec.warnings.push_back(path + ": header says " + std::to_string(k) +
-                             " samples, the file holds " + std::to_string(n) + "; the " +
-                             std::to_string(n - k) + " samples after sample " +
-                             std::to_string(k - 1) + " do not continue the counter (" +
-                             std::to_string(rec.counter[k - 1]) + " -> " +
-                             std::to_string(rec.counter[k]) + "): stale flash data, dropped");
+      rec.warnings.push_back({WarningKind::Metadata,
+                              path + ": header says " + std::to_string(k) +
+                                  " samples, the file holds " + std::to_string(n) + "; the " +
+                                  std::to_string(n - k) + " samples after sample " +
+                                  std::to_string(k - 1) + " do not continue the counter (" +
+                                  std::to_string(rec.counter[k - 1]) + " -> " +
+                                  std::to_string(rec.counter[k]) + "): stale flash data, dropped",
+                              {path, k, "n_samples"}});
       n = k;
       truncateTracks(rec, n);
     }
   }
   if (h.offsets[kGyro] < 0)
-    rec.warnings.push_back(path + ": gyroscope not enabled in this recording (gyr is NaN)");
+    rec.warnings.push_back({WarningKind::NonFinite,
+                            path + ": gyroscope not enabled in this recording (gyr is NaN)",
+                            {path, std::nullopt, "gyr"}});
   if (h.offsets[kAcc] < 0)
-    rec.warnings.push_back(path + ": accelerometer not enabled in this recording (acc is NaN)");
+    rec.warnings.push_back({WarningKind::NonFinite,
+                            path + ": accelerometer not enabled in this recording (acc is NaN)",
+                            {path, std::nullopt, "acc"}});
   analyseCounter(h, rec, path);
   if (n > 0) {
     const double midnight = std::floor(h.utc_start / 86400.0) * 86400.0;

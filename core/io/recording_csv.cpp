@@ -177,6 +177,13 @@ struct Plan {
   CsvDialect dialect = CsvDialect::kUnknown;
 };
 
+/// Header name of the first column read as `t` ("" when there is none), for a warning's field.
+std::string columnOf(const Plan& p, Target t) {
+  for (std::size_t c = 0; c < p.columns.size() && c < p.names.size(); ++c)
+    if (p.columns[c].target == t) return p.names[c];
+  return {};
+}
+
 int axisOf(char c) { return c == 'x' ? 0 : c == 'y' ? 1 : c == 'z' ? 2 : -1; }
 int quatOf(char c) { return c == 'w' ? 0 : c == 'x' ? 1 : c == 'y' ? 2 : c == 'z' ? 3 : -1; }
 
@@ -555,17 +562,47 @@ void applyUnits(Recording& r, const std::string& acc_unit, const std::string& gy
   }
 }
 
+/// A warning's kind and location for a sidecar's "warning_details".
+nlohmann::ordered_json warningToJson(const Warning& w) {
+  nlohmann::ordered_json j = {{"kind", std::string(toString(w.kind))},
+                              {"message", w.message},
+                              {"file", w.where.file}};
+  j["line"] = w.where.line ? nlohmann::ordered_json(*w.where.line) : nlohmann::ordered_json(nullptr);
+  j["field"] = w.where.field;
+  if (!w.where.step.empty()) j["step"] = w.where.step;
+  return j;
+}
+
+/// The warning `message` with the kind and location of a "warning_details" entry (each part
+/// that is missing or malformed stays empty, an unknown kind is Other).
+Warning warningFromJson(const nlohmann::json& j, std::string message) {
+  Warning w{WarningKind::Other, std::move(message), {}};
+  if (!j.is_object()) return w;
+  auto text = [&](const char* key) {
+    const auto it = j.find(key);
+    return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+  };
+  w.kind = warningKindFromString(text("kind")).value_or(WarningKind::Other);
+  w.where.file = text("file");
+  w.where.field = text("field");
+  w.where.step = text("step");
+  if (const auto it = j.find("line"); it != j.end() && it->is_number_unsigned())
+    w.where.line = it->get<std::size_t>();
+  return w;
+}
+
 void applySidecar(Recording& rec, const std::string& path) {
   const std::string side = path + ".json";
   if (!fileExists(side)) return;
   auto text = readFileText(side);
   if (!text) {
-    rec.warnings.push_back(text.error().message);
+    rec.warnings.push_back({WarningKind::Metadata, text.error().message, {side}});
     return;
   }
   const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) {
-    rec.warnings.push_back(side + ": not valid JSON; metadata sidecar ignored");
+    rec.warnings.push_back(
+        {WarningKind::Metadata, side + ": not valid JSON; metadata sidecar ignored", {side}});
     return;
   }
   if (auto it = j.find("rate_hz"); it != j.end() && it->is_number() && it->get<double>() > 0)
@@ -579,9 +616,18 @@ void applySidecar(Recording& rec, const std::string& path) {
     rec.metadata["source"] = it->get<std::string>();
   if (auto it = j.find("source_format"); it != j.end() && it->is_string())
     rec.metadata["source_format"] = it->get<std::string>();
-  if (auto it = j.find("warnings"); it != j.end() && it->is_array())
-    for (const auto& w : *it)
-      if (w.is_string()) rec.warnings.push_back(w.get<std::string>());
+  if (auto it = j.find("warnings"); it != j.end() && it->is_array()) {
+    // "warning_details" (kind and location of each warning) when it matches "warnings".
+    const auto details = j.find("warning_details");
+    const bool detailed = details != j.end() && details->is_array() && details->size() == it->size();
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const auto& w = (*it)[i];
+      if (!w.is_string()) continue;
+      Warning out{WarningKind::Other, w.get<std::string>(), {}};
+      if (detailed) out = warningFromJson((*details)[i], out.message);
+      rec.warnings.push_back(std::move(out));
+    }
+  }
 }
 
 }  // namespace
@@ -726,7 +772,10 @@ Result<void> writeRecordingCsv(const Recording& rec, const std::string& path,
   nlohmann::ordered_json meta = nlohmann::ordered_json::object();
   for (const auto& [k, v] : rec.metadata) meta[k] = v;
   j["metadata"] = meta;
-  j["warnings"] = rec.warnings;
+  j["warnings"] = warningTexts(rec);
+  nlohmann::ordered_json details = nlohmann::ordered_json::array();
+  for (const auto& w : rec.warnings) details.push_back(warningToJson(w));
+  j["warning_details"] = details;
   return writeFileText(path + ".json", jsonText(j, 2) + "\n");
 }
 
@@ -832,9 +881,11 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     for (auto& [k, v] : rec.extra) permute(v);
     for (std::size_t i = 1; i < n; ++i) {
       if (cols.index[i] == cols.index[i - 1]) {
-        rec.warnings.push_back(name + ": sample index " +
-                               std::to_string(static_cast<long long>(cols.index[i])) +
-                               " appears twice");
+        rec.warnings.push_back({WarningKind::Timing,
+                                name + ": sample index " +
+                                    std::to_string(static_cast<long long>(cols.index[i])) +
+                                    " appears twice",
+                                {name, i, columnOf(*plan, Target::kIndex)}});
         break;
       }
     }
@@ -856,9 +907,12 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     for (std::size_t l : lab_order) {
       sec[cols.labels[l]] = {{"start", first[l]}, {"end", last[l] + 1}};
       if (count[l] != last[l] + 1 - first[l])
-        rec.warnings.push_back(name + ": section '" + cols.labels[l] + "' is not contiguous (" +
-                               std::to_string(count[l]) + " rows spread over samples " +
-                               std::to_string(first[l]) + ".." + std::to_string(last[l]) + ")");
+        rec.warnings.push_back({WarningKind::Metadata,
+                                name + ": section '" + cols.labels[l] + "' is not contiguous (" +
+                                    std::to_string(count[l]) + " rows spread over samples " +
+                                    std::to_string(first[l]) + ".." + std::to_string(last[l]) +
+                                    ")",
+                                {name, first[l], columnOf(*plan, Target::kLabel), cols.labels[l]}});
     }
     rec.metadata["imucal_sections"] = jsonText(sec);
   }
@@ -872,9 +926,11 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     }
     for (std::size_t i = 1; i < rec.t_s.size(); ++i)
       if (!(rec.t_s[i] > rec.t_s[i - 1])) {
-        rec.warnings.push_back(name + ": time does not increase at data row " +
-                               std::to_string(i + 1) + " (" + std::to_string(rec.t_s[i - 1]) +
-                               " s -> " + std::to_string(rec.t_s[i]) + " s)");
+        rec.warnings.push_back({WarningKind::Timing,
+                                name + ": time does not increase at data row " +
+                                    std::to_string(i + 1) + " (" + std::to_string(rec.t_s[i - 1]) +
+                                    " s -> " + std::to_string(rec.t_s[i]) + " s)",
+                                {name, i, columnOf(*plan, Target::kTime)}});
         break;
       }
     const double dt = medianPositiveStep(rec.t_s);
@@ -883,9 +939,11 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     if (dt > 0) {
       rec.rate_hz = rateFromStep(dt);
       if (declared > 0 && std::abs(declared - rec.rate_hz) > 0.01 * declared)
-        rec.warnings.push_back(name + ": declared rate " + std::to_string(declared) +
-                               " Hz differs from the time column (" + std::to_string(rec.rate_hz) +
-                               " Hz); the time column is used");
+        rec.warnings.push_back({WarningKind::Timing,
+                                name + ": declared rate " + std::to_string(declared) +
+                                    " Hz differs from the time column (" +
+                                    std::to_string(rec.rate_hz) + " Hz); the time column is used",
+                                {name, std::nullopt, columnOf(*plan, Target::kTime)}});
     } else if (declared > 0) {
       rec.rate_hz = declared;
     } else if (n > 1) {
@@ -932,9 +990,11 @@ Result<Recording> readRecordingCsv(const std::string& path, const CsvReadOptions
       rec->metadata["csv_dialect"] = "recording";
     }
     if (rate_from_t > 0 && std::abs(rate_from_t - rec->rate_hz) > 0.01 * rate_from_t)
-      rec->warnings.push_back(path + ": sidecar rate " + std::to_string(rec->rate_hz) +
-                              " Hz differs from the time column (" + std::to_string(rate_from_t) +
-                              " Hz)");
+      rec->warnings.push_back({WarningKind::Timing,
+                               path + ": sidecar rate " + std::to_string(rec->rate_hz) +
+                                   " Hz differs from the time column (" +
+                                   std::to_string(rate_from_t) + " Hz)",
+                               {path + ".json", std::nullopt, "rate_hz"}});
   }
   rec->source_path = path;
   return rec;

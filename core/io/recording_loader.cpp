@@ -98,7 +98,7 @@ Result<Recording> loadRecording(const std::string& path, const LoadOptions& opti
   auto rec = loadAny(path, options);
   // One check for every reader: NaN / Inf samples are read, never silently.
   if (rec)
-    for (auto& w : nonFiniteSampleWarnings(*rec)) rec->warnings.push_back(std::move(w.message));
+    for (auto& w : nonFiniteSampleWarnings(*rec)) rec->warnings.push_back(std::move(w));
   return rec;
 }
 

@@ -96,9 +96,11 @@ Result<Recording> SessionReader::recording() const {
   rec->metadata["status"] = std::string(toString(m_impl->stored.status));
   if (!m_impl->stored.closed_utc.empty()) rec->metadata["closed_utc"] = m_impl->stored.closed_utc;
   if (m_impl->stored.status == SessionStatus::kOpen)
-    rec->warnings.push_back(m_impl->path +
-                            ": the session was not closed (still being written, or interrupted); "
-                            "it holds the samples committed so far");
+    rec->warnings.push_back({WarningKind::Truncated,
+                             m_impl->path +
+                                 ": the session was not closed (still being written, or "
+                                 "interrupted); it holds the samples committed so far",
+                             {m_impl->path, std::nullopt, "status"}});
   return rec;
 }
 

@@ -71,6 +71,17 @@ TEST(CliNonFinite, InfoListsThemPerChannel) {
   EXPECT_EQ(
       w[1],
       csv + ": channel gyr_y has 3 of 200 samples not finite (2 NaN, 1 Inf), first at sample 17");
+  // The same warnings with kind and location.
+  const auto& d = j.at("warning_details");
+  ASSERT_EQ(d.size(), 2u) << r.out;
+  EXPECT_EQ(d[0].at("kind"), "non_finite");
+  EXPECT_EQ(d[0].at("message"), w[0]);
+  EXPECT_EQ(d[0].at("file"), csv);
+  EXPECT_EQ(d[0].at("field"), "acc_z");
+  EXPECT_EQ(d[0].at("line"), 60);
+  EXPECT_EQ(d[1].at("kind"), "non_finite");
+  EXPECT_EQ(d[1].at("field"), "gyr_y");
+  EXPECT_EQ(d[1].at("line"), 17);
 
   r = run("info '" + csv + "'");
   ASSERT_EQ(r.code, 0) << r.err;

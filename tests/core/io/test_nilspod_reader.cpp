@@ -77,10 +77,15 @@ bool near(double a, double b) {
   return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)) + 1e-12;
 }
 
-bool anyWarningHas(const Recording& r, const std::string& needle) {
+/// The first warning whose message contains `needle`, or nullptr.
+const Warning* warningWith(const Recording& r, const std::string& needle) {
   for (const auto& w : r.warnings)
-    if (w.find(needle) != std::string::npos) return true;
-  return false;
+    if (w.message.find(needle) != std::string::npos) return &w;
+  return nullptr;
+}
+
+bool anyWarningHas(const Recording& r, const std::string& needle) {
+  return warningWith(r, needle) != nullptr;
 }
 
 std::string tempDir() {
@@ -223,8 +228,16 @@ TEST(NilsPodReader, CorruptedCounterGivesWarningNotCrash) {
   ASSERT_TRUE(good);
   ASSERT_EQ(bad->n(), good->n());
   ASSERT_FALSE(bad->warnings.empty());
-  EXPECT_TRUE(anyWarningHas(*bad, "samples 35-51")) << bad->warnings.front();
+  EXPECT_TRUE(anyWarningHas(*bad, "samples 35-51")) << bad->warnings.front().message;
   EXPECT_TRUE(anyWarningHas(*bad, "no samples lost"));
+  // The damaged run is one warning of kind SamplesLost at its first sample.
+  const Warning* run = warningWith(*bad, "samples 35-51");
+  ASSERT_NE(run, nullptr);
+  EXPECT_EQ(run->kind, WarningKind::SamplesLost);
+  EXPECT_EQ(run->where.file, path);
+  EXPECT_EQ(run->where.line, 35u);
+  EXPECT_EQ(run->where.field, "counter");
+  EXPECT_EQ(bad->warnings.size(), 1u);
   EXPECT_EQ(bad->metadata.at("corrupted_counter_samples"), "17");
   EXPECT_EQ(bad->metadata.at("lost_samples"), "0");
   // Times are interpolated over the damaged run, so they equal the intact file's times.
@@ -247,7 +260,11 @@ TEST(NilsPodReader, CounterJumpReportsLostSampleIndices) {
   }
   auto rec = readNilsPodBuffer(bytes, "jump.bin");
   ASSERT_TRUE(rec) << rec.error().message;
-  EXPECT_TRUE(anyWarningHas(*rec, "5 samples lost between samples 99 and 100"));
+  const Warning* jump = warningWith(*rec, "5 samples lost between samples 99 and 100");
+  ASSERT_NE(jump, nullptr);
+  EXPECT_EQ(jump->kind, WarningKind::SamplesLost);
+  EXPECT_EQ(jump->where.file, "jump.bin");
+  EXPECT_EQ(jump->where.line, 100u);
   EXPECT_EQ(rec->metadata.at("lost_samples"), "5");
   EXPECT_DOUBLE_EQ(rec->t_s[100] - rec->t_s[99], 6.0 / 204.8);
   EXPECT_EQ(rec->metadata.at("counter_jumps"), R"([{"index":100,"lost":5}])");
@@ -277,10 +294,12 @@ TEST_P(NilsPodLayouts, SyntheticFileDecodesToKnownValues) {
   ASSERT_TRUE(rec) << rec.error().message;
   ASSERT_EQ(rec->n(), 300u);
   if (c.bits & 0x02) {
-    EXPECT_TRUE(rec->warnings.empty()) << rec->warnings.front();
+    EXPECT_TRUE(rec->warnings.empty()) << rec->warnings.front().message;
   } else {
     ASSERT_EQ(rec->warnings.size(), 1u);
-    EXPECT_NE(rec->warnings[0].find("gyroscope not enabled"), std::string::npos);
+    EXPECT_NE(rec->warnings[0].message.find("gyroscope not enabled"), std::string::npos);
+    EXPECT_EQ(rec->warnings[0].kind, WarningKind::NonFinite);
+    EXPECT_EQ(rec->warnings[0].where.field, "gyr");
     EXPECT_TRUE(std::isnan(rec->gyr_rad_s[0].x()));
   }
   const bool analog8 = c.major == 0 && c.minor < 18;
@@ -400,8 +419,14 @@ TEST(NilsPodReader, TruncatedCopies) {
   r = readNilsPod(mid);
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->n(), 100u);
-  EXPECT_TRUE(anyWarningHas(*r, "partial sample (17 of 32 bytes)"));
-  EXPECT_TRUE(anyWarningHas(*r, "header says 635 samples, the file holds 100"));
+  // A file cut inside its data: both warnings are of kind Truncated, at sample 100.
+  for (const char* what : {"partial sample (17 of 32 bytes)", "header says 635 samples, the file holds 100"}) {
+    const Warning* w = warningWith(*r, what);
+    ASSERT_NE(w, nullptr) << what;
+    EXPECT_EQ(w->kind, WarningKind::Truncated) << what;
+    EXPECT_EQ(w->where.file, mid) << what;
+    EXPECT_EQ(w->where.line, 100u) << what;
+  }
   r = readNilsPod(zero);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("empty file"), std::string::npos) << r.error().message;
@@ -420,7 +445,12 @@ TEST(NilsPodReader, FileAndBufferReadersAgree) {
   EXPECT_EQ(a->t_s, b->t_s);
   EXPECT_EQ(a->acc_m_s2, b->acc_m_s2);
   EXPECT_EQ(a->extra, b->extra);
-  EXPECT_EQ(a->warnings, b->warnings);
+  EXPECT_EQ(warningTexts(*a), warningTexts(*b));
+  ASSERT_EQ(a->warnings.size(), b->warnings.size());
+  for (std::size_t i = 0; i < a->warnings.size(); ++i) {
+    EXPECT_EQ(a->warnings[i].kind, b->warnings[i].kind) << i;
+    EXPECT_EQ(a->warnings[i].where.line, b->warnings[i].where.line) << i;
+  }
 }
 
 TEST(NilsPodReader, PlausibilityCheckRejectsNonNilsPodBytes) {

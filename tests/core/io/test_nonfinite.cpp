@@ -17,10 +17,10 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::vector<std::string> containing(const std::vector<std::string>& all, const std::string& part) {
-  std::vector<std::string> out;
+std::vector<Warning> containing(const std::vector<Warning>& all, const std::string& part) {
+  std::vector<Warning> out;
   for (const auto& w : all)
-    if (w.find(part) != std::string::npos) out.push_back(w);
+    if (w.message.find(part) != std::string::npos) out.push_back(w);
   return out;
 }
 
@@ -100,14 +100,24 @@ TEST(NonFiniteSamples, LoadingACsvReportsThemInWarnings) {
   ASSERT_TRUE(rec.has_value()) << rec.error().message;
   const auto gx = containing(rec->warnings, "channel gyr_x");
   ASSERT_EQ(gx.size(), 1u);
-  EXPECT_NE(gx[0].find(path), std::string::npos) << gx[0];
-  EXPECT_NE(gx[0].find("2 of 20 samples not finite (1 NaN, 1 Inf), first at sample 4"),
+  EXPECT_NE(gx[0].message.find(path), std::string::npos) << gx[0].message;
+  EXPECT_NE(gx[0].message.find("2 of 20 samples not finite (1 NaN, 1 Inf), first at sample 4"),
             std::string::npos)
-      << gx[0];
+      << gx[0].message;
+  EXPECT_EQ(gx[0].kind, WarningKind::NonFinite);
+  EXPECT_EQ(gx[0].where.file, path);
+  EXPECT_EQ(gx[0].where.field, "gyr_x");
+  EXPECT_EQ(gx[0].where.line, 4u);
   const auto az = containing(rec->warnings, "channel acc_z");
   ASSERT_EQ(az.size(), 1u);
-  EXPECT_NE(az[0].find("1 of 20 samples not finite (1 NaN), first at sample 12"), std::string::npos)
-      << az[0];
+  EXPECT_NE(az[0].message.find("1 of 20 samples not finite (1 NaN), first at sample 12"),
+            std::string::npos)
+      << az[0].message;
+  EXPECT_EQ(az[0].kind, WarningKind::NonFinite);
+  EXPECT_EQ(az[0].where.field, "acc_z");
+  EXPECT_EQ(az[0].where.line, 12u);
+  // Nothing else is wrong with the file: every warning is one of these two.
+  EXPECT_EQ(rec->warnings.size(), 2u);
   EXPECT_TRUE(containing(rec->warnings, "channel gyr_y").empty());
   std::filesystem::remove(path);
 }

@@ -47,7 +47,8 @@ Recording randomRecording(std::size_t n, bool truth, bool raw) {
   r.rate_hz = 204.8;
   r.sensor_id = "6f13";
   r.metadata["note"] = "synthetic";
-  r.warnings.push_back("a warning that must survive");
+  r.warnings.push_back({WarningKind::SamplesLost, "a warning that must survive",
+                        {"source.bin", 17, "counter"}});
   if (raw) r.units = {"a.u.", "a.u."};
   for (std::size_t i = 0; i < n; ++i) {
     r.t_s.push_back(static_cast<double>(i) / r.rate_hz);
@@ -67,7 +68,7 @@ bool withinOneUlp(double a, double b) { return a == b || std::nextafter(a, b) ==
 
 bool anyWarningHas(const Recording& r, const std::string& needle) {
   for (const auto& w : r.warnings)
-    if (w.find(needle) != std::string::npos) return true;
+    if (w.message.find(needle) != std::string::npos) return true;
   return false;
 }
 
@@ -128,6 +129,12 @@ TEST(RecordingCsv, RoundTripIsBitExact) {
   EXPECT_EQ(back->metadata.at("note"), "synthetic");
   EXPECT_EQ(back->metadata.at("csv_dialect"), "recording");
   EXPECT_TRUE(anyWarningHas(*back, "a warning that must survive"));
+  // Its kind and location come back from the sidecar's "warning_details".
+  ASSERT_EQ(back->warnings.size(), 1u);
+  EXPECT_EQ(back->warnings[0].kind, WarningKind::SamplesLost);
+  EXPECT_EQ(back->warnings[0].where.file, "source.bin");
+  EXPECT_EQ(back->warnings[0].where.line, 17u);
+  EXPECT_EQ(back->warnings[0].where.field, "counter");
   const auto side = nlohmann::json::parse(slurp(path + ".json"));
   EXPECT_EQ(side["units"]["gyr"], "deg/s");
   EXPECT_EQ(side["rate_hz"], 204.8);

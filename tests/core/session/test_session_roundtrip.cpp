@@ -237,7 +237,9 @@ TEST(SessionCommitPolicy, CommitsEveryBlockOfSampleTime) {
   ASSERT_TRUE(rec);
   ASSERT_EQ(rec->n(), 550u);
   EXPECT_EQ(firstMismatch(*rec, 0, 550, kRate_hz), 550u);
-  EXPECT_FALSE(rec->warnings.empty());  // still open
+  ASSERT_EQ(rec->warnings.size(), 1u);  // still open: the samples end where writing stopped
+  EXPECT_EQ(rec->warnings[0].kind, WarningKind::Truncated);
+  EXPECT_EQ(rec->warnings[0].where.file, reader->path());
 }
 
 TEST(SessionCommitPolicy, SampleCountLimitAlsoEndsABlock) {

@@ -2,6 +2,8 @@
 
 #include <QObject>
 
+#include "core/result_table.hpp"
+
 namespace gimballab::ui {
 
 using core::calibration::Grade;
@@ -49,6 +51,8 @@ QColor sectionColour(std::size_t index) {
   return index < 9 ? kColours[index] : QColor(Qt::gray);
 }
 
-QString fixedText(double v, int decimals) { return QString::number(v, 'f', decimals); }
+QString fixedText(double v, int decimals) {
+  return QString::fromStdString(core::formatFixed(v, decimals));  // no "-0.000" for a tiny negative
+}
 
 }  // namespace gimballab::ui

@@ -37,7 +37,7 @@ QString unitText(const std::string& unit);
 /// light, the turn about the axis dark.
 QColor sectionColour(std::size_t index);
 
-/// `v` with `decimals` fixed decimals.
+/// `v` with `decimals` fixed decimals and a '.' (core::formatFixed: "0.000", never "-0.000").
 QString fixedText(double v, int decimals);
 
 }  // namespace gimballab::ui

@@ -25,12 +25,16 @@ QString graded(const QString& text, Grade g, const QString& tip = {}) {
       .arg(s.bg.name(), s.fg.name(), text, tip.toHtmlEscaped());
 }
 
-/// The header row of a figures table: the first column left, the others right-aligned.
+/// The header row of a figures table: the first column left, the others right-aligned with
+/// the padding of the graded cells below them (so that neighbouring headers do not run together).
 QString headerRow(const QStringList& names) {
-  QString h = QStringLiteral("<table cellspacing='1' cellpadding='0'><tr style='color:#555'><td>") +
+  QString h = QStringLiteral(
+                  "<table cellspacing='1' cellpadding='0'><tr style='color:#555'>"
+                  "<td style='padding-right:8px'>") +
               names.front() + QStringLiteral("</td>");
   for (qsizetype i = 1; i < names.size(); ++i)
-    h += QStringLiteral("<td align='right'>") + names[i] + QStringLiteral("</td>");
+    h += QStringLiteral("<td align='right' style='padding:0px 6px'>") + names[i] +
+         QStringLiteral("</td>");
   return h + QStringLiteral("</tr>");
 }
 

@@ -102,6 +102,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   m_calPath = new QLineEdit(this);
   m_calPath->setPlaceholderText(tr("none (recordings in m/s², rad/s)"));
   auto* calBrowse = new QPushButton(tr("…"), this);
+  calBrowse->setFixedWidth(32);
   connect(calBrowse, &QPushButton::clicked, this, [this] {
     const QString f = QFileDialog::getOpenFileName(this, tr("Calibration"), QString(), tr("Calibration (*.json)"));
     if (!f.isEmpty()) m_calPath->setText(f);
@@ -285,6 +286,7 @@ void EvaluationPage::addFiles(const QStringList& files) {
         return;
       }
       addRecording(std::make_shared<const core::Recording>(std::move(*r)));
+      m_status->setText(tr("Added %1 (%n recording(s) in the list).", "", recordingCount()).arg(QFileInfo(f).fileName()));
       emit fileAdded(f, true);
     });
 }

@@ -136,6 +136,8 @@ class TestEvaluationPage : public QObject {
     QVERIFY(inputs->item(0, 1)->text() != inputs->item(1, 1)->text());
     QCOMPARE(inputs->item(0, 2)->text(), QStringLiteral("1"));
     QCOMPARE(inputs->item(1, 2)->text(), QStringLiteral("1"));
+    page.resize(1400, 850);
+    maybeScreenshot(page, "evaluation-page-files.png");
   }
 
   void aFileThatIsNoRecordingIsNamedAndAddsNothing() {

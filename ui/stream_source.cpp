@@ -68,6 +68,10 @@ void StreamSource::readNow() {
     return;
   }
   if (chunk->n() > 0) deliver(*chunk);
+  if (m_stream->finished()) {  // a simulator or a replay at its end: no silence to report
+    stop();
+    setStatus(tr("finished"));
+  }
 }
 
 }  // namespace gimballab::ui

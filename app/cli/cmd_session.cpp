@@ -76,7 +76,6 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
   auto lastData = t0;
   bool stalled = false;
   std::string state = "finished", why;
-  const auto* sim = dynamic_cast<const gd::SimulatorStream*>(&source);
   const auto report = [&] {
     for (const auto& m : session.takeMessages())
       if (!o.quiet && (m.alarm || !o.json)) std::cerr << (m.alarm ? "warning: " : "") << m.text << "\n";
@@ -117,11 +116,10 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
         stalled = true;
         session.dataTimeout(silent);
       }
-      const auto* replay = dynamic_cast<const gd::ReplayStream*>(&source);
-      if (((sim && sim->stream().finished()) || (replay && replay->finished())) && !session.readyToFinish()) {
+      if (source.finished() && !session.readyToFinish()) {
         state = "interrupted";
-        why = std::string(sim ? "the simulated operator is done" : "the recording has been played to its end") +
-              " but the session is not: " + (session.engine() ? session.engine()->progress().text : std::string());
+        why = source.name() + " has delivered all its samples but the session is not done: " +
+              (session.engine() ? session.engine()->progress().text : std::string());
         break;
       }
     }

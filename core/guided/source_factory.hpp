@@ -28,6 +28,7 @@ class SimulatorStream final : public io::LiveStream {
   /// waiting up to `max_wait_s` for at least one sample to be due.
   Result<Recording> read(double max_wait_s) override;
   std::string name() const override { return m_stream.isManual() ? "simulator (hand-driven)" : "simulator"; }
+  bool finished() const override { return m_stream.finished(); }
   /// The simulated stream (dials of the hand-driven mode, speed, truth).
   protocols::SimulatedStream& stream() { return m_stream; }
   const protocols::SimulatedStream& stream() const { return m_stream; }
@@ -49,7 +50,7 @@ class ReplayStream final : public io::LiveStream {
   Result<Recording> read(double max_wait_s) override;
   std::string name() const override { return "replay " + m_path; }
   /// All samples played.
-  bool finished() const { return m_loaded && m_next >= m_rec.n(); }
+  bool finished() const override { return m_loaded && m_next >= m_rec.n(); }
 
  private:
   using Clock = std::chrono::steady_clock;

@@ -41,6 +41,9 @@ class LiveStream {
   virtual const DeviceLineDecoder* decoder() const { return nullptr; }
   /// "udp 0.0.0.0:5005", "serial /dev/ttyACM0".
   virtual std::string name() const = 0;
+  /// The source has delivered everything it will (a simulated operator done, a recording
+  /// played to its end); a device never is.
+  virtual bool finished() const { return false; }
 };
 
 /// The device line protocol in UDP datagrams sent to a local port.

@@ -324,9 +324,13 @@ void TestDeviceSources::simulatorFromTheFactory() {
   for (std::size_t i = 0; i < got.n(); ++i)
     QVERIFY2(std::abs(got.t_s[i] - static_cast<double>(i) * dt) < 1e-9,
              qPrintable(QStringLiteral("sample %1: t %2 s").arg(i).arg(got.t_s[i], 0, 'g', 12)));
-  source.stop();
-  QVERIFY(!source.isRunning());
-  QCOMPARE(source.status(), QStringLiteral("stopped"));
+  // At its end the simulated operator is finished: the source stops by itself and reports no
+  // silence.
+  QTRY_VERIFY_WITH_TIMEOUT(!source.isRunning(), 10000);
+  QCOMPARE(source.status(), QStringLiteral("finished"));
+  QSignalSpy stalls(&source, &SampleSource::stalled);
+  QTest::qWait(1500);
+  QCOMPARE(stalls.count(), 0);
 }
 
 void TestDeviceSources::handDrivenSimulatorFromTheFactory() {

@@ -107,6 +107,11 @@ Recording Recording::slice(std::size_t begin, std::size_t end) const {
   r.ref_q_ES = sliceOf(ref_q_ES, begin, end);
   r.movement = sliceOf(movement, begin, end);
   for (auto& [name, values] : r.extra) values = sliceOf(extra.at(name), begin, end);
+  r.sections.clear();
+  for (const auto& s : sections) {
+    const std::size_t a = std::max(s.start, begin), b = std::min(s.end, end);
+    if (a < b) r.sections.push_back({s.label, a - begin, b - begin});
+  }
   return r;
 }
 

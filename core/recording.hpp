@@ -25,6 +25,14 @@ struct SampleUnits {
   bool isSi() const { return acc == "m/s^2" && gyr == "rad/s"; }
 };
 
+/// Samples [start, end) of a recording (end exclusive) with a label: a section annotated in the
+/// file (imucal's "part" column: "x_p", "x_rot", ...).
+struct LabelledRange {
+  std::string label;
+  std::size_t start = 0;
+  std::size_t end = 0;
+};
+
 /// An IMU recording: time, accelerometer and gyroscope samples, optional extra tracks.
 /// All vectors that are present have n() entries.
 struct Recording {
@@ -45,7 +53,16 @@ struct Recording {
   std::string format;                        ///< "nilspod", "csv", "hdf5-broad", "session", "simulated"
   std::string source_path;                   ///< file it came from, if any
   std::string sensor_id;                     ///< e.g. "6f13"
-  std::map<std::string, std::string> metadata;  ///< free key/value metadata for display
+  /// Absolute time of the sample at t_s = 0, s since 1970-01-01 UTC (NilsPod: from the header's
+  /// start day and the sample counter); what places a step log on the recording. Unknown if empty.
+  std::optional<double> first_sample_unix_s;
+  std::string start_time_utc;                ///< recording start, ISO 8601 UTC; empty if unknown
+  /// Sections annotated in the file, in file order (sample indices of this recording).
+  std::vector<LabelledRange> sections;
+  /// Display-only facts by name (firmware, ranges, CSV dialect, session operator, ...): shown to
+  /// the user and carried into sidecars, never read by code to decide; what code needs is a
+  /// typed member above.
+  std::map<std::string, std::string> metadata;
   std::vector<Warning> warnings;             ///< problems found while reading (never hidden)
 
   /// Number of samples.
@@ -54,7 +71,8 @@ struct Recording {
   double duration_s() const { return t_s.size() < 2 ? 0.0 : t_s.back() - t_s.front(); }
   /// Empty string if all present tracks have n() entries, else a message naming the track.
   std::string checkConsistent() const;
-  /// Keeps samples [begin, end) of every track (end exclusive, clamped to n()).
+  /// Keeps samples [begin, end) of every track (end exclusive, clamped to n()); sections are
+  /// cut to the kept samples and renumbered from begin (those left empty are dropped).
   Recording slice(std::size_t begin, std::size_t end) const;
   /// Appends the samples of `chunk` (same acc / gyr units assumed). An optional track
   /// (counter, mag, ground truth) is kept only while every appended chunk has it; the

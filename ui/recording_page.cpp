@@ -151,7 +151,7 @@ void RecordingPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   html += row(tr("Channels"), sensors.join(QStringLiteral(", ")));
   html += row(tr("Units shown"), shownUnits(r));
   if (const QString file = fileUnits(r); !file.isEmpty()) html += row(tr("Units in file"), file);
-  if (!meta("start_time_utc").isEmpty()) html += row(tr("Start (UTC)"), meta("start_time_utc"));
+  if (!r.start_time_utc.empty()) html += row(tr("Start (UTC)"), QString::fromStdString(r.start_time_utc));
   if (!meta("acc_range_g").isEmpty()) html += row(tr("Ranges"), tr("±%1 g, ±%2 °/s").arg(meta("acc_range_g"), meta("gyro_range_dps")));
   html += QStringLiteral("</table>");
   m_summary->setText(html);

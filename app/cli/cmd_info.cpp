@@ -70,7 +70,7 @@ int runInfo(const InfoOptions& o) {
     j["sensor_id"] = r.sensor_id;
     j["acc_range_g"] = metaNumber(r, "acc_range_g");
     j["gyro_range_dps"] = metaNumber(r, "gyro_range_dps");
-    j["start_time_utc"] = meta(r, "start_time_utc");
+    j["start_time_utc"] = r.start_time_utc;
     j["hardware_version"] = meta(r, "hardware_version");
     j["mac_address"] = meta(r, "mac_address");
     j["header_n_samples"] = static_cast<long long>(metaNumber(r, "header_n_samples"));
@@ -86,8 +86,11 @@ int runInfo(const InfoOptions& o) {
     j["movement_samples"] = scored;
     j["info"] = meta(r, "info");
   }
-  if (auto it = r.metadata.find("imucal_sections"); it != r.metadata.end())
-    j["imucal_sections"] = nlohmann::ordered_json::parse(it->second, nullptr, false);
+  if (!r.sections.empty()) {
+    nlohmann::ordered_json sec = nlohmann::ordered_json::object();
+    for (const auto& s : r.sections) sec[s.label] = {{"start", s.start}, {"end", s.end}};
+    j["imucal_sections"] = std::move(sec);
+  }
   j["warnings"] = core::warningTexts(r);
   nlohmann::ordered_json details = nlohmann::ordered_json::array();
   for (const auto& w : r.warnings) {
@@ -119,10 +122,15 @@ int runInfo(const InfoOptions& o) {
     std::cout << "  sensor id:      " << r.sensor_id << " (MAC " << meta(r, "mac_address") << ")\n";
     std::cout << "  ranges:         acc +-" << meta(r, "acc_range_g") << " g, gyro +-"
               << meta(r, "gyro_range_dps") << " deg/s\n";
-    std::cout << "  start (UTC):    " << meta(r, "start_time_utc") << "\n";
+    std::cout << "  start (UTC):    " << r.start_time_utc << "\n";
   }
-  if (auto it = r.metadata.find("imucal_sections"); it != r.metadata.end())
-    std::cout << "  sections:       " << it->second << "\n";
+  if (!r.sections.empty()) {
+    std::string sections;
+    for (const auto& s : r.sections)
+      sections += (sections.empty() ? "" : ", ") + s.label + " " + std::to_string(s.start) + "-" +
+                  std::to_string(s.end);
+    std::cout << "  sections:       " << sections << "\n";
+  }
   if (r.format == "hdf5-broad")
     std::cout << "  reference NaN rows: " << meta(r, "reference_nan_rows") << "\n";
   if (r.warnings.empty()) std::cout << "  warnings:       none\n";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <system_error>
 
@@ -164,15 +165,13 @@ Result<StoredCalibration> CalibrationStore::closestForRecording(const Recording&
   const std::string where = rec.source_path.empty() ? std::string("recording") : rec.source_path;
   if (rec.sensor_id.empty())
     return fail(where + ": the sensor id is unknown, cannot pick its calibration");
-  std::string when;
-  for (const char* key : {"first_sample_time", "start_time_utc"})
-    if (auto it = rec.metadata.find(key); it != rec.metadata.end() && !it->second.empty()) {
-      when = it->second;
-      break;
-    }
-  if (when.empty())
+  if (rec.first_sample_unix_s && std::isfinite(*rec.first_sample_unix_s)) {
+    const CalTime t{std::chrono::seconds{static_cast<long long>(std::floor(*rec.first_sample_unix_s))}};
+    return closest(rec.sensor_id, t, search, type);
+  }
+  if (rec.start_time_utc.empty())
     return fail(where + ": the recording time is unknown, cannot pick the closest calibration");
-  auto t = parseCalTime(when);
+  auto t = parseCalTime(rec.start_time_utc);
   if (!t) return fail(where + ": recording time " + t.error().message);
   return closest(rec.sensor_id, *t, search, type);
 }

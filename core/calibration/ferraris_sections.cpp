@@ -134,15 +134,28 @@ nlohmann::ordered_json sectionsToJson(const FerrarisSections& s) {
 }
 
 Result<std::optional<FerrarisSections>> sectionsFromRecording(const Recording& rec) {
-  const auto it = rec.metadata.find(std::string(kSectionsMetadataKey));
-  if (it == rec.metadata.end() || it->second.empty()) return std::optional<FerrarisSections>{};
-  const std::string where = (rec.source_path.empty() ? std::string("recording") : rec.source_path) +
-                            " (annotated sections)";
-  const nlohmann::json j = nlohmann::json::parse(it->second, nullptr, false);
-  if (j.is_discarded()) return fail(where + ": not valid JSON");
-  auto s = sectionsFromJson(j, where);
-  if (!s) return std::unexpected(s.error());
-  return std::optional<FerrarisSections>{*s};
+  if (rec.sections.empty()) return std::optional<FerrarisSections>{};
+  const std::string file = rec.source_path.empty() ? std::string("recording") : rec.source_path;
+  const std::string where = file + " (annotated sections)";
+  FerrarisSections out;
+  for (const auto& s : rec.sections) {
+    const Where at{file, s.start, "section " + s.label};
+    const auto i = ferrarisLabelIndex(s.label);
+    if (!i)
+      return fail(ErrorKind::Sections,
+                  where + ": unknown section label '" + s.label +
+                      "' (expected x_p, x_a, y_p, y_a, z_p, z_a, x_rot, y_rot, z_rot)",
+                  at);
+    if (out.ranges[*i])
+      return fail(ErrorKind::Sections, where + ": section " + s.label + " appears twice", at);
+    if (s.end <= s.start)
+      return fail(ErrorKind::Sections,
+                  where + ": section " + s.label + ": end " + std::to_string(s.end) +
+                      " is not after start " + std::to_string(s.start) + " (end is exclusive)",
+                  at);
+    out.ranges[*i] = SampleRange{s.start, s.end};
+  }
+  return std::optional<FerrarisSections>{out};
 }
 
 }  // namespace gimballab::core::calibration

@@ -38,10 +38,6 @@ struct SampleRange {
   bool operator==(const SampleRange&) const = default;
 };
 
-/// Metadata key under which a loader stores sections found in the file (imucal's annotated
-/// CSV `part` column) as the JSON text of a section list.
-inline constexpr std::string_view kSectionsMetadataKey = "imucal_sections";
-
 /// The nine sections; any may be missing while being edited.
 struct FerrarisSections {
   std::array<std::optional<SampleRange>, 9> ranges;  ///< in kFerrarisLabels order
@@ -65,8 +61,9 @@ Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::st
 Result<FerrarisSections> readSectionsFile(const std::string& path);
 /// `{label: {start, end}}` in kFerrarisLabels order, present labels only.
 nlohmann::ordered_json sectionsToJson(const FerrarisSections& s);
-/// Sections stored by a loader in rec.metadata[kSectionsMetadataKey]; nullopt when there are
-/// none, error when they are present but malformed.
+/// The Ferraris sections annotated in the file (rec.sections, filled by a loader from imucal's
+/// `part` column); nullopt when there are none, an Error of kind Sections naming the label when
+/// one is not a Ferraris label, appears twice or is empty.
 Result<std::optional<FerrarisSections>> sectionsFromRecording(const Recording& rec);
 
 }  // namespace gimballab::core::calibration

@@ -274,6 +274,7 @@ Result<GuidedSession> GuidedSession::resume(const std::string& path, double now_
   Recording replay = storable(stored);
   replay.metadata.clear();
   replay.warnings.clear();
+  replay.sections.clear();
   GuidedSession s(std::move(impl));
   if (replay.n() > 0) (void)s.m->engine->push(s.calibrated(replay));
   (void)s.m->engine->takeEvents();

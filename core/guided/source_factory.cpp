@@ -111,6 +111,9 @@ Result<Recording> ReplayStream::read(double max_wait_s) {
   for (double& t : out.t_s) t -= t0;
   out.metadata.clear();
   out.warnings.clear();
+  out.sections.clear();
+  out.first_sample_unix_s.reset();
+  out.start_time_utc.clear();
   m_next = end;
   return out;
 }

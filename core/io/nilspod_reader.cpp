@@ -585,6 +585,7 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
   rec.source_path = path;
   rec.sensor_id = h.sensor_id;
   rec.rate_hz = h.sampling_rate_hz;
+  rec.start_time_utc = h.start_time_utc;
   fillMetadata(h, rec);
   std::size_t n = n_complete;
   if (trailing > 0)
@@ -640,9 +641,7 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
     const double midnight = std::floor(h.utc_start / 86400.0) * 86400.0;
     const double first = midnight + rec.counter[0] / h.sampling_rate_hz;
     rec.metadata["first_sample_time"] = isoUtc(first, true);
-    char unix_s[40];
-    std::snprintf(unix_s, sizeof unix_s, "%.3f", first);
-    rec.metadata["first_sample_unix_s"] = unix_s;  // for aligning a step log (step_log_alignment.hpp)
+    rec.first_sample_unix_s = first;  // places a step log on the recording (step_log_alignment.hpp)
   }
 }
 

@@ -591,6 +591,66 @@ Warning warningFromJson(const nlohmann::json& j, std::string message) {
   return w;
 }
 
+/// A sample index of a sidecar's section list, or nullopt.
+std::optional<std::size_t> sidecarIndex(const nlohmann::json& j, const char* key) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_number_unsigned()) return std::nullopt;
+  return it->get<std::size_t>();
+}
+
+/// The sidecar's absolute time of the first sample, start time and annotated sections
+/// ("first_sample_unix_s", "start_time_utc", "sections": [{label, start, end}]). Sidecars
+/// written before these keys existed kept them as metadata text ("first_sample_unix_s",
+/// "start_time_utc", "imucal_sections" {label: {start, end}}); those are read here as well.
+void readSidecarTimesAndSections(const nlohmann::json& j, const std::string& side, Recording& rec) {
+  if (auto it = j.find("first_sample_unix_s"); it != j.end() && it->is_number()) {
+    rec.first_sample_unix_s = it->get<double>();
+  } else if (auto m = rec.metadata.find("first_sample_unix_s"); m != rec.metadata.end()) {
+    double v = 0.0;
+    const std::string& t = m->second;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (r.ec == std::errc() && std::isfinite(v)) rec.first_sample_unix_s = v;
+    rec.metadata.erase(m);
+  }
+  if (auto it = j.find("start_time_utc"); it != j.end() && it->is_string())
+    rec.start_time_utc = it->get<std::string>();
+  else if (auto m = rec.metadata.find("start_time_utc"); m != rec.metadata.end())
+    rec.start_time_utc = m->second;
+
+  nlohmann::json list = nlohmann::json::array();
+  if (auto it = j.find("sections"); it != j.end() && it->is_array()) {
+    list = *it;
+  } else if (auto m = rec.metadata.find("imucal_sections"); m != rec.metadata.end()) {
+    // {label: {start, end}} in file order.
+    const auto old = nlohmann::ordered_json::parse(m->second, nullptr, false);
+    if (old.is_object())
+      for (const auto& [label, v] : old.items()) {
+        nlohmann::json e = {{"label", label}};
+        for (const char* key : {"start", "end"})
+          if (v.is_object() && v.contains(key) && v.at(key).is_number_unsigned())
+            e[key] = v.at(key).get<std::size_t>();
+        list.push_back(std::move(e));
+      }
+    rec.metadata.erase(m);
+  }
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const auto& s = list[i];
+    const auto label = s.find("label");
+    const auto start = sidecarIndex(s, "start");
+    const auto end = sidecarIndex(s, "end");
+    if (label == s.end() || !label->is_string() || !start || !end || *end <= *start ||
+        *end > rec.n()) {
+      rec.warnings.push_back({WarningKind::Metadata,
+                              side + ": section " + std::to_string(i + 1) +
+                                  " is not {label, start, end} with start < end <= " +
+                                  std::to_string(rec.n()) + "; ignored",
+                              {side, std::nullopt, "sections"}});
+      continue;
+    }
+    rec.sections.push_back({label->get<std::string>(), *start, *end});
+  }
+}
+
 void applySidecar(Recording& rec, const std::string& path) {
   const std::string side = path + ".json";
   if (!fileExists(side)) return;
@@ -612,6 +672,7 @@ void applySidecar(Recording& rec, const std::string& path) {
   if (auto it = j.find("metadata"); it != j.end() && it->is_object())
     for (const auto& [k, v] : it->items())
       rec.metadata[k] = v.is_string() ? v.get<std::string>() : jsonText(v);
+  readSidecarTimesAndSections(j, side, rec);
   if (auto it = j.find("source"); it != j.end() && it->is_string())
     rec.metadata["source"] = it->get<std::string>();
   if (auto it = j.find("source_format"); it != j.end() && it->is_string())
@@ -772,6 +833,14 @@ Result<void> writeRecordingCsv(const Recording& rec, const std::string& path,
   nlohmann::ordered_json meta = nlohmann::ordered_json::object();
   for (const auto& [k, v] : rec.metadata) meta[k] = v;
   j["metadata"] = meta;
+  if (rec.first_sample_unix_s) j["first_sample_unix_s"] = *rec.first_sample_unix_s;
+  if (!rec.start_time_utc.empty()) j["start_time_utc"] = rec.start_time_utc;
+  if (!rec.sections.empty()) {
+    nlohmann::ordered_json sections = nlohmann::ordered_json::array();
+    for (const auto& s : rec.sections)
+      sections.push_back({{"label", s.label}, {"start", s.start}, {"end", s.end}});
+    j["sections"] = sections;
+  }
   j["warnings"] = warningTexts(rec);
   nlohmann::ordered_json details = nlohmann::ordered_json::array();
   for (const auto& w : rec.warnings) details.push_back(warningToJson(w));
@@ -891,7 +960,6 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     }
   }
   if (plan->dialect == CsvDialect::kImucal && plan->has_label) {
-    nlohmann::ordered_json sec = nlohmann::ordered_json::object();
     std::vector<std::size_t> first(cols.labels.size(), n), last(cols.labels.size(), 0),
         count(cols.labels.size(), 0);
     for (std::size_t i = 0; i < cols.label.size(); ++i) {
@@ -905,7 +973,7 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
     std::sort(lab_order.begin(), lab_order.end(),
               [&](std::size_t a, std::size_t b) { return first[a] < first[b]; });
     for (std::size_t l : lab_order) {
-      sec[cols.labels[l]] = {{"start", first[l]}, {"end", last[l] + 1}};
+      rec.sections.push_back({cols.labels[l], first[l], last[l] + 1});
       if (count[l] != last[l] + 1 - first[l])
         rec.warnings.push_back({WarningKind::Metadata,
                                 name + ": section '" + cols.labels[l] + "' is not contiguous (" +
@@ -914,7 +982,6 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
                                     ")",
                                 {name, first[l], columnOf(*plan, Target::kLabel), cols.labels[l]}});
     }
-    rec.metadata["imucal_sections"] = jsonText(sec);
   }
 
   // Time and rate.

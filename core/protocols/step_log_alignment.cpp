@@ -143,15 +143,6 @@ Plateau searchOffsets(const Protocol& p, const std::vector<TimedStep>& log, cons
   return bestPlateau(grid, score, prefer);
 }
 
-std::optional<double> metadataNumber(const Recording& rec, const std::string& key) {
-  const auto it = rec.metadata.find(key);
-  if (it == rec.metadata.end()) return std::nullopt;
-  char* end = nullptr;
-  const double v = std::strtod(it->second.c_str(), &end);
-  if (end == it->second.c_str() || !std::isfinite(v)) return std::nullopt;
-  return v;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -329,7 +320,7 @@ Result<StepAlignment> alignStepLog(const Protocol& protocol, const std::vector<T
   const WindowSums w(rec, rest, seg->gyr_bias);
 
   StepAlignment out;
-  if (!rec_start_clock_s) rec_start_clock_s = metadataNumber(rec, "first_sample_unix_s");
+  if (!rec_start_clock_s) rec_start_clock_s = rec.first_sample_unix_s;
   double lo, hi, prefer;
   if (rec_start_clock_s) {
     out.from_timestamps = true;

@@ -6,8 +6,8 @@
 /// (the hold countdown began) and when the step was done (TimedStepLog). Afterwards the
 /// sensor's recording is imported and the logged steps are placed on it (alignStepLog):
 ///
-/// 1. Coarse: the recording's absolute start time (metadata "first_sample_unix_s", written
-///    by the NilsPod reader) maps the computer clock onto recording time. Without it the
+/// 1. Coarse: the recording's absolute start time (Recording::first_sample_unix_s, set by
+///    the NilsPod reader) maps the computer clock onto recording time. Without it the
 ///    whole recording is searched.
 /// 2. Clock correction: a search over offsets (default +-60 s around the time stamps) for the
 ///    one that puts every logged hold on rest samples in the expected pose and every logged
@@ -150,7 +150,7 @@ struct StepAlignment {
 
 /// Places the logged steps of `protocol` on `rec` (SI units). `rec_start_clock_s` is the
 /// computer-clock time of the recording's first sample; when absent it is read from
-/// rec.metadata["first_sample_unix_s"], and without that the whole recording is searched.
+/// rec.first_sample_unix_s, and without that the whole recording is searched.
 /// Fails with a message naming the problem (no steps, recording too short for the log,
 /// nothing of the log found in the data).
 Result<StepAlignment> alignStepLog(const Protocol& protocol, const std::vector<TimedStep>& log,

@@ -242,7 +242,7 @@ TEST_F(CliContract, AlignPlacesALoggedSessionOnTheSensorsRecording) {
   const auto sim = cp::simulateProtocol(p, sp);
   const double clock0 = 1.8e9 + 77.0;
   auto rec = sim.recording;
-  rec.metadata["first_sample_unix_s"] = std::to_string(clock0 + 2.5);
+  rec.first_sample_unix_s = clock0 + 2.5;  // kept by the CSV's sidecar
   const fs::path csv = dir / "internal_sensor.csv";
   ASSERT_TRUE(gimballab::core::io::writeRecordingCsv(rec, csv.string()).has_value());
   const auto log = gimballab::test::operatorLog(p, sim, clock0, 7);

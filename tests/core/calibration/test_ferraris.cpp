@@ -273,10 +273,26 @@ TEST(FerrarisSections, JsonFormsAndValidation) {
   ASSERT_FALSE(bad.has_value());
 
   Recording rec;
-  rec.metadata[std::string(kSectionsMetadataKey)] = sectionsToJson(*s).dump();
+  for (std::size_t i = 0; i < s->ranges.size(); ++i)
+    if (s->ranges[i])
+      rec.sections.push_back({std::string(kFerrarisLabels[i]), s->ranges[i]->start, s->ranges[i]->end});
   const auto fromRec = sectionsFromRecording(rec);
-  ASSERT_TRUE(fromRec.has_value());
+  ASSERT_TRUE(fromRec.has_value()) << fromRec.error().message;
   ASSERT_TRUE(fromRec->has_value());
   EXPECT_EQ((*fromRec)->get("x_p"), (SampleRange{5, 50}));
+  EXPECT_EQ((*fromRec)->ranges, s->ranges);
   EXPECT_FALSE(sectionsFromRecording(Recording{})->has_value());
+  // A label that is not a Ferraris section, a repeated one or an empty range: kind Sections,
+  // naming the label.
+  rec.source_path = "annotated.csv";
+  for (const LabelledRange& bad_range : {LabelledRange{"x_up", 0, 5}, LabelledRange{"x_p", 60, 70},
+                                        LabelledRange{"y_rot", 9, 9}}) {
+    Recording r = rec;
+    r.sections.push_back(bad_range);
+    const auto e = sectionsFromRecording(r);
+    ASSERT_FALSE(e.has_value()) << bad_range.label;
+    EXPECT_EQ(e.error().kind, ErrorKind::Sections) << e.error().message;
+    EXPECT_EQ(e.error().where.file, "annotated.csv");
+    EXPECT_NE(e.error().message.find(bad_range.label), std::string::npos) << e.error().message;
+  }
 }

@@ -104,11 +104,18 @@ TEST(CalibrationStore, SavesListsAndFindsClosest) {
 
   Recording rec;
   rec.sensor_id = "4BFA";
-  rec.metadata["first_sample_time"] = "2019-06-11T13:48:12.5Z";
+  rec.first_sample_unix_s = 1560260892.5;  // 2019-06-11T13:48:12.5Z
   const auto c = store.closestForRecording(rec);
   ASSERT_TRUE(c.has_value()) << c.error().message;
   EXPECT_EQ(c->time, at(2019, 6, 10, 12, 30));
-  rec.metadata.clear();
+  // Without the first sample's time, the start time (a NilsPod header's) is used.
+  rec.first_sample_unix_s.reset();
+  rec.start_time_utc = "2019-06-11T13:48:12Z";
+  const auto s = store.closestForRecording(rec);
+  ASSERT_TRUE(s.has_value()) << s.error().message;
+  EXPECT_EQ(s->time, at(2019, 6, 10, 12, 30));
+  rec.start_time_utc.clear();
+  rec.metadata["first_sample_time"] = "2019-06-11T13:48:12.5Z";  // display text is not read
   EXPECT_FALSE(store.closestForRecording(rec).has_value());
 }
 

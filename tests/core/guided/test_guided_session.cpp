@@ -222,9 +222,7 @@ TEST(GuidedSession, SensorRecordsInternallyLogAlignedToTheImportedFile) {
   EXPECT_FALSE(session->readyToFinish());  // the recording is not imported yet
   // The sensor's clock is 3.2 s off the computer's.
   Recording rec = truth.recording;
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.3f", kClock0 + 3.2);
-  rec.metadata["first_sample_unix_s"] = buf;
+  rec.first_sample_unix_s = kClock0 + 3.2;
   ASSERT_TRUE(session->importRecording(rec, "sensor.csv").has_value());
   ASSERT_TRUE(session->alignment().has_value());
   EXPECT_NEAR(session->alignment()->correction_s, 3.2, 0.3);

@@ -190,16 +190,18 @@ TEST(NilsPodReader, MetadataAndWarnings) {
   EXPECT_EQ(r18->format, "nilspod");
   EXPECT_EQ(r18->sensor_id, "6f13");
   EXPECT_EQ(r18->metadata.at("firmware"), "0.18.0");
-  EXPECT_EQ(r18->metadata.at("start_time_utc"),
-            "2021-01-09T15:28:24Z");  // 16:28:24 Berlin (file name)
+  EXPECT_EQ(r18->start_time_utc, "2021-01-09T15:28:24Z");  // 16:28:24 Berlin (file name)
+  EXPECT_EQ(r18->metadata.at("start_time_utc"), r18->start_time_utc);  // also shown
   EXPECT_EQ(r18->metadata.at("acc_range_g"), "16");
   EXPECT_DOUBLE_EQ(r18->rate_hz, 102.4);
   EXPECT_TRUE(r18->warnings.empty());
   EXPECT_EQ(r18->counter.front(), 5704090u);
   // The first sample's time for aligning a step log: midnight + counter / rate, next to the
   // header's start second (1610206104 = 2021-01-09T15:28:24Z).
-  EXPECT_NEAR(std::stod(r18->metadata.at("first_sample_unix_s")), 1610206104.0, 1.0);
-  EXPECT_NEAR(std::stod(r18->metadata.at("first_sample_unix_s")), 1610150400.0 + 5704090 / 102.4, 1e-3);
+  ASSERT_TRUE(r18->first_sample_unix_s.has_value());
+  EXPECT_NEAR(*r18->first_sample_unix_s, 1610206104.0, 1.0);
+  EXPECT_NEAR(*r18->first_sample_unix_s, 1610150400.0 + 5704090 / 102.4, 1e-6);
+  EXPECT_EQ(r18->metadata.count("first_sample_unix_s"), 0u);  // a typed member, not text
   EXPECT_TRUE(r18->units.isSi());
 
   // 0.11.2: file ends mid-sample, and holds fewer samples than the header says.
@@ -207,7 +209,7 @@ TEST(NilsPodReader, MetadataAndWarnings) {
   ASSERT_TRUE(r11);
   EXPECT_TRUE(anyWarningHas(*r11, "partial sample (3 of 16 bytes)"));
   EXPECT_TRUE(anyWarningHas(*r11, "header says 2859 samples, the file holds 2818"));
-  EXPECT_EQ(r11->metadata.at("start_time_utc"), "2019-04-12T15:22:03Z");
+  EXPECT_EQ(r11->start_time_utc, "2019-04-12T15:22:03Z");
 
   // 0.12.0: 7 stale samples past the header count (counter goes back) are dropped, with a warning.
   auto r12 = readNilsPod(binPath(kSamples[1]));

@@ -9,6 +9,7 @@
 #include <locale>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <tuple>
 
 #include "core/io/broad_reader.hpp"
 #include "core/io/io_bench.hpp"
@@ -47,6 +48,9 @@ Recording randomRecording(std::size_t n, bool truth, bool raw) {
   r.rate_hz = 204.8;
   r.sensor_id = "6f13";
   r.metadata["note"] = "synthetic";
+  r.first_sample_unix_s = 1610206104.123456789;
+  r.start_time_utc = "2021-01-09T15:28:24Z";
+  r.sections = {{"x_p", 1, 3}, {"z_rot", 0, 2}};
   r.warnings.push_back({WarningKind::SamplesLost, "a warning that must survive",
                         {"source.bin", 17, "counter"}});
   if (raw) r.units = {"a.u.", "a.u."};
@@ -129,6 +133,13 @@ TEST(RecordingCsv, RoundTripIsBitExact) {
   EXPECT_EQ(back->metadata.at("note"), "synthetic");
   EXPECT_EQ(back->metadata.at("csv_dialect"), "recording");
   EXPECT_TRUE(anyWarningHas(*back, "a warning that must survive"));
+  // So do the first sample's absolute time, the start time and the sections.
+  EXPECT_EQ(back->first_sample_unix_s, r.first_sample_unix_s);
+  EXPECT_EQ(back->start_time_utc, "2021-01-09T15:28:24Z");
+  ASSERT_EQ(back->sections.size(), 2u);
+  EXPECT_EQ(back->sections[1].label, "z_rot");
+  EXPECT_EQ(back->sections[1].start, 0u);
+  EXPECT_EQ(back->sections[1].end, 2u);
   // Its kind and location come back from the sidecar's "warning_details".
   ASSERT_EQ(back->warnings.size(), 1u);
   EXPECT_EQ(back->warnings[0].kind, WarningKind::SamplesLost);
@@ -211,7 +222,8 @@ TEST(RecordingCsv, ErrorsNameLineAndColumn) {
   raw.rate_hz = 204.8;
   auto bad = readRecordingCsvBuffer(latin1, raw, "latin1.csv");
   ASSERT_TRUE(bad) << bad.error().message;
-  EXPECT_NE(bad->metadata.at("imucal_sections").find("x_a\xef\xbf\xbd"), std::string::npos);
+  ASSERT_EQ(bad->sections.size(), 1u);
+  EXPECT_EQ(bad->sections[0].label, "x_a\xf6");  // bytes kept; JSON output replaces them
   r = readRecordingCsvBuffer("", {}, "nothing.csv");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("empty file"), std::string::npos);
@@ -287,16 +299,18 @@ TEST(RecordingCsv, ImucalAnnotatedSessionSectionsAndUnits) {
   EXPECT_EQ(r->acc_m_s2[1028], Eigen::Vector3d(-2052.0, -28.0, -73.0));
   EXPECT_EQ(r->gyr_rad_s[1028], Eigen::Vector3d(1.0, 0.0, -5.0));
   EXPECT_DOUBLE_EQ(r->t_s[1028], 1028 / 204.8);
-  const auto sec = nlohmann::json::parse(r->metadata.at("imucal_sections"));
-  const std::map<std::string, std::pair<int, int>> expected = {
-      {"x_p", {0, 1028}},      {"x_a", {1028, 2089}},   {"y_p", {2089, 2823}},
-      {"y_a", {2823, 3671}},   {"z_p", {3671, 4552}},   {"z_a", {4552, 5596}},
-      {"x_rot", {5596, 6901}}, {"y_rot", {6901, 7994}}, {"z_rot", {7994, 9414}}};
-  ASSERT_EQ(sec.size(), expected.size());
-  for (const auto& [label, se] : expected) {
-    EXPECT_EQ(sec.at(label).at("start").get<int>(), se.first) << label;
-    EXPECT_EQ(sec.at(label).at("end").get<int>(), se.second) << label;
+  // The sections in file order, as typed ranges (no JSON text in the metadata).
+  const std::vector<std::tuple<std::string, std::size_t, std::size_t>> expected = {
+      {"x_p", 0, 1028},      {"x_a", 1028, 2089},   {"y_p", 2089, 2823},
+      {"y_a", 2823, 3671},   {"z_p", 3671, 4552},   {"z_a", 4552, 5596},
+      {"x_rot", 5596, 6901}, {"y_rot", 6901, 7994}, {"z_rot", 7994, 9414}};
+  ASSERT_EQ(r->sections.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(r->sections[i].label, std::get<0>(expected[i])) << i;
+    EXPECT_EQ(r->sections[i].start, std::get<1>(expected[i])) << i;
+    EXPECT_EQ(r->sections[i].end, std::get<2>(expected[i])) << i;
   }
+  EXPECT_EQ(r->metadata.count("imucal_sections"), 0u);
   EXPECT_TRUE(r->warnings.empty());
 
   // Converted to the recording CSV, the raw numbers, units and sections survive.
@@ -306,7 +320,12 @@ TEST(RecordingCsv, ImucalAnnotatedSessionSectionsAndUnits) {
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(back->metadata.at("csv_dialect"), "recording");
   EXPECT_EQ(back->metadata.at("source_csv_dialect"), "imucal");
-  EXPECT_EQ(back->metadata.at("imucal_sections"), r->metadata.at("imucal_sections"));
+  ASSERT_EQ(back->sections.size(), r->sections.size());
+  for (std::size_t i = 0; i < r->sections.size(); ++i) {
+    EXPECT_EQ(back->sections[i].label, r->sections[i].label) << i;
+    EXPECT_EQ(back->sections[i].start, r->sections[i].start) << i;
+    EXPECT_EQ(back->sections[i].end, r->sections[i].end) << i;
+  }
   EXPECT_EQ(back->units.acc, "a.u.");
   EXPECT_EQ(back->acc_m_s2, r->acc_m_s2);
   EXPECT_EQ(back->gyr_rad_s, r->gyr_rad_s);
@@ -469,5 +488,37 @@ TEST(RecordingCsv, AllChannelsRoundTripBroadAndNilsPodTracks) {
     EXPECT_EQ(back->extra, rec->extra);
     EXPECT_EQ(back->counter, rec->counter);
   }
+  fs::remove_all(dir);
+}
+
+// A sidecar written before the typed members existed held them as metadata text; they are
+// read into the members, a malformed section is a warning naming the sidecar.
+TEST(RecordingCsv, OlderSidecarMetadataTextBecomesTypedMembers) {
+  const std::string dir = tempDir();
+  const std::string path = dir + "/old.csv";
+  Recording r = randomRecording(20, false, false);
+  r.first_sample_unix_s.reset();
+  r.start_time_utc.clear();
+  r.sections.clear();
+  r.warnings.clear();
+  ASSERT_TRUE(writeRecordingCsv(r, path));
+  spit(path + ".json", R"({"rate_hz": 204.8, "metadata": {
+      "first_sample_unix_s": "1610206104.125", "start_time_utc": "2021-01-09T15:28:24Z",
+      "imucal_sections": "{\"x_p\": {\"start\": 2, \"end\": 9}, \"x_a\": {\"start\": 9, \"end\": 99}}"}})");
+  auto back = readRecordingCsv(path);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->first_sample_unix_s, 1610206104.125);
+  EXPECT_EQ(back->start_time_utc, "2021-01-09T15:28:24Z");
+  ASSERT_EQ(back->sections.size(), 1u);  // x_a ends past the 20 samples
+  EXPECT_EQ(back->sections[0].label, "x_p");
+  EXPECT_EQ(back->sections[0].start, 2u);
+  EXPECT_EQ(back->sections[0].end, 9u);
+  EXPECT_EQ(back->metadata.count("imucal_sections"), 0u);
+  EXPECT_EQ(back->metadata.count("first_sample_unix_s"), 0u);
+  ASSERT_EQ(back->warnings.size(), 1u);
+  EXPECT_EQ(back->warnings[0].kind, WarningKind::Metadata);
+  EXPECT_EQ(back->warnings[0].where.file, path + ".json");
+  EXPECT_EQ(back->warnings[0].where.field, "sections");
+  EXPECT_NE(back->warnings[0].message.find("section 2"), std::string::npos) << back->warnings[0].message;
   fs::remove_all(dir);
 }

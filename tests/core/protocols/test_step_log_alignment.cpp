@@ -98,9 +98,7 @@ TEST(StepLogAlignment, FerrarisLogOnAnOffClockGivesTheCalibrationOfTheTrueSteps)
     const double clock0 = 1.8e9 + 1234.5;
     const double sensorClockError = seed == 2 ? -7.35 : 4.3;  // the sensor's RTC is this far off
     Recording rec = sim.recording;
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.3f", clock0 + sensorClockError);
-    rec.metadata["first_sample_unix_s"] = buf;
+    rec.first_sample_unix_s = clock0 + sensorClockError;
     const auto log = operatorLog(p, sim, clock0, seed);
 
     auto a = alignStepLog(p, log, rec);
@@ -151,7 +149,7 @@ TEST(StepLogAlignment, StepsWithoutTimestampsAreFoundBySearchingTheWholeRecordin
   const Protocol p = load("steps18-pitch");
   const auto sim = simulateProtocol(p, realistic(4));
   Recording rec = sim.recording;
-  rec.metadata.erase("first_sample_unix_s");
+  rec.first_sample_unix_s.reset();
   // The computer clock starts anywhere; the sensor was started 30 s before the log.
   Recording longer = rec;
   const double pre = 30.0;

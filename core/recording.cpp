@@ -78,7 +78,6 @@ std::optional<WarningKind> warningKindFromString(std::string_view name) {
   return std::nullopt;
 }
 
-std::ostream& operator<<(std::ostream& os, const Warning& w) { return os << w.message; }
 
 std::string Recording::checkConsistent() const {
   const std::size_t count = n();

@@ -97,15 +97,5 @@ std::vector<std::string> warningTexts(const Recording& rec);
 /// The kind named by toString(WarningKind) ("samples_lost", ...); nullopt for any other text.
 std::optional<WarningKind> warningKindFromString(std::string_view name);
 
-/// A warning written as text (a log line, "warning: ..." on stderr) is its message.
-std::ostream& operator<<(std::ostream& os, const Warning& w);
-/// `prefix + w` is the prefix followed by the warning's message.
-inline std::string operator+(const std::string& prefix, const Warning& w) { return prefix + w.message; }
-/// A warning in a JSON list of warnings is its message (the CLI's "warnings": [text, ...]);
-/// the kind and location are written where a format asks for them ("warning_details").
-template <class BasicJson>
-void to_json(BasicJson& j, const Warning& w) {
-  j = w.message;
-}
 
 }  // namespace gimballab::core

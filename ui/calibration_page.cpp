@@ -309,12 +309,15 @@ void CalibrationPage::setRecording(std::shared_ptr<const core::Recording> rec) {
   // Calibration time: the recording's start, else the file's modification time, else now.
   QDateTime when = QDateTime::currentDateTimeUtc();
   bool fromRecording = false;
-  for (const char* key : {"start_time_utc", "first_sample_time"})
-    if (auto it = r.metadata.find(key); !fromRecording && it != r.metadata.end())
-      if (auto t = cal::parseCalTime(it->second); t.has_value()) {
-        when = QDateTime::fromSecsSinceEpoch(t->time_since_epoch().count(), QTimeZone::utc());
-        fromRecording = true;
-      }
+  if (r.first_sample_unix_s) {
+    when = QDateTime::fromMSecsSinceEpoch(static_cast<qint64>(std::llround(*r.first_sample_unix_s * 1000.0)), QTimeZone::utc());
+    fromRecording = true;
+  } else if (!r.start_time_utc.empty()) {
+    if (auto t = cal::parseCalTime(r.start_time_utc); t.has_value()) {
+      when = QDateTime::fromSecsSinceEpoch(t->time_since_epoch().count(), QTimeZone::utc());
+      fromRecording = true;
+    }
+  }
   if (!fromRecording && !r.source_path.empty()) {
     const QFileInfo fi(QString::fromStdString(r.source_path));
     if (fi.exists()) when = fi.lastModified().toUTC();

@@ -123,7 +123,7 @@ int runCalibrate(const CalibrateOptions& o) {
         {"quality", cal::qualityToJson(*r, outcome.grades)},
         {"warnings", r->warnings},
         {"notes", notes},
-        {"load_warnings", rec->warnings},
+        {"load_warnings", core::warningTexts(*rec)},
         {"change_vs_previous", change},
         {"calibration", nlohmann::json::parse(core::jsonText(cal::calibrationToJson(r->info)))}};
     printJson(j);

@@ -36,11 +36,11 @@ int runConvert(const ConvertOptions& o) {
                {"sampling_rate_hz", rec->rate_hz},
                {"units",
                 {{"acc", rec->units.acc}, {"gyr", rec->units.isSi() ? "deg/s" : rec->units.gyr}}},
-               {"warnings", rec->warnings}});
+               {"warnings", core::warningTexts(*rec)}});
   } else {
     std::cout << o.out << ": " << rec->n() << " samples at " << rec->rate_hz << " Hz from "
               << rec->format << " file " << o.file << " (metadata in " << o.out << ".json)\n";
-    for (const auto& w : rec->warnings) std::cerr << "warning: " << w << "\n";
+    for (const auto& w : rec->warnings) std::cerr << "warning: " << w.message << "\n";
   }
   return kExitOk;
 }

@@ -87,13 +87,13 @@ int runOrient(const OrientOptions& o) {
                {"cal", o.cal},
                {"n_samples", q->size()},
                {"sampling_rate_hz", data.rate_hz},
-               {"warnings", data.warnings}});
+               {"warnings", core::warningTexts(data)}});
   } else {
     std::cout << o.out << ": " << q->size() << " orientations (" << o.filter << ", init " << o.init << ") from "
               << o.file << "\n";
   }
   // On stderr with --json as well: a script reading the JSON still shows them to its user.
-  for (const auto& w : data.warnings) std::cerr << "warning: " << w << "\n";
+  for (const auto& w : data.warnings) std::cerr << "warning: " << w.message << "\n";
   return kExitOk;
 }
 

@@ -65,8 +65,8 @@ class CalibrationStore {
   Result<StoredCalibration> closest(const std::string& sensor_id, CalTime time,
                                     CalSearch search = CalSearch::Closest,
                                     std::optional<CalType> type = {}) const;
-  /// closest() for a recording: its sensor_id and its start time (metadata "first_sample_time"
-  /// or "start_time_utc", ISO UTC). Error when either is unknown.
+  /// closest() for a recording: its sensor_id and its start time (first_sample_unix_s, else
+  /// start_time_utc). Error when either is unknown.
   Result<StoredCalibration> closestForRecording(const Recording& rec,
                                                 CalSearch search = CalSearch::Closest,
                                                 std::optional<CalType> type = {}) const;

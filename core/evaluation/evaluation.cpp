@@ -204,7 +204,7 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs,
     if (p.error) return std::unexpected(*p.error);
   for (std::size_t i = 0; i < nin; ++i) {
     const Recording& r = *prep[i].rec;
-    for (const auto& w : r.warnings) res.diagnostics.push_back(inputName(inputs[i], i) + ": " + w);
+    for (const auto& w : r.warnings) res.diagnostics.push_back(inputName(inputs[i], i) + ": " + w.message);
     if (prep[i].calibrated)
       res.diagnostics.push_back(inputName(inputs[i], i) + ": calibration applied");
   }

@@ -476,7 +476,7 @@ class TestSessionWizard : public QObject {
     // The sensor's own file: its clock says it started 3.2 s later than it did.
     core::Recording rec = sim.recording;
     rec.true_q_ES.clear();
-    rec.metadata["first_sample_unix_s"] = std::to_string(clock0 + 3.2);
+    rec.first_sample_unix_s = clock0 + 3.2;
     const QString csv = dir.filePath(QStringLiteral("sensor.csv"));
     QVERIFY(core::io::writeRecordingCsv(rec, csv.toStdString()).has_value());
     QVERIFY2(w.importRecording(csv), qPrintable(w.lastError()));

@@ -3,14 +3,16 @@
 # only what they use; gimballab_core is the umbrella that links them all.
 set(GIMBALLAB_CORE_MODULES math io session calibration filters gimbal protocols evaluation guided)
 
-add_library(gimballab_core_base STATIC recording.cpp result_table.cpp)
+add_library(gimballab_core_base STATIC recording.cpp result_table.cpp resource_paths.cpp)
 target_include_directories(gimballab_core_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(gimballab_core_base
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE gimballab_warnings)
-target_compile_definitions(gimballab_core_base PUBLIC
-  GIMBALLAB_VERSION="${PROJECT_VERSION}"
-  GIMBALLAB_RESOURCES_DIR="${GIMBALLAB_RESOURCES_DIR}")
+target_compile_definitions(gimballab_core_base PUBLIC GIMBALLAB_VERSION="${PROJECT_VERSION}")
+# The data search path (resource_paths.hpp) falls back to the source tree only for a program
+# run from this build folder; no other file sees these folders.
+set_source_files_properties(resource_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "GIMBALLAB_BUILD_DIR=\"${PROJECT_BINARY_DIR}\";GIMBALLAB_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 set_target_properties(gimballab_core_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # gimballab_core_module(NAME SOURCES a.cpp ... [DEPS other_module ...] [LIBS target ...])

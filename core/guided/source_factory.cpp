@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "core/io/recording_loader.hpp"
+#include "core/resource_paths.hpp"
 
 namespace gimballab::core::guided {
 
@@ -38,11 +39,7 @@ Result<Recording> SimulatorStream::read(double max_wait_s) {
 std::vector<std::string> deviceProfileSearchPath() {
   std::vector<std::string> dirs;
   if (const char* env = std::getenv("GIMBALLAB_DEVICES"); env && *env) dirs.emplace_back(env);
-  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg)
-    dirs.push_back(std::string(xdg) + "/GimbalLab/devices");
-  else if (const char* home = std::getenv("HOME"); home && *home)
-    dirs.push_back(std::string(home) + "/.local/share/GimbalLab/devices");
-  dirs.push_back(std::string(GIMBALLAB_RESOURCES_DIR) + "/devices");
+  for (auto& dir : dataSearchPath("devices")) dirs.push_back(std::move(dir));
   return dirs;
 }
 

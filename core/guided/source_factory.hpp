@@ -76,9 +76,9 @@ struct ProfileEntry {
   std::string name;  ///< its "name", or the file name when it cannot be read
   std::string problem;  ///< why it cannot be used, empty when it can
 };
-/// Folders searched for device profiles, first match wins: GIMBALLAB_DEVICES (if set), the
-/// user's folder ($XDG_DATA_HOME or ~/.local/share)/GimbalLab/devices, the bundled
-/// resources/devices.
+/// Folders searched for device profiles, first match wins: GIMBALLAB_DEVICES (if set), then
+/// core::dataSearchPath("devices") (the user's $XDG_DATA_HOME/gimballab/devices, the installed
+/// share/gimballab/devices, ...; core/resource_paths.hpp).
 std::vector<std::string> deviceProfileSearchPath();
 /// Every *.json profile on the search path (one per file name, user profiles first).
 std::vector<ProfileEntry> listDeviceProfiles();

@@ -9,6 +9,8 @@
 #include <set>
 #include <sstream>
 
+#include "core/resource_paths.hpp"
+
 namespace gimballab::core::protocols {
 
 namespace fs = std::filesystem;
@@ -229,10 +231,7 @@ std::vector<std::string> protocolSearchPath() {
       start = colon + 1;
     }
   }
-  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg) dirs.push_back(std::string(xdg) + "/GimbalLab/protocols");
-  else if (const char* home = std::getenv("HOME"); home && *home) dirs.push_back(std::string(home) + "/.local/share/GimbalLab/protocols");
-  if (const char* res = std::getenv("GIMBALLAB_RESOURCES"); res && *res) dirs.push_back(std::string(res) + "/protocols");
-  dirs.push_back(std::string(GIMBALLAB_RESOURCES_DIR) + "/protocols");
+  for (auto& dir : dataSearchPath("protocols")) dirs.push_back(std::move(dir));
   return dirs;
 }
 

@@ -75,8 +75,9 @@ struct Protocol {
 Result<Protocol> parseProtocol(const std::string& json_text, const std::string& where);
 /// Loads one protocol file.
 Result<Protocol> loadProtocolFile(const std::string& path);
-/// Folders searched for protocols, in order: $GIMBALLAB_PROTOCOLS (colon-separated), the user's
-/// folder ($XDG_DATA_HOME or ~/.local/share)/GimbalLab/protocols, the bundled resources.
+/// Folders searched for protocols, in order: $GIMBALLAB_PROTOCOLS (colon-separated), then
+/// core::dataSearchPath("protocols") (the user's $XDG_DATA_HOME/gimballab/protocols, the
+/// installed share/gimballab/protocols, ...; core/resource_paths.hpp).
 std::vector<std::string> protocolSearchPath();
 /// All protocols found on the search path (first definition of a name wins), sorted by name.
 /// Files that fail to parse are reported in `problems` and skipped.

@@ -96,6 +96,8 @@ std::vector<std::string> EvaluationOptions::validate() const {
   for (const auto& s : rest.validate()) p.push_back("rest sections: " + s);
   if (calibration)
     for (const auto& s : calibration->validate()) p.push_back("calibration: " + s);
+  if (gimbal)
+    for (const auto& s : gimbal->validate()) p.push_back("gimbal model: " + s);
   for (const auto& [label, cal] : sensor_calibrations)
     for (const auto& s : cal.validate()) p.push_back("calibration of sensor '" + label + "': " + s);
   return p;
@@ -235,7 +237,7 @@ Result<EvaluationResult> evaluate(const std::vector<EvaluationInput>& inputs,
   std::vector<double> dial_deg;
   std::vector<std::string> step_ids;
   for (std::size_t s : static_idx) {
-    expected.push_back(protocol.steps[s].expected_q_ES);
+    expected.push_back(referenceQ_ES(protocol.steps[s], options.gimbal));
     dial_deg.push_back(protocol.steps[s].dials.outer_deg);
     step_ids.push_back(protocol.steps[s].id);
   }

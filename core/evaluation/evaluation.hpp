@@ -40,6 +40,7 @@
 
 #include "core/calibration/calibration_info.hpp"
 #include "core/evaluation/aggregation.hpp"
+#include "core/evaluation/gimbal_calibration.hpp"
 #include "core/evaluation/static_sections.hpp"
 #include "core/evaluation/step_errors.hpp"
 #include "core/filters/filter_common.hpp"
@@ -90,6 +91,10 @@ struct EvaluationOptions {
   unsigned threads = 0;
   /// Progress and cancel. Default none.
   EvaluationProgressFn progress;
+  /// Calibrated gimbal model (gimbal-cal's GIMBAL.json): the reference orientations of the
+  /// static steps come from this chain instead of the ideal one (gimbal_calibration.hpp
+  /// referenceQ_ES). Default none: the ideal gimbal.
+  std::optional<::gimballab::core::gimbal::GimbalErrors> gimbal;
   /// Problems of the options (empty when valid): unknown filter or parameter, bad detector
   /// settings, duplicate filter names.
   std::vector<std::string> validate() const;

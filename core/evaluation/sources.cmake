@@ -5,4 +5,5 @@ gimballab_core_module(evaluation
     evaluation/aggregation.cpp
     evaluation/evaluation.cpp
     evaluation/evaluation_tables.cpp
+    evaluation/gimbal_calibration.cpp
   DEPS math protocols filters io calibration)

@@ -5,6 +5,7 @@ gimballab_core_module(filters
     filters/madgwick.cpp
     filters/mahony.cpp
     filters/vqf.cpp
+    filters/offline_smoother.cpp
     filters/filter_registry.cpp
     filters/broad_metric.cpp
     filters/filter_speed.cpp

@@ -6,4 +6,5 @@ gimballab_core_module(evaluation
     evaluation/evaluation.cpp
     evaluation/evaluation_tables.cpp
     evaluation/gimbal_calibration.cpp
+    evaluation/replay_model.cpp
   DEPS math protocols filters io calibration)

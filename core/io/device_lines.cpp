@@ -44,6 +44,8 @@ std::vector<Problem> problemsOf(const DeviceProfile& p) {
     out.push_back({"rate_hz", "rate_hz must be a positive number"});
   if (!std::isfinite(p.stall_s) || p.stall_s <= 0.0)
     out.push_back({"stall_s", "stall_s must be a positive number"});
+  if (!std::isfinite(p.counter_modulo) || p.counter_modulo < 0.0 || p.counter_modulo != std::floor(p.counter_modulo))
+    out.push_back({"counter.modulo", "counter modulo must be a non-negative integer (0: the counter never wraps)"});
   return out;
 }
 
@@ -144,6 +146,18 @@ Result<DeviceProfile> parseDeviceProfile(std::string_view text, std::string wher
   p.baud = static_cast<std::int32_t>(*baud);
   p.rate_hz = *rate;
   p.stall_s = *stall;
+  if (const auto c = o.find("counter"); c != o.end()) {
+    if (c->is_boolean()) {
+      p.counter = c->get<bool>();
+    } else if (c->is_object()) {
+      p.counter = true;
+      auto modulo = number(*c, "modulo", "counter.", 0.0, false);
+      if (!modulo) return std::unexpected(modulo.error());
+      p.counter_modulo = *modulo;
+    } else {
+      return bad("counter", "field 'counter' must be true / false or an object {\"modulo\": N}");
+    }
+  }
   for (const std::string sensor : {"acc", "gyr"}) {
     const auto it = o.find(sensor);
     if (it == o.end() || !it->is_object())
@@ -259,14 +273,15 @@ void DeviceLineDecoder::decodeLine(std::string_view line, Recording& out) {
     return reject(line, "line longer than " + std::to_string(kMaxLine) + " characters");
   const std::string_view trimmed = trim(line);
   if (trimmed.empty() || trimmed.front() == '#') return;
-  double v[7];
+  const std::size_t want = m_profile.counter ? 8 : 7;
+  double v[8];
   std::size_t fields = 0;
   std::size_t from = 0;
   for (;;) {
     const std::size_t comma = trimmed.find(',', from);
     const std::string_view field = trimmed.substr(
         from, comma == std::string_view::npos ? std::string_view::npos : comma - from);
-    if (fields < 7) {
+    if (fields < want) {
       const auto x = toNumber(field);
       // Counted first, reported after the field count is known (a wrong count wins).
       v[fields] = x && std::isfinite(*x) ? *x : std::nan("");
@@ -275,11 +290,26 @@ void DeviceLineDecoder::decodeLine(std::string_view line, Recording& out) {
     if (comma == std::string_view::npos) break;
     from = comma + 1;
   }
-  if (fields != 7)
-    return reject(line, "expected 7 fields t_ms,ax,ay,az,gx,gy,gz, got " + std::to_string(fields));
-  for (std::size_t i = 0; i < 7; ++i)
+  if (fields != want)
+    return reject(line, m_profile.counter ? "expected 8 fields t_ms,ax,ay,az,gx,gy,gz,counter, got " + std::to_string(fields)
+                                          : "expected 7 fields t_ms,ax,ay,az,gx,gy,gz, got " + std::to_string(fields));
+  for (std::size_t i = 0; i < want; ++i)
     if (std::isnan(v[i]))
       return reject(line, "field " + std::to_string(i + 1) + " is not a finite number");
+  if (m_profile.counter) {
+    const double c = v[7];
+    if (c < 0.0 || c != std::floor(c) || (m_profile.counter_modulo > 0.0 && c >= m_profile.counter_modulo))
+      return reject(line, "field 8 (counter) must be an integer from 0" +
+                              (m_profile.counter_modulo > 0.0 ? " below " + std::to_string(static_cast<long long>(m_profile.counter_modulo))
+                                                              : std::string()));
+    if (m_lastCounter) {
+      double step = c - *m_lastCounter;
+      if (step <= 0.0 && m_profile.counter_modulo > 0.0) step += m_profile.counter_modulo;  // wrapped
+      // A counter that did not advance or went back without a wrap: a restart, no drops.
+      if (step > 1.0 && step < 1e12) m_counterDrops += static_cast<std::int64_t>(step) - 1;
+    }
+    m_lastCounter = c;
+  }
 
   const double t_ms = v[0];
   if (!m_firstMs) m_firstMs = t_ms;
@@ -335,6 +365,7 @@ double DeviceLineDecoder::measuredRate_hz() const {
 }
 
 std::int64_t DeviceLineDecoder::droppedSamples() const {
+  if (m_profile.counter) return m_counterDrops;
   // Saturates at kMany (time stamps jumping by years are a broken clock, not drops).
   constexpr std::int64_t kMany = std::int64_t{1} << 40;
   const double dt = interval_s();

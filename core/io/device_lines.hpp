@@ -14,6 +14,10 @@
 ///   ax..az accelerometer, gx..gz gyroscope, in the sensor frame, as numbers whose unit and
 ///          scale the device profile gives: value_in_unit = number * scale, with the acc unit
 ///          "g" or "m/s^2" and the gyr unit "deg/s" or "rad/s"
+///   counter a non-negative integer counting the samples on the device (optional, profile key
+///          "counter"): a jump by more than one counts the samples between as dropped (modulo
+///          the counter's wrap, "counter": {"modulo": 65536}); a step back without a wrap is a
+///          restart
 ///   Empty lines and lines starting with '#' (banners, comments) are ignored. Any other line
 ///   that is not exactly seven finite numbers is malformed: it is counted and reported with
 ///   its text and line number, and the stream goes on. Any line longer than 256 characters
@@ -31,7 +35,7 @@
 /// Device profile (resources/devices/*.json):
 ///   {"format": "gimballab-device", "name": "...", "baud": 115200,
 ///    "acc": {"unit": "g", "scale": 0.00048828125}, "gyr": {"unit": "deg/s", "scale": 0.0609756},
-///    "rate_hz": 100, "stall_s": 1}
+///    "rate_hz": 100, "stall_s": 1, "counter": {"modulo": 65536}}   (counter optional)
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -54,6 +58,8 @@ struct DeviceProfile {
   double gyr_scale = 1.0;                   ///< number * scale = value in gyr_unit. Default: 1
   double rate_hz = 100.0;                   ///< nominal (expected) sampling rate, Hz. Default: 100
   double stall_s = 1.0;                     ///< silence before "no data" is reported, s. Default: 1
+  bool counter = false;                     ///< lines end with a sample counter (8 fields). Default: no
+  double counter_modulo = 0.0;              ///< the counter wraps to 0 at this value; 0 = never
 
   /// Factor from a line's acc number to m/s^2 (scale times 9.81 for g).
   double accToSi() const;
@@ -114,6 +120,9 @@ class DeviceLineDecoder {
   std::int64_t droppedSamples() const;
   /// Time-stamp gaps (steps longer than kGapIntervals nominal intervals) seen.
   std::int64_t gapCount() const { return m_gapCount; }
+  /// Samples missing by the device's sample counter (profile with "counter"; 0 without):
+  /// with a counter, droppedSamples() is this count, the time stamps only time the samples.
+  std::int64_t counterDrops() const { return m_counterDrops; }
 
  private:
   void decodeLine(std::string_view raw, Recording& out);
@@ -133,6 +142,8 @@ class DeviceLineDecoder {
   std::int64_t m_regularCount = 0;
   std::map<double, std::int64_t> m_gaps_s;  // gap length, s -> how often (few distinct lengths)
   std::int64_t m_gapCount = 0;
+  std::optional<double> m_lastCounter;
+  std::int64_t m_counterDrops = 0;
   std::vector<MalformedLine> m_malformed;
 };
 

@@ -211,6 +211,20 @@ SerialStream::~SerialStream() { close(); }
 
 bool isSupportedBaud(int baud) { return baudConstant(baud).has_value(); }
 
+std::string serialPermissionHintForErrno(const std::string& path, int err) {
+  if (err != EACCES && err != EPERM) return {};
+  return "you are not allowed to open " + path +
+         ": your user must be in the \"dialout\" group, which owns the serial ports. Add yourself with "
+         "the command  sudo usermod -aG dialout $USER  and then log out and log in again (or restart) so "
+         "that the new group takes effect";
+}
+
+std::string serialPermissionHint(const std::string& path) {
+  if (::access(path.c_str(), F_OK) != 0) return {};
+  if (::access(path.c_str(), R_OK | W_OK) == 0) return {};
+  return serialPermissionHintForErrno(path, errno);
+}
+
 Result<void> SerialStream::open() {
   if (m_fd >= 0) return {};
   const Where at{m_path, {}, {}, {}};
@@ -221,9 +235,7 @@ Result<void> SerialStream::open() {
     const int err = errno;
     std::string msg = name() + ": cannot open (" + std::strerror(err) + ")";
     if (err == EACCES || err == EPERM)
-      msg +=
-          ": the user must be in the \"dialout\" group to use serial ports (sudo usermod -aG "
-          "dialout $USER, then log in again)";
+      msg += ": " + serialPermissionHintForErrno(m_path, err);
     else if (err == ENOENT)
       msg += ": no such port; is the device plugged in?";
     return fail(ErrorKind::Device, std::move(msg), at);

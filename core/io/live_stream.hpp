@@ -39,6 +39,9 @@ class LiveStream {
   virtual std::vector<MalformedLine> takeMalformed() { return {}; }
   /// The line decoder (counts, measured rate, drops), null for sources without one.
   virtual const DeviceLineDecoder* decoder() const { return nullptr; }
+  /// Samples the device's own sample counter shows missing so far (a line profile with a
+  /// counter, a NilsPod over Bluetooth LE); 0 without a counter.
+  virtual std::int64_t counterDrops() const { return decoder() ? decoder()->counterDrops() : 0; }
   /// "udp 0.0.0.0:5005", "serial /dev/ttyACM0".
   virtual std::string name() const = 0;
   /// The source has delivered everything it will (a simulated operator done, a recording
@@ -98,6 +101,14 @@ class SerialStream final : public LiveStream {
   DeviceLineDecoder m_decoder;
   int m_fd = -1;
 };
+
+/// The plain-words hint when the current user may not open the serial port `path` (the device
+/// file denies read / write access, EACCES): serial ports belong to the "dialout" group and
+/// the user must be added to it with `sudo usermod -aG dialout $USER`, then log in again.
+/// Empty when access is allowed or the port does not exist.
+std::string serialPermissionHint(const std::string& path);
+/// The same hint for an errno of a failed open() (EACCES or EPERM), else empty.
+std::string serialPermissionHintForErrno(const std::string& path, int err);
 
 /// Whether a serial baud rate is supported (the termios rates from 50 to 4000000 baud).
 bool isSupportedBaud(int baud);

@@ -8,5 +8,8 @@ gimballab_core_module(io
     io/io_bench.cpp
     io/device_lines.cpp
     io/live_stream.cpp
+    io/stream_statistics.cpp
+    io/nilspod_ble_codec.cpp
+    io/nilspod_ble_transport.cpp
   DEPS math
   LIBS hdf5::hdf5)

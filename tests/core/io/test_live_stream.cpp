@@ -295,7 +295,9 @@ TEST(SerialStream, PermissionDeniedNamesTheDialoutGroup) {
     return !s.has_value() && s.error().kind == ErrorKind::Device &&
            s.error().message.find(path) != std::string::npos &&
            s.error().message.find("Permission denied") != std::string::npos &&
-           s.error().message.find("must be in the \"dialout\" group") != std::string::npos;
+           s.error().message.find("must be in the \"dialout\" group") != std::string::npos &&
+           s.error().message.find("sudo usermod -aG dialout $USER") != std::string::npos &&
+           serialPermissionHint(path).find("\"dialout\"") != std::string::npos;
   };
   if (::geteuid() == 0) {
     const pid_t child = ::fork();

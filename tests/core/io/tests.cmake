@@ -7,5 +7,6 @@ gimballab_add_gtest(test_io
     core/io/test_load_progress.cpp
     core/io/test_device_lines.cpp
     core/io/test_live_stream.cpp
+    core/io/test_nilspod_ble.cpp
     core/io/test_nonfinite.cpp
   LINK gimballab_core_io hdf5::hdf5)

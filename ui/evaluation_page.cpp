@@ -42,6 +42,18 @@ namespace {
 const QColor kSeries[] = {QColor(214, 39, 40), QColor(31, 119, 180), QColor(44, 160, 44), QColor(255, 127, 14),
                           QColor(148, 103, 189), QColor(140, 86, 75), QColor(227, 119, 194), QColor(127, 127, 127)};
 
+/// The bootstrap intervals at the level chosen on `page` (its "ciLevel" box), or none.
+std::optional<ev::EvaluationIntervals> intervalsFor(const QWidget* page, const ev::EvaluationResult& r) {
+  const auto* box = page->findChild<QComboBox*>(QStringLiteral("ciLevel"));
+  const double level = box ? box->currentData().toDouble() : 0.0;
+  if (!(level > 0.0)) return std::nullopt;
+  ev::BootstrapParams p;
+  p.level_pct = level;
+  auto ci = ev::bootstrapEvaluation(r, p);
+  if (!ci) return std::nullopt;
+  return std::move(*ci);
+}
+
 QCustomPlot* stepPlot(const QString& title, QWidget* parent) {
   auto* p = new QCustomPlot(parent);
   p->plotLayout()->insertRow(0);
@@ -130,6 +142,20 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   connect(m_runButton, &QPushButton::clicked, this, &EvaluationPage::run);
   connect(m_cancelButton, &QPushButton::clicked, this, &EvaluationPage::cancel);
   for (QComboBox* c : {m_sections, m_aggregation}) connect(c, &QComboBox::currentIndexChanged, this, &EvaluationPage::scheduleRerun);
+  // Bootstrap intervals of the RMSEs (core/evaluation/bootstrap.hpp): shown and exported with
+  // the table; changing the level redraws the table without re-running the filters.
+  auto* ciLevel = new QComboBox(this);
+  ciLevel->setObjectName(QStringLiteral("ciLevel"));
+  ciLevel->addItem(tr("none"), 0.0);
+  ciLevel->addItem(tr("90 % bootstrap CI"), 90.0);
+  ciLevel->addItem(tr("95 % bootstrap CI"), 95.0);
+  ciLevel->addItem(tr("99 % bootstrap CI"), 99.0);
+  ciLevel->setToolTip(tr("Percentile bootstrap over the repetitions (2000 resamples, seed 1) for every RMSE, "
+                         "and the paired comparison of the filters; with few repetitions the interval is too narrow "
+                         "(5 repetitions: 57 to 84 % coverage at a nominal 95 %)."));
+  connect(ciLevel, &QComboBox::currentIndexChanged, this, [this] {
+    if (m_result && !m_running) showResult();
+  });
 
   auto* left = new QWidget(this);
   auto* ll = new QVBoxLayout(left);
@@ -141,6 +167,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   form->addRow(tr("Calibration"), calRow);
   form->addRow(tr("Static sections"), m_sections);
   form->addRow(tr("Table"), m_aggregation);
+  form->addRow(tr("Uncertainty"), ciLevel);
   ll->addLayout(form);
   auto* recBox = new QGroupBox(tr("Recordings (repetitions)"), left);
   auto* rl = new QVBoxLayout(recBox);
@@ -446,7 +473,18 @@ void EvaluationPage::showResult() {
   const auto& r = *m_result;
   const auto& protocol =
       m_protocols[static_cast<std::size_t>(std::max(0, m_protocol->currentIndex()))];
-  m_shown = protocol.name == r.protocol ? ev::evaluationTable(r, protocol) : ev::evaluationTable(r);
+  const std::optional<ev::EvaluationIntervals> ci = intervalsFor(this, r);
+  if (ci)
+    m_shown = protocol.name == r.protocol ? ev::evaluationTable(r, protocol, *ci) : ev::evaluationTable(r, *ci);
+  else
+    m_shown = protocol.name == r.protocol ? ev::evaluationTable(r, protocol) : ev::evaluationTable(r);
+  if (ci)
+    for (const auto& c : ci->comparisons)
+      m_shown.notes.push_back(
+          "Paired, " + c.sensor + ": " + c.filter_a + " - " + c.filter_b + " roll " +
+          core::formatFixed(c.roll_diff_deg, 3) + " [" + core::formatFixed(c.roll.lo_deg, 3) + ", " +
+          core::formatFixed(c.roll.hi_deg, 3) + "] deg, pitch " + core::formatFixed(c.pitch_diff_deg, 3) + " [" +
+          core::formatFixed(c.pitch.lo_deg, 3) + ", " + core::formatFixed(c.pitch.hi_deg, 3) + "] deg");
   m_table->clear();
   m_table->setColumnCount(static_cast<int>(m_shown.headers.size()));
   QStringList headers;
@@ -523,7 +561,10 @@ QString EvaluationPage::exportCsv(const QString& dir) const {
   std::vector<ev::InputLabel> labels;
   for (const auto& in : m_inputs)
     labels.push_back({in.rec->source_path, in.sensor.toStdString(), in.repetition});
-  if (auto w = ev::writeEvaluationFolder(dir.toStdString(), *m_result, labels); !w)
+  const std::optional<ev::EvaluationIntervals> ci = intervalsFor(this, *m_result);
+  if (auto w = ci ? ev::writeEvaluationFolder(dir.toStdString(), *m_result, labels, *ci)
+                  : ev::writeEvaluationFolder(dir.toStdString(), *m_result, labels);
+      !w)
     return QString::fromStdString(w.error().message);
   return {};
 }

@@ -18,6 +18,7 @@
 #include "ui/calibration_page.hpp"
 #include "ui/evaluation_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/noise_page.hpp"
 #include "ui/recording_loader_service.hpp"
 #include "ui/recording_page.hpp"
 #include "ui/session_wizard.hpp"
@@ -45,6 +46,7 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_tabs->addTab(m_calibration, tr("Calibration"));
   m_evaluation = new EvaluationPage(this);
   m_tabs->addTab(m_evaluation, tr("Evaluation"));
+  m_tabs->addTab(new NoisePage(this), tr("Noise"));
   m_wizard = new SessionWizard(this);
   m_tabs->addTab(m_wizard, tr("Guided session"));
   if (options.mode == QLatin1String("guided")) {

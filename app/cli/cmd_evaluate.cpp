@@ -1,14 +1,17 @@
 // `evaluate FILE... --protocol NAME [--filters gyro,madgwick,mahony] [--cal CAL.json]
 // [--sensor-label-from id|file] [--param filter.k=v ...] [--sections thesis|rest]
-// [--aggregate steps|repetitions] --out DIR [--json]`: the thesis-style evaluation of one or more
+// [--aggregate steps|repetitions] [--ci 95 [--bootstrap N] [--seed S]] --out DIR [--json]`:
+// the thesis-style evaluation of one or more
 // repetitions (CLI contract). Files with the same sensor label are the repetitions of that sensor,
 // in the order given. Writes DIR/steps.csv, DIR/summary.csv and DIR/summary.json.
 #include <algorithm>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "cli/command.hpp"
 #include "core/calibration/calibration_info.hpp"
+#include "core/evaluation/bootstrap.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/evaluation/evaluation_tables.hpp"
 #include "core/filters/filter_registry.hpp"
@@ -34,6 +37,9 @@ struct EvaluateOptions {
   std::string init = "median100";
   std::string out;
   unsigned threads = 0;
+  double ci_pct = 0.0;  // --ci: bootstrap intervals at this level, %; 0 = none
+  int bootstrap = 2000;
+  uint64_t seed = 1;
   bool json = false;
 };
 
@@ -65,6 +71,15 @@ int runEvaluate(const EvaluateOptions& o) {
     eo.init = core::filters::InitMode::First;
   else
     return reportUsage("--init '" + o.init + "': expected median100 or first");
+  ev::BootstrapParams bp;
+  if (o.ci_pct != 0.0) {
+    bp.level_pct = o.ci_pct;
+    bp.n_resamples = o.bootstrap;
+    bp.seed = o.seed;
+    if (const auto p = bp.validate(); !p.empty())
+      return reportUsage((o.ci_pct <= 0.0 || o.ci_pct >= 100.0 ? "--ci: " : "--bootstrap: ") +
+                         p.front());
+  }
   if (o.label_from != "id" && o.label_from != "file")
     return reportUsage("--sensor-label-from '" + o.label_from + "': expected id or file");
 
@@ -128,18 +143,29 @@ int runEvaluate(const EvaluateOptions& o) {
   const fs::path dir(o.out);
   std::vector<ev::InputLabel> labels = ev::inputLabels(inputs);
   for (std::size_t i = 0; i < labels.size() && i < o.files.size(); ++i) labels[i].file = o.files[i];
-  if (auto w = ev::writeEvaluationFolder(o.out, *r, labels); !w)
+  std::optional<ev::EvaluationIntervals> ci;
+  if (o.ci_pct != 0.0) {
+    auto c = ev::bootstrapEvaluation(*r, bp);
+    if (!c) return reportError(c.error().message);
+    ci = std::move(*c);
+  }
+  if (auto w = ci ? ev::writeEvaluationFolder(o.out, *r, labels, *ci)
+                  : ev::writeEvaluationFolder(o.out, *r, labels);
+      !w)
     return reportError(w.error().message);
 
   if (o.json) {
     nlohmann::json j = ev::summaryJson(*r, labels);
+    if (ci) ev::addIntervalsToSummary(j, *ci);
     j["out"] = o.out;
     printJson(j);
     return kExitOk;
   }
   std::cout << r->protocol << ": " << inputs.size() << " recording(s), " << r->sensors.size()
             << " sensor(s)\n"
-            << core::plainText(ev::evaluationTable(*r, *protocol));
+            << core::plainText(ci ? ev::evaluationTable(*r, *protocol, *ci)
+                                  : ev::evaluationTable(*r, *protocol));
+  if (ci && !ci->comparisons.empty()) std::cout << "\n" << core::plainText(ev::comparisonTable(*ci));
   std::cout << "wrote " << (dir / "steps.csv").string() << ", " << (dir / "summary.csv").string()
             << ", " << (dir / "summary.json").string() << "\n";
   for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
@@ -173,6 +199,12 @@ void addEvaluate(CLI::App& app) {
   sub->add_option("--threads", o->threads,
                   "Worker threads for the filter runs (0 = all cores, default)");
   sub->add_option("--out", o->out, "Output directory")->required();
+  sub->add_option("--ci", o->ci_pct,
+                  "Bootstrap confidence intervals of every RMSE at this level, %, e.g. 95 "
+                  "(percentile, over repetitions; adds rmse_*_ci_lo/hi_deg to summary.csv and "
+                  "paired filter comparisons to summary.json)");
+  sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples with --ci. Default 2000");
+  sub->add_option("--seed", o->seed, "Seed of the bootstrap resampling with --ci. Default 1");
   sub->add_flag("--json", o->json, "Print summary.json on stdout");
   sub->callback([o] { exitCode() = runEvaluate(*o); });
 }

@@ -13,6 +13,7 @@ struct SimulateOptions {
   std::string protocol, out, imu = "typical", gimbal = "none", sections_out, truth_out, sensor_id;
   uint64_t seed = 1;
   double rate_hz = 204.8;
+  double hold_s = 0.0;  // > 0: every static step holds this long (static-hold's duration)
   bool truth = false, json = false, exact_timing = false;
 };
 
@@ -42,6 +43,13 @@ int runSimulate(const SimulateOptions& o) {
   auto protocol = protocols::findProtocol(o.protocol);
   if (!protocol) return reportError(protocol.error().message);
   if (!(o.rate_hz > 0.0) || o.rate_hz > 10000.0) return reportUsage("--rate-hz must be in (0, 10000]");
+  if (o.hold_s != 0.0) {
+    // Bounded so that a typo cannot fill the disk: a day at 204.8 Hz is 17.7 M samples.
+    if (!(o.hold_s > 0.0) || o.hold_s > 86400.0) return reportUsage("--hold-s must be in (0, 86400] s");
+    if (protocol->staticSteps().empty())
+      return reportUsage("--hold-s: protocol '" + protocol->name + "' has no static step");
+    for (const std::size_t i : protocol->staticSteps()) protocol->steps[i].hold_s = o.hold_s;
+  }
   gimbal::SimulationParams params;
   params.rate_hz = o.rate_hz;
   params.seed = o.seed;
@@ -89,6 +97,8 @@ void addSimulate(CLI::App& app) {
   sub->add_option("--imu-errors", o->imu, "IMU errors: none, typical or a JSON file")->capture_default_str();
   sub->add_option("--gimbal-errors", o->gimbal, "Gimbal construction errors: none, typical or a JSON file")->capture_default_str();
   sub->add_option("--rate-hz", o->rate_hz, "Sampling rate, Hz")->capture_default_str();
+  sub->add_option("--hold-s", o->hold_s,
+                  "Hold every static step this long, s (e.g. static-hold --hold-s 3600 for the noise analysis)");
   sub->add_option("--sensor-id", o->sensor_id, "Sensor id to record (default sim<seed>)");
   sub->add_flag("--truth", o->truth, "Add the ground-truth columns true_q_w,true_q_x,true_q_y,true_q_z");
   sub->add_option("--sections-out", o->sections_out, "Also write the true imucal section list (JSON)");

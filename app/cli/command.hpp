@@ -55,5 +55,6 @@ void addApplyCal(CLI::App& app);
 void addEvaluate(CLI::App& app);
 void addAlign(CLI::App& app);
 void addSession(CLI::App& app);
+void addNoise(CLI::App& app);
 
 }  // namespace gimballab::cli

@@ -1,7 +1,10 @@
 #include "core/evaluation/evaluation_tables.hpp"
 
+#include "core/json_text.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <utility>
@@ -25,7 +28,24 @@ std::string axisName(const std::string& axis) {
   return axis == "roll" ? "X_S" : axis == "pitch" ? "Y_S" : axis;
 }
 
-ResultTable build(const EvaluationResult& r, const std::string& title) {
+/// The intervals of the row of `ci` for this sensor and filter, or nullptr.
+const RowIntervals* rowIntervals(const EvaluationIntervals* ci, const TableRow& row) {
+  if (!ci) return nullptr;
+  for (const auto& ri : ci->rows)
+    if (ri.sensor == row.sensor && ri.filter == row.filter) return &ri;
+  return nullptr;
+}
+
+std::string intervalsNote(const EvaluationIntervals& ci) {
+  return "CI: " + formatFixed(ci.params.level_pct, 0) +
+         " % percentile bootstrap over the repetitions (" + std::to_string(ci.params.n_resamples) +
+         " resamples, seed " + std::to_string(ci.params.seed) +
+         "); with few repetitions it is too narrow (a nominal 95 % interval from 5 repetitions "
+         "covers 57 to 84 %, from 20 repetitions 85 to 94 %).";
+}
+
+ResultTable build(const EvaluationResult& r, const std::string& title,
+                  const EvaluationIntervals* ci = nullptr) {
   ResultTable t;
   t.title = title;
   const std::size_t n = evaluatedInputs(r);
@@ -73,13 +93,33 @@ ResultTable build(const EvaluationResult& r, const std::string& title) {
     t.keys = {"sensor",         "filter",        "n_repetitions",
               "n_steps",        "rmse_roll_deg", "std_roll_deg",
               "rmse_pitch_deg", "std_pitch_deg", "max_abs_angle_deg"};
-    for (const auto& row : r.table)
-      t.addRow({Cell::label(row.sensor), Cell::label(row.filter), Cell::integer(row.n_repetitions),
-                Cell::integer(row.n_steps), Cell::number(row.roll.rmse_mean_deg, kDegDecimals),
-                Cell::number(row.roll.rmse_std_deg, kDegDecimals),
-                Cell::number(row.pitch.rmse_mean_deg, kDegDecimals),
-                Cell::number(row.pitch.rmse_std_deg, kDegDecimals),
-                Cell::number(row.angle.max_abs_deg, kDegDecimals)});
+    if (ci) {
+      // Short headers (the level is in the note): the table stays readable on a page.
+      const auto at = t.headers.end() - 1;  // before the worst error
+      t.headers.insert(at, {"Roll CI low (deg)", "Roll CI high (deg)", "Pitch CI low (deg)",
+                            "Pitch CI high (deg)"});
+      t.keys.insert(t.keys.end() - 1, {"rmse_roll_ci_lo_deg", "rmse_roll_ci_hi_deg",
+                                       "rmse_pitch_ci_lo_deg", "rmse_pitch_ci_hi_deg"});
+    }
+    for (const auto& row : r.table) {
+      std::vector<Cell> cells = {
+          Cell::label(row.sensor), Cell::label(row.filter), Cell::integer(row.n_repetitions),
+          Cell::integer(row.n_steps), Cell::number(row.roll.rmse_mean_deg, kDegDecimals),
+          Cell::number(row.roll.rmse_std_deg, kDegDecimals),
+          Cell::number(row.pitch.rmse_mean_deg, kDegDecimals),
+          Cell::number(row.pitch.rmse_std_deg, kDegDecimals)};
+      if (ci) {
+        const RowIntervals* ri = rowIntervals(ci, row);
+        const Interval none;
+        for (const Interval& i : {ri ? ri->roll : none, ri ? ri->pitch : none}) {
+          cells.push_back(Cell::number(i.lo_deg, kDegDecimals));
+          cells.push_back(Cell::number(i.hi_deg, kDegDecimals));
+        }
+      }
+      cells.push_back(Cell::number(row.angle.max_abs_deg, kDegDecimals));
+      t.addRow(std::move(cells));
+    }
+    if (ci) t.notes.push_back(intervalsNote(*ci));
     if (r.method == "steps18")
       t.notes.push_back(
           "Errors: each step's measured rotation between consecutive static orientations, as Euler "
@@ -135,6 +175,90 @@ ResultTable evaluationTable(const EvaluationResult& r) {
   if (!r.axis.empty() && (r.method == "steps18" || r.method == "defined-steps"))
     title += " (" + r.method + ", " + r.axis + " about " + axisName(r.axis) + ")";
   return build(r, title);
+}
+
+ResultTable evaluationTable(const EvaluationResult& r, const protocols::Protocol& protocol,
+                            const EvaluationIntervals& ci) {
+  std::string title =
+      protocol.title.empty() ? r.protocol : protocol.title + " (" + r.protocol + ")";
+  return build(r, title, &ci);
+}
+
+ResultTable evaluationTable(const EvaluationResult& r, const EvaluationIntervals& ci) {
+  std::string title = r.protocol;
+  if (!r.axis.empty() && (r.method == "steps18" || r.method == "defined-steps"))
+    title += " (" + r.method + ", " + r.axis + " about " + axisName(r.axis) + ")";
+  return build(r, title, &ci);
+}
+
+ResultTable summaryTable(const EvaluationResult& r, const EvaluationIntervals& ci) {
+  ResultTable t = summaryTable(r);
+  t.headers.insert(t.headers.end(), {"RMSE roll CI low (deg)", "RMSE roll CI high (deg)",
+                                     "RMSE pitch CI low (deg)", "RMSE pitch CI high (deg)"});
+  t.keys.insert(t.keys.end(), {"rmse_roll_ci_lo_deg", "rmse_roll_ci_hi_deg",
+                               "rmse_pitch_ci_lo_deg", "rmse_pitch_ci_hi_deg"});
+  for (std::size_t i = 0; i < r.table.size() && i < t.rows.size(); ++i) {
+    const RowIntervals* ri = rowIntervals(&ci, r.table[i]);
+    const Interval none;
+    for (const Interval& iv : {ri ? ri->roll : none, ri ? ri->pitch : none})
+      for (const double v : {iv.lo_deg, iv.hi_deg}) {
+        const Cell c = Cell::number(v, kDegDecimals);
+        t.rows[i].push_back(c.text);
+        t.values[i].push_back(c.value);
+      }
+  }
+  t.notes.push_back(intervalsNote(ci));
+  return t;
+}
+
+ResultTable comparisonTable(const EvaluationIntervals& ci) {
+  ResultTable t;
+  const std::string level = formatFixed(ci.params.level_pct, 0) + " % CI";
+  t.title = "Paired comparison of the filters (first minus second)";
+  t.headers = {"Sensor",
+               "Filter A",
+               "Filter B",
+               "Repetitions",
+               "Roll RMSE A - B (deg)",
+               "Roll " + level + " low (deg)",
+               "Roll " + level + " high (deg)",
+               "Pitch RMSE A - B (deg)",
+               "Pitch " + level + " low (deg)",
+               "Pitch " + level + " high (deg)"};
+  t.keys = {"sensor",
+            "filter_a",
+            "filter_b",
+            "n_repetitions",
+            "rmse_roll_diff_deg",
+            "rmse_roll_diff_ci_lo_deg",
+            "rmse_roll_diff_ci_hi_deg",
+            "rmse_pitch_diff_deg",
+            "rmse_pitch_diff_ci_lo_deg",
+            "rmse_pitch_diff_ci_hi_deg"};
+  for (const auto& c : ci.comparisons)
+    t.addRow({Cell::label(c.sensor), Cell::label(c.filter_a), Cell::label(c.filter_b),
+              Cell::integer(c.n_repetitions), Cell::number(c.roll_diff_deg, kDegDecimals),
+              Cell::number(c.roll.lo_deg, kDegDecimals), Cell::number(c.roll.hi_deg, kDegDecimals),
+              Cell::number(c.pitch_diff_deg, kDegDecimals),
+              Cell::number(c.pitch.lo_deg, kDegDecimals),
+              Cell::number(c.pitch.hi_deg, kDegDecimals)});
+  t.notes.push_back(
+      "Negative: filter A has the smaller RMSE. The repetitions are resampled jointly for both "
+      "filters, so an interval that excludes 0 says the difference is more than chance of the "
+      "recordings.");
+  t.notes.push_back(intervalsNote(ci));
+  return t;
+}
+
+Result<void> writeEvaluationFolder(const std::string& dir, const EvaluationResult& r,
+                                   const std::vector<InputLabel>& inputs,
+                                   const EvaluationIntervals& ci) {
+  if (auto w = writeEvaluationFolder(dir, r, inputs); !w) return w;
+  const std::filesystem::path d(dir);
+  if (auto w = writeCsv(summaryTable(r, ci), (d / "summary.csv").string()); !w) return w;
+  nlohmann::json j = summaryJson(r, inputs);
+  addIntervalsToSummary(j, ci);
+  return writeTextFileAtomic((d / "summary.json").string(), jsonText(j, 2) + "\n");
 }
 
 ResultTable stepErrorTable(const EvaluationResult& r) {

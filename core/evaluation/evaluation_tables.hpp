@@ -2,6 +2,7 @@
 /// \file evaluation_tables.hpp
 /// The tables of an evaluation, built once from an EvaluationResult and shown or written by
 /// the guided session, the evaluation workspace, the CLI and the report (result_table.hpp).
+#include "core/evaluation/bootstrap.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/result_table.hpp"
 #include "core/protocols/protocol.hpp"
@@ -31,6 +32,27 @@ ResultTable stepErrorTable(const EvaluationResult& r);
 /// One row per sensor x filter, the layout of summary.csv (keys: sensor, filter,
 /// rmse_roll_deg, rmse_pitch_deg, std_roll_deg, std_pitch_deg, n_repetitions).
 ResultTable summaryTable(const EvaluationResult& r);
+
+/// evaluationTable with the bootstrap intervals (bootstrap.hpp) of every RMSE: for the
+/// evaluation protocols the columns "Roll CI low / high" and "Pitch CI low / high" (deg, keys
+/// rmse_roll_ci_lo_deg ... rmse_pitch_ci_hi_deg) after the STDs, and a note with the level,
+/// the resamples and the seed. Rows of `ci` are matched by sensor and filter.
+ResultTable evaluationTable(const EvaluationResult& r, const protocols::Protocol& protocol,
+                            const EvaluationIntervals& ci);
+/// The same without the protocol definition.
+ResultTable evaluationTable(const EvaluationResult& r, const EvaluationIntervals& ci);
+/// summaryTable with the contract's interval columns appended: rmse_roll_ci_lo_deg,
+/// rmse_roll_ci_hi_deg, rmse_pitch_ci_lo_deg, rmse_pitch_ci_hi_deg.
+ResultTable summaryTable(const EvaluationResult& r, const EvaluationIntervals& ci);
+/// The paired comparisons of `ci`, one row per sensor x filter pair: the difference of the
+/// roll and pitch RMSEs (first minus second filter, deg) with their intervals.
+ResultTable comparisonTable(const EvaluationIntervals& ci);
+/// Writes steps.csv, summary.csv and summary.json of `r` into `dir` as writeEvaluationFolder,
+/// with the intervals in summary.csv (summaryTable(r, ci)) and in summary.json
+/// (addIntervalsToSummary).
+Result<void> writeEvaluationFolder(const std::string& dir, const EvaluationResult& r,
+                                   const std::vector<InputLabel>& inputs,
+                                   const EvaluationIntervals& ci);
 
 /// Number of recordings (repetitions) that went into `r`.
 std::size_t evaluatedInputs(const EvaluationResult& r);

@@ -5,6 +5,8 @@ gimballab_core_module(evaluation
     evaluation/aggregation.cpp
     evaluation/evaluation.cpp
     evaluation/evaluation_tables.cpp
+    evaluation/allan.cpp
+    evaluation/bootstrap.cpp
     evaluation/gimbal_calibration.cpp
     evaluation/replay_model.cpp
   DEPS math protocols filters io calibration)

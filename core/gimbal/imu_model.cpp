@@ -74,7 +74,8 @@ std::vector<std::string> ImuErrors::validate() const {
     for (int i = 0; i < 3; ++i)
       if (std::abs(r->row(i).norm() - 1.0) > 1e-6)
         p.push_back(std::string(name) + " row " + std::to_string(i) + " must have unit norm");
-  if (acc_noise_ug_rtHz < 0 || gyr_noise_dps_rtHz < 0 || gyr_bias_walk_dps_rts < 0)
+  if (acc_noise_ug_rtHz < 0 || gyr_noise_dps_rtHz < 0 || gyr_bias_walk_dps_rts < 0 ||
+      acc_bias_walk_m_s2_rts < 0)
     p.push_back("noise densities must not be negative");
   if (!(acc_range_g > 0) || !(gyr_range_dps > 0)) p.push_back("ranges must be positive");
   return p;
@@ -104,7 +105,8 @@ nlohmann::json ImuErrors::toJson() const {
           {"K_g", matJson(K_g)}, {"R_g", matJson(R_g)}, {"K_ga", matJson(K_ga)},
           {"b_g", vecJson(b_g)}, {"acc_unit", "m/s^2"}, {"gyr_unit", "deg/s"},
           {"acc_noise_ug_rtHz", acc_noise_ug_rtHz}, {"gyr_noise_dps_rtHz", gyr_noise_dps_rtHz},
-          {"gyr_bias_walk_dps_rts", gyr_bias_walk_dps_rts}, {"quantise", quantise},
+          {"gyr_bias_walk_dps_rts", gyr_bias_walk_dps_rts},
+          {"acc_bias_walk_m_s2_rts", acc_bias_walk_m_s2_rts}, {"quantise", quantise},
           {"acc_range_g", acc_range_g}, {"gyr_range_dps", gyr_range_dps}};
 }
 
@@ -113,6 +115,7 @@ Result<ImuErrors> ImuErrors::fromJson(const nlohmann::json& j, const std::string
   ImuErrors e;
   static const char* kKnown[] = {"K_a", "R_a", "b_a", "K_g", "R_g", "K_ga", "b_g", "acc_unit", "gyr_unit",
                                  "acc_noise_ug_rtHz", "gyr_noise_dps_rtHz", "gyr_bias_walk_dps_rts",
+                                 "acc_bias_walk_m_s2_rts",
                                  "quantise", "acc_range_g", "gyr_range_dps"};
   for (const auto& [key, value] : j.items()) {
     if (std::find(std::begin(kKnown), std::end(kKnown), key) == std::end(kKnown))
@@ -136,6 +139,7 @@ Result<ImuErrors> ImuErrors::fromJson(const nlohmann::json& j, const std::string
   for (const auto& [key, target] : {std::pair{"acc_noise_ug_rtHz", &e.acc_noise_ug_rtHz},
                                     std::pair{"gyr_noise_dps_rtHz", &e.gyr_noise_dps_rtHz},
                                     std::pair{"gyr_bias_walk_dps_rts", &e.gyr_bias_walk_dps_rts},
+                                    std::pair{"acc_bias_walk_m_s2_rts", &e.acc_bias_walk_m_s2_rts},
                                     std::pair{"acc_range_g", &e.acc_range_g},
                                     std::pair{"gyr_range_dps", &e.gyr_range_dps}}) {
     if (!j.contains(key)) continue;
@@ -160,11 +164,17 @@ ImuSensorModel::ImuSensorModel(const ImuErrors& errors, double rate_hz, uint64_t
   m_accSigma = errors.acc_noise_ug_rtHz * 1e-6 * math::kGravity_m_s2 * band;
   m_gyrSigma = errors.gyr_noise_dps_rtHz * band;
   m_walkSigma = errors.gyr_bias_walk_dps_rts * std::sqrt(1.0 / rate_hz);
+  m_accWalkSigma = errors.acc_bias_walk_m_s2_rts * std::sqrt(1.0 / rate_hz);
 }
 
 void ImuSensorModel::measure(const Eigen::Vector3d& acc_true, const Eigen::Vector3d& gyr_true_rad_s,
                              Eigen::Vector3d& acc_out, Eigen::Vector3d& gyr_out) {
   Eigen::Vector3d acc = m_accMatrix * acc_true + m_e.b_a;
+  // Drawn only when set, so that sensors without it keep their noise sequence.
+  if (m_accWalkSigma > 0.0) {
+    for (int k = 0; k < 3; ++k) m_accBiasWalk(k) += m_accWalkSigma * m_normal(m_rng);
+    acc += m_accBiasWalk;
+  }
   const Eigen::Vector3d gyr_true_dps = gyr_true_rad_s * math::kDegPerRad;
   if (m_walkSigma > 0.0)
     for (int k = 0; k < 3; ++k) m_biasWalk(k) += m_walkSigma * m_normal(m_rng);

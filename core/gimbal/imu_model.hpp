@@ -1,7 +1,7 @@
 #pragma once
 /// \file imu_model.hpp
 /// Error model of a MEMS IMU (BMI160-like, as in the NilsPod), in the imucal / Ferraris form:
-///   acc_meas = K_a R_a acc_true + b_a + noise
+///   acc_meas = K_a R_a acc_true + b_a + acc_bias_walk + noise
 ///   gyr_meas = K_g R_g gyr_true + K_ga acc_true + b_g + bias_walk + noise
 /// then quantised to 16 bit and saturated at the ranges. acc in m/s^2, gyr in deg/s in the
 /// parameters (as imucal writes them); K diagonal scale, R misalignment with unit-norm rows.
@@ -27,6 +27,9 @@ struct ImuErrors {
   double acc_noise_ug_rtHz = 0.0;    ///< acc white noise density, ug/sqrt(Hz). BMI160: 180
   double gyr_noise_dps_rtHz = 0.0;   ///< gyro white noise density, (deg/s)/sqrt(Hz). BMI160: 0.007
   double gyr_bias_walk_dps_rts = 0.0;  ///< gyro bias random walk, (deg/s)/sqrt(s)
+  /// acc bias random walk, (m/s^2)/sqrt(s): each sample adds a N(0, walk^2 / rate_hz) step to
+  /// the acc bias. Default 0 (also in typical()).
+  double acc_bias_walk_m_s2_rts = 0.0;
   bool quantise = false;             ///< round to 16-bit LSB and saturate at the ranges
   double acc_range_g = 16.0;         ///< +- range, g (LSB = range * 9.81 / 32768 m/s^2)
   double gyr_range_dps = 2000.0;     ///< +- range, deg/s (LSB = range / 32768 deg/s)
@@ -56,8 +59,9 @@ class ImuSensorModel {
  private:
   ImuErrors m_e;
   Eigen::Matrix3d m_accMatrix, m_gyrMatrix;
-  double m_accSigma = 0.0, m_gyrSigma = 0.0, m_walkSigma = 0.0;
+  double m_accSigma = 0.0, m_gyrSigma = 0.0, m_walkSigma = 0.0, m_accWalkSigma = 0.0;
   Eigen::Vector3d m_biasWalk = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_accBiasWalk = Eigen::Vector3d::Zero();
   std::mt19937_64 m_rng;
   std::normal_distribution<double> m_normal{0.0, 1.0};
 };

@@ -25,3 +25,9 @@ gimballab_add_gtest(test_cli_session SOURCES cli/test_cli_session.cpp LINK gimba
 add_dependencies(test_cli_session gimballab-cli)
 set_property(TEST test_cli_session APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_session PROPERTIES LABELS cli TIMEOUT 300)
+
+# `noise`, `simulate --protocol static-hold --hold-s` and `evaluate --ci`.
+gimballab_add_gtest(test_cli_noise_ci SOURCES cli/test_cli_noise_ci.cpp LINK gimballab_core_base)
+add_dependencies(test_cli_noise_ci gimballab-cli)
+set_property(TEST test_cli_noise_ci APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+set_tests_properties(test_cli_noise_ci PROPERTIES LABELS cli)

@@ -6,6 +6,7 @@
 #include "core/filters/gyro_integrator.hpp"
 #include "core/filters/madgwick.hpp"
 #include "core/filters/mahony.hpp"
+#include "core/filters/offline_smoother.hpp"
 #include "core/filters/vqf.hpp"
 
 namespace gimballab::core::filters {
@@ -32,6 +33,24 @@ std::vector<FilterParamInfo> vqfParamInfo() {
   };
 }
 
+std::vector<FilterParamInfo> smootherParamInfo() {
+  const SmootherParams d;
+  return {
+      {"gyr_noise", d.gyr_noise_deg_s_rhz, "deg/s/sqrt(Hz)", "effective gyro noise density driving the inclination"},
+      {"acc_noise", d.acc_noise_m_s2_rhz, "m/s^2/sqrt(Hz)", "effective acc noise density driving the velocity"},
+      {"vel_noise", d.vel_noise_m_s_rhz, "m/s/sqrt(Hz)",
+       "density of the zero-velocity pseudo-measurement in motion (how far the velocity strays from zero)"},
+      {"rest_vel_noise", d.rest_vel_noise_m_s, "m/s", "per-sample noise of the zero-velocity measurement at rest"},
+      {"acc_disturbance", d.acc_disturbance_m_s2, "m/s^2", "| |a| - g | that doubles the acc noise variance"},
+      {"bias_walk", d.bias_walk_deg_s_rs, "deg/s/sqrt(s)", "gyro bias random walk"},
+      {"bias_sigma_init", d.bias_sigma_init_deg_s, "deg/s", "standard deviation of the initial bias"},
+      {"rest_gyr_noise", d.rest_gyr_noise_deg_s, "deg/s", "per-sample noise of the gyro as a bias measurement at rest"},
+      {"rest_min_t", d.rest_min_t_s, "s", "minimum rest duration"},
+      {"rest_th_gyr", d.rest_th_gyr_deg_s, "deg/s", "rest threshold of the gyro deviation from its local mean"},
+      {"rest_th_acc", d.rest_th_acc_m_s2, "m/s^2", "rest threshold of the acc deviation from its local mean"},
+  };
+}
+
 const std::vector<FilterInfo>& registry() {
   static const std::vector<FilterInfo> r = [] {
     std::vector<FilterInfo> v;
@@ -49,6 +68,10 @@ const std::vector<FilterInfo>& registry() {
     v.push_back({"vqf_basic", "VQF 6D without bias estimation and rest detection", true, basic});
     v.push_back({"vqf_offline", "VQF with forward-backward bias fusion over the whole recording (batch only)",
                  false, vqfParamInfo()});
+    v.push_back({"smoother",
+                 "offline smoother: error-state Kalman filter on inclination, gyro bias and velocity with rest and "
+                 "disturbance handling, forward then Rauch-Tung-Striebel backward over the whole recording (batch only)",
+                 false, smootherParamInfo()});
     return v;
   }();
   return r;
@@ -66,6 +89,7 @@ struct Resolved {
   MadgwickParams madgwick;
   MahonyParams mahony;
   VqfParams vqf;
+  SmootherParams smoother;
 };
 
 Result<bool> boolParam(const std::string& filter, const std::string& key, double v) {
@@ -130,6 +154,20 @@ Result<Resolved> resolve(const std::string& name, const std::map<std::string, do
       q.rest_th_gyr_deg_s = get("rest_th_gyr", q.rest_th_gyr_deg_s);
       q.rest_th_acc_m_s2 = get("rest_th_acc", q.rest_th_acc_m_s2);
     }
+    problems = q.validate();
+  } else if (name == "smoother") {
+    SmootherParams& q = r.smoother;
+    q.gyr_noise_deg_s_rhz = get("gyr_noise", q.gyr_noise_deg_s_rhz);
+    q.acc_noise_m_s2_rhz = get("acc_noise", q.acc_noise_m_s2_rhz);
+    q.vel_noise_m_s_rhz = get("vel_noise", q.vel_noise_m_s_rhz);
+    q.rest_vel_noise_m_s = get("rest_vel_noise", q.rest_vel_noise_m_s);
+    q.acc_disturbance_m_s2 = get("acc_disturbance", q.acc_disturbance_m_s2);
+    q.bias_walk_deg_s_rs = get("bias_walk", q.bias_walk_deg_s_rs);
+    q.bias_sigma_init_deg_s = get("bias_sigma_init", q.bias_sigma_init_deg_s);
+    q.rest_gyr_noise_deg_s = get("rest_gyr_noise", q.rest_gyr_noise_deg_s);
+    q.rest_min_t_s = get("rest_min_t", q.rest_min_t_s);
+    q.rest_th_gyr_deg_s = get("rest_th_gyr", q.rest_th_gyr_deg_s);
+    q.rest_th_acc_m_s2 = get("rest_th_acc", q.rest_th_acc_m_s2);
     problems = q.validate();
   }
   if (!problems.empty()) return fail("filter '" + name + "': invalid parameters: " + joinProblems(problems));
@@ -200,6 +238,7 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
   else if (name == "madgwick") out = madgwickBatch(r->madgwick, in, q0_ES, progress);
   else if (name == "mahony") out = mahonyBatch(r->mahony, in, q0_ES, progress);
   else if (name == "vqf" || name == "vqf_basic") out = vqfBatch(r->vqf, in, q0_ES, progress);
+  else if (name == "smoother") out = smootherBatch(r->smoother, in, q0_ES, progress);
   else out = vqfOfflineBatch(r->vqf, in, q0_ES, progress);
   if (out.size() != n) return fail("filter '" + name + "': cancelled");
   return out;

@@ -19,6 +19,7 @@ constexpr double kRestWindowS = 0.5;        ///< centred window of the rest dete
 constexpr double kRestMeanRateDegS = 2.0;   ///< largest mean rate at rest, deg/s
 constexpr double kTiltSigmaInitRad = 0.1;   ///< initial inclination uncertainty, rad
 constexpr double kVelSigmaInit = 1.0;       ///< initial velocity uncertainty, m/s
+constexpr std::size_t kBlock = 4096;        ///< samples per recomputed block of the backward pass
 
 /// Upper triangle of a symmetric kN x kN, row by row.
 using Packed = std::array<double, kN * (kN + 1) / 2>;
@@ -184,41 +185,56 @@ std::vector<unsigned char> smootherRestFlags(const SmootherParams& p, const Batc
   const std::size_t n = std::min(in.gyr_rad_s.size(), in.acc.size());
   std::vector<unsigned char> rest(n, 0);
   if (n == 0) return rest;
-  // Prefix sums of the usable samples (unusable ones count as not quiet).
-  std::vector<Vec3> sg(n + 1, Vec3::Zero()), sa(n + 1, Vec3::Zero());
-  std::vector<double> cnt(n + 1, 0.0), t(n + 1, 0.0);
-  std::vector<unsigned char> ok(n, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    ok[i] = detail::allFinite(in.gyr_rad_s[i]) && detail::allFinite(in.acc[i]);
-    sg[i + 1] = sg[i] + (ok[i] ? in.gyr_rad_s[i] : Vec3::Zero());
-    sa[i + 1] = sa[i] + (ok[i] ? in.acc[i] : Vec3::Zero());
-    cnt[i + 1] = cnt[i] + (ok[i] ? 1.0 : 0.0);
-    t[i + 1] = t[i] + detail::sanitiseDt(in.dt(i));
-  }
   const double th_g = p.rest_th_gyr_deg_s * math::kRadPerDeg;
   const double th_a = p.rest_th_acc_m_s2;
   const double max_rate = kRestMeanRateDegS * math::kRadPerDeg;
-  std::vector<unsigned char> quiet(n, 0);
-  std::size_t lo = 0, hi = 0;  // window [lo, hi) around sample i by elapsed time
+  const double half = 0.5 * kRestWindowS;
+  auto ok = [&](std::size_t i) { return detail::allFinite(in.gyr_rad_s[i]) && detail::allFinite(in.acc[i]); };
+  auto dt = [&](std::size_t i) { return detail::sanitiseDt(in.dt(i)); };
+  // Sliding sums of the usable samples in the window [lo, hi) of samples within half a window
+  // of sample i in time (unusable samples count as not quiet). t_x is the time of sample x.
+  Vec3 sum_g = Vec3::Zero(), sum_a = Vec3::Zero();
+  double count = 0.0;
+  std::size_t lo = 0, hi = 0;
+  double t_i = 0.0, t_lo = dt(0), t_hi = dt(0);
+  // rest[] first holds the quiet flags.
   for (std::size_t i = 0; i < n; ++i) {
-    while (t[i + 1] - t[lo + 1] > 0.5 * kRestWindowS) ++lo;
-    while (hi < n && t[hi + 1] - t[i + 1] <= 0.5 * kRestWindowS) ++hi;
-    const double c = cnt[hi] - cnt[lo];
-    if (!ok[i] || c < 1.0) continue;
-    const Vec3 mg = (sg[hi] - sg[lo]) / c;
-    const Vec3 ma = (sa[hi] - sa[lo]) / c;
-    quiet[i] = (in.gyr_rad_s[i] - mg).squaredNorm() < th_g * th_g && (in.acc[i] - ma).squaredNorm() < th_a * th_a &&
-               mg.cwiseAbs().maxCoeff() < max_rate;
+    t_i += dt(i);
+    while (t_i - t_lo > half) {
+      if (ok(lo)) {
+        sum_g -= in.gyr_rad_s[lo];
+        sum_a -= in.acc[lo];
+        count -= 1.0;
+      }
+      ++lo;
+      t_lo += dt(lo);
+    }
+    while (hi < n && t_hi - t_i <= half) {
+      if (ok(hi)) {
+        sum_g += in.gyr_rad_s[hi];
+        sum_a += in.acc[hi];
+        count += 1.0;
+      }
+      ++hi;
+      if (hi < n) t_hi += dt(hi);
+    }
+    if (!ok(i) || count < 1.0) continue;
+    const Vec3 mg = sum_g / count;
+    const Vec3 ma = sum_a / count;
+    rest[i] = (in.gyr_rad_s[i] - mg).squaredNorm() < th_g * th_g && (in.acc[i] - ma).squaredNorm() < th_a * th_a &&
+              mg.cwiseAbs().maxCoeff() < max_rate;
   }
+  // Runs of quiet samples lasting at least rest_min_t are rest; shorter runs are cleared.
   for (std::size_t i = 0; i < n;) {
-    if (!quiet[i]) {
+    if (!rest[i]) {
       ++i;
       continue;
     }
     std::size_t j = i;
-    while (j < n && quiet[j]) ++j;
-    if (t[j] - t[i] >= p.rest_min_t_s) std::fill(rest.begin() + static_cast<std::ptrdiff_t>(i),
-                                                 rest.begin() + static_cast<std::ptrdiff_t>(j), 1);
+    double duration = 0.0;
+    while (j < n && rest[j]) duration += dt(j++);
+    if (duration < p.rest_min_t_s)
+      std::fill(rest.begin() + static_cast<std::ptrdiff_t>(i), rest.begin() + static_cast<std::ptrdiff_t>(j), 0);
     i = j;
   }
   return rest;
@@ -239,10 +255,26 @@ std::vector<Quat> smootherBatch(const SmootherParams& params, const BatchInput& 
   const double rest_vel2 = std::pow(params.rest_vel_noise_m_s, 2);
   const double rest_gyr2 = std::pow(params.rest_gyr_noise_deg_s * d2r, 2);
   const std::vector<unsigned char> rest = smootherRestFlags(params, in);
-  auto report = [&](std::size_t done) { return !progress || progress(done, 2 * n); };
+  auto report = [&](std::size_t done) { return !progress || progress(done, 3 * n); };
 
-  std::vector<Nominal> xf(n);
-  std::vector<Packed> pf(n);
+  // One forward step: prediction with sample k, then the rest or motion measurements.
+  auto forward = [&](Nominal& x, MatN& p, std::size_t k) {
+    const double dt = detail::sanitiseDt(in.dt(k));
+    const Vec3& gyr = in.gyr_rad_s[k];
+    Prediction pr = predict(x, p, gyr, in.acc[k], dt, pn);
+    x = pr.x;
+    p = pr.p;
+    if (!(dt > 0.0)) return;
+    if (rest[k]) {
+      // At rest the gyro sample measures the bias (z = w - b) and the velocity is zero.
+      if (detail::allFinite(gyr)) updateBlock<2, 3>(x, p, Vec3(gyr - x.b), rest_gyr2);
+      updateBlock<5, 2>(x, p, Eigen::Vector2d(-x.v), rest_vel2);
+    } else {
+      // In motion the velocity stays bounded: a weak zero-velocity pseudo-measurement.
+      updateBlock<5, 2>(x, p, Eigen::Vector2d(-x.v), vel2 / dt);
+    }
+    p = 0.5 * (p + p.transpose()).eval();
+  };
 
   Nominal x;
   x.q = levelledStart(detail::normalisedOr(q0_ES, Quat::Identity()), in);
@@ -251,25 +283,19 @@ std::vector<Quat> smootherBatch(const SmootherParams& params, const BatchInput& 
   for (int i = 2; i < 5; ++i) p(i, i) = std::pow(params.bias_sigma_init_deg_s * d2r, 2);
   p(5, 5) = p(6, 6) = kVelSigmaInit * kVelSigmaInit;
 
+  // Forward pass storing only the state entering each block of kBlock samples: the backward
+  // pass recomputes one block at a time into a small buffer. Storing every sample's covariance
+  // instead would touch some 220 MB for an hour at 204.8 Hz, and first-touching fresh memory
+  // costs more than running the filter twice.
+  const std::size_t n_blocks = (n + kBlock - 1) / kBlock;
+  std::vector<Nominal> block_x(n_blocks);
+  std::vector<Packed> block_p(n_blocks);
   for (std::size_t k = 0; k < n; ++k) {
-    const double dt = detail::sanitiseDt(in.dt(k));
-    const Vec3& gyr = in.gyr_rad_s[k];
-    Prediction pr = predict(x, p, gyr, in.acc[k], dt, pn);
-    x = pr.x;
-    p = pr.p;
-    if (dt > 0.0) {
-      if (rest[k]) {
-        // At rest the gyro sample measures the bias (z = w - b) and the velocity is zero.
-        if (detail::allFinite(gyr)) updateBlock<2, 3>(x, p, Vec3(gyr - x.b), rest_gyr2);
-        updateBlock<5, 2>(x, p, Eigen::Vector2d(-x.v), rest_vel2);
-      } else {
-        // In motion the velocity stays bounded: a weak zero-velocity pseudo-measurement.
-        updateBlock<5, 2>(x, p, Eigen::Vector2d(-x.v), vel2 / dt);
-      }
-      p = 0.5 * (p + p.transpose()).eval();
+    if (k % kBlock == 0) {
+      block_x[k / kBlock] = x;
+      pack(p, block_p[k / kBlock]);
     }
-    xf[k] = x;
-    pack(p, pf[k]);
+    forward(x, p, k);
     if ((k + 1) % kProgressEvery == 0 && !report(k + 1)) return {};
   }
 
@@ -277,25 +303,42 @@ std::vector<Quat> smootherBatch(const SmootherParams& params, const BatchInput& 
   // in error coordinates about the filtered state.
   out.resize(n);
   if (bias_out) bias_out->resize(n);
-  Nominal xs = xf[n - 1];
-  out[n - 1] = xs.q;
-  if (bias_out) (*bias_out)[n - 1] = xs.b;
-  for (std::size_t kk = n - 1; kk-- > 0;) {
-    const MatN pk = unpack(pf[kk]);
-    const double dt = detail::sanitiseDt(in.dt(kk + 1));
-    const Prediction pr = predict(xf[kk], pk, in.gyr_rad_s[kk + 1], in.acc[kk + 1], dt, pn);
-    Quat dq = xs.q * pr.x.q.conjugate();
-    if (dq.w() < 0.0) dq.coeffs() = -dq.coeffs();
-    VecN d;
-    d << 2.0 * dq.x(), 2.0 * dq.y(), xs.b - pr.x.b, xs.v - pr.x.v;
-    const VecN corr = pk * (pr.f.transpose() * pr.p.llt().solve(d));
-    xs = xf[kk];
-    inject(xs, corr);
-    out[kk] = xs.q;
-    if (bias_out) (*bias_out)[kk] = xs.b;
-    if ((2 * n - kk) % kProgressEvery == 0 && !report(2 * n - kk)) return {};
+  std::vector<Nominal> xf(std::min(n, kBlock));
+  std::vector<Packed> pf(std::min(n, kBlock));
+  Nominal xs;
+  std::size_t done = n;
+  for (std::size_t c = n_blocks; c-- > 0;) {
+    const std::size_t k0 = c * kBlock, k1 = std::min(n, k0 + kBlock);
+    x = block_x[c];
+    p = unpack(block_p[c]);
+    for (std::size_t k = k0; k < k1; ++k) {
+      forward(x, p, k);
+      xf[k - k0] = x;
+      pack(p, pf[k - k0]);
+    }
+    for (std::size_t kk = k1; kk-- > k0;) {
+      const Nominal& xk = xf[kk - k0];
+      if (kk == n - 1) {
+        xs = xk;
+      } else {
+        const MatN pk = unpack(pf[kk - k0]);
+        const double dt = detail::sanitiseDt(in.dt(kk + 1));
+        const Prediction pr = predict(xk, pk, in.gyr_rad_s[kk + 1], in.acc[kk + 1], dt, pn);
+        Quat dq = xs.q * pr.x.q.conjugate();
+        if (dq.w() < 0.0) dq.coeffs() = -dq.coeffs();
+        VecN d;
+        d << 2.0 * dq.x(), 2.0 * dq.y(), xs.b - pr.x.b, xs.v - pr.x.v;
+        const VecN corr = pk * (pr.f.transpose() * pr.p.llt().solve(d));
+        xs = xk;
+        inject(xs, corr);
+      }
+      out[kk] = xs.q;
+      if (bias_out) (*bias_out)[kk] = xs.b;
+      if (++done % kProgressEvery == 0 && !report(done)) return {};
+    }
+    done += k1 - k0;  // the recomputed forward samples of the block
   }
-  if (progress) progress(2 * n, 2 * n);
+  if (progress) progress(3 * n, 3 * n);
   return out;
 }
 

@@ -11,6 +11,7 @@
 #include "core/filters/gyro_integrator.hpp"
 #include "core/filters/madgwick.hpp"
 #include "core/filters/mahony.hpp"
+#include "core/filters/offline_smoother.hpp"
 #include "core/filters/vqf.hpp"
 
 using namespace gimballab::core::filters;
@@ -97,3 +98,27 @@ static void BM_VqfOfflineBatch(benchmark::State& s) {
 BENCHMARK(BM_MadgwickBatch)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VqfBatch)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VqfOfflineBatch)->Unit(benchmark::kMillisecond);
+
+// Offline smoother (forward Kalman filter and backward RTS pass): the 65536-sample data, and one
+// hour at 204.8 Hz (737280 samples, the data repeated), whose run time is the figure that
+// matters for evaluations of long recordings.
+static void BM_SmootherBatch(benchmark::State& s) {
+  runBatch(s, [](const BatchInput& in) { return smootherBatch({}, in, Quat::Identity()); });
+}
+static void BM_SmootherBatchHour(benchmark::State& s) {
+  const Data& d = data();
+  const std::size_t n = 737280;
+  std::vector<Vec3> gyr(n), acc(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    gyr[i] = d.gyr[i % d.gyr.size()];
+    acc[i] = d.acc[i % d.acc.size()];
+  }
+  const BatchInput in{gyr, acc, 1.0 / 204.8};
+  for (auto _ : s) {
+    auto q = smootherBatch({}, in, Quat::Identity());
+    benchmark::DoNotOptimize(q.data());
+  }
+  s.SetItemsProcessed(s.iterations() * static_cast<int64_t>(n));
+}
+BENCHMARK(BM_SmootherBatch)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SmootherBatchHour)->Unit(benchmark::kMillisecond);

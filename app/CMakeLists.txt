@@ -11,6 +11,7 @@ add_executable(gimballab-cli cli_main.cpp
   cli/cmd_broad.cpp
   cli/cmd_bench.cpp
   cli/cmd_evaluate.cpp
+  cli/cmd_gimbal_cal.cpp
   cli/cmd_noise.cpp
   cli/cmd_align.cpp
   cli/cmd_session.cpp)

@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   addEvaluate(app);
   addAlign(app);
   addSession(app);
+  addGimbalCal(app);
   addNoise(app);
   try {
     app.parse(argc, argv);

@@ -30,6 +30,7 @@ struct EvaluateOptions {
   std::string protocol;
   std::string filters = "gyro,madgwick,mahony";
   std::string cal;
+  std::string gimbal;  // --gimbal GIMBAL.json: reference from the calibrated gimbal model
   std::string label_from = "id";
   std::vector<std::string> params;
   std::string sections = "rest";
@@ -112,6 +113,11 @@ int runEvaluate(const EvaluateOptions& o) {
     if (!c) return reportError(c.error().message);
     eo.calibration = c->info;
   }
+  if (!o.gimbal.empty()) {
+    auto g = core::gimbal::readGimbalFile(o.gimbal);
+    if (!g) return reportError(g.error().message);
+    eo.gimbal = *g;
+  }
 
   std::vector<ev::EvaluationInput> inputs;
   std::map<std::string, int> reps;
@@ -185,6 +191,8 @@ void addEvaluate(CLI::App& app) {
       ->required();
   sub->add_option("--filters", o->filters, "Comma-separated filters. Default gyro,madgwick,mahony");
   sub->add_option("--cal", o->cal, "imucal calibration JSON applied to every recording first");
+  sub->add_option("--gimbal", o->gimbal,
+                  "Gimbal model of gimbal-cal (GIMBAL.json): reference orientations from it");
   sub->add_option("--sensor-label-from", o->label_from,
                   "Sensor label from the file's sensor id (id, default) or the file name (file)");
   sub->add_option("--param", o->params,

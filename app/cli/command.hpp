@@ -55,6 +55,7 @@ void addApplyCal(CLI::App& app);
 void addEvaluate(CLI::App& app);
 void addAlign(CLI::App& app);
 void addSession(CLI::App& app);
+void addGimbalCal(CLI::App& app);
 void addNoise(CLI::App& app);
 
 }  // namespace gimballab::cli

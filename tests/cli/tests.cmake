@@ -31,3 +31,9 @@ gimballab_add_gtest(test_cli_noise_ci SOURCES cli/test_cli_noise_ci.cpp LINK gim
 add_dependencies(test_cli_noise_ci gimballab-cli)
 set_property(TEST test_cli_noise_ci APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_noise_ci PROPERTIES LABELS cli)
+
+# `gimbal-cal` on a simulated gimbal-identify session and `evaluate --gimbal` with its model.
+gimballab_add_gtest(test_cli_gimbal_cal SOURCES cli/test_cli_gimbal_cal.cpp LINK gimballab_core_base)
+add_dependencies(test_cli_gimbal_cal gimballab-cli)
+set_property(TEST test_cli_gimbal_cal APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+set_tests_properties(test_cli_gimbal_cal PROPERTIES LABELS cli)

@@ -63,9 +63,11 @@ struct SmootherParams {
 /// runs of quiet samples lasting at least rest_min_t are rest.
 std::vector<unsigned char> smootherRestFlags(const SmootherParams& p, const BatchInput& in);
 
-/// Forward filter and backward RTS pass over the whole recording from q0_ES; one smoothed q_ES
-/// per sample. When `bias_out` is given it receives the smoothed bias per sample (rad/s).
-/// Empty when cancelled.
+/// Forward filter and backward RTS pass over the whole recording from q0_ES (its inclination is
+/// replaced by the first usable acc sample's, its heading kept); one smoothed q_ES per sample.
+/// The backward pass recomputes the forward filter block by block, so memory beyond the
+/// output stays small. When `bias_out` is given it receives the smoothed bias per sample
+/// (rad/s). `progress` counts 3 n steps. Empty when cancelled.
 std::vector<Quat> smootherBatch(const SmootherParams& params, const BatchInput& in, const Quat& q0_ES,
                                 const ProgressFn& progress = {}, std::vector<Vec3>* bias_out = nullptr);
 

@@ -132,15 +132,16 @@ TEST(Allan, SimulatedStaticHoldGivesTheTrueRandomWalks) {
                 imu.acc_bias_walk_m_s2_rts * 60.0);
     EXPECT_NEAR(arw / arw_true, 1.0, 0.05) << "gyr axis " << k << ": " << arw;
     EXPECT_NEAR(vrw / vrw_true, 1.0, 0.05) << "acc axis " << k << ": " << vrw;
-    // The bias walks show as +1/2 lines: K within the scatter of the few long taus.
+    // The bias walks show as +1/2 lines: K within the scatter of the few long taus (measured
+    // 3 to 8 % off on these seeds).
     const double gyr_rrw = j["gyr_rrw_deg_h_rt_h"][k].is_number()
                                ? j["gyr_rrw_deg_h_rt_h"][k].get<double>() / (3600.0 * 60.0)
                                : 0.0;
     const double acc_rrw = j["acc_rrw_m_s2_rt_h"][k].is_number()
                                ? j["acc_rrw_m_s2_rt_h"][k].get<double>() / 60.0
                                : 0.0;
-    EXPECT_NEAR(gyr_rrw / imu.gyr_bias_walk_dps_rts, 1.0, 0.4) << "gyr axis " << k;
-    EXPECT_NEAR(acc_rrw / imu.acc_bias_walk_m_s2_rts, 1.0, 0.4) << "acc axis " << k;
+    EXPECT_NEAR(gyr_rrw / imu.gyr_bias_walk_dps_rts, 1.0, 0.2) << "gyr axis " << k;
+    EXPECT_NEAR(acc_rrw / imu.acc_bias_walk_m_s2_rts, 1.0, 0.2) << "acc axis " << k;
   }
   // Contract keys and shapes.
   for (const char* key : {"acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2", "gyr_x_deg_s", "gyr_y_deg_s",

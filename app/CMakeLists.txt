@@ -9,6 +9,8 @@ add_executable(gimballab-cli cli_main.cpp
   cli/cmd_apply_cal.cpp
   cli/cmd_orient.cpp
   cli/cmd_broad.cpp
+  cli/cmd_filters.cpp
+  cli/cmd_tune.cpp
   cli/cmd_bench.cpp
   cli/cmd_evaluate.cpp
   cli/cmd_gimbal_cal.cpp

@@ -93,6 +93,8 @@ int main(int argc, char** argv) {
   addConvert(app);
   addOrient(app);
   addBroad(app);
+  addFilters(app);
+  addTune(app);
   addBench(app);
   addCalibrate(app);
   addApplyCal(app);

@@ -28,7 +28,7 @@ int runBroad(const BroadOptions& o) {
   if (const std::string e = parseParams(o.params, params); !e.empty()) return reportUsage(e);
   if (auto c = flt::checkFilterParams(o.filter, params); !c) return reportUsage(c.error().message);
   flt::InitMode init;
-  if (o.init == "first") init = flt::InitMode::First;
+  if (o.init == "first") init = flt::InitMode::BroadFirst;  // BROAD's own: first acc and mag sample
   else if (o.init == "median100") init = flt::InitMode::Median100;
   else return reportUsage("--init '" + o.init + "': expected first or median100");
 
@@ -84,7 +84,8 @@ void addBroad(CLI::App& app) {
   sub->add_option("trials", o->files, "BROAD trial files (.hdf5)")->required();
   sub->add_option("--filter", o->filter, "Filter name (gyro, madgwick, mahony, vqf, vqf_basic, vqf_offline)")
       ->required();
-  sub->add_option("--param", o->params, "Filter parameter k=v (repeatable), e.g. beta=0.03");
+  // One value per --param (repeat the flag), so that trial files may follow it.
+  sub->add_option("--param", o->params, "Filter parameter k=v (repeatable), e.g. beta=0.03")->allow_extra_args(false);
   sub->add_option("--init", o->init, "Initial orientation: first (BROAD's protocol, default) or median100");
   sub->add_flag("--json", o->json, "Print one JSON object");
   sub->callback([o] { exitCode() = runBroad(*o); });

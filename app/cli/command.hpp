@@ -49,6 +49,8 @@ void addInfo(CLI::App& app);
 void addConvert(CLI::App& app);
 void addOrient(CLI::App& app);
 void addBroad(CLI::App& app);
+void addFilters(CLI::App& app);
+void addTune(CLI::App& app);
 void addBench(CLI::App& app);
 void addCalibrate(CLI::App& app);
 void addApplyCal(CLI::App& app);

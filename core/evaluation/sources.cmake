@@ -6,6 +6,7 @@ gimballab_core_module(evaluation
     evaluation/evaluation.cpp
     evaluation/evaluation_tables.cpp
     evaluation/allan.cpp
+    evaluation/tuning.cpp
     evaluation/bootstrap.cpp
     evaluation/gimbal_calibration.cpp
     evaluation/replay_model.cpp

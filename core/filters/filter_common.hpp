@@ -11,6 +11,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -26,18 +27,42 @@ using math::Vec3;
 enum class InitMode {
   /// Median gravity direction of the first 100 samples (thesis 3.4.2; the sensor rests there).
   Median100,
-  /// Gravity direction of the first sample (BROAD's protocol).
+  /// Gravity direction of the first sample.
   First,
+  /// BROAD's own initialisation (its example_code/process_data.py; the `broad` command's
+  /// `--init first`): the orientation that BROAD's quatFromAccMag builds from the first
+  /// accelerometer and magnetometer sample, turned into ENU, for 6D filters and gyro
+  /// integration as well. See broadInitialOrientation.
+  BroadFirst,
 };
 
-/// "median100" / "first".
+/// "median100" / "first" / "broad-first".
 const char* initModeName(InitMode m);
+
+/// BROAD's initial orientation from one accelerometer sample `acc` and one magnetometer sample
+/// `mag` (any units; BROAD: broad_utils.py quatFromAccMag, then rotated by +90 deg about the
+/// vertical as process_data.py does "to make sure the earth frame is ENU"). Construction:
+/// z = acc, x = (z x -mag) x z, y = z x x, R = [x/|x| y/|y| z/|z|] (columns), q0 = the
+/// quaternion of R, result Rz(90 deg) * q0. The columns of R are the earth axes (south, east,
+/// up) expressed in S, so q0 maps the earth frame into S rather than S into it: for a sensor
+/// whose true orientation is q_ES (ENU) the result is Rz(90 deg) * conj(q_ES) * Rz(-90 deg),
+/// its tilt and heading mirrored (an inclination error of up to twice the tilt at the start,
+/// depending on the heading; 0.8 to 1.9 deg on the bundled trials). That is what BROAD ran and what its published errors contain; the filters pull
+/// the estimate to gravity within seconds.
+/// Returns nullopt when acc or mag is unusable (zero, non-finite) or they are parallel.
+std::optional<Quat> broadInitialOrientation(const Vec3& acc, const Vec3& mag);
 
 /// Initial q_ES from the accelerometer samples: math::orientationFromGravity of the first
 /// sample (InitMode::First) or of math::medianVector of the first 100 samples
 /// (InitMode::Median100; fewer if the recording is shorter). Non-finite or zero samples are
 /// skipped (the next usable ones take their place); with none at all the result is identity.
 Quat initialOrientation(std::span<const Vec3> acc, InitMode mode);
+
+/// Same with a magnetometer track (empty if the recording has none). InitMode::BroadFirst:
+/// broadInitialOrientation of the first sample whose acc and mag are both usable (sample 0 on
+/// BROAD trials); without a usable magnetometer sample it falls back to InitMode::First. The
+/// other modes ignore `mag`.
+Quat initialOrientation(std::span<const Vec3> acc, std::span<const Vec3> mag, InitMode mode);
 
 /// What a filter can tell about its internals after an update (for plots and troubleshooting).
 /// Fields a filter does not estimate keep their defaults (see has_bias / has_rest).

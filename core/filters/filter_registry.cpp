@@ -16,62 +16,74 @@ namespace {
 std::vector<FilterParamInfo> vqfParamInfo() {
   const VqfParams d;
   return {
-      {"tau_acc", d.tau_acc_s, "s", "accelerometer low-pass time constant (trust in acc vs gyro)"},
-      {"motion_bias_est", d.motion_bias_est ? 1.0 : 0.0, "bool", "estimate gyro bias during motion"},
-      {"rest_bias_est", d.rest_bias_est ? 1.0 : 0.0, "bool", "estimate gyro bias during detected rest"},
-      {"bias_sigma_init", d.bias_sigma_init_deg_s, "deg/s", "standard deviation of the initial bias estimate"},
-      {"bias_forgetting_time", d.bias_forgetting_time_s, "s", "time for the bias variance to grow by (0.1 deg/s)^2"},
-      {"bias_clip", d.bias_clip_deg_s, "deg/s", "largest bias magnitude per axis"},
-      {"bias_sigma_motion", d.bias_sigma_motion_deg_s, "deg/s", "measurement sigma of the motion bias update"},
+      {"tau_acc", d.tau_acc_s, "s", "accelerometer low-pass time constant (trust in acc vs gyro)", 0.01, 30.0},
+      {"motion_bias_est", d.motion_bias_est ? 1.0 : 0.0, "bool", "estimate gyro bias during motion", 0.0, 1.0},
+      {"rest_bias_est", d.rest_bias_est ? 1.0 : 0.0, "bool", "estimate gyro bias during detected rest", 0.0, 1.0},
+      {"bias_sigma_init", d.bias_sigma_init_deg_s, "deg/s", "standard deviation of the initial bias estimate",
+       0.01, 10.0},
+      {"bias_forgetting_time", d.bias_forgetting_time_s, "s", "time for the bias variance to grow by (0.1 deg/s)^2",
+       1.0, 10000.0},
+      {"bias_clip", d.bias_clip_deg_s, "deg/s", "largest bias magnitude per axis", 0.1, 20.0},
+      {"bias_sigma_motion", d.bias_sigma_motion_deg_s, "deg/s", "measurement sigma of the motion bias update",
+       0.001, 10.0},
       {"bias_vertical_forgetting_factor", d.bias_vertical_forgetting_factor, "1",
-       "relative forgetting of the vertical bias component in motion"},
-      {"bias_sigma_rest", d.bias_sigma_rest_deg_s, "deg/s", "measurement sigma of the rest bias update"},
-      {"rest_min_t", d.rest_min_t_s, "s", "minimum rest duration before rest is detected"},
-      {"rest_filter_tau", d.rest_filter_tau_s, "s", "time constant of the rest-detection low-pass filters"},
-      {"rest_th_gyr", d.rest_th_gyr_deg_s, "deg/s", "rest threshold of the gyro deviation"},
-      {"rest_th_acc", d.rest_th_acc_m_s2, "m/s^2", "rest threshold of the acc deviation"},
+       "relative forgetting of the vertical bias component in motion", 0.0, 1.0},
+      {"bias_sigma_rest", d.bias_sigma_rest_deg_s, "deg/s", "measurement sigma of the rest bias update", 0.001, 10.0},
+      {"rest_min_t", d.rest_min_t_s, "s", "minimum rest duration before rest is detected", 0.0, 10.0},
+      {"rest_filter_tau", d.rest_filter_tau_s, "s", "time constant of the rest-detection low-pass filters", 0.01, 10.0},
+      {"rest_th_gyr", d.rest_th_gyr_deg_s, "deg/s", "rest threshold of the gyro deviation", 0.01, 20.0},
+      {"rest_th_acc", d.rest_th_acc_m_s2, "m/s^2", "rest threshold of the acc deviation", 0.01, 5.0},
   };
 }
 
 std::vector<FilterParamInfo> smootherParamInfo() {
   const SmootherParams d;
   return {
-      {"gyr_noise", d.gyr_noise_deg_s_rhz, "deg/s/sqrt(Hz)", "effective gyro noise density driving the inclination"},
-      {"acc_noise", d.acc_noise_m_s2_rhz, "m/s^2/sqrt(Hz)", "effective acc noise density driving the velocity"},
+      {"gyr_noise", d.gyr_noise_deg_s_rhz, "deg/s/sqrt(Hz)", "effective gyro noise density driving the inclination",
+       1e-4, 1.0},
+      {"acc_noise", d.acc_noise_m_s2_rhz, "m/s^2/sqrt(Hz)", "effective acc noise density driving the velocity", 1e-4,
+       1.0},
       {"vel_noise", d.vel_noise_m_s_rhz, "m/s/sqrt(Hz)",
-       "density of the zero-velocity pseudo-measurement in motion (how far the velocity strays from zero)"},
-      {"rest_vel_noise", d.rest_vel_noise_m_s, "m/s", "per-sample noise of the zero-velocity measurement at rest"},
-      {"acc_disturbance", d.acc_disturbance_m_s2, "m/s^2", "| |a| - g | that doubles the acc noise variance"},
-      {"bias_walk", d.bias_walk_deg_s_rs, "deg/s/sqrt(s)", "gyro bias random walk"},
-      {"bias_sigma_init", d.bias_sigma_init_deg_s, "deg/s", "standard deviation of the initial bias"},
-      {"rest_gyr_noise", d.rest_gyr_noise_deg_s, "deg/s", "per-sample noise of the gyro as a bias measurement at rest"},
-      {"rest_min_t", d.rest_min_t_s, "s", "minimum rest duration"},
-      {"rest_th_gyr", d.rest_th_gyr_deg_s, "deg/s", "rest threshold of the gyro deviation from its local mean"},
-      {"rest_th_acc", d.rest_th_acc_m_s2, "m/s^2", "rest threshold of the acc deviation from its local mean"},
+       "density of the zero-velocity pseudo-measurement in motion (how far the velocity strays from zero)", 1e-4, 10.0},
+      {"rest_vel_noise", d.rest_vel_noise_m_s, "m/s", "per-sample noise of the zero-velocity measurement at rest",
+       1e-4, 1.0},
+      {"acc_disturbance", d.acc_disturbance_m_s2, "m/s^2", "| |a| - g | that doubles the acc noise variance", 0.1,
+       1000.0},
+      {"bias_walk", d.bias_walk_deg_s_rs, "deg/s/sqrt(s)", "gyro bias random walk", 0.0, 0.1},
+      {"bias_sigma_init", d.bias_sigma_init_deg_s, "deg/s", "standard deviation of the initial bias", 0.01, 10.0},
+      {"rest_gyr_noise", d.rest_gyr_noise_deg_s, "deg/s", "per-sample noise of the gyro as a bias measurement at rest",
+       0.001, 10.0},
+      {"rest_min_t", d.rest_min_t_s, "s", "minimum rest duration", 0.0, 10.0},
+      {"rest_th_gyr", d.rest_th_gyr_deg_s, "deg/s", "rest threshold of the gyro deviation from its local mean", 0.01,
+       20.0},
+      {"rest_th_acc", d.rest_th_acc_m_s2, "m/s^2", "rest threshold of the acc deviation from its local mean", 0.01,
+       5.0},
   };
 }
 
 const std::vector<FilterInfo>& registry() {
   static const std::vector<FilterInfo> r = [] {
     std::vector<FilterInfo> v;
-    v.push_back({"gyro", "strapdown gyroscope integration (exact exponential map; drifts)", true, {}});
+    v.push_back({"gyro", "strapdown gyroscope integration (exact exponential map; drifts)", true, {},
+                 "Gyroscope integration"});
     v.push_back({"madgwick", "Madgwick gradient-descent IMU filter (Madgwick 2010)", true,
-                 {{"beta", MadgwickParams{}.beta, "rad/s", "gradient-descent gain"}}});
+                 {{"beta", MadgwickParams{}.beta, "rad/s", "gradient-descent gain", 0.0, 1.0}}, "Madgwick"});
     v.push_back({"mahony", "Mahony explicit complementary IMU filter (Mahony et al. 2008)", true,
-                 {{"kp", MahonyParams{}.kp, "1/s", "proportional gain"},
-                  {"ki", MahonyParams{}.ki, "1/s^2", "integral gain (0 disables the bias integral)"}}});
+                 {{"kp", MahonyParams{}.kp, "1/s", "proportional gain", 0.0, 10.0},
+                  {"ki", MahonyParams{}.ki, "1/s^2", "integral gain (0 disables the bias integral)", 0.0, 1.0}},
+                 "Mahony"});
     v.push_back({"vqf", "VQF 6D: acc low-pass in an almost-inertial frame, rest detection, gyro bias "
                         "estimation (Laidig & Seel 2023)",
-                 true, vqfParamInfo()});
+                 true, vqfParamInfo(), "VQF"});
     auto basic = vqfParamInfo();
     std::erase_if(basic, [](const FilterParamInfo& p) { return p.name != "tau_acc"; });
-    v.push_back({"vqf_basic", "VQF 6D without bias estimation and rest detection", true, basic});
+    v.push_back({"vqf_basic", "VQF 6D without bias estimation and rest detection", true, basic, "VQF basic"});
     v.push_back({"vqf_offline", "VQF with forward-backward bias fusion over the whole recording (batch only)",
-                 false, vqfParamInfo()});
+                 false, vqfParamInfo(), "VQF offline"});
     v.push_back({"smoother",
                  "offline smoother: error-state Kalman filter on inclination, gyro bias and velocity with rest and "
                  "disturbance handling, forward then Rauch-Tung-Striebel backward over the whole recording (batch only)",
-                 false, smootherParamInfo()});
+                 false, smootherParamInfo(), "Offline smoother"});
     return v;
   }();
   return r;
@@ -265,7 +277,7 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
       if (!(dt[i] > 0.0) || !std::isfinite(dt[i]))
         return fail(where + ": sampling rate unknown and t_s not increasing at sample " + std::to_string(i));
   }
-  const Quat q0 = initialOrientation(rec.acc_m_s2, init);
+  const Quat q0 = initialOrientation(rec.acc_m_s2, rec.mag_uT, init);
   BatchInput in{rec.gyr_rad_s, rec.acc_m_s2, dt_const, dt};
   return runFilter(name, params, in, q0, progress);
 }

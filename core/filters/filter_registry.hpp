@@ -5,7 +5,9 @@
 ///
 /// Names: "gyro" (strapdown integration), "madgwick" (beta), "mahony" (kp, ki), "vqf" (VQF
 /// with bias estimation and rest detection), "vqf_basic" (VQF without bias estimation),
-/// "vqf_offline" (forward-backward bias fusion; batch only).
+/// "vqf_offline" (forward-backward bias fusion; batch only), "smoother" (error-state Kalman
+/// filter and Rauch-Tung-Striebel smoother over the whole recording; batch only).
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -23,6 +25,10 @@ struct FilterParamInfo {
   double default_value = 0.0; ///< default (booleans: 0 / 1)
   std::string unit;           ///< unit, e.g. "rad/s", "deg/s", "s", "bool"
   std::string description;    ///< one line for help texts
+  /// Range of sensible values (spin boxes, sliders, tuning grids); the filter itself accepts
+  /// any value its validate() accepts. Infinite when unbounded or not given.
+  double min_value = -std::numeric_limits<double>::infinity();
+  double max_value = std::numeric_limits<double>::infinity();
 };
 
 /// A filter known to the registry.
@@ -31,6 +37,7 @@ struct FilterInfo {
   std::string description;              ///< one line
   bool streaming = true;                ///< false: batch only (runFilter), no createFilter
   std::vector<FilterParamInfo> params;  ///< tunable parameters
+  std::string title = {};               ///< short display name, e.g. "Madgwick" (empty: use name)
 };
 
 /// All filters, in a fixed order (gyro, madgwick, mahony, vqf, vqf_basic, vqf_offline).

@@ -11,6 +11,13 @@ add_dependencies(test_cli_nonfinite gimballab-cli)
 set_property(TEST test_cli_nonfinite APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_nonfinite PROPERTIES LABELS cli)
 
+# `filters` (the registry with units and ranges) and `tune` (grid search; its BROAD curve
+# against `broad` on the shipped BROAD trials).
+gimballab_add_gtest(test_cli_filters SOURCES cli/test_cli_filters.cpp LINK gimballab_core)
+add_dependencies(test_cli_filters gimballab-cli)
+set_property(TEST test_cli_filters APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+set_tests_properties(test_cli_filters PROPERTIES LABELS cli)
+
 # The GUI binary started without a display (help, version and the no-display message).
 if(TARGET gimballab)
   gimballab_add_gtest(test_gui_headless SOURCES cli/test_gui_headless.cpp LINK gimballab_core_base)

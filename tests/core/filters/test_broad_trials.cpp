@@ -1,7 +1,11 @@
 // The filters against the original implementations on the five BROAD trials shipped in
 // tests/data/broad (BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0).
 // Expected values: 6D inclination RMSE (deg) over movement samples of the original C/C++
-// implementations, initialised from the first sample.
+// implementations as BROAD runs them (example_code/madgwick_mahony_c_code, float arithmetic,
+// exact inverse square root), started from BROAD's initialisation (quatFromAccMag of the
+// first accelerometer and magnetometer sample, output rotated to ENU). Madgwick and Mahony:
+// those originals compiled and run on these files with that initialisation, 6 decimals; gyro
+// integration and VQF: the published per-trial values of the original code, fewer decimals.
 #include <gtest/gtest.h>
 
 #include "core/filters/broad_metric.hpp"
@@ -21,17 +25,16 @@ struct Config {
   double tol_deg;
 };
 
-// Gyro integration drifts without bound, so its RMSE depends on details of the integration
-// (and of the initial inclination) that the reference does not pin down; our exact
-// integration lands within 1.7 deg of it. Mahony 0.18 / 0.002 has a small unexplained
-// difference of up to 0.051 deg on trial 16 (all other cells within 0.03): 0.06 there.
+// Madgwick and Mahony run in double precision; the float originals differ from them by less
+// than 3e-5 deg on every trial, so 0.001 deg is a tight bound that still leaves room for the
+// rounding of another compiler. Gyro integration and VQF: the reference's own rounding.
 const std::vector<Config> kConfigs = {
-    {"gyro", "gyro", {}, 2.0},
-    {"madgwick 0.18", "madgwick", {{"beta", 0.18}}, 0.05},
-    {"madgwick 0.03", "madgwick", {{"beta", 0.03}}, 0.05},
-    {"mahony 0.28/0.02", "mahony", {{"kp", 0.28}, {"ki", 0.02}}, 0.05},
-    {"mahony 0.18/0.002", "mahony", {{"kp", 0.18}, {"ki", 0.002}}, 0.06},
-    {"vqf", "vqf", {}, 0.05},
+    {"gyro", "gyro", {}, 0.006},
+    {"madgwick 0.18", "madgwick", {{"beta", 0.18}}, 0.001},
+    {"madgwick 0.03", "madgwick", {{"beta", 0.03}}, 0.001},
+    {"mahony 0.28/0.02", "mahony", {{"kp", 0.28}, {"ki", 0.02}}, 0.001},
+    {"mahony 0.18/0.002", "mahony", {{"kp", 0.18}, {"ki", 0.002}}, 0.001},
+    {"vqf", "vqf", {}, 0.0015},
 };
 
 struct Trial {
@@ -40,11 +43,11 @@ struct Trial {
 };
 
 const std::vector<Trial> kTrials = {
-    {"02_undisturbed_slow_rotation_B.hdf5", {20.88, 1.180, 0.615, 0.401, 0.874, 0.429}},
-    {"16_undisturbed_fast_translation_B.hdf5", {28.00, 5.550, 4.581, 15.81, 9.922, 0.540}},
-    {"25_disturbed_tapping_B.hdf5", {57.77, 4.169, 2.010, 1.264, 1.346, 0.382}},
-    {"27_disturbed_phone_vibration_B.hdf5", {56.63, 2.079, 4.019, 1.089, 1.933, 0.370}},
-    {"32_disturbed_attached_magnet_1cm.hdf5", {3.22, 4.954, 1.132, 3.775, 0.923, 0.560}},
+    {"02_undisturbed_slow_rotation_B.hdf5", {20.88, 1.179668, 0.615287, 0.400748, 0.873485, 0.429}},
+    {"16_undisturbed_fast_translation_B.hdf5", {28.00, 5.550039, 4.580953, 15.811461, 9.922445, 0.539}},
+    {"25_disturbed_tapping_B.hdf5", {57.77, 4.169225, 2.010386, 1.263812, 1.346012, 0.382}},
+    {"27_disturbed_phone_vibration_B.hdf5", {56.63, 2.078759, 4.019395, 1.088782, 1.932570, 0.370}},
+    {"32_disturbed_attached_magnet_1cm.hdf5", {3.22, 4.953965, 1.132187, 3.774728, 0.922741, 0.560}},
 };
 
 }  // namespace
@@ -57,7 +60,7 @@ TEST(BroadTrials, MatchOriginalImplementations) {
     ASSERT_TRUE(rec) << rec.error().message;
     for (std::size_t c = 0; c < kConfigs.size(); ++c) {
       const Config& cfg = kConfigs[c];
-      auto q = runFilter(cfg.filter, cfg.params, *rec, InitMode::First);
+      auto q = runFilter(cfg.filter, cfg.params, *rec, InitMode::BroadFirst);
       ASSERT_TRUE(q) << q.error().message;
       auto e = broadErrors(*q, *rec);
       ASSERT_TRUE(e) << e.error().message;
@@ -71,11 +74,61 @@ TEST(BroadTrials, OfflineVqfNotWorseThanOnline) {
   const std::string path = gimballab::test::testData("broad/25_disturbed_tapping_B.hdf5");
   auto rec = io::readBroadHdf5(path);
   ASSERT_TRUE(rec) << rec.error().message;
-  auto on = runFilter("vqf", {}, *rec, InitMode::First);
-  auto off = runFilter("vqf_offline", {}, *rec, InitMode::First);
+  auto on = runFilter("vqf", {}, *rec, InitMode::BroadFirst);
+  auto off = runFilter("vqf_offline", {}, *rec, InitMode::BroadFirst);
   ASSERT_TRUE(on && off);
   const double e_on = broadErrors(*on, *rec)->inclination_rmse_deg;
   const double e_off = broadErrors(*off, *rec)->inclination_rmse_deg;
   EXPECT_LT(e_off, e_on + 0.02);
   EXPECT_LT(e_off, 0.5);
+}
+
+TEST(BroadInit, MirrorsTheSensorOrientationAsBroadDoes) {
+  // A sensor tilted by 8 deg about one axis and 5 deg about another, heading 40 deg (ENU).
+  const Quat q_ES = Quat(Eigen::AngleAxisd(40.0 * math::kRadPerDeg, Vec3::UnitZ())) *
+                    Quat(Eigen::AngleAxisd(8.0 * math::kRadPerDeg, Vec3::UnitX())) *
+                    Quat(Eigen::AngleAxisd(-5.0 * math::kRadPerDeg, Vec3::UnitY()));
+  const Vec3 acc_S = q_ES.conjugate() * Vec3(0.0, 0.0, 9.81);
+  const Vec3 mag_S = q_ES.conjugate() * Vec3(0.0, 20.0, -44.0);  // north and down, uT
+  const auto q = broadInitialOrientation(acc_S, mag_S);
+  ASSERT_TRUE(q);
+  const Quat rz90(Eigen::AngleAxisd(0.5 * M_PI, Vec3::UnitZ()));
+  const Quat expected = rz90 * q_ES.conjugate() * rz90.conjugate();
+  EXPECT_LT(math::geodesicAngle(*q, expected), 1e-12);
+  // So it starts with an inclination error of up to twice the tilt, depending on the heading:
+  // 8.0 deg here for a tilt of 9.4 deg.
+  const double tilt = broadInclinationError(q_ES, Quat::Identity());
+  EXPECT_NEAR(tilt * math::kDegPerRad, 9.42, 0.01);
+  EXPECT_NEAR(broadInclinationError(*q, q_ES) * math::kDegPerRad, 7.99, 0.01);
+  // Unusable samples: nothing.
+  EXPECT_FALSE(broadInitialOrientation(acc_S, Vec3::Zero()));
+  EXPECT_FALSE(broadInitialOrientation(Vec3::Zero(), mag_S));
+  EXPECT_FALSE(broadInitialOrientation(acc_S, acc_S));  // mag along gravity: no heading
+  EXPECT_FALSE(broadInitialOrientation(acc_S, Vec3(NAN, 1.0, 0.0)));
+}
+
+TEST(BroadInit, UsesTheFirstUsableSampleAndFallsBackToGravity) {
+  const std::vector<Vec3> acc = {Vec3(0.0, 0.0, 0.0), Vec3(0.5, 0.2, 9.7), Vec3(1.0, 0.0, 9.7)};
+  const std::vector<Vec3> mag = {Vec3(20.0, 0.0, -40.0), Vec3(20.0, 3.0, -40.0), Vec3(0.0, 20.0, -40.0)};
+  const Quat q = initialOrientation(acc, mag, InitMode::BroadFirst);
+  EXPECT_LT(math::geodesicAngle(q, *broadInitialOrientation(acc[1], mag[1])), 1e-15);
+  // No magnetometer: the gravity direction of the first sample, as InitMode::First.
+  EXPECT_EQ(initialOrientation(acc, {}, InitMode::BroadFirst).coeffs(), initialOrientation(acc, InitMode::First).coeffs());
+  // The other modes ignore the magnetometer.
+  EXPECT_EQ(initialOrientation(acc, mag, InitMode::First).coeffs(), initialOrientation(acc, InitMode::First).coeffs());
+  EXPECT_STREQ(initModeName(InitMode::BroadFirst), "broad-first");
+}
+
+TEST(BroadTrials, BroadInitialisationIsWhatMovesMahonyToTheOriginal) {
+  // Trial 16, Mahony 0.18 / 0.002: from the gravity direction of the first sample our filter
+  // gives 9.871 deg, from BROAD's initialisation 9.922 deg like the original.
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/16_undisturbed_fast_translation_B.hdf5");
+  auto rec = io::readBroadHdf5(gimballab::test::testData("broad/16_undisturbed_fast_translation_B.hdf5"));
+  ASSERT_TRUE(rec) << rec.error().message;
+  const std::map<std::string, double> p = {{"kp", 0.18}, {"ki", 0.002}};
+  auto g = runFilter("mahony", p, *rec, InitMode::First);
+  auto b = runFilter("mahony", p, *rec, InitMode::BroadFirst);
+  ASSERT_TRUE(g && b);
+  EXPECT_NEAR(broadErrors(*g, *rec)->inclination_rmse_deg, 9.871, 0.001);
+  EXPECT_NEAR(broadErrors(*b, *rec)->inclination_rmse_deg, 9.922445, 0.001);
 }

@@ -1,0 +1,200 @@
+// `filters` and `tune` as scripts use them: the registry listing of the contract, and the grid
+// search whose BROAD curve must pass through what `broad` gives at each grid value.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "core/evaluation/tuning.hpp"
+#include "core/filters/filter_registry.hpp"
+#include "test_paths.hpp"
+
+using nlohmann::json;
+
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+CliRun run(const std::string& args) {
+  const char* p = std::getenv("GIMBALLAB_CLI");
+  const std::string err_path = "/tmp/gimballab_cli_filters_stderr_" + std::to_string(::getpid());
+  const std::string cmd = "'" + std::string(p ? p : "gimballab-cli") + "' " + args + " 2>" + err_path;
+  CliRun r;
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(f);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(err_path);
+  std::stringstream s;
+  s << e.rdbuf();
+  r.err = s.str();
+  std::remove(err_path.c_str());
+  return r;
+}
+
+const char* const kTrials[] = {"02_undisturbed_slow_rotation_B.hdf5", "16_undisturbed_fast_translation_B.hdf5",
+                               "25_disturbed_tapping_B.hdf5", "27_disturbed_phone_vibration_B.hdf5",
+                               "32_disturbed_attached_magnet_1cm.hdf5"};
+
+std::string trialArgs() {
+  std::string s;
+  for (const char* t : kTrials) s += " '" + gimballab::test::testData(std::string("broad/") + t) + "'";
+  return s;
+}
+
+std::string exact(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+}  // namespace
+
+TEST(CliFilters, JsonListsTheRegistryWithRanges) {
+  const CliRun r = run("filters --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_TRUE(j["filters"].is_array());
+  const auto& reg = gimballab::core::filters::listFilters();
+  ASSERT_EQ(j["filters"].size(), reg.size());
+  for (std::size_t i = 0; i < reg.size(); ++i) {
+    const json& f = j["filters"][i];
+    EXPECT_EQ(f["name"], reg[i].name);
+    EXPECT_TRUE(f["title"].is_string() && !f["title"].get<std::string>().empty()) << f.dump();
+    ASSERT_EQ(f["params"].size(), reg[i].params.size()) << reg[i].name;
+    for (const json& p : f["params"])
+      for (const char* k : {"name", "unit", "default", "min", "max"}) EXPECT_TRUE(p.contains(k)) << k << p.dump();
+  }
+  // The thesis defaults and the ranges the registry gives them.
+  const json& mw = j["filters"][1];
+  EXPECT_EQ(mw["name"], "madgwick");
+  EXPECT_EQ(mw["title"], "Madgwick");
+  EXPECT_EQ(mw["params"][0]["name"], "beta");
+  EXPECT_EQ(mw["params"][0]["unit"], "rad/s");
+  EXPECT_DOUBLE_EQ(mw["params"][0]["default"].get<double>(), 0.18);
+  EXPECT_DOUBLE_EQ(mw["params"][0]["min"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(mw["params"][0]["max"].get<double>(), 1.0);
+  const json& mh = j["filters"][2];
+  EXPECT_EQ(mh["name"], "mahony");
+  EXPECT_EQ(mh["params"][0]["name"], "kp");
+  EXPECT_DOUBLE_EQ(mh["params"][0]["default"].get<double>(), 0.28);
+  EXPECT_EQ(mh["params"][1]["name"], "ki");
+  EXPECT_EQ(mh["params"][1]["unit"], "1/s^2");
+  EXPECT_DOUBLE_EQ(mh["params"][1]["default"].get<double>(), 0.02);
+  // Every default lies in its range.
+  for (const json& f : j["filters"])
+    for (const json& p : f["params"]) {
+      if (p["min"].is_number()) {
+        EXPECT_LE(p["min"].get<double>(), p["default"].get<double>()) << p.dump();
+      }
+      if (p["max"].is_number()) {
+        EXPECT_GE(p["max"].get<double>(), p["default"].get<double>()) << p.dump();
+      }
+    }
+}
+
+TEST(CliFilters, TextNamesEveryFilter) {
+  const CliRun r = run("filters");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const auto& f : gimballab::core::filters::listFilters())
+    EXPECT_NE(r.out.find(f.name), std::string::npos) << f.name;
+  EXPECT_NE(r.out.find("beta"), std::string::npos);
+}
+
+TEST(TuneAxis, ValuesAreInclusiveAndExactAtTheEnds) {
+  using gimballab::core::evaluation::TuneAxis;
+  const auto lin = TuneAxis{"beta", 0.01, 0.05, 5, false}.values();
+  ASSERT_EQ(lin.size(), 5u);
+  EXPECT_EQ(lin.front(), 0.01);
+  EXPECT_EQ(lin.back(), 0.05);
+  EXPECT_NEAR(lin[2], 0.03, 1e-15);
+  const auto lg = TuneAxis{"beta", 0.001, 1.0, 4, true}.values();
+  ASSERT_EQ(lg.size(), 4u);
+  EXPECT_EQ(lg.front(), 0.001);
+  EXPECT_NEAR(lg[1], 0.01, 1e-15);
+  EXPECT_NEAR(lg[2], 0.1, 1e-14);
+  EXPECT_EQ(lg.back(), 1.0);
+  EXPECT_EQ((TuneAxis{"beta", 0.2, 0.4, 1, false}.values()), std::vector<double>{0.2});
+  EXPECT_TRUE((TuneAxis{"beta", 0.2, 0.4, 0, false}.values().empty()));
+}
+
+TEST(CliTune, MadgwickCurveEqualsBroadAtEveryGridValue) {
+  for (const char* t : kTrials) GIMBALLAB_SKIP_WITHOUT_TEST_DATA(std::string("broad/") + t);
+  const CliRun r = run("tune --json --filter madgwick --param beta=0.02:0.1:3" + trialArgs());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["filter"], "madgwick");
+  EXPECT_EQ(j["metric"], "broad");
+  ASSERT_EQ(j["grid"].size(), 3u);
+  double best = 1e9;
+  for (const json& g : j["grid"]) {
+    const double beta = g["params"]["beta"].get<double>();
+    const CliRun b = run("broad --json --filter madgwick --param beta=" + exact(beta) + trialArgs());
+    ASSERT_EQ(b.code, 0) << b.err;
+    const json bj = json::parse(b.out);
+    EXPECT_NEAR(g["mean_rmse_deg"].get<double>(), bj["mean_inclination_rmse_deg"].get<double>(), 1e-9) << beta;
+    for (std::size_t i = 0; i < 5; ++i)
+      EXPECT_NEAR(g["rmse_deg"][i].get<double>(), bj["trials"][i]["inclination_rmse_deg"].get<double>(), 1e-9);
+    best = std::min(best, g["mean_rmse_deg"].get<double>());
+  }
+  EXPECT_DOUBLE_EQ(j["grid"][0]["params"]["beta"].get<double>(), 0.02);
+  EXPECT_DOUBLE_EQ(j["grid"][1]["params"]["beta"].get<double>(), 0.06);
+  EXPECT_DOUBLE_EQ(j["grid"][2]["params"]["beta"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(j["best"]["mean_rmse_deg"].get<double>(), best);
+  // On these five trials the mean error of Madgwick from BROAD's start is smallest near
+  // beta 0.06 (3.360, 1.925, 2.342 deg at 0.02, 0.06, 0.1).
+  EXPECT_DOUBLE_EQ(j["best"]["params"]["beta"].get<double>(), 0.06);
+  EXPECT_NEAR(j["best"]["mean_rmse_deg"].get<double>(), 1.925, 0.001);
+}
+
+TEST(CliTune, TwoAxesAreRowMajorAndTextIsATable) {
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/02_undisturbed_slow_rotation_B.hdf5");
+  const std::string trial = " '" + gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5") + "'";
+  const CliRun r = run("tune --json --filter mahony --param kp=0.1:0.3:2 --param ki=0.001:0.01:2 --log" + trial);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["grid"].size(), 4u);
+  EXPECT_DOUBLE_EQ(j["grid"][1]["params"]["kp"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(j["grid"][1]["params"]["ki"].get<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(j["grid"][2]["params"]["kp"].get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(j["grid"][2]["params"]["ki"].get<double>(), 0.001);
+  const CliRun t = run("tune --filter mahony --param kp=0.1:0.3:2 --param ki=0.001:0.01:2" + trial);
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("best: "), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("kp\\ki"), std::string::npos) << t.out;
+}
+
+TEST(CliTune, UsageErrorsExitTwoWithOneErrorLine) {
+  const std::string trial = " '" + gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5") + "'";
+  for (const std::string args :
+       {"--filter madgwick --param beta=0.1:0.2", "--filter madgwick --param beta=0.1:x:3",
+        "--filter madgwick --param beta=0.1:0.2:0", "--filter madgwick --param beta=0.1:0.2:2.5",
+        "--filter madgwick --param gamma=0.1:0.2:3", "--filter nosuch --param beta=0.1:0.2:3",
+        "--filter madgwick --param beta=-1:0.2:3", "--filter madgwick --param beta=0:0.2:3 --log",
+        "--filter mahony --param kp=0.1:0.2:2 --param kp=0.3:0.4:2",
+        "--filter madgwick --param beta=0.1:0.2:3 --metric best",
+        "--filter madgwick --param beta=0.1:0.2:3 --metric thesis"}) {
+    const CliRun r = run("tune " + args + trial);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.out << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+  }
+  const CliRun u = run("tune --filter madgwick --param gamma=0.1:0.2:3" + trial);
+  EXPECT_NE(u.err.find("gamma"), std::string::npos) << u.err;
+  const CliRun m = run("tune --filter madgwick --param beta=0.1:0.2:3 /nonexistent/file.hdf5");
+  EXPECT_EQ(m.code, 1) << m.err;
+}

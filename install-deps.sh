@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libsqlite3-dev libhdf5-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xauth libgl1-mesa-dri xfonts-base fonts-dejavu-core
+  poppler-utils
   clang-16 libclang-rt-16-dev
 )
 

@@ -1,6 +1,7 @@
 // gimballab: the desktop lab assistant.
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QTimer>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -11,6 +12,7 @@
 #include "core/io/recording_loader.hpp"
 #include "core/session/session_reader.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/lesson_kiosk.hpp"
 #include "ui/main_window.hpp"
 #include "ui/screenshot.hpp"
 #include "widgets/vtk_gl_widget.hpp"
@@ -21,7 +23,7 @@ namespace {
 /// and for the run.
 struct CommandLine {
   QCommandLineParser parser;
-  QCommandLineOption mode{QStringLiteral("mode"), QStringLiteral("guided, replay or teach"), QStringLiteral("mode"), QStringLiteral("teach")};
+  QCommandLineOption mode{QStringLiteral("mode"), QStringLiteral("guided, replay, teach or demo (kiosk loop)"), QStringLiteral("mode"), QStringLiteral("teach")};
   QCommandLineOption protocol{QStringLiteral("protocol"), QStringLiteral("Protocol for guided mode"), QStringLiteral("name")};
   QCommandLineOption source{QStringLiteral("source"), QStringLiteral("simulator, simulator-manual, serial:PORT, udp:PORT, replay:FILE or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator")};
   QCommandLineOption deviceProfile{QStringLiteral("device-profile"), QStringLiteral("Device profile JSON (units, scale, rate) of a serial or UDP device"), QStringLiteral("file")};
@@ -135,8 +137,9 @@ int main(int argc, char** argv) {
 
   gimballab::ui::StartOptions opts;
   opts.mode = parser.value(cl.mode);
-  if (opts.mode != QLatin1String("guided") && opts.mode != QLatin1String("replay") && opts.mode != QLatin1String("teach")) {
-    std::fprintf(stderr, "error: --mode must be guided, replay or teach, not '%s'\n", qPrintable(opts.mode));
+  if (opts.mode != QLatin1String("guided") && opts.mode != QLatin1String("replay") && opts.mode != QLatin1String("teach") &&
+      opts.mode != QLatin1String("demo")) {
+    std::fprintf(stderr, "error: --mode must be guided, replay, teach or demo, not '%s'\n", qPrintable(opts.mode));
     return 2;
   }
   opts.protocol = parser.value(cl.protocol);
@@ -183,6 +186,29 @@ int main(int argc, char** argv) {
     opts.simulation = *sp;
   }
 
+  if (opts.mode == QLatin1String("demo")) {
+    // Kiosk: simulated guided sessions, their results and reports, in a loop (--quit-when-done: one).
+    gimballab::ui::KioskOptions k;
+    if (!opts.protocol.isEmpty()) k.protocol = opts.protocol;
+    if (opts.speed > 0.0) k.speed = opts.speed;
+    if (opts.simulation) k.simulation = *opts.simulation;
+    if (!opts.session_dir.isEmpty()) k.out_dir = opts.session_dir;
+    if (opts.quit_when_done) {
+      k.loops = 1;
+      k.pause_ms = 0;
+    }
+    gimballab::ui::KioskDemo kiosk(k);
+    QObject::connect(&kiosk, &gimballab::ui::KioskDemo::allDone, &app, [&kiosk] { QCoreApplication::exit(kiosk.lastReport().isEmpty() ? 1 : 0); });
+    kiosk.resize(1280, 800);
+    if (parser.isSet(cl.shot)) {
+      kiosk.show();
+      gimballab::ui::scheduleScreenshot(&kiosk, parser.value(cl.shot), parser.value(cl.after).toInt());
+    } else {
+      kiosk.showFullScreen();
+    }
+    QTimer::singleShot(0, &kiosk, &gimballab::ui::KioskDemo::start);
+    return app.exec();
+  }
   gimballab::ui::MainWindow window(opts);
   if (parser.isSet(cl.dials)) {
     const QStringList parts = parser.value(cl.dials).split(QLatin1Char(','));

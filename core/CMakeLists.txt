@@ -1,7 +1,7 @@
 # gimballab_core: the Qt-free library. Each module is its own static library
 # (gimballab_core_<module>, sources listed in <module>/sources.cmake) so that its tests link
 # only what they use; gimballab_core is the umbrella that links them all.
-set(GIMBALLAB_CORE_MODULES math io session calibration filters gimbal protocols evaluation guided)
+set(GIMBALLAB_CORE_MODULES math io session calibration filters gimbal protocols evaluation guided lessons)
 
 add_library(gimballab_core_base STATIC recording.cpp result_table.cpp resource_paths.cpp)
 target_include_directories(gimballab_core_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -22,7 +22,7 @@ function(gimballab_add_gtest name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${GIMBALLAB_TEST_ENV}" LABELS core)
 endfunction()
 
-foreach(module layers math io session calibration filters gimbal protocols evaluation guided)
+foreach(module layers math io session calibration filters gimbal protocols evaluation guided lessons)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/${module}/tests.cmake)
     include(core/${module}/tests.cmake)
   endif()

@@ -1,8 +1,12 @@
-# gimballab_report: the PDF / CSV report writer. QtGui only, so gimballab-cli can use it
+# gimballab_report: the PDF / CSV report writer, its layout and its QCustomPlot charts (the
+# same charts as on screen). Qt Widgets and QCustomPlot but no VTK, so gimballab-cli can use it
 # with the offscreen platform.
-add_library(gimballab_report STATIC report_writer.cpp report_writer.hpp)
+add_library(gimballab_report STATIC report_writer.cpp report_writer.hpp
+  report_layout.cpp report_layout.hpp report_charts.cpp report_charts.hpp
+  report_export.cpp report_export.hpp)
 target_include_directories(gimballab_report PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Gui PRIVATE gimballab_warnings)
+target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Widgets Qt6::Svg QCustomPlotQt6::QCustomPlotQt6
+  PRIVATE gimballab_warnings)
 
 # gimballab_ui: main window, pages and workflows. Depends on widgets and core.
 add_library(gimballab_ui STATIC
@@ -25,7 +29,9 @@ add_library(gimballab_ui STATIC
   wizard_step_page.cpp wizard_step_page.hpp
   wizard_result_page.cpp wizard_result_page.hpp
   stream_source.cpp stream_source.hpp
-  result_table_view.cpp result_table_view.hpp)
+  result_table_view.cpp result_table_view.hpp
+  lesson_player.cpp lesson_player.hpp
+  lesson_kiosk.cpp lesson_kiosk.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
   PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::Network

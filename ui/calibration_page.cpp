@@ -15,6 +15,7 @@
 #include <QKeyEvent>
 #include <QLabel>
 #include <QLineEdit>
+#include <QMessageBox>
 #include <QPushButton>
 #include <QSettings>
 #include <QSplitter>
@@ -39,6 +40,7 @@
 #include "ui/calibration_results_view.hpp"
 #include "ui/calibration_section_table.hpp"
 #include "ui/recording_loader_service.hpp"
+#include "ui/report_export.hpp"
 #include "widgets/section_band_editor.hpp"
 #include "widgets/time_series_plot.hpp"
 
@@ -133,6 +135,24 @@ void CalibrationPage::buildUi() {
   titleRow->addWidget(m_title);
   titleRow->addWidget(m_offerButton);
   titleRow->addStretch(1);
+  auto* reportButton = new QPushButton(tr("Export report…"), this);
+  reportButton->setToolTip(tr("PDF report of the computed calibration: matrices, grades with their limits, the "
+                              "recording with its sections and the calibration file"));
+  connect(reportButton, &QPushButton::clicked, this, [this] {
+    if (!m_result) {
+      QMessageBox::information(this, tr("Export report"), tr("Compute a calibration first."));
+      return;
+    }
+    cal::CalibrationOutcome outcome;
+    outcome.result = *m_result;
+    outcome.grades = m_grades;
+    outcome.origin = cal::SectionOrigin::Given;
+    const std::string name = m_rec && !m_rec->source_path.empty()
+                                 ? QFileInfo(QString::fromStdString(m_rec->source_path)).completeBaseName().toStdString()
+                                 : std::string("calibration");
+    exportReportDialog(this, calibrationReportInputs(outcome, name, m_rec.get()));
+  });
+  titleRow->addWidget(reportButton);
 
   m_acc = new widgets::TimeSeriesPlot(tr("Accelerometer"), tr("acc"), this);
   m_gyr = new widgets::TimeSeriesPlot(tr("Gyroscope"), tr("gyr"), this);

@@ -32,6 +32,7 @@
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "ui/recording_loader_service.hpp"
+#include "ui/report_export.hpp"
 #include "widgets/time_series_plot.hpp"
 
 namespace gimballab::ui {
@@ -217,6 +218,16 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   tableButtons->addStretch(1);
   tableButtons->addWidget(copy);
   tableButtons->addWidget(exportButton);
+  auto* reportButton = new QPushButton(tr("Export report…"), this);
+  reportButton->setToolTip(tr("PDF report of this evaluation: its table and the error per step"));
+  connect(reportButton, &QPushButton::clicked, this, [this] {
+    if (!m_result) {
+      QMessageBox::information(this, tr("Export report"), tr("Run an evaluation first."));
+      return;
+    }
+    exportReportDialog(this, evaluationReportInputs(*m_result, "evaluation " + m_result->protocol));
+  });
+  tableButtons->addWidget(reportButton);
   tl->addLayout(tableButtons);
   m_rollPlot = stepPlot(tr("Roll error per step"), this);
   m_pitchPlot = stepPlot(tr("Pitch error per step"), this);

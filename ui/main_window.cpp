@@ -18,8 +18,10 @@
 #include "ui/calibration_page.hpp"
 #include "ui/evaluation_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/lesson_player.hpp"
 #include "ui/noise_page.hpp"
 #include "ui/recording_loader_service.hpp"
+#include "ui/report_export.hpp"
 #include "ui/recording_page.hpp"
 #include "ui/session_wizard.hpp"
 
@@ -33,6 +35,7 @@ const char* kRecentKey = "recentFiles";
 MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWindow(parent) {
   setWindowTitle(tr("GimbalLab"));
   setAcceptDrops(true);
+  installExportMenus(qApp);  // every plot: save as PNG / SVG / PDF; every table: copy, save as CSV
   m_quietErrors = options.quiet_errors;
   m_loader = new RecordingLoaderService(this);
   if (m_quietErrors) m_loader->setOptionsProvider({});  // no units question when nobody may be there
@@ -41,6 +44,14 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_gimbal = new InteractiveGimbalPage(this);
   m_recording = new RecordingPage(this);
   m_tabs->addTab(m_gimbal, tr("Interactive gimbal"));
+  {
+    // Teach mode's lessons (resources/lessons); a lesson file with an error is named in the log.
+    auto course = core::lessons::loadCourse();
+    for (const auto& e : course.errors) std::fprintf(stderr, "warning: %s\n", e.message.c_str());
+    auto* lessons = new LessonPlayer(this);
+    lessons->setLessons(std::move(course.lessons));
+    m_tabs->addTab(lessons, tr("Lessons"));
+  }
   m_tabs->addTab(m_recording, tr("Recording"));
   m_calibration = new CalibrationPage(this);
   m_tabs->addTab(m_calibration, tr("Calibration"));

@@ -1,34 +1,33 @@
 #include "ui/report_writer.hpp"
 
-#include <QAbstractTextDocumentLayout>
 #include <QDateTime>
 #include <QFile>
-#include <QImage>
 #include <QPageLayout>
 #include <QPageSize>
-#include <QPainter>
-#include <QPainterPath>
 #include <QPdfWriter>
-#include <QTextDocument>
-#include <QUrl>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "core/calibration/calibration_report.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/evaluation/evaluation_tables.hpp"
-#include "core/result_table.hpp"
+#include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol.hpp"
+#include "core/result_table.hpp"
 #include "core/session/session_reader.hpp"
+#include "ui/report_layout.hpp"
 
 namespace gimballab::ui {
 
 namespace fs = std::filesystem;
 namespace cal = core::calibration;
 namespace ev = core::evaluation;
+namespace ss = core::session;
 using nlohmann::json;
 
 namespace {
@@ -47,37 +46,7 @@ bool looksLikeEvaluation(const json& j) {
   return j.is_object() && j.contains("tables") && j.contains("protocol");
 }
 
-QString esc(const std::string& s) { return QString::fromStdString(s).toHtmlEscaped(); }
-
-QString num(double v, int decimals = 4) { return QString::number(v, 'f', decimals); }
-
-QString matrixHtml(const char* name, const Eigen::Matrix3d& m, int decimals) {
-  QString h = QStringLiteral("<table class='m'><tr><td class='mn' rowspan='3'>%1&nbsp;=</td>").arg(QString::fromLatin1(name));
-  for (int r = 0; r < 3; ++r) {
-    if (r > 0) h += QStringLiteral("<tr>");
-    for (int c = 0; c < 3; ++c) h += QStringLiteral("<td class='num'>%1</td>").arg(num(m(r, c), decimals));
-    h += QStringLiteral("</tr>");
-  }
-  return h + QStringLiteral("</table>");
-}
-
-/// A result table as an HTML table (numbers right-aligned) followed by its notes.
-QString tableHtml(const core::ResultTable& t) {
-  QString h = QStringLiteral("<table class='t'><tr>");
-  for (const auto& head : t.headers) h += QStringLiteral("<th>%1</th>").arg(esc(head));
-  h += QStringLiteral("</tr>");
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    h += QStringLiteral("<tr>");
-    for (std::size_t c = 0; c < t.rows[r].size(); ++c)
-      h += QStringLiteral("<td%1>%2</td>")
-               .arg(t.isNumber(r, c) ? QStringLiteral(" class='num'") : QString(),
-                    esc(t.rows[r][c]));
-    h += QStringLiteral("</tr>");
-  }
-  h += QStringLiteral("</table>");
-  for (const auto& n : t.notes) h += QStringLiteral("<p class='note'>%1</p>").arg(esc(n));
-  return h;
-}
+QString qs(const std::string& s) { return QString::fromStdString(s); }
 
 /// The calibration with its grades: from its stored quality figures when there are some.
 cal::CalibrationOutcome outcomeOf(const ReportInputs::Calibration& c,
@@ -99,78 +68,219 @@ core::ResultTable evaluationTableOf(const ev::EvaluationResult& r) {
   return ev::evaluationTable(r);
 }
 
-/// A simple line chart of per-step RMSE series (one line per sensor x filter).
-QImage stepChart(const std::vector<ev::TableRow>& rows, bool roll, const QString& title) {
-  const int w = 1400, h = 560, left = 110, right = 330, top = 60, bottom = 80;
-  QImage img(w, h, QImage::Format_RGB32);
-  img.fill(Qt::white);
-  QPainter p(&img);
-  p.setRenderHint(QPainter::Antialiasing);
-  QFont f(QStringLiteral("DejaVu Sans"), 16);
-  p.setFont(f);
-  const auto series = [roll](const ev::TableRow& row) -> const std::vector<double>& {
-    return roll ? row.roll.per_step_rmse_deg : row.pitch.per_step_rmse_deg;
+/// Sample index -> time, clamped to the recording.
+double timeAt(const core::Recording& rec, std::size_t i) {
+  if (rec.t_s.empty()) return 0.0;
+  return rec.t_s[std::min(i, rec.t_s.size() - 1)];
+}
+
+/// The sections of a graded calibration as bands on its recording.
+std::vector<TimeBand> sectionBands(const core::Recording& rec, const cal::FerrarisResult& r) {
+  std::vector<TimeBand> bands;
+  for (const auto& s : r.quality.statics)
+    bands.push_back({timeAt(rec, s.range.start), timeAt(rec, s.range.end), s.label, TimeBand::Kind::Static});
+  for (const auto& s : r.quality.rotations)
+    bands.push_back({timeAt(rec, s.range.start), timeAt(rec, s.range.end), s.label, TimeBand::Kind::Rotation});
+  return bands;
+}
+
+/// A session's steps as bands: the last outcome of each step and repetition (done, skipped),
+/// and every attempt marked for a redo.
+std::vector<TimeBand> stepBands(const std::vector<ss::StepRecord>& steps) {
+  std::vector<TimeBand> bands;
+  std::map<std::pair<int, int>, const ss::StepRecord*> last;
+  for (const auto& s : steps) {
+    if (!s.start_t_s || !s.end_t_s) continue;
+    if (s.status == ss::StepStatus::kRedo)
+      bands.push_back({*s.start_t_s, *s.end_t_s, s.step_id + " (redo)", TimeBand::Kind::Redo});
+    else if (s.status == ss::StepStatus::kDone || s.status == ss::StepStatus::kSkipped)
+      last[{s.repetition, s.step_index}] = &s;
+  }
+  for (const auto& [key, s] : last)
+    bands.push_back({*s->start_t_s, *s->end_t_s, s->step_id,
+                     s->status == ss::StepStatus::kSkipped ? TimeBand::Kind::Skipped : TimeBand::Kind::Step});
+  std::sort(bands.begin(), bands.end(), [](const TimeBand& a, const TimeBand& b) { return a.t0_s < b.t0_s; });
+  return bands;
+}
+
+std::string fixed(double v, int d) { return core::formatFixed(v, d); }
+
+/// JSON for print: arrays of plain values on one line (a matrix row per line), two-space indent.
+std::string compactJson(const nlohmann::ordered_json& j, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent), ' '), in(static_cast<std::size_t>(indent + 2), ' ');
+  if (j.is_array()) {
+    if (std::all_of(j.begin(), j.end(), [](const auto& e) { return e.is_primitive(); })) return j.dump(-1, ' ', false);
+    std::string s = "[\n";
+    for (std::size_t k = 0; k < j.size(); ++k)
+      s += in + compactJson(j[k], indent + 2) + (k + 1 < j.size() ? ",\n" : "\n");
+    return s + pad + "]";
+  }
+  if (j.is_object()) {
+    std::string s = "{\n";
+    std::size_t k = 0;
+    for (auto it = j.begin(); it != j.end(); ++it, ++k)
+      s += in + nlohmann::ordered_json(it.key()).dump() + ": " + compactJson(it.value(), indent + 2) +
+           (k + 1 < j.size() ? ",\n" : "\n");
+    return s + pad + "}";
+  }
+  return j.dump();
+}
+
+core::ResultTable sessionTable(const ReportInputs::Session& s) {
+  core::ResultTable t;
+  t.title = "Session " + fs::path(s.file).filename().string();
+  t.headers = t.keys = {"field", "value"};
+  auto row = [&](const std::string& k, const std::string& v) {
+    t.addRow({core::Cell::label(k), core::Cell::label(v.empty() ? "-" : v)});
   };
-  double ymax = 0;
-  std::size_t nmax = 0;
-  for (const auto& row : rows) {
-    for (double v : series(row)) ymax = std::max(ymax, v);
-    nmax = std::max(nmax, series(row).size());
+  row("operator", s.meta.operator_name);
+  row("sensor", s.meta.sensor_id);
+  row("protocol", s.meta.protocol);
+  row("created (UTC)", s.meta.created_utc);
+  row("closed (UTC)", s.closed_utc);
+  row("status", s.status == "open" ? "open (interrupted or still running)" : s.status);
+  row("nominal rate (Hz)", s.meta.rate_hz > 0 ? fixed(s.meta.rate_hz, 3) : "");
+  row("units", s.meta.units.acc + ", " + s.meta.units.gyr);
+  row("written by", "GimbalLab " + s.meta.app_version);
+  for (const auto& [k, v] : s.meta.values) row(k, v);
+  return t;
+}
+
+core::ResultTable stepLogTable(const std::vector<ss::StepRecord>& steps) {
+  core::ResultTable t;
+  t.title = "Step log: how each step ended (skips and redos with their reasons)";
+  t.headers = {"#", "step", "rep.", "status", "start (s)", "end (s)", "length (s)", "logged (UTC)", "reason / note"};
+  t.keys = {"step_index", "step", "repetition", "status", "start_s", "end_s", "length_s", "logged_utc", "note"};
+  for (const auto& s : steps) {
+    if (s.status == ss::StepStatus::kPending || s.status == ss::StepStatus::kActive) continue;
+    auto opt = [](const std::optional<double>& v) { return v ? core::Cell::number(*v, 2) : core::Cell::label("-"); };
+    t.addRow({core::Cell::integer(s.step_index + 1), core::Cell::label(s.step_id), core::Cell::integer(s.repetition + 1),
+              core::Cell::label(std::string(ss::toString(s.status))), opt(s.start_t_s), opt(s.end_t_s),
+              s.start_t_s && s.end_t_s ? core::Cell::number(*s.end_t_s - *s.start_t_s, 2) : core::Cell::label("-"),
+              core::Cell::label(s.logged_utc.size() >= 19 ? s.logged_utc.substr(11, 8) : s.logged_utc),
+              core::Cell::label(s.note)});
   }
-  if (ymax <= 0) ymax = 1;
-  ymax *= 1.1;
-  const QRect plot(left, top, w - left - right, h - top - bottom);
-  p.setPen(QPen(QColor(200, 200, 200), 1));
-  for (int k = 0; k <= 5; ++k) {
-    const int y = plot.bottom() - k * plot.height() / 5;
-    p.drawLine(plot.left(), y, plot.right(), y);
-    p.setPen(Qt::black);
-    p.drawText(QRect(0, y - 12, left - 10, 24), Qt::AlignRight | Qt::AlignVCenter, QString::number(ymax * k / 5, 'f', 2));
-    p.setPen(QPen(QColor(200, 200, 200), 1));
-  }
-  p.setPen(QPen(Qt::black, 2));
-  p.drawRect(plot);
-  p.drawText(QRect(0, 5, w, 40), Qt::AlignHCenter, title);
-  p.drawText(QRect(plot.left(), plot.bottom() + 40, plot.width(), 30), Qt::AlignHCenter, QObject::tr("step"));
-  p.save();
-  p.translate(25, plot.center().y());
-  p.rotate(-90);
-  p.drawText(QRect(-200, -15, 400, 30), Qt::AlignHCenter, QObject::tr("RMSE (°)"));
-  p.restore();
-  const QColor colours[] = {QColor(214, 39, 40), QColor(31, 119, 180), QColor(44, 160, 44), QColor(255, 127, 14),
-                            QColor(148, 103, 189), QColor(140, 86, 75)};
-  auto xAt = [&](std::size_t i) {
-    return plot.left() + (nmax <= 1 ? plot.width() / 2.0 : static_cast<double>(i) * plot.width() / static_cast<double>(nmax - 1));
+  t.notes.push_back("Steps still pending or active are not listed; times are recording times from the first sample.");
+  return t;
+}
+
+core::ResultTable matrixTable(const ReportInputs::Calibration& c) {
+  const auto& i = c.info;
+  core::ResultTable t;
+  t.title = "Matrices and biases (" + std::string(cal::calTypeName(i.cal_type)) + ", from " +
+            i.from_acc_unit.value_or("?") + " / " + i.from_gyr_unit.value_or("?") + " to " + i.acc_unit + " / " +
+            i.gyr_unit + ")";
+  t.headers = {"", "row", "x", "y", "z"};
+  t.keys = {"matrix", "row", "x", "y", "z"};
+  const std::pair<const char*, const Eigen::Matrix3d*> ms[] = {
+      {"K_a", &i.K_a}, {"R_a", &i.R_a}, {"K_g", &i.K_g}, {"R_g", &i.R_g}, {"K_ga", &i.K_ga}};
+  for (const auto& [name, m] : ms)
+    for (int r = 0; r < 3; ++r)
+      t.addRow({core::Cell::label(r == 0 ? name : ""), core::Cell::integer(r + 1), core::Cell::number((*m)(r, 0), 6),
+                core::Cell::number((*m)(r, 1), 6), core::Cell::number((*m)(r, 2), 6)});
+  t.addRow({core::Cell::label("b_a"), core::Cell::label(""), core::Cell::number(i.b_a(0), 6),
+            core::Cell::number(i.b_a(1), 6), core::Cell::number(i.b_a(2), 6)});
+  t.addRow({core::Cell::label("b_g"), core::Cell::label(""), core::Cell::number(i.b_g(0), 6),
+            core::Cell::number(i.b_g(1), 6), core::Cell::number(i.b_g(2), 6)});
+  if (i.comment) t.notes.push_back("Comment: " + *i.comment);
+  return t;
+}
+
+core::ResultTable gradeTable(const std::vector<GradeCheck>& checks) {
+  core::ResultTable t;
+  t.title = "Checks with their limits";
+  t.headers = {"section", "figure", "value", "warn above", "fail above", "unit", "grade"};
+  t.keys = {"section", "figure", "value", "warn", "fail", "unit", "grade"};
+  for (const auto& c : checks)
+    t.addRow({core::Cell::label(c.section), core::Cell::label(c.figure), core::Cell::number(c.value, 3),
+              core::Cell::number(c.warn, 3), core::Cell::number(c.fail, 3), core::Cell::label(c.unit),
+              core::Cell::label(cal::gradeName(c.grade))});
+  t.notes.push_back("Limits of docs/ALGORITHMS.md (calibration grades); a figure at or below its warn limit passes.");
+  return t;
+}
+
+/// Everything the report shows, built once: the writer lays it out, reportTables lists its tables.
+struct Content {
+  struct Cal {
+    const ReportInputs::Calibration* in;
+    cal::CalibrationOutcome outcome;
+    std::vector<std::string> problems;
+    std::vector<GradeCheck> checks;
   };
-  for (std::size_t i = 0; i < nmax; i += std::max<std::size_t>(1, nmax / 10))
-    p.drawText(QRectF(xAt(i) - 30, plot.bottom() + 5, 60, 30), Qt::AlignHCenter, QString::number(i + 1));
-  int idx = 0;
-  std::set<std::string> filters;
-  for (const auto& row : rows) {
-    const auto& v = series(row);
-    if (v.empty()) continue;
-    const auto fi =
-        static_cast<std::size_t>(std::distance(filters.begin(), filters.insert(row.filter).first));
-    QPen pen(colours[fi % 6], 3);
-    if (row.sensor != rows.front().sensor) pen.setStyle(Qt::DashLine);
-    p.setPen(pen);
-    QPainterPath path;
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const QPointF pt(xAt(i), plot.bottom() - v[i] / ymax * plot.height());
-      if (i == 0) path.moveTo(pt);
-      else path.lineTo(pt);
-    }
-    p.drawPath(path);
-    p.drawLine(plot.right() + 20, top + 20 + idx * 34, plot.right() + 70, top + 20 + idx * 34);
-    p.setPen(Qt::black);
-    p.drawText(plot.right() + 80, top + 28 + idx * 34,
-               QString::fromStdString(row.sensor + " · " + row.filter));
-    ++idx;
+  struct Eval {
+    const ReportInputs::Evaluation* in;
+    std::optional<ev::EvaluationResult> result;
+    std::string error;
+  };
+  std::vector<Cal> cals;
+  std::vector<Eval> evals;
+};
+
+Content contentOf(const ReportInputs& in) {
+  Content c;
+  for (const auto& k : in.calibrations) {
+    Content::Cal x{&k, {}, {}, {}};
+    x.outcome = outcomeOf(k, x.problems);
+    x.checks = gradeChecks(x.outcome);
+    c.cals.push_back(std::move(x));
   }
-  return img;
+  for (const auto& e : in.evaluations) {
+    Content::Eval x{&e, std::nullopt, {}};
+    if (auto r = ev::resultFromJson(e.summary, e.name); r) x.result = std::move(*r);
+    else x.error = r.error().message;
+    c.evals.push_back(std::move(x));
+  }
+  return c;
+}
+
+bool hasSeries(const ev::EvaluationResult& r) {
+  for (const auto& row : r.table)
+    if (!row.pitch.per_step_rmse_deg.empty() || !row.roll.per_step_rmse_deg.empty()) return true;
+  return false;
 }
 
 }  // namespace
+
+core::ResultTable deviceGapTable(const core::Recording& rec) {
+  core::ResultTable t;
+  t.title = "Device gaps (sample times more than 1.5 sample periods apart)";
+  t.headers = {"after (s)", "gap (s)", "samples missing"};
+  t.keys = {"t_s", "gap_s", "missing"};
+  const double rate = rec.rate_hz > 0 ? rec.rate_hz : 0.0;
+  if (rate <= 0 || rec.t_s.size() < 2) {
+    t.notes.push_back("No nominal rate: gaps not looked for.");
+    return t;
+  }
+  for (std::size_t i = 1; i < rec.t_s.size(); ++i) {
+    const double dt = rec.t_s[i] - rec.t_s[i - 1];
+    if (dt > 1.5 / rate)
+      t.addRow({core::Cell::number(rec.t_s[i - 1], 3), core::Cell::number(dt, 3),
+                core::Cell::integer(std::max(0LL, std::llround(dt * rate) - 1))});
+  }
+  if (t.rows.empty()) t.notes.push_back("No gaps in the sample times.");
+  return t;
+}
+
+std::vector<core::ResultTable> reportTables(const ReportInputs& in) {
+  std::vector<core::ResultTable> out;
+  if (in.session) {
+    out.push_back(sessionTable(*in.session));
+    out.push_back(stepLogTable(in.session->steps));
+  }
+  for (const auto& r : in.raw)
+    if (in.session) out.push_back(deviceGapTable(r.recording));
+  const Content c = contentOf(in);
+  for (const auto& k : c.cals) {
+    out.push_back(matrixTable(*k.in));
+    out.push_back(cal::calibrationTable(k.outcome));
+    if (!k.checks.empty()) out.push_back(gradeTable(k.checks));
+    if (k.outcome.graded && !k.outcome.result.quality.statics.empty())
+      out.push_back(cal::sectionQualityTable(k.outcome));
+  }
+  for (const auto& e : c.evals)
+    if (e.result) out.push_back(evaluationTableOf(*e.result));
+  return out;
+}
 
 core::Result<ReportInputs> collectReportInputs(const std::string& src) {
   ReportInputs in;
@@ -183,8 +293,18 @@ core::Result<ReportInputs> collectReportInputs(const std::string& src) {
     if (!reader) return std::unexpected(reader.error());
     const auto& meta = reader->meta();
     in.title = "GimbalLab session report";
-    in.notes.push_back("Session " + fs::path(src).filename().string() + ", sensor " + meta.sensor_id + ", operator " +
-                       meta.operator_name + ", protocol " + meta.protocol);
+    ReportInputs::Session session;
+    session.file = src;
+    session.meta = meta;
+    session.status = std::string(ss::toString(reader->status()));
+    session.closed_utc = reader->closedUtc();
+    session.steps = reader->steps();
+    session.notes = reader->notes();
+    in.session = std::move(session);
+    if (auto rec = reader->recording(); !rec)
+      in.notes.push_back("The samples were not read: " + rec.error().message);
+    else if (rec->n() > 0)
+      in.raw.push_back({fs::path(src).filename().string(), *rec, stepBands(reader->steps())});
     for (const auto& r : reader->results()) {
       json j;
       try {
@@ -208,7 +328,6 @@ core::Result<ReportInputs> collectReportInputs(const std::string& src) {
           in.notes.push_back(e.error().message + "; left out");
       }
     }
-    for (const auto& n : reader->notes()) in.notes.push_back("Note: " + n.text);
   } else {
     std::vector<fs::path> files;
     for (auto it = fs::recursive_directory_iterator(src, ec); it != fs::recursive_directory_iterator(); it.increment(ec)) {
@@ -246,6 +365,20 @@ core::Result<ReportInputs> collectReportInputs(const std::string& src) {
           }
         }
         in.calibrations.push_back({rel, c->info, quality});
+        // The recording it was computed from, when it lies beside it, with the sections used.
+        if (quality.is_object()) {
+          cal::FerrarisResult r;
+          r.info = c->info;
+          if (cal::qualityFromJson(quality, q.string(), r))
+            for (const auto& e : fs::directory_iterator(f.parent_path(), ec)) {
+              const auto ext = e.path().extension().string();
+              if (!e.is_regular_file() || (ext != ".csv" && ext != ".bin")) continue;
+              auto rec = core::io::loadRecording(e.path().string());
+              if (!rec || rec->n() == 0) continue;
+              in.raw.push_back({fs::relative(e.path(), src, ec).string(), *rec, sectionBands(*rec, r)});
+              break;
+            }
+        }
       } else if (looksLikeEvaluation(j)) {
         if (auto e = ev::resultFromJson(j, f.string()); e)
           in.evaluations.push_back({rel, j});
@@ -260,84 +393,150 @@ core::Result<ReportInputs> collectReportInputs(const std::string& src) {
   return in;
 }
 
-core::Result<void> writeReportPdf(const ReportInputs& in, const std::string& pdf_path) {
-  QTextDocument doc;
-  doc.setDefaultStyleSheet(QStringLiteral(
-      "body { font-family: 'DejaVu Sans'; font-size: 9pt; } h1 { font-size: 18pt; color: #1f3a5f; } "
-      "h2 { font-size: 13pt; color: #1f3a5f; margin-top: 18px; } h3 { font-size: 10pt; } "
-      "table.t { border-collapse: collapse; } table.t td, table.t th { border: 1px solid #999; padding: 3px 6px; } "
-      "table.t th { background: #e8eef5; } td.num { text-align: right; font-family: 'DejaVu Sans Mono'; } "
-      "table.m td { padding: 1px 6px; } td.mn { font-weight: bold; vertical-align: middle; } .note { color: #555; }"));
-  QString html = QStringLiteral("<h1>%1</h1>").arg(esc(in.title));
-  html += QStringLiteral("<p class='note'>Source: %1<br>Created %2 UTC by GimbalLab %3</p>")
-              .arg(esc(in.source), QDateTime::currentDateTimeUtc().toString(Qt::ISODate), QStringLiteral(GIMBALLAB_VERSION));
-  for (const auto& n : in.notes) html += QStringLiteral("<p class='note'>%1</p>").arg(esc(n));
+core::Result<ReportOutput> writeReportPdf(const ReportInputs& in, const std::string& pdf_path) {
+  ReportOutput out;
+  const Content content = contentOf(in);
+  ReportDocument doc(qs(in.title));
 
-  if (!in.calibrations.empty()) html += QStringLiteral("<h2>Calibrations</h2>");
-  for (const auto& c : in.calibrations) {
-    const auto& i = c.info;
-    html += QStringLiteral("<h3>%1</h3><p class='note'>%2 calibration, from %3 / %4 to %5 / %6%7</p>")
-                .arg(esc(c.name), esc(std::string(core::calibration::calTypeName(i.cal_type))),
-                     esc(i.from_acc_unit.value_or("?")), esc(i.from_gyr_unit.value_or("?")), esc(i.acc_unit),
-                     esc(i.gyr_unit), i.comment ? QStringLiteral(", ") + esc(*i.comment) : QString());
-    html += QStringLiteral("<table><tr><td>") + matrixHtml("K_a", i.K_a, 5) + QStringLiteral("</td><td>") +
-            matrixHtml("R_a", i.R_a, 5) + QStringLiteral("</td></tr><tr><td>") + matrixHtml("K_g", i.K_g, 5) +
-            QStringLiteral("</td><td>") + matrixHtml("R_g", i.R_g, 5) + QStringLiteral("</td></tr><tr><td>") +
-            matrixHtml("K_ga", i.K_ga, 6) + QStringLiteral("</td><td></td></tr></table>");
-    std::vector<std::string> problems;
-    const cal::CalibrationOutcome outcome = outcomeOf(c, problems);
-    for (const auto& n : problems) html += QStringLiteral("<p class='note'>%1</p>").arg(esc(n));
-    html += tableHtml(cal::calibrationTable(outcome));
-    if (outcome.graded && !outcome.result.quality.statics.empty())
-      html += tableHtml(cal::sectionQualityTable(outcome));
+  // Title page: what the report holds and the verdicts at a glance.
+  QStringList summary;
+  summary << QObject::tr("Source: %1").arg(qs(in.source));
+  summary << QObject::tr("Created %1 UTC by GimbalLab %2")
+                 .arg(QDateTime::currentDateTimeUtc().toString(QStringLiteral("yyyy-MM-dd HH:mm")),
+                      QStringLiteral(GIMBALLAB_VERSION));
+  if (in.session) {
+    const auto& m = in.session->meta;
+    summary << QObject::tr("Session of sensor %1 by %2, protocol %3, started %4 UTC (%5)")
+                   .arg(qs(m.sensor_id.empty() ? "-" : m.sensor_id), qs(m.operator_name.empty() ? "-" : m.operator_name),
+                        qs(m.protocol), qs(m.created_utc.substr(0, 19)).replace(QLatin1Char('T'), QLatin1Char(' ')),
+                        qs(in.session->status));
   }
+  for (const auto& k : content.cals)
+    summary << QObject::tr("Calibration %1: %2")
+                   .arg(qs(k.in->name),
+                        k.outcome.graded ? QObject::tr("grade %1").arg(QString::fromLatin1(cal::gradeName(k.outcome.grades.overall.grade)))
+                                         : QObject::tr("no quality figures (not graded)"));
+  for (const auto& e : content.evals) {
+    if (!e.result) continue;
+    double best = std::numeric_limits<double>::infinity();
+    std::string who;
+    for (const auto& row : e.result->table) {
+      const double v = e.result->axis == "roll" ? row.roll.rmse_mean_deg : row.pitch.rmse_mean_deg;
+      if (std::isfinite(v) && v < best) best = v, who = row.sensor + " / " + row.filter;
+    }
+    if (std::isfinite(best))
+      summary << QObject::tr("Evaluation %1: lowest %2 RMSE %3° (%4)")
+                     .arg(qs(e.result->protocol), qs(e.result->axis), qs(fixed(best, 3)), qs(who));
+    else
+      summary << QObject::tr("Evaluation %1").arg(qs(e.result->protocol));
+  }
+  doc.titleBlock(qs(in.title), summary);
+  const std::size_t items = content.cals.size() + content.evals.size() + in.raw.size() + (in.session ? 1 : 0);
+  if (items > 1) doc.contents();
+  if (!in.notes.empty()) {
+    doc.heading(2, QObject::tr("Notes"), false);
+    for (const auto& n : in.notes) doc.paragraph(qs(n), true);
+  }
+  doc.pageBreak();
 
-  int chart = 0;
-  if (!in.evaluations.empty()) html += QStringLiteral("<h2>Orientation evaluations</h2>");
-  for (const auto& e : in.evaluations) {
-    auto r = ev::resultFromJson(e.summary, e.name);
-    if (!r) {
-      html += QStringLiteral("<h3>%1</h3><p class='note'>%2</p>")
-                  .arg(esc(e.name), esc(r.error().message));
+  if (in.session) {
+    out.items.push_back({"session", in.session->file});
+    doc.heading(1, QObject::tr("Session"));
+    doc.table(sessionTable(*in.session));
+    doc.table(stepLogTable(in.session->steps));
+    if (!in.session->notes.empty()) {
+      doc.heading(2, QObject::tr("Operator notes"), false);
+      for (const auto& n : in.session->notes)
+        doc.paragraph((n.t_s ? QStringLiteral("t = %1 s: ").arg(qs(fixed(*n.t_s, 1))) : QString()) + qs(n.text));
+    }
+  }
+  for (const auto& r : in.raw) {
+    out.items.push_back({"recording", r.name});
+    doc.heading(1, QObject::tr("Raw data: %1").arg(qs(r.name)));
+    doc.paragraph(QObject::tr("%1 samples at %2 Hz over %3 s; bands: the %4.")
+                      .arg(r.recording.n())
+                      .arg(qs(fixed(r.recording.rate_hz, 1)))
+                      .arg(qs(fixed(r.recording.t_s.empty() ? 0.0 : r.recording.t_s.back(), 1)))
+                      .arg(in.session ? QObject::tr("steps of the step log (grey: done, red: skipped, amber: marked for a redo)")
+                                      : QObject::tr("calibration's sections (blue: static, orange: rotation)")),
+                  true);
+    const core::Recording* rec = &r.recording;
+    const std::vector<TimeBand>* bands = &r.bands;
+    doc.chart([rec, bands](QCustomPlot* p, const ChartStyle& s) { plotRawData(p, *rec, *bands, s); }, 290);
+    for (const auto& w : r.recording.warnings) doc.paragraph(qs(w.message), true);
+    if (in.session) doc.table(deviceGapTable(r.recording));
+  }
+  for (const auto& k : content.cals) {
+    out.items.push_back({"calibration", k.in->name});
+    doc.heading(1, QObject::tr("Calibration: %1").arg(qs(k.in->name)));
+    for (const auto& n : k.problems) doc.paragraph(qs(n), true);
+    doc.table(matrixTable(*k.in));
+    doc.table(cal::calibrationTable(k.outcome));
+    if (!k.checks.empty()) {
+      doc.heading(2, QObject::tr("Grades: %1").arg(QString::fromLatin1(cal::gradeName(k.outcome.grades.overall.grade))), false);
+      const std::vector<GradeCheck>* checks = &k.checks;
+      doc.chart([checks](QCustomPlot* p, const ChartStyle& s) { plotGrades(p, *checks, s); },
+                60.0 + 9.5 * static_cast<double>(k.checks.size()));
+      doc.table(gradeTable(k.checks));
+    }
+    if (k.outcome.graded && !k.outcome.result.quality.statics.empty()) {
+      doc.heading(2, QObject::tr("Sections"), false);
+      doc.table(cal::sectionQualityTable(k.outcome));
+    }
+  }
+  for (const auto& e : content.evals) {
+    out.items.push_back({"evaluation", e.in->name});
+    if (!e.result) {
+      doc.heading(1, QObject::tr("Evaluation: %1").arg(qs(e.in->name)));
+      doc.paragraph(qs(e.error), true);
       continue;
     }
-    const core::ResultTable table = evaluationTableOf(*r);
-    html += QStringLiteral("<h3>%1 (%2)</h3>").arg(esc(table.title), esc(e.name));
-    html += tableHtml(table);
-    bool series = false;
-    for (const auto& row : r->table) series = series || !row.pitch.per_step_rmse_deg.empty();
-    if (series) {
-      const bool roll = r->axis == "roll";
-      const QImage img =
-          stepChart(r->table, roll,
-                    QObject::tr("%1 error per step, RMSE over repetitions")
-                        .arg(roll ? QStringLiteral("Roll") : QStringLiteral("Pitch")));
-      const QUrl url(QStringLiteral("chart%1.png").arg(chart++));
-      doc.addResource(QTextDocument::ImageResource, url, img);
-      html += QStringLiteral("<p><img src='%1' width='620'></p>").arg(url.toString());
+    const core::ResultTable table = evaluationTableOf(*e.result);
+    doc.heading(1, QObject::tr("Evaluation: %1").arg(qs(e.result->protocol)));
+    doc.paragraph(QObject::tr("From %1").arg(qs(e.in->name)), true);
+    if (hasSeries(*e.result)) {
+      const ev::EvaluationResult* r = &*e.result;
+      doc.chart([r](QCustomPlot* p, const ChartStyle& s) { plotStepErrors(p, *r, s); }, 230);
+    }
+    doc.table(table);
+  }
+  // Appendix: the calibration files as they are.
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const auto& c : in.calibrations)
+    if (auto text = cal::calibrationToJsonString(c.info)) files.emplace_back(c.name, *text);
+  std::vector<std::string> printed;
+  for (const auto& [name, text] : files) {
+    try {
+      printed.push_back(compactJson(nlohmann::ordered_json::parse(text), 0));
+    } catch (const std::exception&) {
+      printed.push_back(text);
     }
   }
-  doc.setHtml(html);
+  if (!files.empty()) {
+    doc.pageBreak();
+    doc.heading(1, QObject::tr("Appendix: calibration files"));
+    doc.paragraph(QObject::tr("The calibration JSON as written (imucal form); the same files are attached to this PDF."), true);
+    for (std::size_t k = 0; k < files.size(); ++k) {
+      doc.heading(2, qs(files[k].first));
+      doc.monospace(qs(printed[k]));
+    }
+  }
 
   QPdfWriter writer(QString::fromStdString(pdf_path));
   writer.setPageSize(QPageSize(QPageSize::A4));
-  writer.setPageMargins(QMarginsF(15, 15, 15, 15), QPageLayout::Millimeter);
+  writer.setPageMargins(QMarginsF(18, 14, 18, 12), QPageLayout::Millimeter);
   writer.setResolution(300);
-  writer.setTitle(QString::fromStdString(in.title));
+  writer.setTitle(qs(in.title));
   writer.setCreator(QStringLiteral("GimbalLab " GIMBALLAB_VERSION));
-  for (const auto& c : in.calibrations) {
-    auto text = core::calibration::calibrationToJsonString(c.info);
-    if (text) writer.addFileAttachment(QString::fromStdString(fs::path(c.name).filename().string()),
-                                       QByteArray::fromStdString(*text), QStringLiteral("application/json"));
-  }
-  QPainter painter;
-  if (!painter.begin(&writer)) return core::fail(pdf_path + ": cannot write the PDF (folder missing or not writable?)");
-  doc.documentLayout()->setPaintDevice(&writer);
-  doc.setPageSize(writer.pageLayout().paintRectPixels(writer.resolution()).size());
-  painter.end();
-  doc.print(&writer);
-  if (!QFile::exists(QString::fromStdString(pdf_path))) return core::fail(pdf_path + ": the PDF was not written");
-  return {};
+  for (const auto& [name, text] : files)
+    writer.addFileAttachment(qs(fs::path(name).filename().string()), QByteArray::fromStdString(text),
+                             QStringLiteral("application/json"));
+  auto pages = doc.write(writer, pdf_path);
+  if (!pages) return std::unexpected(pages.error());
+  out.pages = *pages;
+  if (!QFile::exists(qs(pdf_path)))
+    return core::fail(core::ErrorKind::Io, pdf_path + ": the PDF was not written", {pdf_path});
+  return out;
 }
 
 core::Result<void> writeReportCsv(const ReportInputs& in, const std::string& dir) {

@@ -4,8 +4,11 @@
 /// its grades, or the evaluation / construction-check table), the summary text, and the
 /// session's gyro with every recorded step drawn as a band.
 #include <QWidget>
+#include <string>
 
+class QCustomPlot;
 class QLabel;
+class QPushButton;
 class QTableWidget;
 class QTextEdit;
 
@@ -26,6 +29,8 @@ class WizardResultPage : public QWidget {
   /// Shows the result of the finished session `s`.
   void show(const core::guided::GuidedSession& s, const core::guided::GuidedResult& r);
   QTableWidget* table() const { return m_table; }
+  /// "Export report…": the PDF report of the session file (ui/report_export.hpp).
+  QPushButton* reportButton() const { return m_reportButton; }
   QString text() const;
 
  signals:
@@ -36,6 +41,9 @@ class WizardResultPage : public QWidget {
   QTextEdit* m_text;
   QTableWidget* m_table;
   widgets::TimeSeriesPlot* m_plot;
+  QCustomPlot* m_chart;  // grades or error per step (ui/report_charts.hpp, as in the report)
+  QPushButton* m_reportButton;
+  std::string m_sessionPath;  // of the session shown
 };
 
 }  // namespace gimballab::ui

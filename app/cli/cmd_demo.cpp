@@ -16,7 +16,8 @@
 namespace gimballab::cli {
 
 #ifdef GIMBALLAB_HAVE_REPORT
-int writeReport(const std::string& source, const std::string& pdf, const std::string& csv_dir, std::ostream& log);
+int writeReport(const std::string& source, const std::string& pdf, const std::string& csv_dir, std::ostream& log,
+                nlohmann::json* json = nullptr);
 #endif
 
 namespace {

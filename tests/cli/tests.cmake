@@ -44,3 +44,13 @@ gimballab_add_gtest(test_cli_gimbal_cal SOURCES cli/test_cli_gimbal_cal.cpp LINK
 add_dependencies(test_cli_gimbal_cal gimballab-cli)
 set_property(TEST test_cli_gimbal_cal APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_gimbal_cal PROPERTIES LABELS cli)
+
+# The PDF report page by page (pdftoppm / pdftotext of poppler-utils): a demo day and a guided
+# session, no blank or overflowing page, the "k / N" footers, every table number in the text.
+if(TARGET gimballab_report)
+  gimballab_add_gtest(test_report_pages SOURCES cli/test_report_pages.cpp LINK gimballab_report)
+  target_include_directories(test_report_pages PRIVATE ${PROJECT_SOURCE_DIR})
+  add_dependencies(test_report_pages gimballab-cli)
+  set_property(TEST test_report_pages APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+  set_tests_properties(test_report_pages PROPERTIES LABELS cli TIMEOUT 300)
+endif()

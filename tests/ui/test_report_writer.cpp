@@ -1,6 +1,6 @@
 // The report of a folder of results: what it collects, its CSV tables (quoted, full precision,
 // the same as core writes them) and the PDF.
-#include <QGuiApplication>
+#include <QApplication>
 #include <QtTest>
 
 #include <filesystem>
@@ -126,7 +126,7 @@ class TestReportWriter : public QObject {
 };
 
 int main(int argc, char** argv) {
-  QGuiApplication app(argc, argv);
+  QApplication app(argc, argv);
   TestReportWriter t;
   return QTest::qExec(&t, argc, argv);
 }

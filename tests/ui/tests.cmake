@@ -24,6 +24,9 @@ gimballab_add_qtest(test_loader_service SOURCES ui/test_loader_service.cpp LINK 
 # The report writer (QtGui only): collected results, CSV tables and the PDF.
 gimballab_add_qtest(test_report_writer SOURCES ui/test_report_writer.cpp LINK gimballab_report)
 
+# Teach mode: every lesson's slides and experiments, presenter mode, one loop of the kiosk demo.
+gimballab_add_qtest(test_lesson_player SOURCES ui/test_lesson_player.cpp LINK gimballab_ui gimballab_core_lessons)
+
 # The Noise page (Allan deviation of a simulated static hold) and the bootstrap intervals on the
 # evaluation page.
 gimballab_add_qtest(test_noise_ci_pages SOURCES ui/test_noise_ci_pages.cpp LINK gimballab_ui)

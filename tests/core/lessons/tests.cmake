@@ -1,0 +1,1 @@
+gimballab_add_gtest(test_lessons SOURCES core/lessons/test_lessons.cpp LINK gimballab_core_lessons)

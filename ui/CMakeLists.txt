@@ -23,6 +23,7 @@ add_library(gimballab_ui STATIC
   device_source.cpp device_source.hpp
   recording_page.cpp recording_page.hpp
   evaluation_page.cpp evaluation_page.hpp
+  gimbal_model_page.cpp gimbal_model_page.hpp
   noise_page.cpp noise_page.hpp
   session_wizard.cpp session_wizard.hpp
   wizard_setup_page.cpp wizard_setup_page.hpp

@@ -17,6 +17,7 @@
 #include "core/io/recording_loader.hpp"
 #include "ui/calibration_page.hpp"
 #include "ui/evaluation_page.hpp"
+#include "ui/gimbal_model_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
 #include "ui/lesson_player.hpp"
 #include "ui/noise_page.hpp"
@@ -57,6 +58,7 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_tabs->addTab(m_calibration, tr("Calibration"));
   m_evaluation = new EvaluationPage(this);
   m_tabs->addTab(m_evaluation, tr("Evaluation"));
+  m_tabs->addTab(new GimbalModelPage(this), tr("Gimbal"));
   m_tabs->addTab(new NoisePage(this), tr("Noise"));
   m_wizard = new SessionWizard(this);
   m_tabs->addTab(m_wizard, tr("Guided session"));

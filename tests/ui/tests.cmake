@@ -30,3 +30,6 @@ gimballab_add_qtest(test_lesson_player SOURCES ui/test_lesson_player.cpp LINK gi
 # The Noise page (Allan deviation of a simulated static hold) and the bootstrap intervals on the
 # evaluation page.
 gimballab_add_qtest(test_noise_ci_pages SOURCES ui/test_noise_ci_pages.cpp LINK gimballab_ui)
+
+# The Gimbal page: a simulated gimbal-identify session estimated, its table and GIMBAL.json.
+gimballab_add_qtest(test_gimbal_model_page SOURCES ui/test_gimbal_model_page.cpp LINK gimballab_ui)

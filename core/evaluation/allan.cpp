@@ -380,7 +380,7 @@ ResultTable allanTable(const AllanResult& r) {
   t.notes.push_back(
       "Rate random walk: the slope +1/2 line at tau = 3 s; 'not seen' when the recording is "
       "too short for the bias walk to show.");
-  for (const auto& w : r.warnings) t.notes.push_back("Warning: " + w.message);
+  // The warnings are not notes: the CLI prints them on stderr and the page in its status line.
   return t;
 }
 

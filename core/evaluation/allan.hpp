@@ -117,7 +117,8 @@ nlohmann::json allanJson(const AllanResult& r);
 
 /// The figures table, one row per channel: random walk (ARW deg/sqrt(h) or VRW m/s/sqrt(h)),
 /// bias instability (deg/h or m/s^2) and the tau of the minimum, rate random walk
-/// (deg/h/sqrt(h) or m/s^2/sqrt(h)), with notes on how each is read.
+/// (deg/h/sqrt(h) or m/s^2/sqrt(h)), with notes on how each is read (the
+/// warnings are not among them: AllanResult::warnings).
 ResultTable allanTable(const AllanResult& r);
 
 }  // namespace gimballab::core::evaluation

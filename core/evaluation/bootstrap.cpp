@@ -276,6 +276,52 @@ nlohmann::json intervalsJson(const EvaluationIntervals& ci) {
   return j;
 }
 
+Result<EvaluationIntervals> intervalsFromJson(const nlohmann::json& j) {
+  if (!j.is_object() || !j.contains("rows") || !j["rows"].is_array())
+    return fail(ErrorKind::Format, "confidence_intervals: not an object with 'rows'",
+                Where{{}, std::nullopt, "confidence_intervals"});
+  auto num = [](const nlohmann::json& o, const std::string& key) {
+    return o.contains(key) && o[key].is_number() ? o[key].get<double>() : kNaN;
+  };
+  auto interval = [&](const nlohmann::json& o, const std::string& stem) {
+    return Interval{num(o, stem + "_ci_lo_deg"), num(o, stem + "_ci_hi_deg")};
+  };
+  EvaluationIntervals ci;
+  ci.params.level_pct = j.value("level_pct", 95.0);
+  ci.params.n_resamples = j.value("n_resamples", 2000);
+  ci.params.seed = j.value("seed", uint64_t{1});
+  if (auto a = aggregationFromName(j.value("aggregation", std::string("steps"))); a)
+    ci.aggregation = *a;
+  for (const auto& o : j["rows"]) {
+    if (!o.is_object()) continue;
+    RowIntervals r;
+    r.sensor = o.value("sensor", "");
+    r.filter = o.value("filter", "");
+    r.n_repetitions = o.value("n_repetitions", 0);
+    r.roll = interval(o, "rmse_roll");
+    r.pitch = interval(o, "rmse_pitch");
+    r.angle = interval(o, "rmse_angle");
+    ci.rows.push_back(std::move(r));
+  }
+  if (j.contains("comparisons") && j["comparisons"].is_array())
+    for (const auto& o : j["comparisons"]) {
+      if (!o.is_object()) continue;
+      PairedComparison c;
+      c.sensor = o.value("sensor", "");
+      c.filter_a = o.value("filter_a", "");
+      c.filter_b = o.value("filter_b", "");
+      c.n_repetitions = o.value("n_repetitions", 0);
+      c.roll_diff_deg = num(o, "rmse_roll_diff_deg");
+      c.pitch_diff_deg = num(o, "rmse_pitch_diff_deg");
+      c.angle_diff_deg = num(o, "rmse_angle_diff_deg");
+      c.roll = interval(o, "rmse_roll_diff");
+      c.pitch = interval(o, "rmse_pitch_diff");
+      c.angle = interval(o, "rmse_angle_diff");
+      ci.comparisons.push_back(std::move(c));
+    }
+  return ci;
+}
+
 void addIntervalsToSummary(nlohmann::json& summary, const EvaluationIntervals& ci) {
   if (summary.contains("tables") && summary["tables"].is_array())
     for (auto& t : summary["tables"])

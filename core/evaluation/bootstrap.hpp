@@ -109,6 +109,10 @@ Result<PairedComparison> compareFilters(const EvaluationResult& r, const std::st
 /// ...}]}; NaN is null.
 nlohmann::json intervalsJson(const EvaluationIntervals& ci);
 
+/// The intervals back from intervalsJson's form (summary.json's "confidence_intervals"), for
+/// a result read from its folder (the report). Errors: not an object of that form (Format).
+Result<EvaluationIntervals> intervalsFromJson(const nlohmann::json& j);
+
 /// Adds the intervals to a summary.json object (summaryJson): the interval keys to each entry of
 /// "tables" of the same sensor and filter, and "confidence_intervals" (intervalsJson).
 void addIntervalsToSummary(nlohmann::json& summary, const EvaluationIntervals& ci);

@@ -8,6 +8,7 @@
 
 #include "core/evaluation/aggregation.hpp"
 #include "core/evaluation/bootstrap.hpp"
+#include "core/evaluation/evaluation_tables.hpp"
 
 namespace ev = gimballab::core::evaluation;
 using Matrix = std::vector<std::vector<double>>;
@@ -233,4 +234,16 @@ TEST(Bootstrap, EvaluationResultRowsAndComparisons) {
   EXPECT_TRUE(summary["tables"][0].contains("rmse_roll_ci_hi_deg"));
   EXPECT_EQ(summary["confidence_intervals"]["level_pct"].get<double>(), 95.0);
   EXPECT_EQ(summary["confidence_intervals"]["comparisons"].size(), 2u);
+
+  // Read back (what the report does with a stored summary.json).
+  const auto back = ev::intervalsFromJson(summary["confidence_intervals"]);
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  ASSERT_EQ(back->rows.size(), ci->rows.size());
+  EXPECT_EQ(back->rows[3].pitch.hi_deg, ci->rows[3].pitch.hi_deg);
+  EXPECT_EQ(back->rows[2].sensor, "s2");
+  ASSERT_EQ(back->comparisons.size(), 2u);
+  EXPECT_EQ(back->comparisons[1].roll.lo_deg, ci->comparisons[1].roll.lo_deg);
+  EXPECT_EQ(back->params.level_pct, 95.0);
+  EXPECT_EQ(ev::summaryTable(r, *back).rows, ev::summaryTable(r, *ci).rows);
+  EXPECT_FALSE(ev::intervalsFromJson(nlohmann::json::array()).has_value());
 }

@@ -22,6 +22,9 @@ add_library(gimballab_ui STATIC
   screenshot.cpp screenshot.hpp
   device_source.cpp device_source.hpp
   recording_page.cpp recording_page.hpp
+  replay_workspace.cpp replay_workspace.hpp
+  replay_filter_panel.cpp replay_filter_panel.hpp
+  replay_tuning_panel.cpp replay_tuning_panel.hpp
   evaluation_page.cpp evaluation_page.hpp
   gimbal_model_page.cpp gimbal_model_page.hpp
   noise_page.cpp noise_page.hpp

@@ -24,6 +24,7 @@
 #include "ui/recording_loader_service.hpp"
 #include "ui/report_export.hpp"
 #include "ui/recording_page.hpp"
+#include "ui/replay_workspace.hpp"
 #include "ui/session_wizard.hpp"
 
 namespace gimballab::ui {
@@ -54,6 +55,8 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
     m_tabs->addTab(lessons, tr("Lessons"));
   }
   m_tabs->addTab(m_recording, tr("Recording"));
+  m_replay = new ReplayWorkspace(this);
+  m_tabs->addTab(m_replay, tr("Replay"));
   m_calibration = new CalibrationPage(this);
   m_tabs->addTab(m_calibration, tr("Calibration"));
   m_evaluation = new EvaluationPage(this);
@@ -106,7 +109,8 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   buildMenus();
   statusBar()->showMessage(tr("Source: %1  ·  turn the dials or drag the view (left: orbit, wheel: zoom)").arg(options.source));
   resize(1280, 800);
-  if (options.mode == QLatin1String("replay")) m_tabs->setCurrentWidget(m_recording);
+  m_replayMode = options.mode == QLatin1String("replay");
+  if (m_replayMode) m_tabs->setCurrentWidget(m_replay);
   if (!options.file.isEmpty()) QTimer::singleShot(0, this, [this, f = options.file] { openFile(f); });
 }
 
@@ -162,7 +166,7 @@ void MainWindow::openFile(const QString& path) {
     m_lastError.clear();
     auto rec = std::make_shared<const core::Recording>(std::move(*result));
     showRecording(rec);
-    m_tabs->setCurrentWidget(m_recording);
+    m_tabs->setCurrentWidget(m_replayMode ? static_cast<QWidget*>(m_replay) : m_recording);
     addRecent(QFileInfo(path).absoluteFilePath());
     statusBar()->showMessage(tr("Opened %1: %2 samples, %3 s")
                                  .arg(path).arg(rec->n()).arg(rec->duration_s(), 0, 'f', 1));
@@ -172,6 +176,7 @@ void MainWindow::openFile(const QString& path) {
 
 void MainWindow::showRecording(std::shared_ptr<const core::Recording> rec) {
   m_recording->setRecording(rec);
+  m_replay->openRecording(rec);
   m_calibration->offerRecording(std::move(rec));
 }
 

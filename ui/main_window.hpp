@@ -14,6 +14,7 @@ namespace gimballab::ui {
 
 class InteractiveGimbalPage;
 class RecordingPage;
+class ReplayWorkspace;
 class CalibrationPage;
 class EvaluationPage;
 class SessionWizard;
@@ -45,6 +46,8 @@ class MainWindow : public QMainWindow {
   explicit MainWindow(const StartOptions& options, QWidget* parent = nullptr);
   InteractiveGimbalPage* gimbalPage() const { return m_gimbal; }
   RecordingPage* recordingPage() const { return m_recording; }
+  /// The replay and inspection workspace (every opened file is shown there too).
+  ReplayWorkspace* replayWorkspace() const { return m_replay; }
   CalibrationPage* calibrationPage() const { return m_calibration; }
   EvaluationPage* evaluationPage() const { return m_evaluation; }
   QTabWidget* tabs() const { return m_tabs; }
@@ -76,6 +79,8 @@ class MainWindow : public QMainWindow {
   QTabWidget* m_tabs;
   InteractiveGimbalPage* m_gimbal;
   RecordingPage* m_recording;
+  ReplayWorkspace* m_replay = nullptr;
+  bool m_replayMode = false;
   CalibrationPage* m_calibration;
   EvaluationPage* m_evaluation;
   SessionWizard* m_wizard = nullptr;

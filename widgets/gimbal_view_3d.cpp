@@ -118,6 +118,8 @@ void setPose(vtkProp3D* prop, const Quat& q) {
 
 struct GimbalView3D::Parts {
   std::vector<vtkSmartPointer<vtkActor>> yoke, inner, sensor, ghost;
+  /// setGhosts: one group (box and axes) per ghost, made when first needed.
+  std::vector<std::vector<vtkSmartPointer<vtkActor>>> ghosts;
   std::vector<vtkSmartPointer<vtkActor>> base, bearingRing;
   // Without the gimbal: the cube (posed as the sensor), the table it stands on, and the
   // turntable's fixed stand and turning disc (posed as the yoke: it turns with the bearing).
@@ -312,6 +314,29 @@ void GimbalView3D::setGhost(std::optional<Quat> q_ES) {
   updatePoses();
 }
 
+void GimbalView3D::setGhosts(const std::vector<GhostPose>& ghosts) {
+  m_ghosts = ghosts;
+  Parts& p = *m_parts;
+  while (p.ghosts.size() < m_ghosts.size()) {
+    std::vector<vtkSmartPointer<vtkActor>> g;
+    g.push_back(box(0.14, 0.09, 0.03, Vec3(0, 0, 0.0), {0.2, 0.6, 0.9}));
+    for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitX(), 0.20, {0.85, 0.15, 0.15})) g.push_back(a);
+    for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitY(), 0.20, {0.15, 0.65, 0.20})) g.push_back(a);
+    for (const auto& a : arrow(Vec3(0, 0, 0.0), Vec3::UnitZ(), 0.20, {0.15, 0.30, 0.90})) g.push_back(a);
+    for (auto& a : g) {
+      a->GetProperty()->SetOpacity(0.4);
+      renderer()->AddActor(a);
+    }
+    p.ghosts.push_back(std::move(g));
+  }
+  updatePoses();
+}
+
+void GimbalView3D::setSensorPose(std::optional<Quat> q_ES) {
+  m_sensorPose = q_ES;
+  updatePoses();
+}
+
 void GimbalView3D::setRotationArrow(std::optional<core::gimbal::Joint> joint, double dial_travel_deg) {
   m_arrowJoint = joint;
   m_arrowTravel_deg = dial_travel_deg;
@@ -401,8 +426,9 @@ void GimbalView3D::updatePoses() {
   const auto show = [](std::vector<vtkSmartPointer<vtkActor>>& parts, bool on) {
     for (auto& a : parts) a->SetVisibility(on);
   };
+  const bool sensorOnly = m_apparatus == Apparatus::Sensor;
   for (auto* group : {&p.base, &p.bearingRing, &p.yoke, &p.inner, &p.sensor}) show(*group, gimbal);
-  show(p.cube, !gimbal);
+  show(p.cube, !gimbal && !sensorOnly);
   show(p.table, m_apparatus == Apparatus::Cube);
   show(p.turntableStand, turntable);
   show(p.turntableDisc, turntable);
@@ -425,6 +451,24 @@ void GimbalView3D::updatePoses() {
   for (auto& a : p.yoke) setPose(a, poses.yoke_E);
   for (auto& a : p.inner) setPose(a, poses.innerFrame_E);
   for (auto& a : p.sensor) setPose(a, poses.sensor_E);
+  if (sensorOnly) {
+    // The sensor box and its axes without the plate (the first part), at the given pose.
+    for (std::size_t i = 1; i < p.sensor.size(); ++i) {
+      p.sensor[i]->SetVisibility(m_sensorPose.has_value());
+      if (m_sensorPose) setPose(p.sensor[i], *m_sensorPose);
+    }
+    p.legend->SetInput("X_S red   Y_S green   Z_S blue");
+  }
+  for (std::size_t k = 0; k < p.ghosts.size(); ++k) {
+    const bool on = k < m_ghosts.size();
+    for (std::size_t i = 0; i < p.ghosts[k].size(); ++i) {
+      auto& a = p.ghosts[k][i];
+      a->SetVisibility(on);
+      if (!on) continue;
+      setPose(a, m_ghosts[k].q_ES);
+      if (i == 0) a->GetProperty()->SetColor(m_ghosts[k].r, m_ghosts[k].g, m_ghosts[k].b);
+    }
+  }
   for (auto& a : p.ghost) {
     a->SetVisibility(m_ghost.has_value());
     if (m_ghost) setPose(a, *m_ghost);

@@ -7,6 +7,7 @@
 /// calibration cube on a table, or a cube on a turntable.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/gimbal/gimbal_model.hpp"
 #include "widgets/vtk_gl_widget.hpp"
@@ -22,7 +23,15 @@ namespace gimballab::widgets {
 enum class Apparatus {
   Gimbal,    ///< the 3-axis gimbal (bearing, outer and inner turning devices)
   Cube,      ///< the sensor in a calibration cube, placed by hand on a table on each face
-  Turntable  ///< the cube on a turntable that turns about the vertical
+  Turntable,  ///< the cube on a turntable that turns about the vertical
+  Sensor      ///< the sensor alone (recordings made without the gimbal): see setSensorPose
+};
+
+/// A translucent copy of the sensor at another orientation, in a colour of its own (e.g. one
+/// filter's estimate).
+struct GhostPose {
+  core::math::Quat q_ES = core::math::Quat::Identity();
+  double r = 0.2, g = 0.6, b = 0.9;  ///< colour of the sensor box, 0..1
 };
 
 class GimbalView3D : public VtkGlWidget {
@@ -53,6 +62,12 @@ class GimbalView3D : public VtkGlWidget {
   /// Shows a translucent "ghost" sensor at a second orientation (e.g. the live estimate beside
   /// the target); nullopt hides it.
   void setGhost(std::optional<core::math::Quat> q_ES);
+  /// Several ghosts, each in its colour (drawn besides the one of setGhost); empty hides them.
+  void setGhosts(const std::vector<GhostPose>& ghosts);
+  const std::vector<GhostPose>& ghosts() const { return m_ghosts; }
+  /// Apparatus::Sensor: the sensor is drawn at this orientation (e.g. a reference); nullopt
+  /// draws only the ghosts.
+  void setSensorPose(std::optional<core::math::Quat> q_ES);
   /// Draws a curved arrow around `joint`'s axis in the sense in which that part turns when its
   /// dial travels by `dial_travel_deg` (the protocol's angle_deg: positive = clockwise seen
   /// from the axis tip); nullopt hides it.
@@ -78,6 +93,8 @@ class GimbalView3D : public VtkGlWidget {
   double m_arrowTravel_deg = 0.0;
   std::optional<core::math::Vec3> m_arrowAxis;
   bool m_showAxes = true;
+  std::vector<GhostPose> m_ghosts;
+  std::optional<core::math::Quat> m_sensorPose;
   Apparatus m_apparatus = Apparatus::Gimbal;
 };
 

@@ -1,8 +1,11 @@
 #include "widgets/time_series_plot.hpp"
 
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <qcustomplot.h>
+
+#include "core/evaluation/replay_model.hpp"
 
 namespace gimballab::widgets {
 
@@ -23,8 +26,8 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   m_plot->xAxis->setLabel(tr("time (s)"));
   m_plot->yAxis->setLabel(value_label);
   m_plot->plotLayout()->insertRow(0);
-  auto* titleElement = new QCPTextElement(m_plot, title, QFont(font().family(), 10, QFont::Bold));
-  m_plot->plotLayout()->addElement(0, 0, titleElement);
+  m_title = new QCPTextElement(m_plot, title, QFont(font().family(), 10, QFont::Bold));
+  m_plot->plotLayout()->addElement(0, 0, m_title);
   for (int k = 0; k < 3; ++k) {
     QCPGraph* g = m_plot->addGraph();
     QPen pen(kAxisColours[k]);
@@ -37,14 +40,21 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   m_plot->legend->setVisible(true);
   m_plot->legend->setFont(QFont(font().family(), 8));
   m_plot->legend->setBrush(QColor(255, 255, 255, 200));
+  // One row: a column of entries would hide the right end of a short plot.
+  m_plot->legend->setFillOrder(QCPLayoutGrid::foColumnsFirst);
+  m_plot->legend->setWrap(8);
+  m_plot->legend->setRowSpacing(0);
+  m_plot->legend->setColumnSpacing(6);
   m_plot->axisRect()->insetLayout()->setInsetAlignment(0, Qt::AlignTop | Qt::AlignRight);
   updateLegend();
   m_plot->addLayer(QStringLiteral("cursor"), m_plot->layer(QStringLiteral("main")), QCustomPlot::limAbove);
   m_plot->layer(QStringLiteral("cursor"))->setMode(QCPLayer::lmBuffered);
   m_plot->addLayer(QStringLiteral("bands"), m_plot->layer(QStringLiteral("grid")), QCustomPlot::limAbove);
   connect(m_plot->xAxis, qOverload<const QCPRange&>(&QCPAxis::rangeChanged), this, [this](const QCPRange& r) {
+    refreshLod(false);
     if (!m_syncing) emit timeRangeChanged(r.lower, r.upper);
   });
+  connect(m_plot, &QCustomPlot::beforeReplot, this, [this] { updateBandLabels(); });
   connect(m_plot, &QCustomPlot::mousePress, this, [this](QMouseEvent* e) {
     emit clickedAt(m_plot->xAxis->pixelToCoord(e->position().x()));
   });
@@ -53,6 +63,16 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
 
 void TimeSeriesPlot::setData(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& values, double scale,
                              const QStringList& names) {
+  if (!m_series.empty() || m_plot->graphCount() != 3) {
+    m_series.clear();
+    m_lodValid = false;
+    m_plot->clearGraphs();
+    for (int k = 0; k < 3; ++k) {
+      QCPGraph* g = m_plot->addGraph();
+      g->setPen(QPen(kAxisColours[k], 1.0));
+      g->setAdaptiveSampling(true);
+    }
+  }
   const int n = static_cast<int>(std::min(t_s.size(), values.size()));
   QVector<double> keys(n);
   for (int i = 0; i < n; ++i) keys[i] = t_s[static_cast<std::size_t>(i)];
@@ -114,7 +134,9 @@ void TimeSeriesPlot::setValueLabel(const QString& label) {
 }
 
 void TimeSeriesPlot::clear() {
-  for (int k = 0; k < 3; ++k) m_plot->graph(k)->data()->clear();
+  for (int k = 0; k < m_plot->graphCount(); ++k) m_plot->graph(k)->data()->clear();
+  m_series.clear();
+  m_lodValid = false;
   updateLegend();
   clearBands();
   m_plot->replot();
@@ -173,6 +195,7 @@ void TimeSeriesPlot::setCursor(double t) {
     m_cursor->setLayer(QStringLiteral("cursor"));
     m_cursor->setPen(QPen(QColor(30, 30, 30), 1, Qt::DashLine));
   }
+  m_cursorT = t;
   m_cursor->setVisible(std::isfinite(t));
   if (std::isfinite(t)) {
     m_cursor->point1->setCoords(t, 0);
@@ -182,16 +205,151 @@ void TimeSeriesPlot::setCursor(double t) {
 }
 
 void TimeSeriesPlot::showAll() {
+  if (!m_series.empty()) {
+    const auto t = m_series.front().envelope->times();
+    if (!t.empty()) {
+      const double pad = t.size() > 1 ? 0.0 : 0.5;
+      m_plot->xAxis->setRange(t.front() - pad, t.back() + pad);
+    }
+    refreshLod(true);
+    fitValueAxis();
+    return;
+  }
   m_plot->rescaleAxes(true);
   m_plot->yAxis->scaleRange(1.1, m_plot->yAxis->range().center());
   m_plot->replot();
 }
 
-void TimeSeriesPlot::setTimeRange(double t0, double t1) {
-  m_syncing = true;
-  m_plot->xAxis->setRange(t0, t1);
-  m_syncing = false;
+void TimeSeriesPlot::fitValueAxis() {
+  bool found = false;
+  QCPRange r;
+  for (int k = 0; k < m_plot->graphCount(); ++k) {
+    bool ok = false;
+    const QCPRange g = m_plot->graph(k)->getValueRange(ok, QCP::sdBoth, m_plot->xAxis->range());
+    if (!ok) continue;
+    r = found ? QCPRange(std::min(r.lower, g.lower), std::max(r.upper, g.upper)) : g;
+    found = true;
+  }
+  if (found) {
+    if (!(r.size() > 0)) r = QCPRange(r.lower - 1.0, r.upper + 1.0);
+    m_plot->yAxis->setRange(r);
+    m_plot->yAxis->scaleRange(1.1, r.center());
+  }
   m_plot->replot(QCustomPlot::rpQueuedReplot);
+}
+
+double TimeSeriesPlot::timeRangeLower() const { return m_plot->xAxis->range().lower; }
+double TimeSeriesPlot::timeRangeUpper() const { return m_plot->xAxis->range().upper; }
+
+void TimeSeriesPlot::setTimeRange(double t0, double t1) {
+  const QCPRange now = m_plot->xAxis->range();
+  if (now.lower == t0 && now.upper == t1) return;  // ends the round trip of linked plots
+  m_plot->xAxis->setRange(t0, t1);  // emits timeRangeChanged: the plots linked to this follow
+  m_plot->replot(QCustomPlot::rpQueuedReplot);
+}
+
+void TimeSeriesPlot::setTitle(const QString& title, const QColor& colour) {
+  m_title->setText(title);
+  m_title->setTextColor(colour.isValid() ? colour : QColor(Qt::black));
+  m_plot->replot(QCustomPlot::rpQueuedReplot);
+}
+
+void TimeSeriesPlot::setSelection(double t0, double t1) {
+  if (!m_selection) {
+    m_selection = new QCPItemRect(m_plot);
+    m_selection->setLayer(QStringLiteral("bands"));
+    for (auto* pos : {m_selection->topLeft, m_selection->bottomRight}) {
+      pos->setTypeX(QCPItemPosition::ptPlotCoords);
+      pos->setTypeY(QCPItemPosition::ptAxisRectRatio);
+    }
+    m_selection->setBrush(QColor(255, 190, 0, 60));
+    m_selection->setPen(QPen(QColor(220, 150, 0), 1.5));
+  }
+  const bool on = std::isfinite(t0) && std::isfinite(t1);
+  m_selection->setVisible(on);
+  if (on) {
+    m_selection->topLeft->setCoords(std::min(t0, t1), 0.0);
+    m_selection->bottomRight->setCoords(std::max(t0, t1), 1.0);
+  }
+  m_plot->replot(QCustomPlot::rpQueuedReplot);
+}
+
+void TimeSeriesPlot::setSeries(const std::vector<Series>& series, bool keep_range) {
+  m_plot->clearGraphs();
+  m_series.clear();
+  for (const Series& s : series) {
+    if (!s.envelope) continue;
+    m_series.push_back(s);
+    QCPGraph* g = m_plot->addGraph();
+    QPen pen(s.colour, 1.0, s.style);
+    g->setPen(pen);
+    // The envelope already reduced the points to about two per pixel; QCustomPlot's own
+    // adaptive sampling thins them further while the range is wide.
+    g->setAdaptiveSampling(true);
+    g->setName(s.name);
+  }
+  m_lodValid = false;
+  if (keep_range && !m_series.empty()) {
+    refreshLod(true);
+    updateLegend();
+    m_plot->replot(QCustomPlot::rpQueuedReplot);
+    return;
+  }
+  if (m_series.empty()) {
+    updateLegend();
+    m_plot->replot(QCustomPlot::rpQueuedReplot);
+    return;
+  }
+  refreshLod(true);  // data first: the legend lists only graphs with data
+  updateLegend();
+  showAll();
+}
+
+std::size_t TimeSeriesPlot::pointsLoaded() const {
+  std::size_t n = 0;
+  for (int k = 0; k < m_plot->graphCount(); ++k) n += static_cast<std::size_t>(m_plot->graph(k)->data()->size());
+  return n;
+}
+
+void TimeSeriesPlot::refreshLod(bool force) {
+  if (m_series.empty()) return;
+  const auto t = m_series.front().envelope->times();
+  if (t.empty()) return;
+  const QCPRange r = m_plot->xAxis->range();
+  const auto i0 = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), r.lower) - t.begin());
+  const auto i1 = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), r.upper) - t.begin());
+  const std::size_t visible = std::max<std::size_t>(1, i1 > i0 ? i1 - i0 : 1);
+  // About two points per pixel of the plot's width.
+  const auto px = static_cast<std::size_t>(std::max(400, m_plot->axisRect()->width()));
+  const std::size_t bucket = core::replay::envelopeBucket(visible, 2 * px);
+  if (!force && m_lodValid && bucket == m_lodBucket && i0 >= m_lodFirst && std::min(i1, t.size()) <= m_lodLast) return;
+  // One view's width of data either side, so that panning does not reload at every step.
+  const std::size_t first = i0 > visible ? i0 - visible : 0;
+  const std::size_t last = std::min(t.size(), i1 + visible + 1);
+  std::vector<double> keys, values;
+  QVector<QCPGraphData> pts;
+  for (std::size_t k = 0; k < m_series.size(); ++k) {
+    keys.clear();
+    values.clear();
+    m_series[k].envelope->points(first, last, bucket, keys, values);
+    pts.resize(static_cast<int>(keys.size()));
+    for (std::size_t i = 0; i < keys.size(); ++i) pts[static_cast<int>(i)] = QCPGraphData(keys[i], values[i]);
+    m_plot->graph(static_cast<int>(k))->data()->set(pts, true);
+  }
+  m_lodFirst = first;
+  m_lodLast = last;
+  m_lodBucket = bucket;
+  m_lodValid = true;
+}
+
+void TimeSeriesPlot::updateBandLabels() {
+  // A label wider than its band would run into its neighbours: shown only where it fits.
+  const QFontMetrics fm(QFont(font().family(), 8, QFont::Bold));
+  for (const Band& b : m_bands) {
+    const double x0 = m_plot->xAxis->coordToPixel(b.rect->topLeft->coords().x());
+    const double x1 = m_plot->xAxis->coordToPixel(b.rect->bottomRight->coords().x());
+    b.text->setVisible(std::abs(x1 - x0) > fm.horizontalAdvance(b.text->text()) + 4);
+  }
 }
 
 void TimeSeriesPlot::linkTimeAxis(TimeSeriesPlot* other) {

@@ -144,7 +144,8 @@ std::vector<double> SessionTimeline::marks() const {
   for (const StepRow& r : rows)
     if (std::isfinite(r.t0_s)) out.push_back(r.t0_s);
   std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
+  // A redone attempt and the attempt after it may start within a sample of each other: one mark.
+  out.erase(std::unique(out.begin(), out.end(), [](double a, double b) { return b - a < 0.01; }), out.end());
   return out;
 }
 

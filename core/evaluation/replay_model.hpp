@@ -141,7 +141,8 @@ struct SessionTimeline {
   std::vector<StepRow> rows;   ///< attempts in the order they began
   std::vector<LogEntry> log;   ///< step records, notes and warnings, sorted by time
   std::vector<std::string> problems;  ///< e.g. protocol not found (the steps are still listed)
-  /// Start times of the rows with a span, sorted (the places "next / previous step" goes to).
+  /// Start times of the rows, sorted, those less than 10 ms apart merged (the places "next /
+  /// previous step" goes to).
   std::vector<double> marks() const;
   /// The row whose span holds t (the latest attempt when several do), or nullopt.
   std::optional<std::size_t> rowAt(double t) const;

@@ -16,3 +16,4 @@ gimballab_add_bench(bench_parsers SOURCES bench_parsers.cpp LINK gimballab_core_
 gimballab_add_bench(bench_evaluation SOURCES bench_evaluation.cpp LINK gimballab_core_evaluation)
 gimballab_add_bench(bench_calibration SOURCES bench_calibration.cpp LINK gimballab_core_calibration)
 gimballab_add_bench(bench_session_engine SOURCES bench_session_engine.cpp LINK gimballab_core_protocols)
+gimballab_add_bench(bench_replay SOURCES bench_replay.cpp LINK gimballab_ui)

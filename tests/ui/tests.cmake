@@ -33,3 +33,6 @@ gimballab_add_qtest(test_noise_ci_pages SOURCES ui/test_noise_ci_pages.cpp LINK 
 
 # The Gimbal page: a simulated gimbal-identify session estimated, its table and GIMBAL.json.
 gimballab_add_qtest(test_gimbal_model_page SOURCES ui/test_gimbal_model_page.cpp LINK gimballab_ui)
+
+# The replay and inspection workspace (plots, cursor, 3D ghosts, export, keys).
+gimballab_add_qtest(test_replay_workspace SOURCES ui/test_replay_workspace.cpp LINK gimballab_ui GL)

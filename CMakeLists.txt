@@ -58,3 +58,7 @@ if(GIMBALLAB_GUI)
 endif()
 add_subdirectory(app)
 add_subdirectory(tests)
+# Install rules and the Debian package (resources/packaging/CMakeLists.txt). Installing and
+# packaging take what is built (target gimballab_install_files) instead of building all tests.
+set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
+add_subdirectory(resources/packaging)

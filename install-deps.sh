@@ -13,6 +13,8 @@ packages=(
   xvfb xauth libgl1-mesa-dri xfonts-base fonts-dejavu-core
   poppler-utils
   clang-16 libclang-rt-16-dev
+  # install and package (resources/packaging, tests/package/test_package.sh)
+  dpkg-dev file help2man librsvg2-bin lintian desktop-file-utils appstream python3
 )
 
 missing=()

@@ -11,10 +11,13 @@
 #include "core/guided/guided_setup.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/session/session_reader.hpp"
+#include "ui/app_settings.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/log_file.hpp"
 #include "ui/lesson_kiosk.hpp"
 #include "ui/main_window.hpp"
 #include "ui/screenshot.hpp"
+#include "ui/theme.hpp"
 #include "widgets/vtk_gl_widget.hpp"
 
 namespace {
@@ -41,6 +44,7 @@ struct CommandLine {
   QCommandLineOption simImu{QStringLiteral("sim-imu"), QStringLiteral("Simulated sensor's errors: none (default), typical or a JSON file"), QStringLiteral("errors")};
   QCommandLineOption simGimbal{QStringLiteral("sim-gimbal"), QStringLiteral("Simulated gimbal's construction errors: none (default), typical or a JSON file"), QStringLiteral("errors")};
   QCommandLineOption seed{QStringLiteral("seed"), QStringLiteral("Seed of the simulated errors and noise"), QStringLiteral("n"), QStringLiteral("1")};
+  QCommandLineOption theme{QStringLiteral("theme"), QStringLiteral("Colours: system (the desktop's), light or dark (default: the last chosen in View > Theme)"), QStringLiteral("theme")};
 
   CommandLine() {
     parser.setApplicationDescription(QStringLiteral("Lab assistant for IMU sessions on a 3-axis gimbal"));
@@ -48,7 +52,7 @@ struct CommandLine {
     parser.addVersionOption();
     parser.addPositionalArgument(QStringLiteral("file"), QStringLiteral("Recording or session to open"), QStringLiteral("[FILE]"));
     parser.addOptions({mode, protocol, source, deviceProfile, shot, after, dials, start, resume, quitDone, speed, reps, sensor, sessionDir,
-                       store, simImu, simGimbal, seed});
+                       store, simImu, simGimbal, seed, theme});
   }
 };
 
@@ -134,6 +138,22 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: the offscreen platform cannot show the 3D views; %s\n", kNoDisplayHint);
     return 1;
   }
+
+  // The log file (XDG state folder), the theme and the font size, before any window exists.
+  namespace ui = gimballab::ui;
+  if (QString logError; !ui::LogFile::instance()->install(ui::LogFile::defaultPath(), &logError))
+    std::fprintf(stderr, "warning: %s\n", qPrintable(logError));
+  qCInfo(ui::lcApp).noquote() << "GimbalLab" << GIMBALLAB_VERSION << "started:" << QCoreApplication::arguments().join(QLatin1Char(' '));
+  QString themeChoice = ui::settings::theme();
+  if (parser.isSet(cl.theme)) {
+    themeChoice = parser.value(cl.theme);
+    if (themeChoice != QLatin1String("system") && themeChoice != QLatin1String("light") && themeChoice != QLatin1String("dark")) {
+      std::fprintf(stderr, "error: --theme must be system, light or dark, not '%s'\n", qPrintable(themeChoice));
+      return 2;
+    }
+  }
+  ui::Theme::instance()->setFontScale(ui::settings::fontScale());
+  ui::Theme::instance()->apply(ui::themeFromName(themeChoice));
 
   gimballab::ui::StartOptions opts;
   opts.mode = parser.value(cl.mode);

@@ -11,6 +11,10 @@ target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Widgets Qt6::S
 # gimballab_ui: main window, pages and workflows. Depends on widgets and core.
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
+  app_settings.cpp app_settings.hpp
+  log_file.cpp log_file.hpp
+  manual_dialog.cpp manual_dialog.hpp
+  theme.cpp theme.hpp
   calibration_page.cpp calibration_page.hpp
   calibration_display.cpp calibration_display.hpp
   calibration_history_table.cpp calibration_history_table.hpp

@@ -1,7 +1,16 @@
 #include "ui/main_window.hpp"
 
+#include <QAbstractItemView>
+#include <QActionGroup>
 #include <QApplication>
+#include <QClipboard>
+#include <QCloseEvent>
+#include <QDesktopServices>
 #include <QDragEnterEvent>
+#include <QItemSelectionModel>
+#include <QUndoStack>
+#include <QToolButton>
+#include <QUrl>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QMenuBar>
@@ -11,14 +20,19 @@
 #include <QStatusBar>
 #include <QTabWidget>
 #include <QTimer>
+#include <algorithm>
 #include <cstdio>
+#include <functional>
 #include <memory>
 
 #include "core/io/recording_loader.hpp"
+#include "ui/app_settings.hpp"
 #include "ui/calibration_page.hpp"
 #include "ui/evaluation_page.hpp"
 #include "ui/gimbal_model_page.hpp"
 #include "ui/interactive_gimbal_page.hpp"
+#include "ui/log_file.hpp"
+#include "ui/manual_dialog.hpp"
 #include "ui/lesson_player.hpp"
 #include "ui/noise_page.hpp"
 #include "ui/recording_loader_service.hpp"
@@ -26,13 +40,10 @@
 #include "ui/recording_page.hpp"
 #include "ui/replay_workspace.hpp"
 #include "ui/session_wizard.hpp"
+#include "ui/theme.hpp"
 
 namespace gimballab::ui {
 
-namespace {
-constexpr int kMaxRecent = 8;
-const char* kRecentKey = "recentFiles";
-}  // namespace
 
 MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWindow(parent) {
   setWindowTitle(tr("GimbalLab"));
@@ -109,6 +120,22 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   buildMenus();
   statusBar()->showMessage(tr("Source: %1  ·  turn the dials or drag the view (left: orbit, wheel: zoom)").arg(options.source));
   resize(1280, 800);
+  // The last error logged stays in the status bar; a click opens the log file.
+  m_errorButton = new QToolButton(this);
+  m_errorButton->setAutoRaise(true);
+  m_errorButton->setVisible(false);
+  m_errorButton->setToolTip(tr("Open the log file"));
+  connect(m_errorButton, &QToolButton::clicked, this, [] {
+    QDesktopServices::openUrl(QUrl::fromLocalFile(LogFile::instance()->path()));
+  });
+  statusBar()->addPermanentWidget(m_errorButton);
+  connect(LogFile::instance(), &LogFile::errorLogged, this, &MainWindow::showLoggedError);
+  connect(m_wizard, &SessionWizard::message, this, [](const QString& text) { qCInfo(lcSession).noquote() << text; });
+  connect(m_wizard, &SessionWizard::finished, this, [this](bool ok) {
+    if (ok) qCInfo(lcSession).noquote() << "session finished:" << m_wizard->sessionPath();
+    else qCWarning(lcSession).noquote() << "session ended without results:" << m_wizard->lastError();
+  });
+  settings::restoreWindow(this);
   m_replayMode = options.mode == QLatin1String("replay");
   if (m_replayMode) m_tabs->setCurrentWidget(m_replay);
   if (!options.file.isEmpty()) QTimer::singleShot(0, this, [this, f = options.file] { openFile(f); });
@@ -117,12 +144,19 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   file->addAction(tr("&Open recording…"), QKeySequence::Open, this, [this] {
-    const QString path = QFileDialog::getOpenFileName(
-        this, tr("Open recording"), QString(),
-        tr("Recordings (*.bin *.csv *.hdf5 *.h5 *.gimbal);;All files (*)"));
+    const QString path = settings::openFileName(this, QStringLiteral("open-recording"), tr("Open recording"),
+                                                tr("Recordings (*.bin *.csv *.hdf5 *.h5 *.gimbal);;All files (*)"));
     if (!path.isEmpty()) openFile(path);
   });
   m_recentMenu = file->addMenu(tr("Open &recent"));
+  connect(m_recentMenu, &QMenu::aboutToShow, this, &MainWindow::rebuildRecentMenu);  // prunes missing files
+  file->addAction(tr("&Export view as image…"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_E), this, [this] {
+    const QString name = m_tabs->tabText(m_tabs->currentIndex()).toLower().replace(QLatin1Char(' '), QLatin1Char('-'));
+    const QString path = settings::saveFileName(this, QStringLiteral("export-view"), tr("Export view as image"),
+                                                tr("PNG images (*.png)"), name + QStringLiteral(".png"));
+    if (!path.isEmpty() && !exportViewImage(path))
+      QMessageBox::warning(this, tr("Export view"), m_lastError.toHtmlEscaped());
+  });
   QMenu* calib = menuBar()->addMenu(tr("&Calibration"));
   QAction* calibrate = calib->addAction(tr("&Calibrate this recording"), this, [this] {
     if (!m_recording->recording()) return;
@@ -135,24 +169,22 @@ void MainWindow::buildMenus() {
   rebuildRecentMenu();
   file->addSeparator();
   file->addAction(tr("&Quit"), QKeySequence::Quit, qApp, &QApplication::quit);
+  buildEditViewMenus();
   QMenu* help = menuBar()->addMenu(tr("&Help"));
-  help->addAction(tr("&About GimbalLab"), this, [this] {
-    QMessageBox::about(this, tr("About GimbalLab"),
-                       tr("<b>GimbalLab %1</b><p>Lab assistant for IMU calibration and orientation "
-                          "evaluation on a manual 3-axis gimbal.</p>")
-                           .arg(QStringLiteral(GIMBALLAB_VERSION)));
-  });
+  addHelpItems(help);
 }
 
 void MainWindow::openFile(const QString& path) {
   m_loader->load(path, {}, [this, path](core::Result<core::Recording> result) {
     if (!result.has_value() && core::io::isCancelled(result.error())) {
+      qCInfo(lcLoad).noquote() << "loading cancelled:" << path;
       statusBar()->showMessage(tr("Loading %1 cancelled").arg(path), 5000);
       emit loadCancelled(path);
       return;
     }
     if (!result.has_value()) {
       m_lastError = QString::fromStdString(result.error().message);
+      qCWarning(lcLoad).noquote() << "cannot open" << path << "-" << m_lastError;
       emit loadFailed(m_lastError);
       if (m_quietErrors) {
         std::fprintf(stderr, "error: %s\n", qPrintable(m_lastError));
@@ -168,6 +200,7 @@ void MainWindow::openFile(const QString& path) {
     showRecording(rec);
     m_tabs->setCurrentWidget(m_replayMode ? static_cast<QWidget*>(m_replay) : m_recording);
     addRecent(QFileInfo(path).absoluteFilePath());
+    qCInfo(lcLoad).noquote() << "opened" << path << "-" << rec->n() << "samples," << rec->duration_s() << "s";
     statusBar()->showMessage(tr("Opened %1: %2 samples, %3 s")
                                  .arg(path).arg(rec->n()).arg(rec->duration_s(), 0, 'f', 1));
     emit recordingLoaded(path);
@@ -181,18 +214,13 @@ void MainWindow::showRecording(std::shared_ptr<const core::Recording> rec) {
 }
 
 void MainWindow::addRecent(const QString& path) {
-  QSettings s;
-  QStringList recent = s.value(kRecentKey).toStringList();
-  recent.removeAll(path);
-  recent.prepend(path);
-  while (recent.size() > kMaxRecent) recent.removeLast();
-  s.setValue(kRecentKey, recent);
+  settings::addRecentFile(path);
   rebuildRecentMenu();
 }
 
 void MainWindow::rebuildRecentMenu() {
   m_recentMenu->clear();
-  const QStringList recent = QSettings().value(kRecentKey).toStringList();
+  const QStringList recent = settings::recentFiles();
   for (const QString& f : recent) m_recentMenu->addAction(f, this, [this, f] { openFile(f); });
   if (recent.isEmpty()) m_recentMenu->addAction(tr("(none yet)"))->setEnabled(false);
 }
@@ -207,6 +235,197 @@ void MainWindow::dropEvent(QDropEvent* e) {
       openFile(url.toLocalFile());
       break;
     }
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+  settings::saveWindow(this);
+  QMainWindow::closeEvent(e);
+}
+
+void MainWindow::showLoggedError(const QString& message) {
+  const QString line = message.simplified();
+  m_errorButton->setText(tr("Last error: %1").arg(fontMetrics().elidedText(line, Qt::ElideRight, 420)));
+  m_errorButton->setToolTip(tr("%1\n\nClick to open the log file %2").arg(line, LogFile::instance()->path()));
+  QPalette pal = m_errorButton->palette();
+  pal.setColor(QPalette::ButtonText, Theme::instance()->statusColour(Theme::Status::Error));
+  m_errorButton->setPalette(pal);
+  m_errorButton->setVisible(true);
+}
+
+bool MainWindow::copySelection() {
+  QWidget* w = QApplication::focusWidget();
+  if (auto* view = qobject_cast<QAbstractItemView*>(w); view && view->selectionModel() && view->model()) {
+    QModelIndexList cells = view->selectionModel()->selectedIndexes();
+    if (cells.isEmpty()) return false;
+    std::sort(cells.begin(), cells.end(), [](const QModelIndex& a, const QModelIndex& b) {
+      return a.row() != b.row() ? a.row() < b.row() : a.column() < b.column();
+    });
+    QString text;
+    int row = cells.front().row();
+    QStringList line;
+    for (const QModelIndex& c : cells) {
+      if (c.row() != row) {
+        text += line.join(QLatin1Char('\t')) + QLatin1Char('\n');
+        line.clear();
+        row = c.row();
+      }
+      line.append(c.data().toString());
+    }
+    text += line.join(QLatin1Char('\t')) + QLatin1Char('\n');
+    QApplication::clipboard()->setText(text);
+    return true;
+  }
+  // Line edits, text views, labels with selectable text and the like copy themselves.
+  return w && QMetaObject::invokeMethod(w, "copy");
+}
+
+bool MainWindow::exportViewImage(const QString& path) {
+  QWidget* page = m_tabs->currentWidget();
+  const QPixmap pix = page ? page->grab() : QPixmap();
+  if (pix.isNull() || !pix.save(path, "PNG")) {
+    m_lastError = tr("Cannot write the image %1").arg(path);
+    qCWarning(lcApp).noquote() << m_lastError;
+    return false;
+  }
+  qCInfo(lcApp).noquote() << "view exported to" << path;
+  statusBar()->showMessage(tr("View saved as %1").arg(path), 5000);
+  return true;
+}
+
+void MainWindow::buildEditViewMenus() {
+  // Edit: undo / redo act on the current workspace's history (a page with a QUndoStack).
+  QMenu* edit = menuBar()->addMenu(tr("&Edit"));
+  const auto currentStack = [this]() -> QUndoStack* {
+    QWidget* page = m_tabs->currentWidget();
+    return page ? page->findChild<QUndoStack*>() : nullptr;
+  };
+  QAction* undo = edit->addAction(tr("&Undo"), QKeySequence::Undo, this, [currentStack] {
+    if (QUndoStack* st = currentStack()) st->undo();
+  });
+  QAction* redo = edit->addAction(tr("&Redo"), QKeySequence::Redo, this, [currentStack] {
+    if (QUndoStack* st = currentStack()) st->redo();
+  });
+  // The pages' own undo buttons keep their shortcuts; these menu items follow the tab shown.
+  undo->setShortcutContext(Qt::WidgetShortcut);
+  redo->setShortcutContext(Qt::WidgetShortcut);
+  connect(edit, &QMenu::aboutToShow, this, [currentStack, undo, redo] {
+    QUndoStack* st = currentStack();
+    undo->setEnabled(st && st->canUndo());
+    redo->setEnabled(st && st->canRedo());
+    undo->setText(st && st->canUndo() ? tr("&Undo %1").arg(st->undoText()) : tr("&Undo"));
+    redo->setText(st && st->canRedo() ? tr("&Redo %1").arg(st->redoText()) : tr("&Redo"));
+  });
+  edit->addSeparator();
+  QAction* copy = edit->addAction(tr("&Copy"), this, [this] { copySelection(); });
+  copy->setShortcut(QKeySequence::Copy);
+  copy->setShortcutContext(Qt::WidgetShortcut);  // Ctrl+C stays with the focused widget
+
+  // View: the workspaces, the theme and the font size.
+  QMenu* view = menuBar()->addMenu(tr("&View"));
+  QMenu* spaces = view->addMenu(tr("&Workspaces"));
+  connect(spaces, &QMenu::aboutToShow, this, [this, spaces] {
+    spaces->clear();
+    for (int i = 0; i < m_tabs->count(); ++i) {
+      QAction* a = spaces->addAction(m_tabs->tabText(i), this, [this, i] { m_tabs->setCurrentIndex(i); });
+      a->setCheckable(true);
+      a->setChecked(i == m_tabs->currentIndex());
+      if (i < 9) a->setShortcut(QKeySequence(Qt::ALT | static_cast<Qt::Key>(Qt::Key_1 + i)));
+      a->setShortcutContext(Qt::WidgetShortcut);  // shown here; the window's own actions below act
+    }
+  });
+  for (int i = 0; i < 9; ++i) {  // Alt+1 .. Alt+9 also when the menu was never opened
+    auto* a = new QAction(this);
+    a->setShortcut(QKeySequence(Qt::ALT | static_cast<Qt::Key>(Qt::Key_1 + i)));
+    connect(a, &QAction::triggered, this, [this, i] {
+      if (i < m_tabs->count()) m_tabs->setCurrentIndex(i);
+    });
+    addAction(a);
+  }
+  QMenu* themes = view->addMenu(tr("&Theme"));
+  m_themeGroup = new QActionGroup(this);
+  const ThemeChoice current = Theme::instance()->choice();
+  for (auto [choice, label] : {std::pair{ThemeChoice::System, tr("Follow the &desktop")},
+                               std::pair{ThemeChoice::Light, tr("&Light")}, std::pair{ThemeChoice::Dark, tr("&Dark")}}) {
+    QAction* a = themes->addAction(label, this, [choice] {
+      Theme::instance()->apply(choice);
+      settings::setTheme(themeName(choice));
+      qCInfo(lcApp).noquote() << "theme:" << themeName(choice);
+    });
+    a->setCheckable(true);
+    a->setChecked(choice == current);
+    a->setData(themeName(choice));
+    m_themeGroup->addAction(a);
+  }
+  view->addSeparator();
+  const auto scaleBy = [](double factor) {
+    Theme* t = Theme::instance();
+    t->setFontScale(factor == 0.0 ? 1.0 : t->fontScale() * factor);
+    settings::setFontScale(t->fontScale());
+  };
+  view->addAction(tr("&Larger text"), QKeySequence::ZoomIn, this, [scaleBy] { scaleBy(1.1); });
+  view->addAction(tr("&Smaller text"), QKeySequence::ZoomOut, this, [scaleBy] { scaleBy(1.0 / 1.1); });
+  view->addAction(tr("&Normal text size"), QKeySequence(Qt::CTRL | Qt::Key_0), this, [scaleBy] { scaleBy(0.0); });
+}
+
+void MainWindow::addHelpItems(QMenu* help) {
+  help->addAction(tr("&Manual"), QKeySequence::HelpContents, this, [this] {
+    auto* dlg = new ManualDialog(this);
+    dlg->setAttribute(Qt::WA_DeleteOnClose);
+    dlg->show();
+  });
+  help->addAction(tr("&Keyboard shortcuts"), this, [this] {
+    QString rows;
+    const std::function<void(QMenu*, const QString&)> walk = [&](QMenu* menu, const QString& where) {
+      for (QAction* a : menu->actions()) {
+        if (a->menu()) walk(a->menu(), where + QStringLiteral(" › ") + a->menu()->title().remove(QLatin1Char('&')));
+        else if (!a->shortcut().isEmpty())
+          rows += QStringLiteral("<tr><td><b>%1</b></td><td>%2 › %3</td></tr>")
+                      .arg(a->shortcut().toString(QKeySequence::NativeText).toHtmlEscaped(), where.toHtmlEscaped(),
+                           a->text().remove(QLatin1Char('&')).toHtmlEscaped());
+      }
+    };
+    for (QAction* top : menuBar()->actions())
+      if (top->menu()) walk(top->menu(), top->text().remove(QLatin1Char('&')));
+    rows += tr("<tr><td><b>Alt+1 … Alt+9</b></td><td>Show a workspace</td></tr>"
+               "<tr><td><b>Space / Enter</b></td><td>Guided session › next step</td></tr>"
+               "<tr><td><b>R</b></td><td>Guided session › redo the step</td></tr>"
+               "<tr><td><b>Esc</b></td><td>Guided session › pause</td></tr>");
+    QMessageBox box(this);
+    box.setWindowTitle(tr("Keyboard shortcuts"));
+    box.setText(QStringLiteral("<table cellspacing=6>%1</table>").arg(rows));
+    box.exec();
+  });
+  help->addSeparator();
+  help->addAction(tr("&About GimbalLab"), this, [this] {
+    QMessageBox::about(
+        this, tr("About GimbalLab"),
+        tr("<b>GimbalLab %1</b><p>Lab assistant for IMU calibration and orientation evaluation on a "
+           "manual 3-axis gimbal.</p>"
+           "<p>Build: %2, %3 %4, Qt %5 (running on Qt %6).</p>"
+           "<p><b>Licences</b><br>"
+           "GimbalLab is distributed under the GNU General Public License, version 3 or later, "
+           "because it links QCustomPlot.<br>"
+           "Qt: GNU LGPL version 3 (The Qt Company and contributors).<br>"
+           "QCustomPlot: GNU GPL version 3 or later (Emanuel Eichhammer).<br>"
+           "VTK, the Visualization Toolkit: BSD 3-clause licence (Kitware).<br>"
+           "Eigen: Mozilla Public License 2.0.<br>"
+           "nlohmann/json: MIT; CLI11: BSD 3-clause; HDF5: BSD-style; SQLite: public domain.</p>"
+           "<p><b>Bundled data</b> (the recordings the tests read, in the source's tests/data): "
+           "NilsPod recordings from NilsPodLib and BioPsyKit (MIT), a Ferraris session from imucal "
+           "(MIT), five trials of the BROAD benchmark (CC BY 4.0; D. Laidig, M. Caruso, A. Cereatti, "
+           "T. Seel, Data 6(7):72, 2021).</p>"
+           "<p>Log file: %7</p>")
+            .arg(QStringLiteral(GIMBALLAB_VERSION), QStringLiteral(__DATE__),
+#if defined(__clang__)
+                 QStringLiteral("clang"), QStringLiteral(__clang_version__),
+#elif defined(__GNUC__)
+                 QStringLiteral("GCC"), QStringLiteral(__VERSION__),
+#else
+                 QString(), QString(),
+#endif
+                 QStringLiteral(QT_VERSION_STR), QString::fromLatin1(qVersion()),
+                 LogFile::instance()->path().toHtmlEscaped()));
+  });
 }
 
 }  // namespace gimballab::ui

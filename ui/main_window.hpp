@@ -9,6 +9,8 @@
 #include "core/recording.hpp"
 
 class QTabWidget;
+class QToolButton;
+class QActionGroup;
 
 namespace gimballab::ui {
 
@@ -62,6 +64,13 @@ class MainWindow : public QMainWindow {
   RecordingLoaderService* loader() const { return m_loader; }
   /// Last error shown (empty if none), for tests and the status bar.
   QString lastError() const { return m_lastError; }
+  /// The status bar's button with the last error logged (opens the log file).
+  QToolButton* errorButton() const { return m_errorButton; }
+  /// Copies the focused widget's selection (text, or a table's selected cells as tab-separated
+  /// rows) to the clipboard. False when nothing could be copied.
+  bool copySelection();
+  /// The current tab as a PNG file. False with the reason in lastError() on failure.
+  bool exportViewImage(const QString& path);
 
  signals:
   void recordingLoaded(const QString& path);
@@ -71,11 +80,15 @@ class MainWindow : public QMainWindow {
  protected:
   void dragEnterEvent(QDragEnterEvent* e) override;
   void dropEvent(QDropEvent* e) override;
+  void closeEvent(QCloseEvent* e) override;
 
  private:
   void buildMenus();
   void addRecent(const QString& path);
   void rebuildRecentMenu();
+  void buildEditViewMenus();
+  void addHelpItems(QMenu* help);
+  void showLoggedError(const QString& message);
   QTabWidget* m_tabs;
   InteractiveGimbalPage* m_gimbal;
   RecordingPage* m_recording;
@@ -88,6 +101,8 @@ class MainWindow : public QMainWindow {
   RecordingLoaderService* m_loader = nullptr;
   QString m_lastError;
   bool m_quietErrors = false;
+  QToolButton* m_errorButton = nullptr;
+  QActionGroup* m_themeGroup = nullptr;
 };
 
 }  // namespace gimballab::ui

@@ -36,3 +36,6 @@ gimballab_add_qtest(test_gimbal_model_page SOURCES ui/test_gimbal_model_page.cpp
 
 # The replay and inspection workspace (plots, cursor, 3D ghosts, export, keys).
 gimballab_add_qtest(test_replay_workspace SOURCES ui/test_replay_workspace.cpp LINK gimballab_ui GL)
+
+# Everyday habits: remembered state, recent files, the log file, themes, the manual, the menus.
+gimballab_add_qtest(test_app_habits SOURCES ui/test_app_habits.cpp LINK gimballab_ui GL)

@@ -1,0 +1,49 @@
+#pragma once
+/// \file app_settings.hpp
+/// What the application remembers between runs (QSettings, organisation and application
+/// "GimbalLab"): the window's geometry and its splitters, the last folder of each file dialog,
+/// the recent files (missing ones pruned), the theme and the font scale, the last live source
+/// and device profile. One place for the keys.
+#include <QString>
+#include <QStringList>
+
+class QWidget;
+class QMainWindow;
+
+namespace gimballab::ui::settings {
+
+/// Most recent first, at most maxRecent(); files that no longer exist are dropped (and the
+/// pruned list is stored).
+QStringList recentFiles();
+void addRecentFile(const QString& path);
+int maxRecent();
+
+/// The folder a file dialog of this purpose ("open-recording", "export-view", ...) showed
+/// last, else the home folder.
+QString lastFolder(const QString& dialog);
+/// Remembers the folder of `path` (a file or a folder) for this dialog.
+void rememberFolder(const QString& dialog, const QString& path);
+/// QFileDialog::getOpenFileName / getSaveFileName starting in the dialog's last folder and
+/// remembering the folder chosen. Empty when cancelled.
+QString openFileName(QWidget* parent, const QString& dialog, const QString& caption, const QString& filter);
+QString saveFileName(QWidget* parent, const QString& dialog, const QString& caption, const QString& filter,
+                     const QString& suggestedName = {});
+
+/// Saves / restores the window's geometry and state and the sizes of every splitter inside it
+/// (keyed by their order under each tab of the window).
+void saveWindow(const QMainWindow* window);
+void restoreWindow(QMainWindow* window);
+
+QString theme();
+void setTheme(const QString& name);
+double fontScale();
+void setFontScale(double scale);
+
+/// The last live source (a source spec: simulator, serial:PORT, udp:PORT, replay:FILE, ...)
+/// and device profile file chosen for a guided session.
+QString lastSource();
+void setLastSource(const QString& spec);
+QString lastDeviceProfile();
+void setLastDeviceProfile(const QString& path);
+
+}  // namespace gimballab::ui::settings

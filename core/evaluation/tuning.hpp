@@ -10,8 +10,9 @@
 ///   with the request's init, then filters::broadErrors): the inclination RMSE of each trial,
 ///   mean over the trials. Inputs need a reference (ref_q_ES) and a movement mask.
 /// - "thesis": the evaluation of evaluation.hpp with the request's protocol (rest detector,
-///   steps aggregation): for each recording the RMSE over the protocol's steps of the error of
-///   the protocol's evaluated angle (roll or pitch), mean over the recordings.
+///   each recording its own sensor): for each recording the RMSE over the protocol's steps of
+///   the error of the protocol's evaluated angle (roll or pitch), i.e. the table's RMSE with
+///   Aggregation::Repetitions of that recording alone; mean over the recordings.
 ///
 /// Grid points run in parallel on up to two std::threads (BROAD metric; the thesis metric's
 /// evaluation spreads its own runs over the threads); results do not depend on the threads.

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -13,7 +14,9 @@
 #include <unistd.h>
 
 #include "core/evaluation/tuning.hpp"
+#include "core/filters/broad_metric.hpp"
 #include "core/filters/filter_registry.hpp"
+#include "core/io/broad_reader.hpp"
 #include "test_paths.hpp"
 
 using nlohmann::json;
@@ -197,4 +200,105 @@ TEST(CliTune, UsageErrorsExitTwoWithOneErrorLine) {
   EXPECT_NE(u.err.find("gamma"), std::string::npos) << u.err;
   const CliRun m = run("tune --filter madgwick --param beta=0.1:0.2:3 /nonexistent/file.hdf5");
   EXPECT_EQ(m.code, 1) << m.err;
+}
+
+TEST(CliTune, ThesisMetricIsTheEvaluationsRmseOverTheSteps) {
+  // Two simulated 18 deg sessions (two sensors): each grid point's error per recording equals
+  // `evaluate --aggregate repetitions` (RMSE over the steps of the evaluated angle, pitch).
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("gimballab_tune_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::string files;
+  for (const char* id : {"simA", "simB"}) {
+    const fs::path f = dir / (std::string(id) + ".csv");
+    const CliRun s = run("simulate --protocol steps18-pitch --imu-errors typical --seed " +
+                         std::to_string(id[3] - 'A' + 4) + " --sensor-id " + id + " --out '" + f.string() + "'");
+    ASSERT_EQ(s.code, 0) << s.err;
+    files += " '" + f.string() + "'";
+  }
+  const CliRun r = run("tune --json --metric thesis --protocol steps18-pitch --filter madgwick --param beta=0.05:0.2:2" +
+                       files);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["metric"], "thesis");
+  ASSERT_EQ(j["grid"].size(), 2u);
+  for (const json& g : j["grid"]) {
+    const fs::path out = dir / "eval";
+    const CliRun e = run("evaluate" + files + " --protocol steps18-pitch --filters madgwick --aggregate repetitions " +
+                         "--param madgwick.beta=" + exact(g["params"]["beta"].get<double>()) + " --json --out '" +
+                         out.string() + "'");
+    ASSERT_EQ(e.code, 0) << e.err;
+    std::ifstream csv(out / "summary.csv");
+    std::string line;
+    std::getline(csv, line);  // sensor,filter,rmse_roll_deg,rmse_pitch_deg,...
+    for (std::size_t i = 0; i < 2; ++i) {
+      ASSERT_TRUE(std::getline(csv, line));
+      std::stringstream cells(line);
+      std::string sensor, filter, roll, pitch;
+      std::getline(cells, sensor, ',');
+      std::getline(cells, filter, ',');
+      std::getline(cells, roll, ',');
+      std::getline(cells, pitch, ',');
+      EXPECT_EQ(sensor, i == 0 ? "simA" : "simB");
+      EXPECT_NEAR(g["rmse_deg"][i].get<double>(), std::stod(pitch), 1e-12) << line;
+    }
+    EXPECT_NEAR(g["mean_rmse_deg"].get<double>(),
+                0.5 * (g["rmse_deg"][0].get<double>() + g["rmse_deg"][1].get<double>()), 1e-15);
+  }
+  // A construction check has no evaluated angle: usage error.
+  EXPECT_EQ(run("tune --metric thesis --protocol construction-check-z --filter madgwick --param beta=0.05:0.2:2" +
+                files).code, 2);
+  fs::remove_all(dir);
+}
+
+TEST(TuneFilter, ReportsProgressAndCancels) {
+  using namespace gimballab::core;
+  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/02_undisturbed_slow_rotation_B.hdf5");
+  auto rec = io::readBroadHdf5(gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5"));
+  ASSERT_TRUE(rec) << rec.error().message;
+  const std::vector<Recording> inputs = {*rec, *rec};
+  evaluation::TuneRequest q;
+  q.filter = "mahony";
+  q.base_params = {{"ki", 0.002}};
+  q.axes = {{"kp", 0.1, 0.3, 3, false}};
+  q.metric = "broad";
+  std::size_t last_done = 0, total = 0;
+  auto r = evaluation::tuneFilter(q, inputs, [&](std::size_t done, std::size_t n) {
+    last_done = std::max(last_done, done);
+    total = n;
+    return true;
+  });
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(total, 6u);
+  EXPECT_EQ(last_done, 6u);
+  ASSERT_EQ(r->grid.size(), 3u);
+  for (const auto& p : r->grid) {
+    ASSERT_EQ(p.rmse_deg.size(), 2u);
+    EXPECT_EQ(p.rmse_deg[0], p.rmse_deg[1]);  // the same trial twice
+    EXPECT_EQ(p.params.size(), 1u);           // the axis only, not the fixed ki
+  }
+  // The middle point is the filter run from BROAD's start, scored by the BROAD metric.
+  auto direct = filters::runFilter("mahony", {{"kp", 0.2}, {"ki", 0.002}}, *rec, filters::InitMode::BroadFirst);
+  ASSERT_TRUE(direct);
+  EXPECT_EQ(r->grid[1].params.at("kp"), 0.2);
+  EXPECT_EQ(r->grid[1].rmse_deg[0], filters::broadErrors(*direct, *rec)->inclination_rmse_deg);
+  EXPECT_EQ(r->best, static_cast<std::size_t>(std::min_element(r->grid.begin(), r->grid.end(),
+                                                               [](const auto& a, const auto& b) {
+                                                                 return a.mean_rmse_deg < b.mean_rmse_deg;
+                                                               }) -
+                                              r->grid.begin()));
+  // Cancelled by the progress callback, and by the flag.
+  auto c = evaluation::tuneFilter(q, inputs, [](std::size_t, std::size_t) { return false; });
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.error().kind, ErrorKind::Cancelled);
+  std::atomic<bool> stop{true};
+  auto d = evaluation::tuneFilter(q, inputs, {}, &stop);
+  ASSERT_FALSE(d);
+  EXPECT_EQ(d.error().kind, ErrorKind::Cancelled);
+  // A recording without the BROAD reference cannot be scored by the BROAD metric.
+  Recording bare = *rec;
+  bare.ref_q_ES.clear();
+  auto e = evaluation::tuneFilter(q, {bare});
+  ASSERT_FALSE(e);
+  EXPECT_EQ(e.error().kind, ErrorKind::Format);
 }

@@ -50,6 +50,12 @@ struct SliderScale {
   }
 };
 SliderScale scaleFor(const core::filters::FilterParamInfo& p) {
+  // The registry's range of sensible values where it gives one.
+  const bool lo = std::isfinite(p.min_value), hi = std::isfinite(p.max_value);
+  if (lo && hi && p.max_value > p.min_value) {
+    if (p.min_value > 0 && p.max_value / p.min_value >= 20.0) return {p.min_value, p.max_value, true};
+    return {p.min_value, p.max_value, false};
+  }
   if (p.default_value > 0) return {p.default_value / 20.0, p.default_value * 20.0, true};
   return {0.0, 1.0, false};
 }
@@ -172,7 +178,7 @@ void ReplayFilterPanel::showParams(const std::string& filter) {
     hl->setContentsMargins(0, 0, 0, 0);
     auto* spin = new QDoubleSpinBox(row);
     spin->setDecimals(5);
-    spin->setRange(0.0, 1e6);
+    spin->setRange(std::isfinite(p.min_value) ? p.min_value : 0.0, std::isfinite(p.max_value) ? p.max_value : 1e6);
     spin->setSingleStep(p.default_value > 0 ? p.default_value / 10.0 : 0.01);
     spin->setValue(value);
     spin->setSuffix(p.unit.empty() ? QString() : QStringLiteral(" ") + QString::fromStdString(p.unit));
@@ -184,7 +190,7 @@ void ReplayFilterPanel::showParams(const std::string& filter) {
     slider->setRange(0, kSliderSteps);
     const SliderScale sc = scaleFor(p);
     slider->setValue(sc.toSlider(value));
-    slider->setToolTip(sc.log ? tr("logarithmic, %1 to %2").arg(sc.lo).arg(sc.hi) : tr("0 to 1"));
+    slider->setToolTip((sc.log ? tr("logarithmic, %1 to %2") : tr("%1 to %2")).arg(sc.lo).arg(sc.hi));
     hl->addWidget(spin);
     hl->addWidget(slider, 1);
     connect(slider, &QSlider::valueChanged, spin, [spin, sc](int s) { spin->setValue(sc.fromSlider(s)); });

@@ -586,7 +586,10 @@ void ReplayWorkspace::recompute() {
   for (const auto& c : missing) names << QString::fromStdString(c.name);
   m_status = tr("Computing %1…").arg(names.join(QStringLiteral(", ")));
   m_statusLabel->setText(m_status);
-  const auto init = m_reference == cr::ReferenceKind::Broad ? core::filters::InitMode::First : core::filters::InitMode::Median100;
+  // BROAD trials start as `broad` does (first acc and mag sample, ENU heading), so that its
+  // RMSE is reproduced and 6D ghosts share the optical reference's heading; else the thesis'
+  // median of the first 100 samples.
+  const auto init = m_reference == cr::ReferenceKind::Broad ? core::filters::InitMode::BroadFirst : core::filters::InitMode::Median100;
   QPointer<ReplayWorkspace> self(this);
   m_wanted = m_runs.submit(m_work, m_session, missing, init,
                            [self](std::uint64_t gen, core::Result<std::vector<cr::FilterTrack>> result) {

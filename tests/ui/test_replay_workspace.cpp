@@ -127,8 +127,8 @@ class TestReplayWorkspace : public QObject {
     QCOMPARE(w.reference(), core::replay::ReferenceKind::Broad);
     QCOMPARE(w.view3d()->apparatus(), widgets::Apparatus::Sensor);
     // Independent of the workspace: the registry's batch run, BROAD's initialisation.
-    const auto madgwick = core::filters::runFilter("madgwick", {}, *rec, core::filters::InitMode::First);
-    const auto mahony = core::filters::runFilter("mahony", {}, *rec, core::filters::InitMode::First);
+    const auto madgwick = core::filters::runFilter("madgwick", {}, *rec, core::filters::InitMode::BroadFirst);
+    const auto mahony = core::filters::runFilter("mahony", {}, *rec, core::filters::InitMode::BroadFirst);
     QVERIFY(madgwick && mahony);
     for (std::size_t i : {std::size_t{0}, rec->n() / 3, rec->n() - 1}) {
       w.setCursor(rec->t_s[i]);
@@ -391,7 +391,7 @@ class TestReplayWorkspace : public QObject {
     QVERIFY(waitForTracks(w, 1));
     QCOMPARE(w.tracks().front()->choice.params.at("beta"), 0.05);
     QVERIFY(w.tracks().front()->rmse_deg != first);
-    const auto direct = core::filters::runFilter("madgwick", {{"beta", 0.05}}, *rec, core::filters::InitMode::First);
+    const auto direct = core::filters::runFilter("madgwick", {{"beta", 0.05}}, *rec, core::filters::InitMode::BroadFirst);
     QVERIFY(w.tracks().front()->q_ES.back().isApprox(direct->back(), 1e-15));
   }
 

@@ -12,6 +12,7 @@
 #include <QHeaderView>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QPlainTextEdit>
 #include <QPushButton>
 #include <QShortcut>
 #include <QSplitter>
@@ -117,15 +118,19 @@ NoisePage::NoisePage(QWidget* parent) : QWidget(parent) {
   }
   m_analyse = new QPushButton(tr("Analyse span"), this);
   m_analyse->setEnabled(false);
+  // Plain text without word wrap: a wrapped label in this layout got too little height and cut
+  // the warnings off (seen on a screenshot).
   m_status = new QLabel(this);
-  m_status->setWordWrap(true);
+  m_status->setTextFormat(Qt::PlainText);
   m_accPlot = allanPlot(tr("Accelerometer: Allan deviation"), tr("σ(τ) (m/s²)"), this);
   m_gyrPlot = allanPlot(tr("Gyroscope: Allan deviation"), tr("σ(τ) (°/s)"), this);
   m_table = new QTableWidget(this);
   m_table->setEditTriggers(QAbstractItemView::NoEditTriggers);
-  m_notes = new QLabel(this);
-  m_notes->setWordWrap(true);
-  m_notes->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  // The notes and warnings in a read-only text box: labels of several lines were squeezed to one
+  // by the splitter (seen on a screenshot).
+  m_notes = new QPlainTextEdit(this);
+  m_notes->setReadOnly(true);
+  m_notes->setMinimumHeight(9 * m_notes->fontMetrics().lineSpacing());
   auto* copy = new QPushButton(tr("Copy table"), this);
   auto* exportButton = new QPushButton(tr("Export CSV…"), this);
 
@@ -164,8 +169,7 @@ NoisePage::NoisePage(QWidget* parent) : QWidget(parent) {
   ll->setContentsMargins(0, 0, 0, 0);
   ll->addWidget(m_table);
   ll->addLayout(tableButtons);
-  ll->addWidget(m_notes);
-  ll->addStretch(1);
+  ll->addWidget(m_notes, 1);
   auto* upper = new QWidget(this);
   upper->setLayout(plots);
   plots->setContentsMargins(0, 0, 0, 0);
@@ -254,15 +258,18 @@ void NoisePage::showAnalysis(const ev::AllanResult& r) {
   for (int row = 0; row < m_table->rowCount(); ++row) h += m_table->rowHeight(row);
   m_table->setMaximumHeight(h + 2);
   QString notes;
-  for (const auto& n : m_shown.notes) notes += QString::fromStdString(n).toHtmlEscaped() + QStringLiteral("<br>");
+  for (const auto& n : m_shown.notes) notes += QString::fromStdString(n) + QLatin1Char('\n');
   notes += tr("Plots: dashed the fitted −½ line (white noise), dotted the +½ line (rate random walk), "
               "squares the minimum (0.664 × bias instability).");
-  m_notes->setText(notes);
+  for (const auto& w : r.warnings) notes += QLatin1Char('\n') + tr("Warning: ") + QString::fromStdString(w.message);
+  m_notes->setPlainText(notes);
   QString status = tr("%1 taus from %2 s to %3 s.")
                        .arg(r.taus_s.size())
                        .arg(core::formatFixed(r.taus_s.front(), 4).c_str())
                        .arg(core::formatFixed(r.taus_s.back(), 1).c_str());
-  for (const auto& w : r.warnings) status += QStringLiteral("\n") + tr("Warning: ") + QString::fromStdString(w.message);
+  if (!r.warnings.empty())
+    status += QLatin1Char(' ') + tr("%n warning(s) below; first: %1", nullptr, static_cast<int>(r.warnings.size()))
+                                     .arg(QString::fromStdString(r.warnings.front().message));
   m_status->setText(status);
 }
 

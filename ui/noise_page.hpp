@@ -14,6 +14,7 @@
 class QCustomPlot;
 class QDoubleSpinBox;
 class QLabel;
+class QPlainTextEdit;
 class QPushButton;
 class QTableWidget;
 
@@ -71,7 +72,7 @@ class NoisePage : public QWidget {
   QCustomPlot* m_accPlot;
   QCustomPlot* m_gyrPlot;
   QTableWidget* m_table;
-  QLabel* m_notes;
+  QPlainTextEdit* m_notes;
 };
 
 }  // namespace gimballab::ui

@@ -74,7 +74,7 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   auto lastData = t0;
-  bool stalled = false;
+  bool stalled = false, rateWarned = false;
   std::string state = "finished", why;
   const auto report = [&] {
     for (const auto& m : session.takeMessages())
@@ -109,6 +109,13 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
       stalled = false;
       lastData = now;
       if (auto r = session.push(*chunk); !r && !o.quiet) std::cerr << "warning: " << r.error().message << "\n";
+      session.setCounterDrops(source.counterDrops());
+      // The rate warning as soon as the device clock shows it (once).
+      if (!rateWarned && static_cast<double>(session.timing().samples()) > 5.0 * std::max(1.0, session.timing().nominalRate_hz()))
+        if (auto w = session.timing().rateWarning(source.name())) {
+          rateWarned = true;
+          if (!o.quiet) std::cerr << "warning: " << w->message << "\n";
+        }
     } else {
       const double silent = std::chrono::duration<double>(now - lastData).count();
       if (silent > o.stall_s) {
@@ -131,7 +138,9 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
                         {"calibration", nullptr},
                         {"evaluation", nullptr},
                         {"measured_rate_hz", gd::measuredRate_hz(session.recording(), 0.0)},
-                        {"dropped_samples", source.decoder() ? source.decoder()->droppedSamples() : 0},
+                        {"nominal_rate_hz", session.timing().nominalRate_hz()},
+                        {"dropped_samples", session.timing().droppedSamples()},
+                        {"timing_jitter_s", session.timing().jitter_s()},
                         {"malformed_lines", source.decoder() ? source.decoder()->malformedCount() : 0}};
   if (session.setup().source.simulated()) {
     out["simulated_imu"] = session.setup().simulation.imu.toJson();
@@ -142,6 +151,11 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
     const gd::GuidedResult r = session.finish();
     report();
     out["measured_rate_hz"] = r.measured_rate_hz;
+    out["dropped_samples"] = r.dropped_samples;
+    nlohmann::json warnings = nlohmann::json::array();
+    for (const auto& w : r.warnings)
+      warnings.push_back({{"kind", std::string(core::toString(w.kind))}, {"message", w.message}});
+    out["warnings"] = warnings;
     if (r.calibration) {
       out["calibration"] = r.calibration->saved_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.calibration->saved_path);
       out["calibration_grade"] = core::calibration::gradeName(r.calibration->outcome.grades.overall.grade);

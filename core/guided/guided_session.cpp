@@ -45,6 +45,9 @@ std::string fileStamp() {
   return buf;
 }
 
+/// Longest run of missing samples filled in before the calibration (0.1 s at 100 Hz).
+constexpr std::size_t kFillMaxSamples = 10;
+
 std::string fixed(double v, int prec) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", prec, v);
@@ -61,9 +64,18 @@ double measuredRate_hz(const Recording& rec, double fallback) {
     if (d > 0.0 && std::isfinite(d)) dt.push_back(d);
   }
   if (dt.empty()) return fallback;
-  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
-  std::nth_element(dt.begin(), mid, dt.end());
-  return 1.0 / *mid;
+  std::vector<double> sorted = dt;
+  auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+  std::nth_element(sorted.begin(), mid, sorted.end());
+  const double median = *mid;
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (const double d : dt)
+    if (d <= io::StreamStatistics::kGapIntervals * median && d >= median / io::StreamStatistics::kGapIntervals) {
+      sum += d;
+      ++n;
+    }
+  return n > 0 && sum > 0.0 ? static_cast<double>(n) / sum : 1.0 / median;
 }
 
 struct GuidedSession::Impl {
@@ -84,6 +96,8 @@ struct GuidedSession::Impl {
   std::string alignmentText;
   std::vector<OperatorMessage> messages;
   bool stepsChanged = true;
+  std::optional<io::StreamStatistics> timing;  // from the first chunk of this run
+  std::int64_t counterDrops = 0;
 
   void say(std::string text, bool alarm) { messages.push_back({std::move(text), alarm}); }
   int repetitions() const {
@@ -299,6 +313,15 @@ std::size_t GuidedSession::samplesWritten() const {
   return m->writer ? m->writer->appendedSamples() : m->rec.n();
 }
 const std::optional<cal::CalibrationInfo>& GuidedSession::appliedCalibration() const { return m->applyCal; }
+const io::StreamStatistics& GuidedSession::timing() const {
+  static const io::StreamStatistics none;
+  return m->timing ? *m->timing : none;
+}
+void GuidedSession::setCounterDrops(std::int64_t total) {
+  if (!m->timing || total <= m->counterDrops) return;
+  m->timing->addCounterDrops(total - m->counterDrops);
+  m->counterDrops = total;
+}
 const std::optional<proto::StepAlignment>& GuidedSession::alignment() const { return m->alignment; }
 const std::string& GuidedSession::alignmentText() const { return m->alignmentText; }
 bool GuidedSession::finished() const { return m->done; }
@@ -345,6 +368,13 @@ Result<void> GuidedSession::push(const Recording& chunkIn) {
       m->say("Samples not stored: " + r.error().message, true);
       stored = fail(ErrorKind::Io, r.error().message, {m->path, {}, {}, {}});
     }
+  if (!m->timing) {
+    // The nominal rate is the source's (a device profile's rate_hz, the simulator's rate);
+    // samples stored before a resume count too.
+    m->timing.emplace(chunkIn.rate_hz > 0.0 ? chunkIn.rate_hz : m->rec.rate_hz);
+    m->timing->add(m->rec);
+  }
+  m->timing->add(chunk);
   m->rec.append(chunk);
   // The file stores the data as it came; the engine sees it calibrated.
   if (auto r = m->engine->push(calibrated(chunk)); !r) m->say(r.error().message, true);
@@ -529,7 +559,16 @@ bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
   fp.expected_angle_deg = protocol.expected_angle_deg;
   fp.rate_hz = rate;
   fp.comment = "guided session " + fs::path(path).filename().string();
-  auto r = cal::computeFerraris(rec, choice->sections, fp);
+  // Samples lost in short gaps are filled in on the device clock, so that the rotation sums
+  // are the integrals over the real time (1 % random drops would otherwise take 1 % off the
+  // gyro scales); longer gaps stay (a turn across one is not measured).
+  std::vector<std::size_t> map;
+  const Recording filled = io::fillShortGaps(rec, rate > 0.0 ? 1.0 / rate : 0.0, kFillMaxSamples, &map);
+  cal::FerrarisSections onFilled = choice->sections;
+  for (auto& range : onFilled.ranges)
+    if (range && range->end > range->start && range->end <= map.size())
+      range = cal::SampleRange{map[range->start], map[range->end - 1] + 1};
+  auto r = cal::computeFerraris(filled, onFilled, fp);
   if (!r) {
     out.summary = "Calibration failed: " + r.error().message;
     return false;
@@ -641,6 +680,25 @@ GuidedResult GuidedSession::finish() {
   m->rec.rate_hz = out.measured_rate_hz;
   if (m->writer && out.measured_rate_hz > 0.0)
     (void)m->writer->setValue("measured_rate_hz", numberText(out.measured_rate_hz));
+  if (m->timing) {
+    // The device clock is the truth: its rate, the drops it shows and the warning when the
+    // nominal rate is not the real one are stored with the session.
+    const auto& t = *m->timing;
+    out.nominal_rate_hz = t.nominalRate_hz();
+    out.dropped_samples = t.droppedSamples();
+    if (auto w = t.rateWarning(m->path)) out.warnings.push_back(std::move(*w));
+    if (auto w = t.dropWarning(m->path)) out.warnings.push_back(std::move(*w));
+    if (m->writer) {
+      if (out.nominal_rate_hz > 0.0) (void)m->writer->setValue("nominal_rate_hz", numberText(out.nominal_rate_hz));
+      (void)m->writer->setValue("dropped_samples", std::to_string(out.dropped_samples));
+      (void)m->writer->setValue("timing_jitter_s", numberText(t.jitter_s()));
+      for (const auto& w : out.warnings) {
+        (void)m->writer->setValue(w.kind == WarningKind::Timing ? "rate_warning" : "drop_warning", w.message);
+        (void)m->writer->addNote("warning (" + std::string(toString(w.kind)) + "): " + w.message);
+      }
+    }
+    for (const auto& w : out.warnings) m->say(w.message, true);
+  }
   const auto& p = m->protocol;
   bool ok = true;
   if (p.method == "ferraris")

@@ -26,6 +26,7 @@
 #include "core/calibration/section_source.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/guided/guided_setup.hpp"
+#include "core/io/stream_statistics.hpp"
 #include "core/protocols/protocol.hpp"
 #include "core/protocols/session_engine.hpp"
 #include "core/protocols/step_log_alignment.hpp"
@@ -57,6 +58,11 @@ struct GuidedResult {
   std::optional<GuidedCalibration> calibration;
   std::optional<evaluation::EvaluationResult> evaluation;
   double measured_rate_hz = 0.0;        ///< from the session's time stamps
+  double nominal_rate_hz = 0.0;         ///< the source's (device profile's) rate, 0 if unknown
+  std::int64_t dropped_samples = 0;     ///< by time-stamp gaps and the device's counter
+  /// Timing warnings (Timing: measured and nominal rate differ by more than 0.5 %;
+  /// SamplesLost: drops), also stored in the session (values rate_warning, drop_warning).
+  std::vector<Warning> warnings;
 };
 
 class GuidedSession {
@@ -97,6 +103,11 @@ class GuidedSession {
   Result<void> push(const Recording& chunk);
   /// The calibrated form of a chunk, as the engine sees it (for plots and live estimates).
   Recording calibrated(const Recording& chunk) const;
+  /// Timing of the samples pushed so far on the source's clock (rate, jitter, drops), against
+  /// the nominal rate of the first chunk (a device profile's rate_hz).
+  const io::StreamStatistics& timing() const;
+  /// The source's own count of samples its counter showed missing (total so far).
+  void setCounterDrops(std::int64_t total);
   /// A live source has been silent for `silent_s`: pauses the engine when longer than a gap.
   void dataTimeout(double silent_s);
   /// Operator actions; `now_s` is the caller's clock (used by internal recordings only).
@@ -151,8 +162,10 @@ class GuidedSession {
   std::unique_ptr<Impl> m;
 };
 
-/// Sampling rate from time stamps: 1 / median sample interval (robust to dropped samples and
-/// gaps); `fallback` when there are fewer than two increasing time stamps.
+/// Sampling rate from time stamps: the mean of the regular intervals (those within a factor
+/// 1.5 of the median one; robust to dropped samples and gaps, and exact for a 102.4 Hz device
+/// with integer-millisecond stamps, whose median step is 10 ms); `fallback` when there are
+/// fewer than two increasing time stamps.
 double measuredRate_hz(const Recording& rec, double fallback = 0.0);
 
 }  // namespace gimballab::core::guided

@@ -80,13 +80,14 @@ std::string_view toString(SourceKind k) {
     case SourceKind::Udp: return "udp";
     case SourceKind::Replay: return "replay";
     case SourceKind::Internal: return "internal";
+    case SourceKind::Ble: return "ble";
   }
   return "simulator";
 }
 
 std::optional<SourceKind> parseSourceKind(std::string_view text) {
   for (const auto k : {SourceKind::Simulator, SourceKind::SimulatorManual, SourceKind::Serial, SourceKind::Udp,
-                       SourceKind::Replay, SourceKind::Internal})
+                       SourceKind::Replay, SourceKind::Internal, SourceKind::Ble})
     if (toString(k) == text) return k;
   return std::nullopt;
 }
@@ -96,7 +97,7 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
   const auto bad = [&](const std::string& why) {
     return fail(ErrorKind::Usage,
                 "source '" + std::string(spec) + "': " + why +
-                    " (expected simulator, simulator-manual, internal, serial:PORT, udp:PORT or replay:FILE)",
+                    " (expected simulator, simulator-manual, internal, serial:PORT, udp:PORT, replay:FILE or ble:ADDRESS)",
                 {{}, {}, "source", {}});
   };
   const auto colon = spec.find(':');
@@ -120,6 +121,10 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
       if (arg.empty()) return bad("the recording to play back is missing");
       s.replay_file = std::string(arg);
       break;
+    case SourceKind::Ble:
+      if (arg.empty()) return bad("the sensor's Bluetooth address is missing");
+      s.ble_address = std::string(arg);
+      break;
     default:
       if (colon != std::string_view::npos) return bad("this source takes no ':' argument");
       break;
@@ -132,6 +137,7 @@ std::string SourceSettings::spec() const {
     case SourceKind::Serial: return "serial:" + serial_port;
     case SourceKind::Udp: return "udp:" + std::to_string(udp_port);
     case SourceKind::Replay: return "replay:" + replay_file;
+    case SourceKind::Ble: return "ble:" + ble_address;
     default: return std::string(toString(kind));
   }
 }
@@ -144,6 +150,7 @@ std::vector<std::string> SourceSettings::validate() const {
   if (kind == SourceKind::Udp && (udp_port < 1 || udp_port > 65535))
     out.push_back("UDP port " + std::to_string(udp_port) + " is not in 1..65535");
   if (kind == SourceKind::Replay && replay_file.empty()) out.push_back("the recording to play back is missing");
+  if (kind == SourceKind::Ble && ble_address.empty()) out.push_back("the sensor's Bluetooth address is missing");
   return out;
 }
 
@@ -177,6 +184,7 @@ session::SessionMeta GuidedSessionSetup::toMetadata() const {
   }
   if (source.kind == SourceKind::Udp) v["udp_port"] = std::to_string(source.udp_port);
   if (source.kind == SourceKind::Replay) v["replay_file"] = source.replay_file;
+  if (source.kind == SourceKind::Ble) v["ble_address"] = source.ble_address;
   if (!source.device_profile.empty()) v["device_profile"] = source.device_profile;
   if (!calibration_path.empty()) v["calibration_applied"] = calibration_path;
   if (!store_root.empty()) v["store_root"] = store_root;
@@ -230,6 +238,7 @@ Result<GuidedSessionSetup> GuidedSessionSetup::fromMetadata(const session::Sessi
     s.source.kind = *kind;
     s.source.serial_port = value(meta, "serial_port");
     s.source.replay_file = value(meta, "replay_file");
+    s.source.ble_address = value(meta, "ble_address");
     if (auto r = integer("baud", 0, 100000000, s.source.baud); !r) return std::unexpected(r.error());
     if (auto r = integer("udp_port", 0, 65535, s.source.udp_port); !r) return std::unexpected(r.error());
   } else if (value(meta, "source_kind") == "internal") {

@@ -37,9 +37,12 @@ enum class SourceKind {
   Replay,
   /// The sensor records to its own memory (NilsPod): the operator confirms each step, the
   /// step times are logged on the computer clock and the sensor's file is imported at the end.
-  Internal
+  Internal,
+  /// A NilsPod over Bluetooth LE (core/io/nilspod_ble_transport.hpp), its address in
+  /// ble_address: configuration read from the sensor, samples timed by its counter.
+  Ble
 };
-/// "simulator", "simulator-manual", "serial", "udp", "replay", "internal".
+/// "simulator", "simulator-manual", "serial", "udp", "replay", "internal", "ble".
 std::string_view toString(SourceKind k);
 /// Inverse of toString(SourceKind).
 std::optional<SourceKind> parseSourceKind(std::string_view text);
@@ -52,10 +55,11 @@ struct SourceSettings {
   int baud = 0;                ///< serial: baud rate; 0 = the device profile's
   int udp_port = 0;            ///< udp: local port (1..65535)
   std::string replay_file;     ///< replay: the recording to play back
+  std::string ble_address;     ///< ble: the sensor's Bluetooth address ("C4:9E:8A:12:6F:13")
   std::string device_profile;  ///< serial / udp: device profile file; empty = generic (g, deg/s)
 
   /// Parses a command-line spec: "simulator", "simulator-manual", "internal", "serial:PORT",
-  /// "udp:PORT", "replay:FILE". Errors (ErrorKind::Usage) name the spec and what is expected.
+  /// "udp:PORT", "replay:FILE", "ble:ADDRESS". Errors (ErrorKind::Usage) name the spec and what is expected.
   static Result<SourceSettings> fromSpec(std::string_view spec);
   /// The spec of these settings (inverse of fromSpec).
   std::string spec() const;

@@ -6,6 +6,7 @@
 #include <set>
 #include <thread>
 
+#include "core/io/nilspod_ble_transport.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/resource_paths.hpp"
 
@@ -155,6 +156,16 @@ Result<std::unique_ptr<io::LiveStream>> makeSource(const GuidedSessionSetup& set
     }
     case SourceKind::Replay: {
       auto out = std::make_unique<ReplayStream>(src.replay_file, src.speed, skip_samples);
+      if (auto r = out->open(); !r) return std::unexpected(r.error());
+      return std::unique_ptr<io::LiveStream>(std::move(out));
+    }
+    case SourceKind::Ble: {
+      auto transport = io::nilspod_ble::makeTransport();
+      if (!transport)
+        return fail(ErrorKind::Device,
+                    "ble " + src.ble_address + ": Bluetooth LE is not available in this build (Qt Bluetooth missing)",
+                    {src.ble_address, {}, "source", {}});
+      auto out = std::make_unique<io::nilspod_ble::BleStream>(src.ble_address, std::move(transport));
       if (auto r = out->open(); !r) return std::unexpected(r.error());
       return std::unique_ptr<io::LiveStream>(std::move(out));
     }

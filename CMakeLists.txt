@@ -48,6 +48,7 @@ add_subdirectory(core)
 if(GIMBALLAB_GUI)
   find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets PrintSupport Svg SerialPort Network Test)
   find_package(QCustomPlotQt6 REQUIRED)
+  find_package(Qt6 6.4 QUIET COMPONENTS Bluetooth)  # optional: NilsPod over Bluetooth LE
   find_package(MPI COMPONENTS C)
   find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonTransforms RenderingCore
     RenderingOpenGL2 InteractionStyle RenderingAnnotation RenderingFreeType FiltersSources FiltersCore

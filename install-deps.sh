@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config
-  qt6-base-dev libqt6opengl6-dev qt6-svg-dev qt6-serialport-dev libgl-dev
+  qt6-base-dev libqt6opengl6-dev qt6-svg-dev qt6-serialport-dev qt6-connectivity-dev libgl-dev
   libqcustomplot-dev
   libvtk9-dev
   libeigen3-dev nlohmann-json3-dev libsqlite3-dev libhdf5-dev libcli11-dev

@@ -12,6 +12,7 @@
 #include "core/io/recording_loader.hpp"
 #include "core/session/session_reader.hpp"
 #include "ui/app_settings.hpp"
+#include "ui/ble_transport_qt.hpp"
 #include "ui/interactive_gimbal_page.hpp"
 #include "ui/log_file.hpp"
 #include "ui/lesson_kiosk.hpp"
@@ -127,6 +128,7 @@ int main(int argc, char** argv) {
   QApplication app(argc, argv);
   qInstallMessageHandler(g_previousHandler);
   gimballab::core::io::setSessionRecordingLoader(gimballab::core::session::loadSessionRecording);
+  gimballab::ui::registerBluetoothTransport();  // "ble:ADDRESS" sources (false without Qt Bluetooth)
 
   CommandLine cl;
   QCommandLineParser& parser = cl.parser;

@@ -37,11 +37,18 @@ add_library(gimballab_ui STATIC
   wizard_step_page.cpp wizard_step_page.hpp
   wizard_result_page.cpp wizard_result_page.hpp
   stream_source.cpp stream_source.hpp
+  ble_transport_qt.cpp ble_transport_qt.hpp
+  live_monitor_page.cpp live_monitor_page.hpp
   result_table_view.cpp result_table_view.hpp
   lesson_player.cpp lesson_player.hpp
   lesson_kiosk.cpp lesson_kiosk.hpp)
 target_include_directories(gimballab_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimballab_ui
-  PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::Network
+  PUBLIC gimballab_widgets gimballab_report Qt6::Widgets Qt6::PrintSupport Qt6::Svg Qt6::Network Qt6::SerialPort
   PRIVATE gimballab_warnings)
 set_target_properties(gimballab_ui PROPERTIES AUTOMOC ON)
+# NilsPod over Bluetooth LE needs Qt Bluetooth (qt6-connectivity-dev); built without it if missing.
+if(TARGET Qt6::Bluetooth)
+  target_link_libraries(gimballab_ui PRIVATE Qt6::Bluetooth)
+  target_compile_definitions(gimballab_ui PRIVATE GIMBALLAB_HAVE_BLUETOOTH=1)
+endif()

@@ -34,6 +34,7 @@
 #include "ui/log_file.hpp"
 #include "ui/manual_dialog.hpp"
 #include "ui/lesson_player.hpp"
+#include "ui/live_monitor_page.hpp"
 #include "ui/noise_page.hpp"
 #include "ui/recording_loader_service.hpp"
 #include "ui/report_export.hpp"
@@ -76,6 +77,16 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_tabs->addTab(new NoisePage(this), tr("Noise"));
   m_wizard = new SessionWizard(this);
   m_tabs->addTab(m_wizard, tr("Guided session"));
+  {
+    // Any live source without a protocol; a recording made there opens in the replay tab.
+    auto* monitor = new LiveMonitorPage(this);
+    m_tabs->addTab(monitor, tr("Live monitor"));
+    connect(monitor, &LiveMonitorPage::openInReplay, this, [this](const QString& path) {
+      connect(this, &MainWindow::recordingLoaded, this, [this] { m_tabs->setCurrentWidget(m_replay); },
+              Qt::SingleShotConnection);
+      openFile(path);
+    });
+  }
   if (options.mode == QLatin1String("guided")) {
     if (!options.protocol.isEmpty() && !m_wizard->setProtocol(options.protocol))
       std::fprintf(stderr, "warning: unknown protocol '%s'\n", qPrintable(options.protocol));

@@ -4,6 +4,7 @@
 #include <QDir>
 #include <QFileInfo>
 #include <QKeyEvent>
+#include <QLabel>
 #include <QMessageBox>
 #include <QStackedWidget>
 #include <QTimer>
@@ -29,6 +30,12 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
   m_stack = new QStackedWidget(this);
   auto* lay = new QVBoxLayout(this);
   lay->setContentsMargins(0, 0, 0, 0);
+  // The device clock's rate beside the nominal one, shown while live data arrives.
+  m_rate = new QLabel(this);
+  m_rate->setObjectName(QStringLiteral("rateLine"));
+  m_rate->setWordWrap(true);
+  m_rate->setVisible(false);
+  lay->addWidget(m_rate);
   lay->addWidget(m_stack);
   m_setup = new WizardSetupPage(this);
   m_steps = new WizardStepPage(this);
@@ -122,6 +129,21 @@ QTableWidget* SessionWizard::resultTable() const { return m_results->table(); }
 std::optional<core::math::Quat> SessionWizard::liveEstimate() const { return m_steps->liveEstimate(); }
 widgets::DialControl* SessionWizard::manualDial(int i) const { return m_steps->manualDial(i); }
 QWidget* SessionWizard::stepPage() const { return m_steps; }
+QString SessionWizard::rateText() const { return m_rate->text(); }
+
+void SessionWizard::updateRateLine() {
+  if (!m_session) return;
+  const auto& t = m_session->timing();
+  if (t.samples() < 2) return;
+  const auto w = t.rateWarning();
+  m_rateWarning = w.has_value();
+  QString text = tr("Sampling rate: %1").arg(q(t.summary()));
+  if (w) text += QStringLiteral("<br>") + tr("Warning: %1").arg(q(w->message).toHtmlEscaped());
+  m_rate->setText(text);
+  m_rate->setStyleSheet(m_rateWarning ? QStringLiteral("QLabel { font-size:12pt; padding:4px; background:#fff3e0; color:#b71c1c; }")
+                                      : QStringLiteral("QLabel { font-size:12pt; padding:4px; color:#37474f; }"));
+  m_rate->setVisible(true);
+}
 
 void SessionWizard::fail(const QString& msg) {
   m_lastError = msg;
@@ -146,6 +168,9 @@ bool SessionWizard::begin(gd::GuidedSession session) {
   stopSource();
   m_session.emplace(std::move(session));
   m_result.reset();
+  m_rate->clear();
+  m_rate->setVisible(false);
+  m_rateWarning = false;
   m_steps->begin(*m_session, m_session->setup().source.kind == gd::SourceKind::SimulatorManual);
   m_stack->setCurrentWidget(m_steps);
   setFocus();
@@ -191,6 +216,8 @@ void SessionWizard::stopSource() {
 void SessionWizard::onSamples(const core::Recording& chunk) {
   if (!m_session || m_session->finished() || chunk.n() == 0) return;
   if (auto r = m_session->push(chunk); !r) m_lastError = q(r.error().message);
+  if (m_source) m_session->setCounterDrops(m_source->stream().counterDrops());
+  updateRateLine();
   m_steps->appendLive(m_session->calibrated(chunk), m_session->protocol());
   refreshFromSession();
 }

@@ -17,6 +17,7 @@
 #include "core/gimbal/imu_simulator.hpp"
 #include "core/guided/guided_session.hpp"
 
+class QLabel;
 class QStackedWidget;
 class QTableWidget;
 class QTimer;
@@ -110,6 +111,11 @@ class SessionWizard : public QWidget {
   widgets::DialControl* manualDial(int i) const;
   /// The step view (for screenshots).
   QWidget* stepPage() const;
+  /// The live rate line: the rate measured on the device clock beside the nominal one, jitter
+  /// and drops, with the warning when they differ by more than 0.5 % (empty before data).
+  QString rateText() const;
+  /// The rate line is showing the rate warning.
+  bool rateWarningShown() const { return m_rateWarning; }
 
  signals:
   /// The session ended: ok = results computed and the session file closed.
@@ -133,7 +139,10 @@ class SessionWizard : public QWidget {
   void fail(const QString& msg);
   double now() const { return m_clock(); }
 
+  void updateRateLine();
   QStackedWidget* m_stack;
+  QLabel* m_rate = nullptr;
+  bool m_rateWarning = false;
   WizardSetupPage* m_setup;
   WizardStepPage* m_steps;
   WizardResultPage* m_results;

@@ -8,6 +8,7 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
+#include <QSerialPortInfo>
 #include <QSettings>
 #include <QSpinBox>
 #include <QVBoxLayout>
@@ -15,6 +16,8 @@
 
 #include "core/calibration/calibration_store.hpp"
 #include "core/guided/source_factory.hpp"
+#include "core/io/live_stream.hpp"
+#include "core/io/nilspod_ble_transport.hpp"
 #include "core/protocols/protocol.hpp"
 
 namespace gimballab::ui {
@@ -51,12 +54,47 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_source->addItem(tr("UDP port"), static_cast<int>(gd::SourceKind::Udp));
   m_source->addItem(tr("Recording played back as if live"), static_cast<int>(gd::SourceKind::Replay));
   m_source->addItem(tr("Sensor records internally (import its file afterwards)"), static_cast<int>(gd::SourceKind::Internal));
+  m_source->addItem(tr("NilsPod over Bluetooth LE"), static_cast<int>(gd::SourceKind::Ble));
+  m_bleAddress = new QComboBox(this);
+  m_bleAddress->setEditable(true);
+  m_bleAddress->setMinimumContentsLength(30);
+  m_bleAddress->lineEdit()->setPlaceholderText(tr("the sensor's address, e.g. C4:9E:8A:12:6F:13"));
+  auto* scanBle = new QPushButton(tr("Scan"), this);
+  scanBle->setToolTip(tr("Look for NilsPods nearby (a few seconds)"));
+  m_bleRow = new QWidget(this);
+  auto* bleLay = new QHBoxLayout(m_bleRow);
+  bleLay->setContentsMargins(0, 0, 0, 0);
+  bleLay->addWidget(m_bleAddress, 1);
+  bleLay->addWidget(scanBle);
+  m_bleStatus = new QLabel(core::io::nilspod_ble::transportAvailable()
+                               ? tr("The sensor's configuration (rate, ranges) is read from it when the session starts.")
+                               : tr("Bluetooth LE is not available in this build (Qt Bluetooth missing)."),
+                           this);
+  m_bleStatus->setWordWrap(true);
+  connect(scanBle, &QPushButton::clicked, this, [this] { scanBluetooth(); });
   m_speed = new QDoubleSpinBox(this);
   m_speed->setRange(0.1, 1000.0);
   m_speed->setDecimals(1);
   m_speed->setValue(1.0);
   m_speed->setSuffix(QStringLiteral("×"));
   m_serialPort = new QLineEdit(QStringLiteral("/dev/ttyUSB0"), this);
+  m_serialPort->setToolTip(tr("The port's device file; pick one from the list or type a path"));
+  m_ports = new QComboBox(this);
+  m_ports->setMinimumContentsLength(36);
+  m_ports->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+  auto* refreshPorts = new QPushButton(tr("Refresh"), this);
+  refreshPorts->setToolTip(tr("List the serial ports again (after plugging a device in)"));
+  m_portRow = new QWidget(this);
+  auto* portLay = new QHBoxLayout(m_portRow);
+  portLay->setContentsMargins(0, 0, 0, 0);
+  portLay->addWidget(m_ports, 2);
+  portLay->addWidget(refreshPorts);
+  portLay->addWidget(m_serialPort, 1);
+  m_portHint = new QLabel(this);
+  m_portHint->setWordWrap(true);
+  m_portHint->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  m_portHint->setStyleSheet(QStringLiteral("color:#b71c1c;"));
+  m_portHint->setVisible(false);
   m_baud = new QSpinBox(this);
   m_baud->setRange(0, 4000000);
   m_baud->setSpecialValueText(tr("as the device profile"));
@@ -89,11 +127,14 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   form->addRow(tr("Repetitions"), m_reps);
   form->addRow(tr("Data source"), m_source);
   form->addRow(tr("Simulator speed"), m_speed);
-  form->addRow(tr("Serial port"), m_serialPort);
+  form->addRow(tr("Serial port"), m_portRow);
+  form->addRow(QString(), m_portHint);
   form->addRow(tr("Baud rate"), m_baud);
   form->addRow(tr("Device profile"), m_profile);
   form->addRow(tr("UDP port"), m_udpPort);
   form->addRow(tr("Recording to play back"), m_replayFile);
+  form->addRow(tr("Sensor (Bluetooth LE)"), m_bleRow);
+  form->addRow(QString(), m_bleStatus);
   form->addRow(tr("Calibration to apply"), m_calibration);
   form->addRow(tr("Calibration store"), m_storeRoot);
   form->addRow(tr("Session folder"), m_sessionDir);
@@ -120,6 +161,12 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   });
   emit m_protocol->currentIndexChanged(m_protocol->currentIndex());
   connect(m_source, &QComboBox::currentIndexChanged, this, [this] { updateSourceFields(); });
+  connect(refreshPorts, &QPushButton::clicked, this, [this] { refreshSerialPorts(); });
+  connect(m_ports, &QComboBox::activated, this, [this](int i) {
+    const QString path = m_ports->itemData(i).toString();
+    if (!path.isEmpty()) m_serialPort->setText(path);
+  });
+  connect(m_serialPort, &QLineEdit::textChanged, this, [this] { updatePortHint(); });
   connect(m_sensor, &QLineEdit::textChanged, this, [this] {
     const auto why = cal::sensorIdProblem(m_sensor->text().trimmed().toStdString());
     const bool bad = !m_sensor->text().trimmed().isEmpty() && !why.empty();
@@ -130,8 +177,65 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   connect(m_storeRoot, &QLineEdit::editingFinished, this, [this] { reloadCalibrations(); });
   connect(start, &QPushButton::clicked, this, &WizardSetupPage::startRequested);
   connect(resume, &QPushButton::clicked, this, &WizardSetupPage::resumeRequested);
+  refreshSerialPorts();
   updateSourceFields();
   reloadCalibrations();
+}
+
+int WizardSetupPage::refreshSerialPorts() {
+  const QString current = m_serialPort->text().trimmed();
+  m_ports->clear();
+  const auto ports = QSerialPortInfo::availablePorts();
+  if (ports.isEmpty()) m_ports->addItem(tr("no serial port found — plug the device in and press Refresh"), QString());
+  for (const auto& p : ports) {
+    QStringList about;
+    if (!p.description().isEmpty()) about << p.description();
+    if (!p.manufacturer().isEmpty() && !p.description().contains(p.manufacturer())) about << p.manufacturer();
+    if (!p.serialNumber().isEmpty()) about << tr("serial number %1").arg(p.serialNumber());
+    const QString text = about.isEmpty() ? p.portName() : QStringLiteral("%1 — %2").arg(p.portName(), about.join(QStringLiteral(", ")));
+    m_ports->addItem(text, p.systemLocation());
+    m_ports->setItemData(m_ports->count() - 1, p.systemLocation(), Qt::ToolTipRole);
+  }
+  const int i = m_ports->findData(current);
+  if (i >= 0) m_ports->setCurrentIndex(i);
+  updatePortHint();
+  return static_cast<int>(ports.size());
+}
+
+void WizardSetupPage::updatePortHint() {
+  std::string path = m_serialPort->text().trimmed().toStdString();
+  if (!path.empty() && path.front() != '/') path = "/dev/" + path;
+  const std::string hint = path.empty() ? std::string() : core::io::serialPermissionHint(path);
+  m_portHint->setText(hint.empty() ? QString() : tr("Cannot use this port: %1.").arg(q(hint)));
+  m_portHint->setVisible(!hint.empty() && sourceKind() == gd::SourceKind::Serial);
+}
+
+QString WizardSetupPage::serialPortHint() const { return m_portHint->text(); }
+
+int WizardSetupPage::scanBluetooth(double timeout_s) {
+  auto transport = core::io::nilspod_ble::makeTransport();
+  if (!transport) {
+    m_bleStatus->setText(tr("Bluetooth LE is not available in this build (Qt Bluetooth missing)."));
+    return 0;
+  }
+  m_bleStatus->setText(tr("Scanning …"));
+  auto found = transport->scan(timeout_s);
+  if (!found) {
+    m_bleStatus->setText(q(found.error().message));
+    return 0;
+  }
+  const QString typed = m_bleAddress->currentText();
+  m_bleAddress->clear();
+  int n = 0;
+  for (const auto& a : *found) {
+    // NilsPods advertise as "NilsPodX-XXXX"; others are listed after them.
+    const QString name = a.name.empty() ? tr("(no name)") : q(a.name);
+    m_bleAddress->addItem(tr("%1 — %2 (%3 dBm)").arg(name, q(a.address)).arg(a.rssi), q(a.address));
+    ++n;
+  }
+  if (n == 0) m_bleAddress->setEditText(typed);
+  m_bleStatus->setText(n > 0 ? tr("%n device(s) found.", nullptr, n) : tr("No Bluetooth LE device found: is the sensor switched on and near?"));
+  return n;
 }
 
 gd::SourceKind WizardSetupPage::sourceKind() const {
@@ -143,11 +247,14 @@ void WizardSetupPage::updateSourceFields() {
   const auto k = sourceKind();
   const bool device = k == gd::SourceKind::Serial || k == gd::SourceKind::Udp;
   m_form->setRowVisible(m_speed, k == gd::SourceKind::Simulator || k == gd::SourceKind::Replay);
-  m_form->setRowVisible(m_serialPort, k == gd::SourceKind::Serial);
+  m_form->setRowVisible(m_portRow, k == gd::SourceKind::Serial);
+  m_form->setRowVisible(m_portHint, k == gd::SourceKind::Serial && !m_portHint->text().isEmpty());
   m_form->setRowVisible(m_baud, k == gd::SourceKind::Serial);
   m_form->setRowVisible(m_profile, device);
   m_form->setRowVisible(m_udpPort, k == gd::SourceKind::Udp);
   m_form->setRowVisible(m_replayFile, k == gd::SourceKind::Replay);
+  m_form->setRowVisible(m_bleRow, k == gd::SourceKind::Ble);
+  m_form->setRowVisible(m_bleStatus, k == gd::SourceKind::Ble);
 }
 
 void WizardSetupPage::reloadCalibrations() {
@@ -177,6 +284,12 @@ gd::GuidedSessionSetup WizardSetupPage::setup() const {
   s.source.baud = m_baud->value();
   s.source.udp_port = m_udpPort->value();
   s.source.replay_file = m_replayFile->text().trimmed().toStdString();
+  {
+    // A listed sensor carries its address as data; a typed one is the text.
+    const int i = m_bleAddress->currentIndex();
+    const QString listed = i >= 0 && m_bleAddress->itemText(i) == m_bleAddress->currentText() ? m_bleAddress->itemData(i).toString() : QString();
+    s.source.ble_address = (listed.isEmpty() ? m_bleAddress->currentText() : listed).trimmed().toStdString();
+  }
   s.source.device_profile = m_profile->currentData().toString().toStdString();
   s.calibration_path = m_calibration->currentData().toString().toStdString();
   s.simulation = m_sim;
@@ -227,6 +340,7 @@ void WizardSetupPage::setSource(const gd::SourceSettings& source) {
   m_baud->setValue(source.baud);
   if (source.udp_port > 0) m_udpPort->setValue(source.udp_port);
   if (!source.replay_file.empty()) m_replayFile->setText(q(source.replay_file));
+  if (!source.ble_address.empty()) m_bleAddress->setEditText(q(source.ble_address));
   if (!source.device_profile.empty()) {
     int i = m_profile->findData(q(source.device_profile));
     if (i < 0) {

@@ -42,6 +42,13 @@ class WizardSetupPage : public QWidget {
   QString calibrationStoreRoot() const;
   /// Remembers sensor, operator and folders for the next start of the app.
   void remember() const;
+  /// Lists the serial ports again (QSerialPortInfo: name, description, serial number); returns
+  /// how many were found. Shows the dialout hint for the chosen port when it may not be opened.
+  int refreshSerialPorts();
+  /// Scans for NilsPods over Bluetooth LE (a few seconds) and lists them; returns how many.
+  int scanBluetooth(double timeout_s = 4.0);
+  /// The hint shown under the serial port (empty when there is none).
+  QString serialPortHint() const;
 
  signals:
   void startRequested();
@@ -50,6 +57,7 @@ class WizardSetupPage : public QWidget {
  private:
   void reloadCalibrations();
   void updateSourceFields();
+  void updatePortHint();
   core::guided::SourceKind sourceKind() const;
 
   QFormLayout* m_form;
@@ -62,6 +70,12 @@ class WizardSetupPage : public QWidget {
   QComboBox* m_source;
   QDoubleSpinBox* m_speed;
   QLineEdit* m_serialPort;
+  QComboBox* m_ports;
+  QComboBox* m_bleAddress;
+  QWidget* m_bleRow;
+  QLabel* m_bleStatus;
+  QWidget* m_portRow;
+  QLabel* m_portHint;
   QSpinBox* m_baud;
   QComboBox* m_profile;
   QSpinBox* m_udpPort;

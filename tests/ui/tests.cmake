@@ -39,3 +39,8 @@ gimballab_add_qtest(test_replay_workspace SOURCES ui/test_replay_workspace.cpp L
 
 # Everyday habits: remembered state, recent files, the log file, themes, the manual, the menus.
 gimballab_add_qtest(test_app_habits SOURCES ui/test_app_habits.cpp LINK gimballab_ui GL)
+
+# Live devices in the GUI: the wizard's rate line on the device clock, the serial port list.
+gimballab_add_qtest(test_live_devices_ui SOURCES ui/test_live_devices_ui.cpp LINK gimballab_ui)
+# The live monitor page (any source, statistics, VQF view, recording with markers).
+gimballab_add_qtest(test_live_monitor SOURCES ui/test_live_monitor.cpp LINK gimballab_ui)

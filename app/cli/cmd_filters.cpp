@@ -17,7 +17,9 @@ struct FiltersOptions {
 };
 
 /// A range bound, null when unbounded.
-nlohmann::json bound(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json bound(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 std::string boundText(double v) {
   if (!std::isfinite(v)) return v < 0 ? "-inf" : "inf";
@@ -38,17 +40,20 @@ int runFilters(const FiltersOptions& o) {
                           {"default", p.default_value},
                           {"min", bound(p.min_value)},
                           {"max", bound(p.max_value)}});
-      list.push_back({{"name", f.name}, {"title", f.title.empty() ? f.name : f.title}, {"params", params}});
+      list.push_back(
+          {{"name", f.name}, {"title", f.title.empty() ? f.name : f.title}, {"params", params}});
     }
     printJson({{"filters", list}});
     return kExitOk;
   }
   for (const auto& f : all) {
-    std::cout << f.name << "  -  " << (f.title.empty() ? f.name : f.title) << ": " << f.description << "\n";
+    std::cout << f.name << "  -  " << (f.title.empty() ? f.name : f.title) << ": " << f.description
+              << "\n";
     for (const auto& p : f.params)
-      std::cout << "    " << std::left << std::setw(32) << p.name << std::right << std::setw(10) << p.default_value
-                << " " << std::left << std::setw(15) << p.unit << std::right << " [" << boundText(p.min_value)
-                << ", " << boundText(p.max_value) << "]  " << p.description << "\n";
+      std::cout << "    " << std::left << std::setw(32) << p.name << std::right << std::setw(10)
+                << p.default_value << " " << std::left << std::setw(15) << p.unit << std::right
+                << " [" << boundText(p.min_value) << ", " << boundText(p.max_value) << "]  "
+                << p.description << "\n";
   }
   return kExitOk;
 }
@@ -57,8 +62,9 @@ int runFilters(const FiltersOptions& o) {
 
 void addFilters(CLI::App& app) {
   auto o = std::make_shared<FiltersOptions>();
-  auto* sub = app.add_subcommand("filters", "List the orientation filters with their parameters, units, "
-                                            "defaults and ranges");
+  auto* sub = app.add_subcommand("filters",
+                                 "List the orientation filters with their parameters, units, "
+                                 "defaults and ranges");
   sub->add_flag("--json", o->json, "Print one JSON object");
   sub->callback([o] { exitCode() = runFilters(*o); });
 }

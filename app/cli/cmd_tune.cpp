@@ -62,7 +62,8 @@ std::string parseTuneParam(const std::string& item, bool log, std::vector<ev::Tu
   if (std::string e = parseNumber(parts[0], what + " LO", axis.lo); !e.empty()) return e;
   if (std::string e = parseNumber(parts[1], what + " HI", axis.hi); !e.empty()) return e;
   const std::string& n = parts[2];
-  if (n.empty() || n.size() > 6 || n.find_first_not_of("0123456789") != std::string::npos || std::stoi(n) < 1)
+  if (n.empty() || n.size() > 6 || n.find_first_not_of("0123456789") != std::string::npos ||
+      std::stoi(n) < 1)
     return what + ": N must be a whole number >= 1, got '" + n + "'";
   axis.n = std::stoi(n);
   axes.push_back(axis);
@@ -89,9 +90,11 @@ int runTune(const TuneOptions& o) {
   ev::TuneRequest q;
   q.filter = o.filter;
   for (const auto& item : o.params)
-    if (std::string e = parseTuneParam(item, o.log, q.axes, q.base_params); !e.empty()) return reportUsage(e);
+    if (std::string e = parseTuneParam(item, o.log, q.axes, q.base_params); !e.empty())
+      return reportUsage(e);
   if (q.axes.empty()) return reportUsage("--param: give one or two grids NAME=LO:HI:N");
-  if (q.axes.size() > 2) return reportUsage("--param: at most two grids, got " + std::to_string(q.axes.size()));
+  if (q.axes.size() > 2)
+    return reportUsage("--param: at most two grids, got " + std::to_string(q.axes.size()));
   if (!o.metric.empty() && o.metric != "broad" && o.metric != "thesis")
     return reportUsage("--metric '" + o.metric + "': expected broad or thesis");
   q.protocol = o.protocol;
@@ -113,10 +116,12 @@ int runTune(const TuneOptions& o) {
   }
   q.metric = !o.metric.empty() ? o.metric : (all_broad ? "broad" : "thesis");
   if (q.metric == "thesis" && q.protocol.empty())
-    return reportUsage("--metric thesis needs --protocol NAME (the evaluation protocol of the recordings)");
+    return reportUsage(
+        "--metric thesis needs --protocol NAME (the evaluation protocol of the recordings)");
   // BROAD's own initialisation for its metric (as `broad --init first`), the evaluation's
   // default (median of the first 100 samples) for the thesis metric.
-  q.init = q.metric == "broad" ? core::filters::InitMode::BroadFirst : core::filters::InitMode::Median100;
+  q.init = q.metric == "broad" ? core::filters::InitMode::BroadFirst
+                               : core::filters::InitMode::Median100;
 
   auto r = ev::tuneFilter(q, inputs);
   if (!r) {
@@ -127,7 +132,8 @@ int runTune(const TuneOptions& o) {
   if (o.json) {
     nlohmann::json grid = nlohmann::json::array();
     for (const auto& p : r->grid)
-      grid.push_back({{"params", p.params}, {"mean_rmse_deg", p.mean_rmse_deg}, {"rmse_deg", p.rmse_deg}});
+      grid.push_back(
+          {{"params", p.params}, {"mean_rmse_deg", p.mean_rmse_deg}, {"rmse_deg", p.rmse_deg}});
     printJson({{"filter", r->filter},
                {"metric", r->metric},
                {"files", o.files},
@@ -136,9 +142,11 @@ int runTune(const TuneOptions& o) {
                {"best", {{"params", best.params}, {"mean_rmse_deg", best.mean_rmse_deg}}}});
     return kExitOk;
   }
-  std::cout << "Tuning " << r->filter << " on " << inputs.size() << " recording(s), metric " << r->metric
-            << (r->metric == "broad" ? " (mean BROAD inclination RMSE; BROAD: Laidig et al. 2021, CC BY 4.0)"
-                                     : " (mean RMSE over the steps of " + q.protocol + ")");
+  std::cout << "Tuning " << r->filter << " on " << inputs.size() << " recording(s), metric "
+            << r->metric
+            << (r->metric == "broad"
+                    ? " (mean BROAD inclination RMSE; BROAD: Laidig et al. 2021, CC BY 4.0)"
+                    : " (mean RMSE over the steps of " + q.protocol + ")");
   if (!q.base_params.empty()) std::cout << ", fixed " << paramText(q.base_params);
   std::cout << "\n";
   const auto& a0 = r->axes[0];
@@ -146,8 +154,8 @@ int runTune(const TuneOptions& o) {
   if (r->axes.size() == 1) {
     std::cout << std::setw(12) << a0.param << "  mean RMSE deg\n";
     for (std::size_t i = 0; i < r->grid.size(); ++i)
-      std::cout << std::setw(12) << num(v0[i], 6) << "  " << std::setw(13) << num(r->grid[i].mean_rmse_deg, 3)
-                << (i == r->best ? "  <- best" : "") << "\n";
+      std::cout << std::setw(12) << num(v0[i], 6) << "  " << std::setw(13)
+                << num(r->grid[i].mean_rmse_deg, 3) << (i == r->best ? "  <- best" : "") << "\n";
   } else {
     const auto& a1 = r->axes[1];
     const auto v1 = a1.values();
@@ -164,7 +172,8 @@ int runTune(const TuneOptions& o) {
       std::cout << "\n";
     }
   }
-  std::cout << "best: " << paramText(best.params) << ", mean RMSE " << num(best.mean_rmse_deg, 3) << " deg\n";
+  std::cout << "best: " << paramText(best.params) << ", mean RMSE " << num(best.mean_rmse_deg, 3)
+            << " deg\n";
   return kExitOk;
 }
 
@@ -172,17 +181,21 @@ int runTune(const TuneOptions& o) {
 
 void addTune(CLI::App& app) {
   auto o = std::make_shared<TuneOptions>();
-  auto* sub = app.add_subcommand("tune", "Grid search over one or two filter parameters on recordings");
-  sub->add_option("files", o->files, "Recordings (BROAD trials, or evaluation sessions with --protocol)")
+  auto* sub =
+      app.add_subcommand("tune", "Grid search over one or two filter parameters on recordings");
+  sub->add_option("files", o->files,
+                  "Recordings (BROAD trials, or evaluation sessions with --protocol)")
       ->required();
   sub->add_option("--filter", o->filter, "Filter name (see `filters`)")->required();
-  sub->add_option("--param", o->params, "Grid NAME=LO:HI:N (N values, LO to HI inclusive; once or twice), "
-                                        "or NAME=V to fix a parameter")
+  sub->add_option("--param", o->params,
+                  "Grid NAME=LO:HI:N (N values, LO to HI inclusive; once or twice), "
+                  "or NAME=V to fix a parameter")
       ->required()
       ->allow_extra_args(false);  // one value per --param, so that the files may follow it
   sub->add_flag("--log", o->log, "Space the grid values logarithmically");
   sub->add_option("--metric", o->metric, "broad (default for BROAD trials) or thesis");
-  sub->add_option("--protocol", o->protocol, "Evaluation protocol of the recordings (thesis metric)");
+  sub->add_option("--protocol", o->protocol,
+                  "Evaluation protocol of the recordings (thesis metric)");
   sub->add_flag("--json", o->json, "Print one JSON object");
   sub->callback([o] { exitCode() = runTune(*o); });
 }

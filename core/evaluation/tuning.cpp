@@ -29,8 +29,8 @@ std::string recordingName(const Recording& r, std::size_t i) {
 
 /// Grid point k's parameters: the base parameters with the axis values of k.
 std::map<std::string, double> pointParams(const std::vector<TuneAxis>& axes,
-                                          const std::vector<std::vector<double>>& values, std::size_t k,
-                                          std::map<std::string, double>* axis_only) {
+                                          const std::vector<std::vector<double>>& values,
+                                          std::size_t k, std::map<std::string, double>* axis_only) {
   std::map<std::string, double> p;
   std::size_t rest = k;
   for (std::size_t a = axes.size(); a-- > 0;) {
@@ -69,9 +69,12 @@ std::vector<double> TuneAxis::values() const {
   const double d = static_cast<double>(n - 1);
   for (int i = 0; i < n; ++i) {
     const double f = static_cast<double>(i) / d;
-    if (i == n - 1) v.push_back(hi);
-    else if (log) v.push_back(std::exp(std::log(lo) + f * (std::log(hi) - std::log(lo))));
-    else v.push_back(lo + f * (hi - lo));
+    if (i == n - 1)
+      v.push_back(hi);
+    else if (log)
+      v.push_back(std::exp(std::log(lo) + f * (std::log(hi) - std::log(lo))));
+    else
+      v.push_back(lo + f * (hi - lo));
   }
   v.front() = lo;
   return v;
@@ -84,30 +87,35 @@ Result<void> checkTuneRequest(const TuneRequest& q) {
     auto c = filters::checkFilterParams(q.filter, {});
     return usage(c ? "unknown filter '" + q.filter + "'" : c.error().message);
   }
-  if (auto c = filters::checkFilterParams(q.filter, q.base_params); !c) return usage(c.error().message);
+  if (auto c = filters::checkFilterParams(q.filter, q.base_params); !c)
+    return usage(c.error().message);
   if (q.axes.empty() || q.axes.size() > 2)
     return usage("tuning needs 1 or 2 parameter axes, got " + std::to_string(q.axes.size()));
   for (std::size_t a = 0; a < q.axes.size(); ++a) {
     const TuneAxis& ax = q.axes[a];
     const std::string what = "parameter axis '" + ax.param + "'";
-    const bool known = std::any_of(info->params.begin(), info->params.end(),
-                                   [&](const filters::FilterParamInfo& p) { return p.name == ax.param; });
+    const bool known =
+        std::any_of(info->params.begin(), info->params.end(),
+                    [&](const filters::FilterParamInfo& p) { return p.name == ax.param; });
     if (!known) {
       std::string names;
       for (const auto& p : info->params) names += (names.empty() ? "" : ", ") + p.name;
-      return usage("filter '" + q.filter + "': unknown parameter '" + ax.param + "' (known: " +
-                   (names.empty() ? "none" : names) + ")");
+      return usage("filter '" + q.filter + "': unknown parameter '" + ax.param +
+                   "' (known: " + (names.empty() ? "none" : names) + ")");
     }
     if (a == 1 && q.axes[0].param == ax.param) return usage(what + " is given twice");
     if (q.base_params.count(ax.param)) return usage(what + " is also a fixed parameter");
-    if (ax.n < 1) return usage(what + ": the number of values must be >= 1, got " + std::to_string(ax.n));
-    if (!std::isfinite(ax.lo) || !std::isfinite(ax.hi)) return usage(what + ": bounds must be finite");
+    if (ax.n < 1)
+      return usage(what + ": the number of values must be >= 1, got " + std::to_string(ax.n));
+    if (!std::isfinite(ax.lo) || !std::isfinite(ax.hi))
+      return usage(what + ": bounds must be finite");
     if (ax.log && !(ax.lo > 0.0 && ax.hi > 0.0))
       return usage(what + ": a log grid needs bounds > 0, got " + fmt(ax.lo) + ":" + fmt(ax.hi));
     for (double v : ax.values()) {
       auto p = q.base_params;
       p[ax.param] = v;
-      if (auto c = filters::checkFilterParams(q.filter, p); !c) return usage(what + ": " + c.error().message);
+      if (auto c = filters::checkFilterParams(q.filter, p); !c)
+        return usage(what + ": " + c.error().message);
     }
   }
   if (q.metric == "thesis") {
@@ -131,9 +139,10 @@ Result<TuneResult> tuneFilter(const TuneRequest& q, const std::vector<Recording>
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const Recording& r = inputs[i];
     if (broad && (r.ref_q_ES.size() != r.n() || r.movement.size() != r.n()))
-      return fail(ErrorKind::Format,
-                  recordingName(r, i) + ": no reference orientation and movement mask for the BROAD metric",
-                  Where(r.source_path));
+      return fail(
+          ErrorKind::Format,
+          recordingName(r, i) + ": no reference orientation and movement mask for the BROAD metric",
+          Where(r.source_path));
   }
 
   TuneResult res;
@@ -184,8 +193,8 @@ Result<TuneResult> tuneFilter(const TuneRequest& q, const std::vector<Recording>
         auto est = filters::runFilter(q.filter, params, inputs[i], q.init, inner);
         if (!est) {
           if (cancelled()) return setFailure(Error("tuning cancelled", ErrorKind::Cancelled));
-          return setFailure(Error(recordingName(inputs[i], i) + ": " + est.error().message, est.error().kind,
-                                  est.error().where));
+          return setFailure(Error(recordingName(inputs[i], i) + ": " + est.error().message,
+                                  est.error().kind, est.error().where));
         }
         auto e = filters::broadErrors(*est, inputs[i]);
         if (!e) return setFailure(e.error());
@@ -227,8 +236,9 @@ Result<TuneResult> tuneFilter(const TuneRequest& q, const std::vector<Recording>
       }
       for (std::size_t i = 0; i < inputs.size(); ++i) {
         if (count[i] == 0)
-          return setFailure(Error(recordingName(inputs[i], i) + ": no step errors for protocol '" + q.protocol + "'",
-                                  ErrorKind::Protocol, Where(inputs[i].source_path)));
+          return setFailure(Error(
+              recordingName(inputs[i], i) + ": no step errors for protocol '" + q.protocol + "'",
+              ErrorKind::Protocol, Where(inputs[i].source_path)));
         pt.rmse_deg.push_back(std::sqrt(sum[i] / static_cast<double>(count[i])));
       }
       return finished(inputs.size());

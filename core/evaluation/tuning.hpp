@@ -77,6 +77,7 @@ Result<void> checkTuneRequest(const TuneRequest& request);
 /// current runs stop within a few thousand samples). Errors: those of checkTuneRequest, inputs
 /// missing what the metric needs (naming the recording), ErrorKind::Cancelled.
 Result<TuneResult> tuneFilter(const TuneRequest& request, const std::vector<Recording>& inputs,
-                              const ProgressFn& progress = {}, const std::atomic<bool>* cancel = nullptr);
+                              const ProgressFn& progress = {},
+                              const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace gimballab::core::evaluation

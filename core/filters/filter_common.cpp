@@ -4,9 +4,12 @@ namespace gimballab::core::filters {
 
 const char* initModeName(InitMode m) {
   switch (m) {
-    case InitMode::First: return "first";
-    case InitMode::BroadFirst: return "broad-first";
-    case InitMode::Median100: break;
+    case InitMode::First:
+      return "first";
+    case InitMode::BroadFirst:
+      return "broad-first";
+    case InitMode::Median100:
+      break;
   }
   return "median100";
 }
@@ -27,7 +30,8 @@ std::optional<Quat> broadInitialOrientation(const Vec3& acc, const Vec3& mag) {
   // antisymmetric part relative to w >= 0.
   const double d0 = r(0, 0), d1 = r(1, 1), d2 = r(2, 2);
   auto root = [](double v) { return std::sqrt(std::max(v, 0.0)); };
-  const Quat q0(root((1.0 + d0 + d1 + d2) / 4.0), std::copysign(root((1.0 + d0 - d1 - d2) / 4.0), r(2, 1) - r(1, 2)),
+  const Quat q0(root((1.0 + d0 + d1 + d2) / 4.0),
+                std::copysign(root((1.0 + d0 - d1 - d2) / 4.0), r(2, 1) - r(1, 2)),
                 std::copysign(root((1.0 - d0 + d1 - d2) / 4.0), r(0, 2) - r(2, 0)),
                 std::copysign(root((1.0 - d0 - d1 + d2) / 4.0), r(1, 0) - r(0, 1)));
   const double h = 1.0 / std::sqrt(2.0);

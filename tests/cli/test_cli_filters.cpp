@@ -2,6 +2,8 @@
 // search whose BROAD curve must pass through what `broad` gives at each grid value.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <algorithm>
 #include <array>
 #include <cstdio>
@@ -10,8 +12,6 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "core/evaluation/tuning.hpp"
 #include "core/filters/broad_metric.hpp"
@@ -32,7 +32,8 @@ struct CliRun {
 CliRun run(const std::string& args) {
   const char* p = std::getenv("GIMBALLAB_CLI");
   const std::string err_path = "/tmp/gimballab_cli_filters_stderr_" + std::to_string(::getpid());
-  const std::string cmd = "'" + std::string(p ? p : "gimballab-cli") + "' " + args + " 2>" + err_path;
+  const std::string cmd =
+      "'" + std::string(p ? p : "gimballab-cli") + "' " + args + " 2>" + err_path;
   CliRun r;
   FILE* f = popen(cmd.c_str(), "r");
   if (!f) return r;
@@ -49,13 +50,15 @@ CliRun run(const std::string& args) {
   return r;
 }
 
-const char* const kTrials[] = {"02_undisturbed_slow_rotation_B.hdf5", "16_undisturbed_fast_translation_B.hdf5",
+const char* const kTrials[] = {"02_undisturbed_slow_rotation_B.hdf5",
+                               "16_undisturbed_fast_translation_B.hdf5",
                                "25_disturbed_tapping_B.hdf5", "27_disturbed_phone_vibration_B.hdf5",
                                "32_disturbed_attached_magnet_1cm.hdf5"};
 
 std::string trialArgs() {
   std::string s;
-  for (const char* t : kTrials) s += " '" + gimballab::test::testData(std::string("broad/") + t) + "'";
+  for (const char* t : kTrials)
+    s += " '" + gimballab::test::testData(std::string("broad/") + t) + "'";
   return s;
 }
 
@@ -80,7 +83,8 @@ TEST(CliFilters, JsonListsTheRegistryWithRanges) {
     EXPECT_TRUE(f["title"].is_string() && !f["title"].get<std::string>().empty()) << f.dump();
     ASSERT_EQ(f["params"].size(), reg[i].params.size()) << reg[i].name;
     for (const json& p : f["params"])
-      for (const char* k : {"name", "unit", "default", "min", "max"}) EXPECT_TRUE(p.contains(k)) << k << p.dump();
+      for (const char* k : {"name", "unit", "default", "min", "max"})
+        EXPECT_TRUE(p.contains(k)) << k << p.dump();
   }
   // The thesis defaults and the ranges the registry gives them.
   const json& mw = j["filters"][1];
@@ -146,12 +150,16 @@ TEST(CliTune, MadgwickCurveEqualsBroadAtEveryGridValue) {
   double best = 1e9;
   for (const json& g : j["grid"]) {
     const double beta = g["params"]["beta"].get<double>();
-    const CliRun b = run("broad --json --filter madgwick --param beta=" + exact(beta) + trialArgs());
+    const CliRun b =
+        run("broad --json --filter madgwick --param beta=" + exact(beta) + trialArgs());
     ASSERT_EQ(b.code, 0) << b.err;
     const json bj = json::parse(b.out);
-    EXPECT_NEAR(g["mean_rmse_deg"].get<double>(), bj["mean_inclination_rmse_deg"].get<double>(), 1e-9) << beta;
+    EXPECT_NEAR(g["mean_rmse_deg"].get<double>(), bj["mean_inclination_rmse_deg"].get<double>(),
+                1e-9)
+        << beta;
     for (std::size_t i = 0; i < 5; ++i)
-      EXPECT_NEAR(g["rmse_deg"][i].get<double>(), bj["trials"][i]["inclination_rmse_deg"].get<double>(), 1e-9);
+      EXPECT_NEAR(g["rmse_deg"][i].get<double>(),
+                  bj["trials"][i]["inclination_rmse_deg"].get<double>(), 1e-9);
     best = std::min(best, g["mean_rmse_deg"].get<double>());
   }
   EXPECT_DOUBLE_EQ(j["grid"][0]["params"]["beta"].get<double>(), 0.02);
@@ -166,8 +174,10 @@ TEST(CliTune, MadgwickCurveEqualsBroadAtEveryGridValue) {
 
 TEST(CliTune, TwoAxesAreRowMajorAndTextIsATable) {
   GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/02_undisturbed_slow_rotation_B.hdf5");
-  const std::string trial = " '" + gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5") + "'";
-  const CliRun r = run("tune --json --filter mahony --param kp=0.1:0.3:2 --param ki=0.001:0.01:2 --log" + trial);
+  const std::string trial =
+      " '" + gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5") + "'";
+  const CliRun r =
+      run("tune --json --filter mahony --param kp=0.1:0.3:2 --param ki=0.001:0.01:2 --log" + trial);
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
   ASSERT_EQ(j["grid"].size(), 4u);
@@ -182,7 +192,8 @@ TEST(CliTune, TwoAxesAreRowMajorAndTextIsATable) {
 }
 
 TEST(CliTune, UsageErrorsExitTwoWithOneErrorLine) {
-  const std::string trial = " '" + gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5") + "'";
+  const std::string trial =
+      " '" + gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5") + "'";
   for (const std::string args :
        {"--filter madgwick --param beta=0.1:0.2", "--filter madgwick --param beta=0.1:x:3",
         "--filter madgwick --param beta=0.1:0.2:0", "--filter madgwick --param beta=0.1:0.2:2.5",
@@ -211,22 +222,26 @@ TEST(CliTune, ThesisMetricIsTheEvaluationsRmseOverTheSteps) {
   std::string files;
   for (const char* id : {"simA", "simB"}) {
     const fs::path f = dir / (std::string(id) + ".csv");
-    const CliRun s = run("simulate --protocol steps18-pitch --imu-errors typical --seed " +
-                         std::to_string(id[3] - 'A' + 4) + " --sensor-id " + id + " --out '" + f.string() + "'");
+    const CliRun s =
+        run("simulate --protocol steps18-pitch --imu-errors typical --seed " +
+            std::to_string(id[3] - 'A' + 4) + " --sensor-id " + id + " --out '" + f.string() + "'");
     ASSERT_EQ(s.code, 0) << s.err;
     files += " '" + f.string() + "'";
   }
-  const CliRun r = run("tune --json --metric thesis --protocol steps18-pitch --filter madgwick --param beta=0.05:0.2:2" +
-                       files);
+  const CliRun r =
+      run("tune --json --metric thesis --protocol steps18-pitch --filter madgwick --param "
+          "beta=0.05:0.2:2" +
+          files);
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["metric"], "thesis");
   ASSERT_EQ(j["grid"].size(), 2u);
   for (const json& g : j["grid"]) {
     const fs::path out = dir / "eval";
-    const CliRun e = run("evaluate" + files + " --protocol steps18-pitch --filters madgwick --aggregate repetitions " +
-                         "--param madgwick.beta=" + exact(g["params"]["beta"].get<double>()) + " --json --out '" +
-                         out.string() + "'");
+    const CliRun e = run("evaluate" + files +
+                         " --protocol steps18-pitch --filters madgwick --aggregate repetitions " +
+                         "--param madgwick.beta=" + exact(g["params"]["beta"].get<double>()) +
+                         " --json --out '" + out.string() + "'");
     ASSERT_EQ(e.code, 0) << e.err;
     std::ifstream csv(out / "summary.csv");
     std::string line;
@@ -246,15 +261,19 @@ TEST(CliTune, ThesisMetricIsTheEvaluationsRmseOverTheSteps) {
                 0.5 * (g["rmse_deg"][0].get<double>() + g["rmse_deg"][1].get<double>()), 1e-15);
   }
   // A construction check has no evaluated angle: usage error.
-  EXPECT_EQ(run("tune --metric thesis --protocol construction-check-z --filter madgwick --param beta=0.05:0.2:2" +
-                files).code, 2);
+  EXPECT_EQ(run("tune --metric thesis --protocol construction-check-z --filter madgwick --param "
+                "beta=0.05:0.2:2" +
+                files)
+                .code,
+            2);
   fs::remove_all(dir);
 }
 
 TEST(TuneFilter, ReportsProgressAndCancels) {
   using namespace gimballab::core;
   GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/02_undisturbed_slow_rotation_B.hdf5");
-  auto rec = io::readBroadHdf5(gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5"));
+  auto rec =
+      io::readBroadHdf5(gimballab::test::testData("broad/02_undisturbed_slow_rotation_B.hdf5"));
   ASSERT_TRUE(rec) << rec.error().message;
   const std::vector<Recording> inputs = {*rec, *rec};
   evaluation::TuneRequest q;
@@ -278,13 +297,15 @@ TEST(TuneFilter, ReportsProgressAndCancels) {
     EXPECT_EQ(p.params.size(), 1u);           // the axis only, not the fixed ki
   }
   // The middle point is the filter run from BROAD's start, scored by the BROAD metric.
-  auto direct = filters::runFilter("mahony", {{"kp", 0.2}, {"ki", 0.002}}, *rec, filters::InitMode::BroadFirst);
+  auto direct = filters::runFilter("mahony", {{"kp", 0.2}, {"ki", 0.002}}, *rec,
+                                   filters::InitMode::BroadFirst);
   ASSERT_TRUE(direct);
   EXPECT_EQ(r->grid[1].params.at("kp"), 0.2);
   EXPECT_EQ(r->grid[1].rmse_deg[0], filters::broadErrors(*direct, *rec)->inclination_rmse_deg);
   EXPECT_EQ(r->best, static_cast<std::size_t>(std::min_element(r->grid.begin(), r->grid.end(),
                                                                [](const auto& a, const auto& b) {
-                                                                 return a.mean_rmse_deg < b.mean_rmse_deg;
+                                                                 return a.mean_rmse_deg <
+                                                                        b.mean_rmse_deg;
                                                                }) -
                                               r->grid.begin()));
   // Cancelled by the progress callback, and by the flag.

@@ -166,6 +166,7 @@ int main(int argc, char** argv) {
   }
   opts.protocol = parser.value(cl.protocol);
   opts.source = parser.value(cl.source);
+  opts.source_given = parser.isSet(cl.source) || parser.isSet(cl.deviceProfile);
   opts.device_profile = parser.value(cl.deviceProfile);
   if (!parser.positionalArguments().isEmpty()) opts.file = parser.positionalArguments().first();
   opts.quiet_errors = parser.isSet(cl.shot);

@@ -147,6 +147,14 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
     else qCWarning(lcSession).noquote() << "session ended without results:" << m_wizard->lastError();
   });
   settings::restoreWindow(this);
+  // The last live source and device profile of a guided session, unless the command line names
+  // one or nobody is there to choose (unattended runs, screenshots).
+  if (!options.source_given && !options.start_session && !options.resume && !options.quit_when_done &&
+      !options.quiet_errors && !settings::lastSource().isEmpty()) {
+    if (m_wizard->setSourceSpec(settings::lastSource()) && !settings::lastDeviceProfile().isEmpty())
+      m_wizard->setDeviceProfile(settings::lastDeviceProfile());
+  }
+  connect(m_wizard, &SessionWizard::finished, this, [this] { rememberSource(); });
   m_replayMode = options.mode == QLatin1String("replay");
   if (m_replayMode) m_tabs->setCurrentWidget(m_replay);
   if (!options.file.isEmpty()) QTimer::singleShot(0, this, [this, f = options.file] { openFile(f); });
@@ -248,8 +256,17 @@ void MainWindow::dropEvent(QDropEvent* e) {
     }
 }
 
+void MainWindow::rememberSource() const {
+  const core::guided::GuidedSession* session = m_wizard->session();
+  if (!session) return;
+  const auto& source = session->setup().source;
+  settings::setLastSource(QString::fromStdString(source.spec()));
+  settings::setLastDeviceProfile(QString::fromStdString(source.device_profile));
+}
+
 void MainWindow::closeEvent(QCloseEvent* e) {
   settings::saveWindow(this);
+  rememberSource();
   QMainWindow::closeEvent(e);
 }
 

@@ -29,6 +29,7 @@ struct StartOptions {
   QString protocol;             ///< protocol for guided mode
   QString source = "simulator"; ///< a source spec (core::guided::SourceSettings::fromSpec)
   QString device_profile;       ///< device profile file for serial / UDP, empty = generic
+  bool source_given = false;    ///< source or profile named on the command line (else the last one chosen)
   bool quiet_errors = false;    ///< report load errors on stderr instead of a dialog (screenshots)
   // Guided mode, unattended (demos, kiosk set-ups, tests):
   bool start_session = false;   ///< start the guided session right away
@@ -89,6 +90,7 @@ class MainWindow : public QMainWindow {
   void buildEditViewMenus();
   void addHelpItems(QMenu* help);
   void showLoggedError(const QString& message);
+  void rememberSource() const;
   QTabWidget* m_tabs;
   InteractiveGimbalPage* m_gimbal;
   RecordingPage* m_recording;

@@ -30,6 +30,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <qcustomplot.h>
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
@@ -624,6 +627,10 @@ void ReplayWorkspace::onRuns(std::uint64_t generation, core::Result<std::vector<
     for (const auto& t : m_tracks) keep[choiceKey(t->choice)] = t;
     m_cache.swap(keep);
   }
+#if defined(__GLIBC__)
+  // The runs' temporaries (an hour of samples several times over) go back to the system.
+  malloc_trim(0);
+#endif
   m_status = m_tracks.empty() ? tr("Choose filters to compare in the list above.") : QString();
   if (m_runs.cancelledRuns() > 0 && !m_tracks.empty())
     m_status = tr("%n outdated run(s) cancelled", nullptr, static_cast<int>(m_runs.cancelledRuns()));

@@ -20,6 +20,7 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   layout->addWidget(m_plot);
   m_plot->setBufferDevicePixelRatio(devicePixelRatioF());
   m_plot->setNotAntialiasedElements(QCP::aeAll);
+  m_plot->setPlottingHint(QCP::phFastPolylines, true);
   m_plot->setInteractions(QCP::iRangeDrag | QCP::iRangeZoom);
   m_plot->axisRect()->setRangeDrag(Qt::Horizontal);
   m_plot->axisRect()->setRangeZoom(Qt::Horizontal);
@@ -319,9 +320,10 @@ void TimeSeriesPlot::refreshLod(bool force) {
   const auto i0 = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), r.lower) - t.begin());
   const auto i1 = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), r.upper) - t.begin());
   const std::size_t visible = std::max<std::size_t>(1, i1 > i0 ? i1 - i0 : 1);
-  // About two points per pixel of the plot's width.
+  // About one min / max pair per two pixels of the plot's width: still every extreme, and
+  // QCustomPlot's adaptive sampling has little left to thin.
   const auto px = static_cast<std::size_t>(std::max(400, m_plot->axisRect()->width()));
-  const std::size_t bucket = core::replay::envelopeBucket(visible, 2 * px);
+  const std::size_t bucket = core::replay::envelopeBucket(visible, px);
   if (!force && m_lodValid && bucket == m_lodBucket && i0 >= m_lodFirst && std::min(i1, t.size()) <= m_lodLast) return;
   // One view's width of data either side, so that panning does not reload at every step.
   const std::size_t first = i0 > visible ? i0 - visible : 0;

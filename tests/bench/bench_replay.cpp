@@ -70,16 +70,19 @@ double rssMiB(const char* key) {
 struct Shown {
   std::unique_ptr<ui::ReplayWorkspace> w;
 };
+Shown g_shown;             // destroyed by main() while the QApplication exists
+double g_baseline_MiB = 0; // resident set with the workspace shown, before the recording
 
 /// The workspace, shown, with the hour and two filters (an offline one first when the
 /// registry has one, then Madgwick) computed.
 ui::ReplayWorkspace& workspace() {
-  static Shown s = [] {
-    Shown x;
+  static Shown& s = []() -> Shown& {
+    Shown& x = g_shown;
     x.w = std::make_unique<ui::ReplayWorkspace>();
     x.w->resize(1600, 1000);
     x.w->show();
     QCoreApplication::processEvents();
+    g_baseline_MiB = rssMiB("VmRSS:");
     x.w->openRecording(hourRecording());
     QElapsedTimer t;
     t.start();
@@ -101,6 +104,10 @@ void BM_Memory(benchmark::State& state) {
   ui::ReplayWorkspace& w = workspace();
   for (auto _ : state) benchmark::DoNotOptimize(w.tracks().size());
   state.counters["rss_MiB"] = rssMiB("VmRSS:");
+  // What the recording, the two filters and the plots add to an empty workspace (Qt, VTK and
+  // the GL driver are the baseline).
+  state.counters["baseline_MiB"] = g_baseline_MiB;
+  state.counters["workspace_MiB"] = rssMiB("VmRSS:") - g_baseline_MiB;
   state.counters["peak_MiB"] = rssMiB("VmHWM:");
 }
 BENCHMARK(BM_Memory)->Iterations(1);
@@ -234,5 +241,6 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  g_shown.w.reset();
   return 0;
 }

@@ -18,6 +18,7 @@ KioskDemo::KioskDemo(KioskOptions options, QWidget* parent) : QWidget(parent), m
   if (m_o.out_dir.isEmpty()) m_o.out_dir = QDir::temp().filePath(QStringLiteral("gimballab-kiosk"));
   m_banner = new QLabel(this);
   m_banner->setWordWrap(true);
+  m_banner->setMinimumHeight(70);
   m_banner->setStyleSheet(QStringLiteral("font-size:16pt; padding:8px; background:#1f3a5f; color:white;"));
   m_wizard = new SessionWizard(this);
   m_wizard->setResumePrompt(false);

@@ -126,6 +126,17 @@ std::vector<GradeCheck> gradeChecks(const cal::CalibrationOutcome& c, const cal:
   return out;
 }
 
+std::vector<GradeCheck> worstCheckPerSection(const std::vector<GradeCheck>& checks) {
+  std::vector<GradeCheck> out;
+  auto ratio = [](const GradeCheck& c) { return c.fail > 0 ? c.value / c.fail : 0.0; };
+  for (const auto& c : checks) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const GradeCheck& o) { return o.section == c.section; });
+    if (it == out.end()) out.push_back(c);
+    else if (ratio(c) > ratio(*it)) *it = c;
+  }
+  return out;
+}
+
 void plotStepErrors(QCustomPlot* plot, const ev::EvaluationResult& r, const ChartStyle& s) {
   resetPlot(plot);
   const bool roll = r.axis == "roll";

@@ -48,6 +48,10 @@ struct GradeCheck {
 std::vector<GradeCheck> gradeChecks(const core::calibration::CalibrationOutcome& c,
                                     const core::calibration::GradeLimits& limits = {});
 
+/// The worst check of each section (largest value over its fail limit), in section order: the
+/// short form for a chart on screen.
+std::vector<GradeCheck> worstCheckPerSection(const std::vector<GradeCheck>& checks);
+
 /// A labelled time band on a raw-data plot.
 struct TimeBand {
   enum class Kind { Static, Rotation, Step, Skipped, Redo };

@@ -76,9 +76,9 @@ void WizardResultPage::show(const core::guided::GuidedSession& s, const core::gu
   m_chart->setVisible(false);
   if (r.calibration) {
     showResultTable(m_table, core::calibration::calibrationTable(r.calibration->outcome));
-    if (const auto checks = gradeChecks(r.calibration->outcome); !checks.empty()) {
+    if (const auto checks = worstCheckPerSection(gradeChecks(r.calibration->outcome)); !checks.empty()) {
       plotGrades(m_chart, checks);
-      m_chart->setMinimumHeight(std::max(220, 40 + 14 * static_cast<int>(checks.size())));
+      m_chart->setMinimumHeight(std::clamp(60 + 16 * static_cast<int>(checks.size()), 220, 320));
       m_chart->replot();
       m_chart->setVisible(true);
     }

@@ -26,6 +26,8 @@ gimballab_add_qtest(test_report_writer SOURCES ui/test_report_writer.cpp LINK gi
 
 # Teach mode: every lesson's slides and experiments, presenter mode, one loop of the kiosk demo.
 gimballab_add_qtest(test_lesson_player SOURCES ui/test_lesson_player.cpp LINK gimballab_ui gimballab_core_lessons)
+# The export menus of every plot (PNG / SVG / PDF) and table (copy, CSV).
+gimballab_add_qtest(test_report_export SOURCES ui/test_report_export.cpp LINK gimballab_report)
 
 # The Noise page (Allan deviation of a simulated static hold) and the bootstrap intervals on the
 # evaluation page.

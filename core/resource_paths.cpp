@@ -33,7 +33,8 @@ std::vector<std::string> splitColons(const std::string& s) {
   std::size_t start = 0;
   while (start <= s.size()) {
     const std::size_t colon = s.find(':', start);
-    std::string part = s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+    std::string part =
+        s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
     if (!part.empty()) out.push_back(std::move(part));
     if (colon == std::string::npos) break;
     start = colon + 1;
@@ -94,9 +95,12 @@ bool runFromBuildTree() {
 
 std::string userDataDir(std::string_view kind) {
   fs::path base;
-  if (const std::string xdg = env("XDG_DATA_HOME"); !xdg.empty()) base = xdg;
-  else if (const std::string home = env("HOME"); !home.empty()) base = fs::path(home) / ".local" / "share";
-  else return {};
+  if (const std::string xdg = env("XDG_DATA_HOME"); !xdg.empty())
+    base = xdg;
+  else if (const std::string home = env("HOME"); !home.empty())
+    base = fs::path(home) / ".local" / "share";
+  else
+    return {};
   return (base / kAppFolder / std::string(kind)).string();
 }
 
@@ -104,11 +108,14 @@ std::vector<std::string> dataSearchPath(std::string_view kind) {
   const std::string k(kind);
   std::vector<std::string> dirs;
   addUnique(dirs, userDataDir(kind));
-  if (const std::string res = env("GIMBALLAB_RESOURCES"); !res.empty()) addUnique(dirs, (fs::path(res) / k).string());
-  if (const auto installed = installedDataDir()) addUnique(dirs, (fs::path(*installed) / k).string());
+  if (const std::string res = env("GIMBALLAB_RESOURCES"); !res.empty())
+    addUnique(dirs, (fs::path(res) / k).string());
+  if (const auto installed = installedDataDir())
+    addUnique(dirs, (fs::path(*installed) / k).string());
   std::string xdgDirs = env("XDG_DATA_DIRS");
   if (xdgDirs.empty()) xdgDirs = "/usr/local/share:/usr/share";
-  for (const std::string& d : splitColons(xdgDirs)) addUnique(dirs, (fs::path(d) / kAppFolder / k).string());
+  for (const std::string& d : splitColons(xdgDirs))
+    addUnique(dirs, (fs::path(d) / kAppFolder / k).string());
   if (runFromBuildTree() && *GIMBALLAB_SOURCE_DIR)
     addUnique(dirs, (fs::path(GIMBALLAB_SOURCE_DIR) / "resources" / k).string());
   return dirs;

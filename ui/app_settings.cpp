@@ -28,16 +28,20 @@ QList<QPair<QString, QSplitter*>> splitters(const QMainWindow* window) {
   const auto* tabs = qobject_cast<const QTabWidget*>(window->centralWidget());
   if (!tabs) {
     int i = 0;
-    for (QSplitter* s : window->findChildren<QSplitter*>()) out.append({QStringLiteral("window-%1").arg(i++), s});
+    for (QSplitter* s : window->findChildren<QSplitter*>())
+      out.append({QStringLiteral("window-%1").arg(i++), s});
     return out;
   }
   for (int t = 0; t < tabs->count(); ++t) {
     QWidget* page = tabs->widget(t);
-    const QString name = page->objectName().isEmpty() ? QString::fromLatin1(page->metaObject()->className())
-                                                       : page->objectName();
+    const QString name = page->objectName().isEmpty()
+                             ? QString::fromLatin1(page->metaObject()->className())
+                             : page->objectName();
     int i = 0;
     for (QSplitter* s : page->findChildren<QSplitter*>())
-      out.append({QStringLiteral("%1-%2").arg(name).arg(i++).replace(QLatin1String("::"), QLatin1String("-")), s});
+      out.append({QStringLiteral("%1-%2").arg(name).arg(i++).replace(QLatin1String("::"),
+                                                                     QLatin1String("-")),
+                  s});
   }
   return out;
 }
@@ -72,18 +76,21 @@ QString lastFolder(const QString& dialog) {
 void rememberFolder(const QString& dialog, const QString& path) {
   if (path.isEmpty()) return;
   const QFileInfo info(path);
-  QSettings().setValue(kFolders.arg(dialog), info.isDir() ? info.absoluteFilePath() : info.absolutePath());
+  QSettings().setValue(kFolders.arg(dialog),
+                       info.isDir() ? info.absoluteFilePath() : info.absolutePath());
 }
 
-QString openFileName(QWidget* parent, const QString& dialog, const QString& caption, const QString& filter) {
+QString openFileName(QWidget* parent, const QString& dialog, const QString& caption,
+                     const QString& filter) {
   const QString path = QFileDialog::getOpenFileName(parent, caption, lastFolder(dialog), filter);
   rememberFolder(dialog, path);
   return path;
 }
 
-QString saveFileName(QWidget* parent, const QString& dialog, const QString& caption, const QString& filter,
-                     const QString& suggestedName) {
-  const QString start = suggestedName.isEmpty() ? lastFolder(dialog) : QDir(lastFolder(dialog)).filePath(suggestedName);
+QString saveFileName(QWidget* parent, const QString& dialog, const QString& caption,
+                     const QString& filter, const QString& suggestedName) {
+  const QString start = suggestedName.isEmpty() ? lastFolder(dialog)
+                                                : QDir(lastFolder(dialog)).filePath(suggestedName);
   const QString path = QFileDialog::getSaveFileName(parent, caption, start, filter);
   rememberFolder(dialog, path);
   return path;
@@ -93,7 +100,8 @@ void saveWindow(const QMainWindow* window) {
   QSettings s;
   s.setValue(kGeometry, window->saveGeometry());
   s.setValue(kState, window->saveState());
-  for (const auto& [key, splitter] : splitters(window)) s.setValue(kSplitters.arg(key), splitter->saveState());
+  for (const auto& [key, splitter] : splitters(window))
+    s.setValue(kSplitters.arg(key), splitter->saveState());
 }
 
 void restoreWindow(QMainWindow* window) {

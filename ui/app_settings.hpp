@@ -25,9 +25,10 @@ QString lastFolder(const QString& dialog);
 void rememberFolder(const QString& dialog, const QString& path);
 /// QFileDialog::getOpenFileName / getSaveFileName starting in the dialog's last folder and
 /// remembering the folder chosen. Empty when cancelled.
-QString openFileName(QWidget* parent, const QString& dialog, const QString& caption, const QString& filter);
-QString saveFileName(QWidget* parent, const QString& dialog, const QString& caption, const QString& filter,
-                     const QString& suggestedName = {});
+QString openFileName(QWidget* parent, const QString& dialog, const QString& caption,
+                     const QString& filter);
+QString saveFileName(QWidget* parent, const QString& dialog, const QString& caption,
+                     const QString& filter, const QString& suggestedName = {});
 
 /// Saves / restores the window's geometry and state and the sizes of every splitter inside it
 /// (keyed by their order under each tab of the window).

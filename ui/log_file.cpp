@@ -24,18 +24,24 @@ QFile* g_file = nullptr;
 
 const char* levelName(QtMsgType type) {
   switch (type) {
-    case QtDebugMsg: return "debug";
-    case QtInfoMsg: return "info";
-    case QtWarningMsg: return "warning";
-    case QtCriticalMsg: return "error";
-    case QtFatalMsg: return "fatal";
+    case QtDebugMsg:
+      return "debug";
+    case QtInfoMsg:
+      return "info";
+    case QtWarningMsg:
+      return "warning";
+    case QtCriticalMsg:
+      return "error";
+    case QtFatalMsg:
+      return "fatal";
   }
   return "?";
 }
 }  // namespace
 
 LogFile* LogFile::instance() {
-  static LogFile* log = new LogFile;  // lives as long as the process (the handler may outlive main's objects)
+  static LogFile* log =
+      new LogFile;  // lives as long as the process (the handler may outlive main's objects)
   return log;
 }
 
@@ -102,7 +108,8 @@ void LogFile::write(QtMsgType type, const char* category, const QString& message
     if (isError) m_lastError = message;
   }
   if (isError && QCoreApplication::instance())
-    QMetaObject::invokeMethod(this, [this, message] { emit errorLogged(message); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        this, [this, message] { emit errorLogged(message); }, Qt::QueuedConnection);
 }
 
 // Called with g_mutex held.

@@ -55,8 +55,8 @@ ManualDialog::ManualDialog(QWidget* parent, const QString& folder) : QDialog(par
   if (!m_folder.isEmpty()) {
     QDir dir(m_folder);
     // README first (the overview), then the docs in a reading order, then any others.
-    const QStringList order = {QStringLiteral("README.md"),   QStringLiteral("DOMAIN.md"),
-                               QStringLiteral("CLI.md"),      QStringLiteral("FORMATS.md"),
+    const QStringList order = {QStringLiteral("README.md"),     QStringLiteral("DOMAIN.md"),
+                               QStringLiteral("CLI.md"),        QStringLiteral("FORMATS.md"),
                                QStringLiteral("ALGORITHMS.md"), QStringLiteral("ARCHITECTURE.md"),
                                QStringLiteral("STYLE.md")};
     QStringList files = dir.entryList({QStringLiteral("*.md")}, QDir::Files, QDir::Name);
@@ -81,11 +81,13 @@ ManualDialog::ManualDialog(QWidget* parent, const QString& folder) : QDialog(par
       return;
     }
     const QString name = QFileInfo(url.path()).fileName();
-    if (!showChapter(name) && url.path().isEmpty() && url.hasFragment()) m_browser->scrollToAnchor(url.fragment());
+    if (!showChapter(name) && url.path().isEmpty() && url.hasFragment())
+      m_browser->scrollToAnchor(url.fragment());
   });
   if (m_files.isEmpty())
-    m_browser->setPlainText(tr("The manual was not found. It is installed with GimbalLab in "
-                               "share/doc/gimballab."));
+    m_browser->setPlainText(
+        tr("The manual was not found. It is installed with GimbalLab in "
+           "share/doc/gimballab."));
   else
     m_list->setCurrentRow(0);
 }

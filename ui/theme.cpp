@@ -1,5 +1,10 @@
 #include "ui/theme.hpp"
 
+#include <qcustomplot.h>
+#include <vtkActor2DCollection.h>
+#include <vtkRenderer.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
 #include <QApplication>
 #include <QEvent>
 #include <QStyle>
@@ -8,11 +13,6 @@
 #include <algorithm>
 #include <array>
 #include <map>
-#include <qcustomplot.h>
-#include <vtkActor2DCollection.h>
-#include <vtkRenderer.h>
-#include <vtkTextActor.h>
-#include <vtkTextProperty.h>
 
 #include "widgets/vtk_gl_widget.hpp"
 
@@ -43,7 +43,8 @@ void recolour(QObject* holder, const char* key, bool dark, Get get, Set set) {
   const QByteArray orig = QByteArray(kOriginal) + key, applied = QByteArray(kApplied) + key;
   const QColor current = get();
   const QVariant last = holder->property(applied.constData());
-  if (!last.isValid() || last.value<QColor>() != current) holder->setProperty(orig.constData(), current);
+  if (!last.isValid() || last.value<QColor>() != current)
+    holder->setProperty(orig.constData(), current);
   const QColor themed = forTheme(holder->property(orig.constData()).value<QColor>(), dark);
   holder->setProperty(applied.constData(), themed);
   if (themed != current) set(themed);
@@ -63,9 +64,12 @@ std::map<const void*, std::array<double, 3>>& textActorColours() {
 
 QString themeName(ThemeChoice c) {
   switch (c) {
-    case ThemeChoice::Light: return QStringLiteral("light");
-    case ThemeChoice::Dark: return QStringLiteral("dark");
-    case ThemeChoice::System: break;
+    case ThemeChoice::Light:
+      return QStringLiteral("light");
+    case ThemeChoice::Dark:
+      return QStringLiteral("dark");
+    case ThemeChoice::System:
+      break;
   }
   return QStringLiteral("system");
 }
@@ -159,8 +163,10 @@ void Theme::apply(ThemeChoice choice) {
 void Theme::setFontScale(double scale) {
   m_fontScale = std::clamp(scale, 0.6, 2.5);
   QFont f = m_baseFont;
-  if (m_baseFont.pointSizeF() > 0) f.setPointSizeF(m_baseFont.pointSizeF() * m_fontScale);
-  else f.setPixelSize(std::max(6, static_cast<int>(m_baseFont.pixelSize() * m_fontScale + 0.5)));
+  if (m_baseFont.pointSizeF() > 0)
+    f.setPointSizeF(m_baseFont.pointSizeF() * m_fontScale);
+  else
+    f.setPixelSize(std::max(6, static_cast<int>(m_baseFont.pixelSize() * m_fontScale + 0.5)));
   QApplication::setFont(f);
   emit changed();
 }
@@ -168,9 +174,12 @@ void Theme::setFontScale(double scale) {
 QColor Theme::statusColour(Status s) const {
   const bool dark = isDark();
   switch (s) {
-    case Status::Ok: return dark ? QColor(110, 210, 130) : QColor(20, 130, 50);
-    case Status::Warning: return dark ? QColor(240, 200, 90) : QColor(170, 110, 0);
-    case Status::Error: return dark ? QColor(255, 120, 110) : QColor(190, 30, 30);
+    case Status::Ok:
+      return dark ? QColor(110, 210, 130) : QColor(20, 130, 50);
+    case Status::Warning:
+      return dark ? QColor(240, 200, 90) : QColor(170, 110, 0);
+    case Status::Error:
+      return dark ? QColor(255, 120, 110) : QColor(190, 30, 30);
   }
   return {};
 }
@@ -206,24 +215,29 @@ void Theme::applyTo(QCustomPlot* plot) const {
   }
   for (QCPLayoutElement* el : plot->plotLayout()->elements(true))
     if (auto* title = qobject_cast<QCPTextElement*>(el))
-      recolour(title, "text", dark, [title] { return title->textColor(); },
-               [title](const QColor& c) { title->setTextColor(c); });
+      recolour(
+          title, "text", dark, [title] { return title->textColor(); },
+          [title](const QColor& c) { title->setTextColor(c); });
   for (int i = 0; i < plot->itemCount(); ++i) {
     QCPAbstractItem* item = plot->item(i);
     if (auto* t = qobject_cast<QCPItemText*>(item)) {
-      recolour(t, "text", dark, [t] { return t->color(); }, [t](const QColor& c) { t->setColor(c); });
+      recolour(
+          t, "text", dark, [t] { return t->color(); }, [t](const QColor& c) { t->setColor(c); });
     } else if (auto* line = qobject_cast<QCPItemStraightLine*>(item)) {
-      recolour(line, "pen", dark, [line] { return line->pen().color(); },
-               [line](const QColor& c) { line->setPen(withColour(line->pen(), c)); });
+      recolour(
+          line, "pen", dark, [line] { return line->pen().color(); },
+          [line](const QColor& c) { line->setPen(withColour(line->pen(), c)); });
     } else if (auto* seg = qobject_cast<QCPItemLine*>(item)) {
-      recolour(seg, "pen", dark, [seg] { return seg->pen().color(); },
-               [seg](const QColor& c) { seg->setPen(withColour(seg->pen(), c)); });
+      recolour(
+          seg, "pen", dark, [seg] { return seg->pen().color(); },
+          [seg](const QColor& c) { seg->setPen(withColour(seg->pen(), c)); });
     }
   }
   for (int i = 0; i < plot->plottableCount(); ++i) {
     QCPAbstractPlottable* p = plot->plottable(i);
-    recolour(p, "pen", dark, [p] { return p->pen().color(); },
-             [p](const QColor& c) { p->setPen(withColour(p->pen(), c)); });
+    recolour(
+        p, "pen", dark, [p] { return p->pen().color(); },
+        [p](const QColor& c) { p->setPen(withColour(p->pen(), c)); });
   }
 }
 
@@ -246,11 +260,13 @@ void Theme::applyTo(widgets::VtkGlWidget* view) const {
     if (!t) continue;
     double* c = t->GetTextProperty()->GetColor();
     auto it = originals.find(t);
-    if (it == originals.end()) it = originals.emplace(t, std::array<double, 3>{c[0], c[1], c[2]}).first;
+    if (it == originals.end())
+      it = originals.emplace(t, std::array<double, 3>{c[0], c[1], c[2]}).first;
     const auto& o = it->second;
-    const QColor themed = forTheme(QColor::fromRgbF(static_cast<float>(o[0]), static_cast<float>(o[1]),
-                                                    static_cast<float>(o[2])),
-                                   dark);
+    const QColor themed =
+        forTheme(QColor::fromRgbF(static_cast<float>(o[0]), static_cast<float>(o[1]),
+                                  static_cast<float>(o[2])),
+                 dark);
     t->GetTextProperty()->SetColor(themed.redF(), themed.greenF(), themed.blueF());
   }
   view->update();

@@ -1,8 +1,9 @@
 // Everyday habits of the app: remembered state (window, splitters, dialog folders, theme, font
 // scale, source), recent files with missing ones pruned, the log file (categories, last error,
 // rotation), the theme reaching plots and 3D views, the manual from the docs, and the menus.
+#include <qcustomplot.h>
+#include <vtkRenderer.h>
 #include <QApplication>
-#include <numeric>
 #include <QDir>
 #include <QFile>
 #include <QMenuBar>
@@ -11,11 +12,10 @@
 #include <QSplitter>
 #include <QTabWidget>
 #include <QTemporaryDir>
-#include <QTextBrowser>
 #include <QTest>
+#include <QTextBrowser>
 #include <QToolButton>
-#include <qcustomplot.h>
-#include <vtkRenderer.h>
+#include <numeric>
 
 #include "ui/app_settings.hpp"
 #include "ui/log_file.hpp"
@@ -93,7 +93,8 @@ class TestAppHabits : public QObject {
     QCOMPARE(again.size(), size);
     if (!sizes.isEmpty()) {
       QSplitter* split = nullptr;
-      for (int t = 0; t < again.tabs()->count() && !split; ++t) split = again.tabs()->widget(t)->findChild<QSplitter*>();
+      for (int t = 0; t < again.tabs()->count() && !split; ++t)
+        split = again.tabs()->widget(t)->findChild<QSplitter*>();
       QVERIFY(split);
       QCOMPARE(split->sizes().first(), sizes.first());
     }
@@ -107,8 +108,10 @@ class TestAppHabits : public QObject {
     QCOMPARE(ui::settings::lastFolder(QStringLiteral("open-recording")), QDir::homePath());
     ui::settings::rememberFolder(QStringLiteral("open-recording"), file);
     ui::settings::rememberFolder(QStringLiteral("export-view"), QDir::tempPath());
-    QCOMPARE(ui::settings::lastFolder(QStringLiteral("open-recording")), QFileInfo(file).absolutePath());
-    QCOMPARE(ui::settings::lastFolder(QStringLiteral("export-view")), QFileInfo(QDir::tempPath()).absoluteFilePath());
+    QCOMPARE(ui::settings::lastFolder(QStringLiteral("open-recording")),
+             QFileInfo(file).absolutePath());
+    QCOMPARE(ui::settings::lastFolder(QStringLiteral("export-view")),
+             QFileInfo(QDir::tempPath()).absoluteFilePath());
     ui::settings::setTheme(QStringLiteral("dark"));
     ui::settings::setFontScale(1.25);
     ui::settings::setLastSource(QStringLiteral("udp:9000"));
@@ -125,7 +128,8 @@ class TestAppHabits : public QObject {
 
   void recentFilesPruneMissing() {
     QTemporaryDir dir;
-    const QString a = dir.filePath(QStringLiteral("a.csv")), b = dir.filePath(QStringLiteral("b.csv"));
+    const QString a = dir.filePath(QStringLiteral("a.csv")),
+                  b = dir.filePath(QStringLiteral("b.csv"));
     QFile(a).open(QIODevice::WriteOnly);
     QFile(b).open(QIODevice::WriteOnly);
     ui::settings::addRecentFile(a);
@@ -134,7 +138,8 @@ class TestAppHabits : public QObject {
     QCOMPARE(ui::settings::recentFiles(), (QStringList{a, b}));
     QFile::remove(b);
     QCOMPARE(ui::settings::recentFiles(), QStringList{a});
-    QCOMPARE(QSettings().value(QStringLiteral("recentFiles")).toStringList(), QStringList{a});  // stored pruned
+    QCOMPARE(QSettings().value(QStringLiteral("recentFiles")).toStringList(),
+             QStringList{a});  // stored pruned
     for (int i = 0; i < 12; ++i) {
       const QString f = dir.filePath(QStringLiteral("f%1.csv").arg(i));
       QFile(f).open(QIODevice::WriteOnly);
@@ -171,7 +176,8 @@ class TestAppHabits : public QObject {
     QVERIFY(f.open(QIODevice::ReadOnly));
     const QString text = QString::fromUtf8(f.readAll());
     f.close();
-    QVERIFY2(text.contains(QLatin1String("info gimballab.load: opened recording.bin")), qPrintable(text));
+    QVERIFY2(text.contains(QLatin1String("info gimballab.load: opened recording.bin")),
+             qPrintable(text));
     QVERIFY(text.contains(QLatin1String("gimballab.device: serial source started")));
     QVERIFY(text.contains(QLatin1String("gimballab.session: step x_p done")));
     QVERIFY(text.contains(QLatin1String("warning gimballab.load: cannot open broken.bin")));
@@ -208,7 +214,8 @@ class TestAppHabits : public QObject {
     QVERIFY(theme->isDark());
     QCustomPlot* p = plot.plot();
     p->replot();
-    QVERIFY2(QColor(p->toPixmap(200, 100).toImage().pixel(2, 2)).lightness() < 80, "dark plot background");
+    QVERIFY2(QColor(p->toPixmap(200, 100).toImage().pixel(2, 2)).lightness() < 80,
+             "dark plot background");
     QVERIFY(p->xAxis->tickLabelColor().lightness() > 180);
     QVERIFY(p->yAxis->labelColor().lightness() > 180);
     double bg[3];
@@ -230,8 +237,10 @@ class TestAppHabits : public QObject {
     const QPoint mid(lightShot.width() / 2, lightShot.height() / 2);
     QVERIFY(QColor(darkShot.pixel(mid)).lightness() < QColor(lightShot.pixel(mid)).lightness());
     if (const QByteArray dirName = qgetenv("GIMBALLAB_SCREENSHOT_DIR"); !dirName.isEmpty()) {
-      darkShot.save(QDir(QString::fromLocal8Bit(dirName)).filePath(QStringLiteral("plot-dark.png")));
-      lightShot.save(QDir(QString::fromLocal8Bit(dirName)).filePath(QStringLiteral("plot-light.png")));
+      darkShot.save(
+          QDir(QString::fromLocal8Bit(dirName)).filePath(QStringLiteral("plot-dark.png")));
+      lightShot.save(
+          QDir(QString::fromLocal8Bit(dirName)).filePath(QStringLiteral("plot-light.png")));
     }
     theme->setFontScale(1.5);
     QCOMPARE(theme->fontScale(), 1.5);
@@ -252,7 +261,8 @@ class TestAppHabits : public QObject {
     ui::StartOptions opts;
     ui::MainWindow w(opts);
     const QStringList titles = menuTitles(w);
-    for (const char* m : {"File", "Edit", "View", "Help"}) QVERIFY2(titles.contains(QLatin1String(m)), m);
+    for (const char* m : {"File", "Edit", "View", "Help"})
+      QVERIFY2(titles.contains(QLatin1String(m)), m);
     QAction* manual = findAction(w, QStringLiteral("Manual"));
     QVERIFY(manual);
     QCOMPARE(manual->shortcut(), QKeySequence(QKeySequence::HelpContents));

@@ -29,8 +29,10 @@ class ScopedEnv {
     ::setenv(name, value.c_str(), 1);
   }
   ~ScopedEnv() {
-    if (m_had) ::setenv(m_name, m_old.c_str(), 1);
-    else ::unsetenv(m_name);
+    if (m_had)
+      ::setenv(m_name, m_old.c_str(), 1);
+    else
+      ::unsetenv(m_name);
   }
 
  private:
@@ -44,8 +46,9 @@ std::ptrdiff_t indexOf(const std::vector<std::string>& v, const std::string& s) 
   return it == v.end() ? -1 : it - v.begin();
 }
 
-const fs::path kSourceProtocols = fs::path(__FILE__).parent_path().parent_path().parent_path().parent_path() /
-                                  "resources" / "protocols";
+const fs::path kSourceProtocols =
+    fs::path(__FILE__).parent_path().parent_path().parent_path().parent_path() / "resources" /
+    "protocols";
 
 }  // namespace
 
@@ -76,7 +79,8 @@ TEST(ResourcePaths, UserFolderFromHomeAndDefaultDataDirs) {
   const auto path = dataSearchPath("devices");
   EXPECT_EQ(path.front(), "/tmp/someone/.local/share/gimballab/devices");
   EXPECT_GE(indexOf(path, "/usr/local/share/gimballab/devices"), 1);
-  EXPECT_GT(indexOf(path, "/usr/share/gimballab/devices"), indexOf(path, "/usr/local/share/gimballab/devices"));
+  EXPECT_GT(indexOf(path, "/usr/share/gimballab/devices"),
+            indexOf(path, "/usr/local/share/gimballab/devices"));
 }
 
 TEST(ResourcePaths, UserProtocolReplacesBundledOneOfTheSameName) {
@@ -116,8 +120,10 @@ TEST(ResourcePaths, InstalledCopyUsesItsPrefixAndNeverTheSourceTree) {
   const fs::path exe = root / "usr" / "bin" / "copy_of_test";
   fs::copy_file(gimballab::core::executablePath(), exe);
   const fs::path out = root / "paths.txt";
-  const std::string cmd = "env -u GIMBALLAB_RESOURCES GIMBALLAB_PATHS_OUT='" + out.string() + "' '" + exe.string() +
-                          "' --gtest_also_run_disabled_tests --gtest_filter=ResourcePaths.DISABLED_WritePathForParent > /dev/null";
+  const std::string cmd = "env -u GIMBALLAB_RESOURCES GIMBALLAB_PATHS_OUT='" + out.string() +
+                          "' '" + exe.string() +
+                          "' --gtest_also_run_disabled_tests "
+                          "--gtest_filter=ResourcePaths.DISABLED_WritePathForParent > /dev/null";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd;
   std::ifstream in(out);

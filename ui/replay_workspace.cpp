@@ -414,7 +414,7 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
     // The sensor alone is small beside the gimbal the default view is made for.
     vtkCamera* cam = m_view->renderer()->GetActiveCamera();
     cam->SetFocalPoint(0, 0, 0);
-    cam->Zoom(2.2);
+    cam->Zoom(1.6);
     m_view->renderer()->ResetCameraClippingRange();
     m_view->render();
   }
@@ -720,7 +720,7 @@ void ReplayWorkspace::rebuildTrackPlots() {
 
 void ReplayWorkspace::updateMetrics() {
   m_errBox->setVisible(m_reference != cr::ReferenceKind::None);
-  m_errBox->setTitle(tr("Errors · %1").arg(QString::fromLatin1(cr::referenceLabel(m_reference))));
+  m_errBox->setToolTip(QString::fromLatin1(cr::referenceLabel(m_reference)));
   QString legend;
   for (const auto& t : m_tracks)
     legend += QStringLiteral("<span style='color:%1'>&#9632;</span>&nbsp;%2&nbsp;&nbsp; ")

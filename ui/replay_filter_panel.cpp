@@ -113,6 +113,7 @@ ReplayFilterPanel::ReplayFilterPanel(QWidget* parent) : QWidget(parent) {
   scroll->setWidget(m_paramBox);
   scroll->setWidgetResizable(true);
   scroll->setFrameShape(QFrame::NoFrame);
+  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);  // the rows fit the width instead
   layout->addWidget(scroll, 1);
   if (m_list->count() > 0) m_list->setCurrentRow(0);
 }

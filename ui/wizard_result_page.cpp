@@ -70,6 +70,8 @@ void WizardResultPage::show(const core::guided::GuidedSession& s, const core::gu
     m_title->setText(tr("Calibration of sensor %1").arg(sensor.isEmpty() ? tr("(no id)") : sensor));
   else if (r.evaluation)
     m_title->setText(tr("Evaluation: %1").arg(QString::fromStdString(p.title)));
+  else if (r.table)
+    m_title->setText(QString::fromStdString(r.table->title));
   else
     m_title->setText(r.ok ? tr("Session recorded") : tr("Session ended without results"));
   std::string notes;
@@ -89,12 +91,15 @@ void WizardResultPage::show(const core::guided::GuidedSession& s, const core::gu
     plotStepErrors(m_chart, *r.evaluation);
     m_chart->replot();
     m_chart->setVisible(m_chart->graphCount() > 0);
+  } else if (r.table) {
+    showResultTable(m_table, *r.table);
+    notes = r.table->notesText();
   } else {
     m_table->clear();
     m_table->setRowCount(0);
     m_table->setColumnCount(0);
   }
-  m_table->setVisible(r.calibration || r.evaluation);
+  m_table->setVisible(r.calibration || r.evaluation || r.table);
   m_text->setPlainText(QString::fromStdString(r.summary + notes) + tr("\nSession file: %1").arg(QString::fromStdString(s.path())));
 
   // The session's gyro with every done step as a band.

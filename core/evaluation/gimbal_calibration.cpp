@@ -1,5 +1,7 @@
 #include "core/evaluation/gimbal_calibration.hpp"
 
+#include <algorithm>
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
@@ -155,6 +157,32 @@ math::Quat referenceQ_ES(const protocols::ProtocolStep& step,
                          const std::optional<gimbal::GimbalErrors>& gimbal) {
   if (!gimbal) return step.expected_q_ES;
   return gimbal::GimbalModel(*gimbal).q_ES(step.dials);
+}
+
+ResultTable gimbalIdentificationTable(const gimbal::GimbalIdentification& id) {
+  ResultTable t;
+  t.title = "Gimbal model (errors of the construction)";
+  t.headers = {"parameter", "estimate (deg)", "std (deg)"};
+  t.keys = {"parameter", "estimate_deg", "std_deg"};
+  const auto j = id.errors.toJson();
+  for (const auto& key : gimbal::gimbalErrorKeys()) {
+    const bool held = std::find(id.not_identifiable.begin(), id.not_identifiable.end(), key) != id.not_identifiable.end();
+    const auto sd = id.std_deg.find(key);
+    if (held || sd == id.std_deg.end()) {
+      t.addRow({Cell::label(key), Cell::label("not identifiable"), Cell::label("")});
+      continue;
+    }
+    const double v = j.contains(key) && j.at(key).is_number() ? j.at(key).get<double>() : 0.0;
+    t.addRow({Cell::label(key), Cell::number(v, 4), Cell::number(sd->second, 4)});
+  }
+  t.notes.push_back(std::to_string(id.n_gravity) + " gravity directions and " + std::to_string(id.n_axes) +
+                    " joint axes; RMS residual " + formatFixed(id.rms_gravity_deg, 4) + " deg (gravity), " +
+                    formatFixed(id.rms_axes_deg, 4) + " deg (axes); sigma0 " + formatFixed(id.sigma0, 2) + ", " +
+                    std::to_string(id.iterations) + " iterations" + (id.converged ? "" : ", not converged") + ".");
+  if (!id.not_identifiable.empty())
+    t.notes.push_back("Not identifiable parameters are held at 0: the data cannot tell them from the others "
+                      "(heading and equivalent mount angles).");
+  return t;
 }
 
 }  // namespace gimballab::core::evaluation

@@ -21,6 +21,7 @@
 #include "core/protocols/protocol.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
+#include "core/result_table.hpp"
 
 namespace gimballab::core::evaluation {
 
@@ -48,6 +49,11 @@ Result<gimbal::IdentificationData> gimbalObservations(const Recording& rec,
 Result<gimbal::GimbalIdentification> identifyGimbalFromRecordings(
     const std::vector<Recording>& recordings, const protocols::Protocol& protocol,
     const GimbalObservationParams& params = {}, const gimbal::IdentificationOptions& options = {});
+
+/// The estimate as a table, one row per gimbal error key (gimbalErrorKeys() order): estimate
+/// and standard deviation in degrees, or "not identifiable" for the keys held at 0; the notes
+/// give the fit figures. Shown by the guided session's result and written with its report.
+ResultTable gimbalIdentificationTable(const gimbal::GimbalIdentification& id);
 
 /// The reference orientation of a protocol step: the ideal chain (ProtocolStep::expected_q_ES)
 /// without a gimbal model, or the chain of the calibrated gimbal at the step's dials. The one

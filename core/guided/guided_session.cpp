@@ -8,6 +8,8 @@
 
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/ferraris_sections.hpp"
+#include "core/evaluation/allan.hpp"
+#include "core/evaluation/gimbal_calibration.hpp"
 #include "core/json_text.hpp"
 #include "core/protocols/engine_step_log.hpp"
 #include "core/session/session_reader.hpp"
@@ -108,6 +110,11 @@ struct GuidedSession::Impl {
   void afterTimed(const Result<void>& r);
   bool computeCalibration(GuidedResult& out);
   bool computeEvaluation(GuidedResult& out);
+  bool computeNoise(GuidedResult& out);
+  bool computeGimbal(GuidedResult& out);
+  /// The session's recording in SI units with the applied calibration (noise, gimbal model).
+  Result<Recording> calibratedRecording() const;
+  bool storeResult(const std::string& kind, const nlohmann::json& j, std::string& summary);
 };
 
 void GuidedSession::Impl::handleEvents() {
@@ -665,6 +672,63 @@ bool GuidedSession::Impl::computeEvaluation(GuidedResult& out) {
   return ok;
 }
 
+Result<Recording> GuidedSession::Impl::calibratedRecording() const {
+  if (!applyCal) return rec;
+  return cal::applyCalibration(rec, *applyCal);
+}
+
+bool GuidedSession::Impl::storeResult(const std::string& kind, const nlohmann::json& j, std::string& summary) {
+  if (!writer) return true;
+  if (auto a = writer->addResult({kind, protocol.name, jsonText(j), {}}); !a) {
+    summary += "Not stored in the session: " + a.error().message + "\n";
+    return false;
+  }
+  return true;
+}
+
+bool GuidedSession::Impl::computeNoise(GuidedResult& out) {
+  auto r = calibratedRecording();
+  if (!r) {
+    out.summary = "Noise analysis failed: " + r.error().message;
+    return false;
+  }
+  r->rate_hz = out.measured_rate_hz;
+  auto a = ev::allanAnalysis(*r);
+  if (!a) {
+    out.summary = "Noise analysis failed: " + a.error().message;
+    return false;
+  }
+  std::string s = "Noise analysis of " + std::to_string(a->n_samples) + " samples (" +
+                  formatFixed(a->to_s - a->from_s, 1) + " s).\n";
+  for (const auto& w : a->warnings) s += w.message + "\n";
+  const bool ok = storeResult("noise", ev::allanJson(*a), s);
+  out.summary = s;
+  out.table = ev::allanTable(*a);
+  return ok;
+}
+
+bool GuidedSession::Impl::computeGimbal(GuidedResult& out) {
+  auto r = calibratedRecording();
+  if (!r) {
+    out.summary = "Gimbal model failed: " + r.error().message;
+    return false;
+  }
+  r->rate_hz = out.measured_rate_hz;
+  if (r->source_path.empty()) r->source_path = path;
+  auto id = ev::identifyGimbalFromRecordings({*r}, protocol);
+  if (!id) {
+    out.summary = "Gimbal model failed: " + id.error().message;
+    return false;
+  }
+  std::string s = "Gimbal model from " + std::to_string(id->n_gravity) + " holds and " + std::to_string(id->n_axes) +
+                  " single-joint turns.\n";
+  if (!applyCal) s += "No sensor calibration was applied: the accelerometer's errors enter the gravity directions.\n";
+  const bool ok = storeResult("gimbal", id->toJson(), s);
+  out.summary = s;
+  out.table = ev::gimbalIdentificationTable(*id);
+  return ok;
+}
+
 GuidedResult GuidedSession::finish() {
   GuidedResult out;
   if (m->done) {
@@ -705,6 +769,10 @@ GuidedResult GuidedSession::finish() {
     ok = m->computeCalibration(out);
   else if (p.purpose == "evaluation" || p.method.rfind("construction", 0) == 0)
     ok = m->computeEvaluation(out);
+  else if (p.method == "noise")
+    ok = m->computeNoise(out);
+  else if (p.method == "gimbal-identify")
+    ok = m->computeGimbal(out);
   else
     out.summary = "Session recorded.\n";
   if (m->writer) {

@@ -32,6 +32,7 @@
 #include "core/protocols/step_log_alignment.hpp"
 #include "core/recording.hpp"
 #include "core/result.hpp"
+#include "core/result_table.hpp"
 
 namespace gimballab::core::guided {
 
@@ -57,6 +58,9 @@ struct GuidedResult {
   std::vector<std::string> problems;    ///< what failed (each names the cause)
   std::optional<GuidedCalibration> calibration;
   std::optional<evaluation::EvaluationResult> evaluation;
+  /// The figures of the other protocols (static-hold: the noise figures; gimbal-identify: the
+  /// gimbal model), also stored in the session as a result of kind "noise" / "gimbal".
+  std::optional<ResultTable> table;
   double measured_rate_hz = 0.0;        ///< from the session's time stamps
   double nominal_rate_hz = 0.0;         ///< the source's (device profile's) rate, 0 if unknown
   std::int64_t dropped_samples = 0;     ///< by time-stamp gaps and the device's counter

@@ -343,6 +343,14 @@ class TestSessionWizard : public QObject {
         const auto& c = w.calibrationResult()->info;
         QVERIFY2((c.K_a - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 2e-3, p.name.c_str());
         QVERIFY2(c.b_a.norm() < 0.01, p.name.c_str());
+      } else if (p.method == "noise" || p.method == "gimbal-identify") {
+        // The noise figures (one row per channel) or the gimbal model (one row per error key),
+        // stored in the session under their kind.
+        const std::string kind = p.method == "noise" ? "noise" : "gimbal";
+        QVERIFY2(std::any_of(reader->results().begin(), reader->results().end(),
+                             [&](const auto& r) { return r.kind == kind; }),
+                 p.name.c_str());
+        QVERIFY2(w.resultTable()->rowCount() == (p.method == "noise" ? 6 : 14), p.name.c_str());
       } else {
         QVERIFY2(w.evaluationResult() != nullptr, p.name.c_str());
         const auto& r = *w.evaluationResult();

@@ -41,7 +41,9 @@ struct SliderScale {
   double lo, hi;
   bool log;
   int toSlider(double v) const {
-    const double f = log ? (std::log(std::max(v, lo)) - std::log(lo)) / (std::log(hi) - std::log(lo)) : (v - lo) / (hi - lo);
+    const double f =
+        log ? (std::log(std::max(v, lo)) - std::log(lo)) / (std::log(hi) - std::log(lo))
+            : (v - lo) / (hi - lo);
     return static_cast<int>(std::lround(std::clamp(f, 0.0, 1.0) * kSliderSteps));
   }
   double fromSlider(int s) const {
@@ -53,7 +55,8 @@ SliderScale scaleFor(const core::filters::FilterParamInfo& p) {
   // The registry's range of sensible values where it gives one.
   const bool lo = std::isfinite(p.min_value), hi = std::isfinite(p.max_value);
   if (lo && hi && p.max_value > p.min_value) {
-    if (p.min_value > 0 && p.max_value / p.min_value >= 20.0) return {p.min_value, p.max_value, true};
+    if (p.min_value > 0 && p.max_value / p.min_value >= 20.0)
+      return {p.min_value, p.max_value, true};
     return {p.min_value, p.max_value, false};
   }
   if (p.default_value > 0) return {p.default_value / 20.0, p.default_value * 20.0, true};
@@ -64,7 +67,7 @@ SliderScale scaleFor(const core::filters::FilterParamInfo& p) {
 QColor ReplayFilterPanel::colour(const std::string& filter) {
   // Colours that stay apart from the sensor axes' red, green and blue.
   static const QColor palette[] = {QColor(230, 120, 20), QColor(140, 60, 170), QColor(0, 150, 150),
-                                   QColor(200, 50, 130), QColor(120, 90, 40), QColor(90, 110, 20),
+                                   QColor(200, 50, 130), QColor(120, 90, 40),  QColor(90, 110, 20),
                                    QColor(60, 60, 60),   QColor(30, 120, 210)};
   const auto names = core::replay::offeredFilters();
   const auto it = std::find(names.begin(), names.end(), filter);
@@ -89,7 +92,8 @@ ReplayFilterPanel::ReplayFilterPanel(QWidget* parent) : QWidget(parent) {
       for (const auto& p : info->params) params[p.name] = p.default_value;
   }
   // Every filter in view without scrolling.
-  m_list->setFixedHeight(std::max(18, m_list->sizeHintForRow(0)) * m_list->count() + 2 * m_list->frameWidth() + 4);
+  m_list->setFixedHeight(std::max(18, m_list->sizeHintForRow(0)) * m_list->count() +
+                         2 * m_list->frameWidth() + 4);
   connect(m_list, &QListWidget::itemChanged, this, [this] {
     if (!m_updating) emit changed();
   });
@@ -134,7 +138,8 @@ void ReplayFilterPanel::setChoices(const std::vector<core::replay::FilterChoice>
   for (int i = 0; i < m_list->count(); ++i) {
     QListWidgetItem* item = m_list->item(i);
     const std::string name = item->data(kNameRole).toString().toStdString();
-    const auto it = std::find_if(choices.begin(), choices.end(), [&](const auto& c) { return c.name == name; });
+    const auto it =
+        std::find_if(choices.begin(), choices.end(), [&](const auto& c) { return c.name == name; });
     item->setCheckState(it == choices.end() ? Qt::Unchecked : Qt::Checked);
     if (it != choices.end())
       for (const auto& [k, v] : it->params) m_params[name][k] = v;
@@ -144,7 +149,8 @@ void ReplayFilterPanel::setChoices(const std::vector<core::replay::FilterChoice>
   emit changed();
 }
 
-void ReplayFilterPanel::setParam(const std::string& filter, const std::string& param, double value) {
+void ReplayFilterPanel::setParam(const std::string& filter, const std::string& param,
+                                 double value) {
   m_params[filter][param] = value;
   if (filter == m_shown) showParams(filter);
   emit changed();
@@ -179,10 +185,12 @@ void ReplayFilterPanel::showParams(const std::string& filter) {
     hl->setContentsMargins(0, 0, 0, 0);
     auto* spin = new QDoubleSpinBox(row);
     spin->setDecimals(5);
-    spin->setRange(std::isfinite(p.min_value) ? p.min_value : 0.0, std::isfinite(p.max_value) ? p.max_value : 1e6);
+    spin->setRange(std::isfinite(p.min_value) ? p.min_value : 0.0,
+                   std::isfinite(p.max_value) ? p.max_value : 1e6);
     spin->setSingleStep(p.default_value > 0 ? p.default_value / 10.0 : 0.01);
     spin->setValue(value);
-    spin->setSuffix(p.unit.empty() ? QString() : QStringLiteral(" ") + QString::fromStdString(p.unit));
+    spin->setSuffix(p.unit.empty() ? QString()
+                                   : QStringLiteral(" ") + QString::fromStdString(p.unit));
     spin->setToolTip(QString::fromStdString(p.description));
     spin->setKeyboardTracking(false);
     spin->setMinimumWidth(130);
@@ -191,10 +199,12 @@ void ReplayFilterPanel::showParams(const std::string& filter) {
     slider->setRange(0, kSliderSteps);
     const SliderScale sc = scaleFor(p);
     slider->setValue(sc.toSlider(value));
-    slider->setToolTip((sc.log ? tr("logarithmic, %1 to %2") : tr("%1 to %2")).arg(sc.lo).arg(sc.hi));
+    slider->setToolTip(
+        (sc.log ? tr("logarithmic, %1 to %2") : tr("%1 to %2")).arg(sc.lo).arg(sc.hi));
     hl->addWidget(spin);
     hl->addWidget(slider, 1);
-    connect(slider, &QSlider::valueChanged, spin, [spin, sc](int s) { spin->setValue(sc.fromSlider(s)); });
+    connect(slider, &QSlider::valueChanged, spin,
+            [spin, sc](int s) { spin->setValue(sc.fromSlider(s)); });
     connect(spin, &QDoubleSpinBox::valueChanged, this, [this, filter, pname, slider, sc](double v) {
       {
         const QSignalBlocker block(slider);

@@ -1,5 +1,6 @@
 #include "ui/replay_tuning_panel.hpp"
 
+#include <qcustomplot.h>
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleSpinBox>
@@ -16,7 +17,6 @@
 #include <QSpinBox>
 #include <QVBoxLayout>
 #include <cmath>
-#include <qcustomplot.h>
 
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_loader.hpp"
@@ -25,7 +25,8 @@ namespace gimballab::ui {
 
 namespace ce = core::evaluation;
 
-ReplayTuningPanel::ReplayTuningPanel(QWidget* parent) : QWidget(parent), m_cancel(std::make_shared<std::atomic<bool>>(false)) {
+ReplayTuningPanel::ReplayTuningPanel(QWidget* parent)
+    : QWidget(parent), m_cancel(std::make_shared<std::atomic<bool>>(false)) {
   m_filter = new QComboBox(this);
   for (const auto& f : core::filters::listFilters())
     if (!f.params.empty()) m_filter->addItem(QString::fromStdString(f.name));
@@ -167,16 +168,21 @@ void ReplayTuningPanel::fillParams() {
   if (m_axis[0].param->count() < 2) m_two->setChecked(false);
 }
 
-void ReplayTuningPanel::setRecording(std::shared_ptr<const core::Recording> rec, const std::string& protocol) {
+void ReplayTuningPanel::setRecording(std::shared_ptr<const core::Recording> rec,
+                                     const std::string& protocol) {
   cancel();
   m_rec = std::move(rec);
   m_protocol = protocol;
-  const bool broad = m_rec && m_rec->ref_q_ES.size() == m_rec->n() && m_rec->movement.size() == m_rec->n();
+  const bool broad =
+      m_rec && m_rec->ref_q_ES.size() == m_rec->n() && m_rec->movement.size() == m_rec->n();
   m_metric->setCurrentIndex(broad || protocol.empty() ? 0 : 1);
-  m_status->setText(m_rec ? tr("Tunes on %1%2.")
-                                .arg(QFileInfo(QString::fromStdString(m_rec->source_path)).fileName(),
-                                     m_more.empty() ? QString() : tr(" and %n more", nullptr, static_cast<int>(m_more.size())))
-                          : QString());
+  m_status->setText(
+      m_rec
+          ? tr("Tunes on %1%2.")
+                .arg(QFileInfo(QString::fromStdString(m_rec->source_path)).fileName(),
+                     m_more.empty() ? QString()
+                                    : tr(" and %n more", nullptr, static_cast<int>(m_more.size())))
+          : QString());
 }
 
 void ReplayTuningPanel::addRecording(std::shared_ptr<const core::Recording> rec) {
@@ -189,7 +195,8 @@ ce::TuneRequest ReplayTuningPanel::request() const {
   r.filter = m_filter->currentText().toStdString();
   r.metric = m_metric->currentData().toString().toStdString();
   r.protocol = m_protocol;
-  r.init = r.metric == "broad" ? core::filters::InitMode::BroadFirst : core::filters::InitMode::Median100;
+  r.init = r.metric == "broad" ? core::filters::InitMode::BroadFirst
+                               : core::filters::InitMode::Median100;
   for (int k = 0; k < (m_two->isChecked() ? 2 : 1); ++k) {
     ce::TuneAxis a;
     a.param = m_axis[k].param->currentText().toStdString();
@@ -247,18 +254,24 @@ void ReplayTuningPanel::run() {
   m_cancelButton->setEnabled(true);
   m_use->setEnabled(false);
   m_progress->setValue(0);
-  m_status->setText(tr("Running %1 grid points on %n recording(s)…", nullptr, static_cast<int>(inputs.size()))
-                        .arg(req.axes.size() == 2 ? req.axes[0].n * req.axes[1].n : req.axes[0].n));
+  m_status->setText(
+      tr("Running %1 grid points on %n recording(s)…", nullptr, static_cast<int>(inputs.size()))
+          .arg(req.axes.size() == 2 ? req.axes[0].n * req.axes[1].n : req.axes[0].n));
   const std::uint64_t id = ++m_runId;
   QPointer<ReplayTuningPanel> self(this);
   m_worker = std::thread([self, id, req, inputs = std::move(inputs), cancelFlag = m_cancel] {
     const auto progress = [self, cancelFlag](std::size_t done, std::size_t total) {
       const int v = total ? static_cast<int>(1000 * done / total) : 0;
       QMetaObject::invokeMethod(
-          self.data(), [self, v] { if (self) self->m_progress->setValue(v); }, Qt::QueuedConnection);
+          self.data(),
+          [self, v] {
+            if (self) self->m_progress->setValue(v);
+          },
+          Qt::QueuedConnection);
       return !cancelFlag->load();
     };
-    auto result = std::make_shared<core::Result<ce::TuneResult>>(ce::tuneFilter(req, inputs, progress, cancelFlag.get()));
+    auto result = std::make_shared<core::Result<ce::TuneResult>>(
+        ce::tuneFilter(req, inputs, progress, cancelFlag.get()));
     QMetaObject::invokeMethod(
         self.data(),
         [self, id, result] {
@@ -293,13 +306,16 @@ void ReplayTuningPanel::showResult() {
   const ce::TuneResult& r = *m_result;
   const ce::TunePoint& best = r.grid[r.best];
   QString bestText;
-  for (const auto& [k, v] : best.params) bestText += QStringLiteral("%1 = %2  ").arg(QString::fromStdString(k)).arg(v, 0, 'g', 4);
+  for (const auto& [k, v] : best.params)
+    bestText += QStringLiteral("%1 = %2  ").arg(QString::fromStdString(k)).arg(v, 0, 'g', 4);
   m_status->setText(tr("Best: %1→ mean RMSE %2°").arg(bestText).arg(best.mean_rmse_deg, 0, 'f', 3));
   m_use->setEnabled(true);
   const auto logAxis = [](QCPAxis* ax, bool log) {
     ax->setScaleType(log ? QCPAxis::stLogarithmic : QCPAxis::stLinear);
-    if (log) ax->setTicker(QSharedPointer<QCPAxisTickerLog>(new QCPAxisTickerLog));
-    else ax->setTicker(QSharedPointer<QCPAxisTicker>(new QCPAxisTicker));
+    if (log)
+      ax->setTicker(QSharedPointer<QCPAxisTickerLog>(new QCPAxisTickerLog));
+    else
+      ax->setTicker(QSharedPointer<QCPAxisTicker>(new QCPAxisTicker));
   };
   const ce::TuneAxis& a0 = r.axes[0];
   m_plot->xAxis->setLabel(QString::fromStdString(a0.param));
@@ -328,7 +344,8 @@ void ReplayTuningPanel::showResult() {
     // A colour map has cells of equal size in its coordinates: log axes are drawn as log10.
     const auto coord = [](const ce::TuneAxis& a, double v) { return a.log ? std::log10(v) : v; };
     const auto axisLabel = [](const ce::TuneAxis& a) {
-      return a.log ? QStringLiteral("log10 %1").arg(QString::fromStdString(a.param)) : QString::fromStdString(a.param);
+      return a.log ? QStringLiteral("log10 %1").arg(QString::fromStdString(a.param))
+                   : QString::fromStdString(a.param);
     };
     logAxis(m_plot->xAxis, false);
     logAxis(m_plot->yAxis, false);
@@ -351,7 +368,8 @@ void ReplayTuningPanel::showResult() {
     auto* opt = m_plot->addGraph();
     opt->setData({coord(a0, best.params.at(a0.param))}, {coord(a1, best.params.at(a1.param))});
     opt->setLineStyle(QCPGraph::lsNone);
-    opt->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssStar, QPen(Qt::white, 2), QBrush(Qt::white), 16));
+    opt->setScatterStyle(
+        QCPScatterStyle(QCPScatterStyle::ssStar, QPen(Qt::white, 2), QBrush(Qt::white), 16));
     m_plot->rescaleAxes();
   }
   auto* label = new QCPItemText(m_plot);

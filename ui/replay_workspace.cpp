@@ -68,13 +68,14 @@ std::shared_ptr<const Env> vecEnvelope(const std::shared_ptr<const core::Recordi
 }
 
 std::vector<TimeSeriesPlot::Series> vecSeries(const std::shared_ptr<const core::Recording>& rec,
-                                              const std::vector<Eigen::Vector3d>& v, const QString& prefix,
-                                              double scale) {
+                                              const std::vector<Eigen::Vector3d>& v,
+                                              const QString& prefix, double scale) {
   std::vector<TimeSeriesPlot::Series> out;
   const QColor c[3] = {kX, kY, kZ};
   const char* axis[3] = {"_x", "_y", "_z"};
   for (int k = 0; k < 3; ++k)
-    if (auto e = vecEnvelope(rec, v, k, scale)) out.push_back({prefix + QLatin1String(axis[k]), c[k], e});
+    if (auto e = vecEnvelope(rec, v, k, scale))
+      out.push_back({prefix + QLatin1String(axis[k]), c[k], e});
   return out;
 }
 
@@ -107,10 +108,14 @@ std::vector<std::pair<double, double>> unscoredRuns(const core::Recording& r) {
 QColor statusColour(core::session::StepStatus s) {
   using core::session::StepStatus;
   switch (s) {
-    case StepStatus::kDone: return QColor(30, 130, 60);
-    case StepStatus::kSkipped: return QColor(190, 110, 0);
-    case StepStatus::kRedo: return QColor(180, 40, 40);
-    default: return QColor(90, 90, 90);
+    case StepStatus::kDone:
+      return QColor(30, 130, 60);
+    case StepStatus::kSkipped:
+      return QColor(190, 110, 0);
+    case StepStatus::kRedo:
+      return QColor(180, 40, 40);
+    default:
+      return QColor(90, 90, 90);
   }
 }
 }  // namespace
@@ -152,7 +157,8 @@ void ReplayWorkspace::buildUi() {
     m_clock.stepFrames(-1);
     updateCursorViews();
   });
-  m_playButton = tool(QStyle::SP_MediaPlay, tr("Play / pause (Space)"), [this] { m_clock.playing() ? pause() : play(); });
+  m_playButton = tool(QStyle::SP_MediaPlay, tr("Play / pause (Space)"),
+                      [this] { m_clock.playing() ? pause() : play(); });
   tool(QStyle::SP_MediaSeekForward, tr("One sample on (Right)"), [this] {
     m_clock.stepFrames(1);
     updateCursorViews();
@@ -194,20 +200,25 @@ void ReplayWorkspace::buildUi() {
   exportButton->setPopupMode(QToolButton::InstantPopup);
   auto* menu = new QMenu(exportButton);
   menu->addAction(tr("Selected range as recording CSV…"), this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, tr("Export range"), QString(), tr("Recording CSV (*.csv)"));
+    const QString path = QFileDialog::getSaveFileName(this, tr("Export range"), QString(),
+                                                      tr("Recording CSV (*.csv)"));
     if (path.isEmpty()) return;
-    if (auto r = exportRangeCsv(path); !r) QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
+    if (auto r = exportRangeCsv(path); !r)
+      QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
   });
   for (const QString& ext : {QStringLiteral("png"), QStringLiteral("svg"), QStringLiteral("pdf")})
     menu->addAction(tr("Every plot as %1…").arg(ext.toUpper()), this, [this, ext] {
       const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the plots"));
       if (dir.isEmpty()) return;
-      if (auto r = saveAllPlots(dir, ext); !r) QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
+      if (auto r = saveAllPlots(dir, ext); !r)
+        QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
     });
   menu->addAction(tr("3D view as PNG…"), this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, tr("3D view"), QString(), tr("PNG (*.png)"));
+    const QString path =
+        QFileDialog::getSaveFileName(this, tr("3D view"), QString(), tr("PNG (*.png)"));
     if (path.isEmpty()) return;
-    if (auto r = save3dView(path); !r) QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
+    if (auto r = save3dView(path); !r)
+      QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
   });
   exportButton->setMenu(menu);
   bl->addWidget(exportButton);
@@ -217,10 +228,12 @@ void ReplayWorkspace::buildUi() {
   m_plotLayout = new QVBoxLayout(m_plotHost);
   m_plotLayout->setContentsMargins(0, 0, 0, 0);
   m_plotLayout->setSpacing(2);
-  m_empty = new QLabel(tr("<h3>Nothing to replay yet</h3><p>Open a recording or a session file with <b>File › Open</b> "
-                          "(Ctrl+O): its signals, the orientation of the filters you choose and their errors appear "
-                          "here on one time line with the 3D view.</p>"),
-                       m_plotHost);
+  m_empty = new QLabel(
+      tr("<h3>Nothing to replay yet</h3><p>Open a recording or a session file with <b>File › "
+         "Open</b> "
+         "(Ctrl+O): its signals, the orientation of the filters you choose and their errors appear "
+         "here on one time line with the 3D view.</p>"),
+      m_plotHost);
   m_empty->setAlignment(Qt::AlignCenter);
   m_empty->setWordWrap(true);
   m_plotLayout->addWidget(m_empty);
@@ -254,7 +267,8 @@ void ReplayWorkspace::buildUi() {
   connect(m_filterPanel, &ReplayFilterPanel::changed, this, &ReplayWorkspace::scheduleRecompute);
   fl->addWidget(m_filterPanel, 1);
   m_metrics = new QTableWidget(0, 4, filtersTab);
-  m_metrics->setHorizontalHeaderLabels({tr("filter"), tr("RMSE (°)"), tr("scored"), tr("thesis (°)")});
+  m_metrics->setHorizontalHeaderLabels(
+      {tr("filter"), tr("RMSE (°)"), tr("scored"), tr("thesis (°)")});
   m_metrics->verticalHeader()->hide();
   m_metrics->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
   m_metrics->setEditTriggers(QAbstractItemView::NoEditTriggers);
@@ -270,7 +284,8 @@ void ReplayWorkspace::buildUi() {
   m_calApply->setEnabled(false);
   connect(m_calApply, &QCheckBox::toggled, this, [this](bool on) { setCalibrationApplied(on); });
   auto* fromStore = new QPushButton(tr("From store"), calBox);
-  fromStore->setToolTip(tr("The calibration of this sensor closest in time, from the calibration store"));
+  fromStore->setToolTip(
+      tr("The calibration of this sensor closest in time, from the calibration store"));
   connect(fromStore, &QPushButton::clicked, this, &ReplayWorkspace::calibrationFromStore);
   auto* fromFile = new QPushButton(tr("File…"), calBox);
   connect(fromFile, &QPushButton::clicked, this, &ReplayWorkspace::chooseCalibrationFile);
@@ -290,7 +305,8 @@ void ReplayWorkspace::buildUi() {
   m_sessionTab = new QWidget(m_side);
   auto* sl = new QVBoxLayout(m_sessionTab);
   m_steps = new QTableWidget(0, 6, m_sessionTab);
-  m_steps->setHorizontalHeaderLabels({tr("step"), tr("rep"), tr("status"), tr("from (s)"), tr("to (s)"), tr("note")});
+  m_steps->setHorizontalHeaderLabels(
+      {tr("step"), tr("rep"), tr("status"), tr("from (s)"), tr("to (s)"), tr("note")});
   m_steps->verticalHeader()->hide();
   m_steps->horizontalHeader()->setStretchLastSection(true);
   m_steps->setSelectionBehavior(QAbstractItemView::SelectRows);
@@ -318,7 +334,8 @@ void ReplayWorkspace::buildUi() {
   connect(m_tuning, &ReplayTuningPanel::useParameters, this,
           [this](const std::string& filter, const std::map<std::string, double>& params) {
             auto choices = m_filterPanel->choices();
-            auto it = std::find_if(choices.begin(), choices.end(), [&](const auto& c) { return c.name == filter; });
+            auto it = std::find_if(choices.begin(), choices.end(),
+                                   [&](const auto& c) { return c.name == filter; });
             if (it == choices.end()) {
               choices.push_back({filter, {}});
               it = std::prev(choices.end());
@@ -435,7 +452,9 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
   // The summary.
   const core::Recording& r = *m_work;
   auto row = [](const QString& k, const QString& v) {
-    return QStringLiteral("<tr><td style='color:#555; padding-right:10px'>%1</td><td><b>%2</b></td></tr>").arg(k, v.toHtmlEscaped());
+    return QStringLiteral(
+               "<tr><td style='color:#555; padding-right:10px'>%1</td><td><b>%2</b></td></tr>")
+        .arg(k, v.toHtmlEscaped());
   };
   QString html = QStringLiteral("<table>");
   html += row(tr("File"), QFileInfo(QString::fromStdString(r.source_path)).fileName());
@@ -444,16 +463,19 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
   html += row(tr("Rate"), tr("%1 Hz").arg(r.rate_hz, 0, 'g', 6));
   html += row(tr("Samples"), QString::number(r.n()));
   html += row(tr("Duration"), tr("%1 s").arg(r.duration_s(), 0, 'f', 2));
-  html += row(tr("Units"), QStringLiteral("acc %1 · gyr %2").arg(pretty(r.units.acc), pretty(r.units.gyr)));
+  html += row(tr("Units"),
+              QStringLiteral("acc %1 · gyr %2").arg(pretty(r.units.acc), pretty(r.units.gyr)));
   html += row(tr("Reference"), QString::fromLatin1(cr::referenceLabel(m_reference)));
   if (m_session) {
     html += row(tr("Protocol"), QString::fromStdString(m_session->protocol_name));
     html += row(tr("Steps"), QString::number(m_session->rows.size()));
   }
   html += QStringLiteral("</table>");
-  for (const QString& p : problems) html += QStringLiteral("<p style='color:#a33'>%1</p>").arg(p.toHtmlEscaped());
+  for (const QString& p : problems)
+    html += QStringLiteral("<p style='color:#a33'>%1</p>").arg(p.toHtmlEscaped());
   for (const auto& w : r.warnings)
-    html += QStringLiteral("<p style='color:#a60'>%1</p>").arg(QString::fromStdString(w.message).toHtmlEscaped());
+    html += QStringLiteral("<p style='color:#a60'>%1</p>")
+                .arg(QString::fromStdString(w.message).toHtmlEscaped());
   m_info->setText(html);
   m_side->setTabEnabled(m_side->indexOf(m_sessionTab), m_session != nullptr);
   m_status = problems.join(QLatin1Char('\n'));
@@ -469,12 +491,16 @@ void ReplayWorkspace::rebuildSignalPlots() {
   const bool gyrDeg = rec->units.gyr == "rad/s";
   m_acc->setValueLabel(tr("acc (%1)").arg(pretty(rec->units.acc)));
   m_gyr->setValueLabel(tr("gyr (%1)").arg(gyrDeg ? QStringLiteral("°/s") : pretty(rec->units.gyr)));
-  const bool keep = m_acc->isVisible() && m_acc->pointsLoaded() > 0 && m_acc->timeRangeUpper() <= rec->t_s.back() + 1.0;
+  const bool keep = m_acc->isVisible() && m_acc->pointsLoaded() > 0 &&
+                    m_acc->timeRangeUpper() <= rec->t_s.back() + 1.0;
   m_acc->setSeries(vecSeries(rec, rec->acc_m_s2, QStringLiteral("acc"), 1.0), keep);
-  m_gyr->setSeries(vecSeries(rec, rec->gyr_rad_s, QStringLiteral("gyr"), gyrDeg ? core::math::kDegPerRad : 1.0), keep);
+  m_gyr->setSeries(
+      vecSeries(rec, rec->gyr_rad_s, QStringLiteral("gyr"), gyrDeg ? core::math::kDegPerRad : 1.0),
+      keep);
   const bool hasMag = rec->mag_uT.size() == rec->n() && rec->n() > 0;
   if (hasMag) {
-    m_mag->setValueLabel(tr("mag (%1)").arg(rec->format == "hdf5-broad" ? QStringLiteral("µT") : tr("raw")));
+    m_mag->setValueLabel(
+        tr("mag (%1)").arg(rec->format == "hdf5-broad" ? QStringLiteral("µT") : tr("raw")));
     m_mag->setSeries(vecSeries(rec, rec->mag_uT, QStringLiteral("mag"), 1.0), keep);
   } else {
     m_mag->setSeries({});
@@ -496,16 +522,18 @@ void ReplayWorkspace::applyBands(TimeSeriesPlot* plot) {
       bool isStatic = true;
       if (m_session->protocol && r.step < m_session->protocol->steps.size())
         isStatic = m_session->protocol->steps[r.step].kind == core::protocols::StepKind::Static;
-      plot->addBand(r.t0_s, r.t1_s, QString::fromStdString(r.id), isStatic ? QColor(70, 120, 200) : QColor(230, 140, 30));
+      plot->addBand(r.t0_s, r.t1_s, QString::fromStdString(r.id),
+                    isStatic ? QColor(70, 120, 200) : QColor(230, 140, 30));
     }
   } else {
     for (const auto& s : m_work->sections)
       if (s.start < m_work->n() && s.end > s.start)
-        plot->addBand(m_work->t_s[s.start], m_work->t_s[std::min(s.end, m_work->n()) - 1], QString::fromStdString(s.label),
-                      QColor(70, 120, 200));
+        plot->addBand(m_work->t_s[s.start], m_work->t_s[std::min(s.end, m_work->n()) - 1],
+                      QString::fromStdString(s.label), QColor(70, 120, 200));
   }
   if (plot == m_error)
-    for (const auto& [a, b] : unscoredRuns(*m_work)) plot->addBand(a, b, QString(), QColor(150, 150, 150));
+    for (const auto& [a, b] : unscoredRuns(*m_work))
+      plot->addBand(a, b, QString(), QColor(150, 150, 150));
   plot->setSelection(m_selA, m_selB);
 }
 
@@ -531,18 +559,29 @@ void ReplayWorkspace::rebuildSessionPanel() {
   }
   m_steps->resizeColumnsToContents();
   for (const auto& e : m_session->log) {
-    const QString when = std::isfinite(e.t_s) ? QStringLiteral("%1 s").arg(e.t_s, 0, 'f', 2) : QStringLiteral("–");
-    auto* item = new QListWidgetItem(QStringLiteral("%1  [%2]  %3").arg(when, QLatin1String(cr::logKindName(e.kind)),
-                                                                    QString::fromStdString(e.text)),
-                                     m_log);
+    const QString when =
+        std::isfinite(e.t_s) ? QStringLiteral("%1 s").arg(e.t_s, 0, 'f', 2) : QStringLiteral("–");
+    auto* item = new QListWidgetItem(
+        QStringLiteral("%1  [%2]  %3")
+            .arg(when, QLatin1String(cr::logKindName(e.kind)), QString::fromStdString(e.text)),
+        m_log);
     item->setData(Qt::UserRole, e.t_s);
     switch (e.kind) {
-      case cr::LogKind::Redo: item->setForeground(QColor(180, 40, 40)); break;
-      case cr::LogKind::Skip: item->setForeground(QColor(190, 110, 0)); break;
+      case cr::LogKind::Redo:
+        item->setForeground(QColor(180, 40, 40));
+        break;
+      case cr::LogKind::Skip:
+        item->setForeground(QColor(190, 110, 0));
+        break;
       case cr::LogKind::Gap:
-      case cr::LogKind::Warning: item->setForeground(QColor(160, 90, 0)); break;
-      case cr::LogKind::Event: item->setForeground(QColor(60, 60, 140)); break;
-      case cr::LogKind::Step: break;
+      case cr::LogKind::Warning:
+        item->setForeground(QColor(160, 90, 0));
+        break;
+      case cr::LogKind::Event:
+        item->setForeground(QColor(60, 60, 140));
+        break;
+      case cr::LogKind::Step:
+        break;
     }
   }
 }
@@ -569,7 +608,8 @@ void ReplayWorkspace::recompute() {
     m_runs.cancelAll();
     m_pending = false;
     m_tracks.clear();
-    m_status = tr("The filters need acc in m/s² and gyr in rad/s: this recording is in %1 / %2. Apply a calibration.")
+    m_status = tr("The filters need acc in m/s² and gyr in rad/s: this recording is in %1 / %2. "
+                  "Apply a calibration.")
                    .arg(pretty(m_work->units.acc), pretty(m_work->units.gyr));
     m_statusLabel->setText(m_status);
     rebuildTrackPlots();
@@ -592,21 +632,25 @@ void ReplayWorkspace::recompute() {
   // BROAD trials start as `broad` does (first acc and mag sample, ENU heading), so that its
   // RMSE is reproduced and 6D ghosts share the optical reference's heading; else the thesis'
   // median of the first 100 samples.
-  const auto init = m_reference == cr::ReferenceKind::Broad ? core::filters::InitMode::BroadFirst : core::filters::InitMode::Median100;
+  const auto init = m_reference == cr::ReferenceKind::Broad ? core::filters::InitMode::BroadFirst
+                                                            : core::filters::InitMode::Median100;
   QPointer<ReplayWorkspace> self(this);
-  m_wanted = m_runs.submit(m_work, m_session, missing, init,
-                           [self](std::uint64_t gen, core::Result<std::vector<cr::FilterTrack>> result) {
-                             auto shared = std::make_shared<core::Result<std::vector<cr::FilterTrack>>>(std::move(result));
-                             QMetaObject::invokeMethod(
-                                 self.data(),
-                                 [self, gen, shared] {
-                                   if (self) self->onRuns(gen, std::move(*shared));
-                                 },
-                                 Qt::QueuedConnection);
-                           });
+  m_wanted = m_runs.submit(
+      m_work, m_session, missing, init,
+      [self](std::uint64_t gen, core::Result<std::vector<cr::FilterTrack>> result) {
+        auto shared =
+            std::make_shared<core::Result<std::vector<cr::FilterTrack>>>(std::move(result));
+        QMetaObject::invokeMethod(
+            self.data(),
+            [self, gen, shared] {
+              if (self) self->onRuns(gen, std::move(*shared));
+            },
+            Qt::QueuedConnection);
+      });
 }
 
-void ReplayWorkspace::onRuns(std::uint64_t generation, core::Result<std::vector<cr::FilterTrack>> result) {
+void ReplayWorkspace::onRuns(std::uint64_t generation,
+                             core::Result<std::vector<cr::FilterTrack>> result) {
   if (generation != 0 && generation != m_wanted) return;  // a stale run
   m_pending = false;
   if (!result) {
@@ -633,7 +677,8 @@ void ReplayWorkspace::onRuns(std::uint64_t generation, core::Result<std::vector<
 #endif
   m_status = m_tracks.empty() ? tr("Choose filters to compare in the list above.") : QString();
   if (m_runs.cancelledRuns() > 0 && !m_tracks.empty())
-    m_status = tr("%n outdated run(s) cancelled", nullptr, static_cast<int>(m_runs.cancelledRuns()));
+    m_status =
+        tr("%n outdated run(s) cancelled", nullptr, static_cast<int>(m_runs.cancelledRuns()));
   m_statusLabel->setText(m_status);
   rebuildTrackPlots();
   updateMetrics();
@@ -678,19 +723,25 @@ void ReplayWorkspace::rebuildTrackPlots() {
         const QString names[3] = {tr("roll"), tr("pitch"), tr("yaw")};
         const QColor cols[3] = {kX, kY, kZ};
         for (int a = 0; a < 3; ++a)
-          s.push_back({names[a], cols[a], std::make_shared<Env>(rec->t_s, Env::Channel{(*e)[static_cast<std::size_t>(a)].data(), 1, 1.0}, e)});
+          s.push_back(
+              {names[a], cols[a],
+               std::make_shared<Env>(
+                   rec->t_s, Env::Channel{(*e)[static_cast<std::size_t>(a)].data(), 1, 1.0}, e)});
         p->setValueLabel(tr("Euler ZYX (°)"));
       } else {
         const double* base = tr_->q_ES.front().coeffs().data();  // x, y, z, w per sample
-        const QString names[4] = {QStringLiteral("q_w"), QStringLiteral("q_x"), QStringLiteral("q_y"), QStringLiteral("q_z")};
+        const QString names[4] = {QStringLiteral("q_w"), QStringLiteral("q_x"),
+                                  QStringLiteral("q_y"), QStringLiteral("q_z")};
         const int offs[4] = {3, 0, 1, 2};
         const QColor cols[4] = {kW, kX, kY, kZ};
         for (int a = 0; a < 4; ++a)
-          s.push_back({names[a], cols[a], std::make_shared<Env>(rec->t_s, Env::Channel{base + offs[a], 4, 1.0}, tr_)});
+          s.push_back({names[a], cols[a],
+                       std::make_shared<Env>(rec->t_s, Env::Channel{base + offs[a], 4, 1.0}, tr_)});
         p->setValueLabel(tr("q_ES"));
       }
     }
-    p->setTitle(tr("%1 · orientation").arg(QString::fromStdString(tr_->choice.name)), c.darker(120));
+    p->setTitle(tr("%1 · orientation").arg(QString::fromStdString(tr_->choice.name)),
+                c.darker(120));
     p->setSeries(s, true);
     p->setTimeRange(t0, t1);
     p->fitValueAxis();
@@ -700,7 +751,8 @@ void ReplayWorkspace::rebuildTrackPlots() {
   std::vector<TimeSeriesPlot::Series> es;
   for (const auto& t : m_tracks)
     if (t->error_deg.size() == rec->n() && t->n_scored > 0)
-      es.push_back({QString::fromStdString(t->choice.name), ReplayFilterPanel::colour(t->choice.name),
+      es.push_back({QString::fromStdString(t->choice.name),
+                    ReplayFilterPanel::colour(t->choice.name),
                     std::make_shared<Env>(rec->t_s, Env::Channel{t->error_deg.data(), 1, 1.0}, t)});
   m_error->setTitle(tr("Error · %1").arg(QString::fromLatin1(cr::referenceLabel(m_reference))));
   m_error->setSeries(es, true);
@@ -724,11 +776,15 @@ void ReplayWorkspace::updateMetrics() {
   QString legend;
   for (const auto& t : m_tracks)
     legend += QStringLiteral("<span style='color:%1'>&#9632;</span>&nbsp;%2&nbsp;&nbsp; ")
-                  .arg(ReplayFilterPanel::colour(t->choice.name).name(), QString::fromStdString(t->choice.name));
+                  .arg(ReplayFilterPanel::colour(t->choice.name).name(),
+                       QString::fromStdString(t->choice.name));
   const bool gimbal = m_view->apparatus() != widgets::Apparatus::Sensor;
-  const bool solid = !gimbal && (m_work && (m_work->true_q_ES.size() == m_work->n() || m_work->ref_q_ES.size() == m_work->n()));
+  const bool solid = !gimbal && (m_work && (m_work->true_q_ES.size() == m_work->n() ||
+                                            m_work->ref_q_ES.size() == m_work->n()));
   m_ghostLegend->setText(tr("<small>%1%2</small>")
-                             .arg(gimbal ? tr("gimbal at the step's setting · ghosts: ") : solid ? tr("solid: reference · ghosts: ") : tr("ghosts: "),
+                             .arg(gimbal  ? tr("gimbal at the step's setting · ghosts: ")
+                                  : solid ? tr("solid: reference · ghosts: ")
+                                          : tr("ghosts: "),
                                   legend.isEmpty() ? tr("none") : legend));
   m_metrics->setRowCount(static_cast<int>(m_tracks.size()));
   const QString refTip = QString::fromLatin1(cr::referenceLabel(m_reference));
@@ -740,13 +796,20 @@ void ReplayWorkspace::updateMetrics() {
     auto* name = new QTableWidgetItem(QString::fromStdString(t.choice.name));
     name->setForeground(ReplayFilterPanel::colour(t.choice.name).darker(110));
     m_metrics->setItem(row, 0, name);
-    m_metrics->setItem(row, 1, new QTableWidgetItem(std::isfinite(t.rmse_deg) ? QString::number(t.rmse_deg, 'f', 3) : QStringLiteral("–")));
+    m_metrics->setItem(
+        row, 1,
+        new QTableWidgetItem(std::isfinite(t.rmse_deg) ? QString::number(t.rmse_deg, 'f', 3)
+                                                       : QStringLiteral("–")));
     m_metrics->item(row, 1)->setToolTip(refTip);
     m_metrics->setItem(row, 2, new QTableWidgetItem(QString::number(t.n_scored)));
-    m_metrics->setItem(row, 3, new QTableWidgetItem(t.thesis_rmse_deg ? QString::number(*t.thesis_rmse_deg, 'f', 3) : QStringLiteral("–")));
+    m_metrics->setItem(
+        row, 3,
+        new QTableWidgetItem(t.thesis_rmse_deg ? QString::number(*t.thesis_rmse_deg, 'f', 3)
+                                               : QStringLiteral("–")));
     if (t.thesis_rmse_deg) {
       anyThesis = true;
-      m_metrics->item(row, 3)->setToolTip(tr("RMSE over the steps of the %1 method's error angle").arg(QString::fromStdString(t.thesis_method)));
+      m_metrics->item(row, 3)->setToolTip(tr("RMSE over the steps of the %1 method's error angle")
+                                              .arg(QString::fromStdString(t.thesis_method)));
     }
   }
   m_metrics->setColumnHidden(3, !anyThesis);
@@ -801,7 +864,9 @@ void ReplayWorkspace::updateCursorViews() {
   if (m_session) {
     if (const auto row = m_session->rowAt(t)) {
       const auto& r = m_session->rows[*row];
-      step = tr(" · step <b>%1</b> (repetition %2)").arg(QString::fromStdString(r.id)).arg(r.repetition + 1);
+      step = tr(" · step <b>%1</b> (repetition %2)")
+                 .arg(QString::fromStdString(r.id))
+                 .arg(r.repetition + 1);
       if (m_steps->currentRow() != static_cast<int>(*row)) {
         const QSignalBlocker block(m_steps);
         m_steps->setCurrentCell(static_cast<int>(*row), 0);
@@ -809,7 +874,9 @@ void ReplayWorkspace::updateCursorViews() {
     }
   }
   QString extra;
-  if (m_clock.loop()) extra = tr(" · loop %1–%2 s").arg(fmtTime(m_clock.loop()->first), fmtTime(m_clock.loop()->second));
+  if (m_clock.loop())
+    extra =
+        tr(" · loop %1–%2 s").arg(fmtTime(m_clock.loop()->first), fmtTime(m_clock.loop()->second));
   m_timeLabel->setText(tr("<b>%1 s</b> of %2 s · sample %3%4%5")
                            .arg(fmtTime(t), QString::number(m_clock.end(), 'f', 1))
                            .arg(m_clock.sample())
@@ -825,7 +892,8 @@ void ReplayWorkspace::update3d() {
   for (const auto& t : m_tracks) {
     if (i >= t->q_ES.size()) continue;
     const QColor c = ReplayFilterPanel::colour(t->choice.name);
-    ghosts.push_back({(t->heading_align * t->q_ES[i]).normalized(), c.redF(), c.greenF(), c.blueF()});
+    ghosts.push_back(
+        {(t->heading_align * t->q_ES[i]).normalized(), c.redF(), c.greenF(), c.blueF()});
   }
   if (m_session && m_session->protocol) {
     if (const auto d = m_session->dialsAt(m_clock.cursor())) m_view->setDials(*d);
@@ -833,7 +901,8 @@ void ReplayWorkspace::update3d() {
     // The reference where there is one: the sensor as it really was.
     std::optional<core::math::Quat> ref;
     if (m_work->true_q_ES.size() == m_work->n()) ref = m_work->true_q_ES[i];
-    if (m_work->ref_q_ES.size() == m_work->n() && std::isfinite(m_work->ref_q_ES[i].w())) ref = m_work->ref_q_ES[i];
+    if (m_work->ref_q_ES.size() == m_work->n() && std::isfinite(m_work->ref_q_ES[i].w()))
+      ref = m_work->ref_q_ES[i];
     m_view->setSensorPose(ref);
   }
   m_view->setGhosts(ghosts);
@@ -888,13 +957,27 @@ void ReplayWorkspace::keyPressEvent(QKeyEvent* e) {
   const bool shift = e->modifiers().testFlag(Qt::ShiftModifier);
   const double rate = m_work && m_work->rate_hz > 0 ? m_work->rate_hz : 100.0;
   switch (e->key()) {
-    case Qt::Key_Space: m_clock.playing() ? pause() : play(); break;
-    case Qt::Key_Left: m_clock.stepFrames(shift ? -static_cast<long>(std::lround(rate)) : -1); break;
-    case Qt::Key_Right: m_clock.stepFrames(shift ? static_cast<long>(std::lround(rate)) : 1); break;
-    case Qt::Key_PageUp: m_clock.jumpPrevious(m_marks); break;
-    case Qt::Key_PageDown: m_clock.jumpNext(m_marks); break;
-    case Qt::Key_Home: m_clock.seek(m_clock.begin()); break;
-    case Qt::Key_End: m_clock.seek(m_clock.end()); break;
+    case Qt::Key_Space:
+      m_clock.playing() ? pause() : play();
+      break;
+    case Qt::Key_Left:
+      m_clock.stepFrames(shift ? -static_cast<long>(std::lround(rate)) : -1);
+      break;
+    case Qt::Key_Right:
+      m_clock.stepFrames(shift ? static_cast<long>(std::lround(rate)) : 1);
+      break;
+    case Qt::Key_PageUp:
+      m_clock.jumpPrevious(m_marks);
+      break;
+    case Qt::Key_PageDown:
+      m_clock.jumpNext(m_marks);
+      break;
+    case Qt::Key_Home:
+      m_clock.seek(m_clock.begin());
+      break;
+    case Qt::Key_End:
+      m_clock.seek(m_clock.end());
+      break;
     case Qt::Key_Plus:
     case Qt::Key_Equal:
       m_clock.faster();
@@ -904,17 +987,32 @@ void ReplayWorkspace::keyPressEvent(QKeyEvent* e) {
       m_clock.slower();
       m_speed->setValue(m_clock.speed());
       break;
-    case Qt::Key_I: setSelection(m_clock.cursor(), std::isfinite(m_selB) && m_selB > m_clock.cursor() ? m_selB : kNaN); break;
-    case Qt::Key_O: setSelection(std::isfinite(m_selA) ? m_selA : m_clock.begin(), m_clock.cursor()); break;
-    case Qt::Key_L: setLoop(!m_clock.loop().has_value()); break;
-    case Qt::Key_Z: zoomToSelection(); break;
-    case Qt::Key_A: showAllTime(); break;
-    case Qt::Key_Q: setEuler(!m_euler); break;
+    case Qt::Key_I:
+      setSelection(m_clock.cursor(),
+                   std::isfinite(m_selB) && m_selB > m_clock.cursor() ? m_selB : kNaN);
+      break;
+    case Qt::Key_O:
+      setSelection(std::isfinite(m_selA) ? m_selA : m_clock.begin(), m_clock.cursor());
+      break;
+    case Qt::Key_L:
+      setLoop(!m_clock.loop().has_value());
+      break;
+    case Qt::Key_Z:
+      zoomToSelection();
+      break;
+    case Qt::Key_A:
+      showAllTime();
+      break;
+    case Qt::Key_Q:
+      setEuler(!m_euler);
+      break;
     case Qt::Key_Escape:
       setSelection(kNaN, kNaN);
       setLoop(false);
       break;
-    default: QWidget::keyPressEvent(e); return;
+    default:
+      QWidget::keyPressEvent(e);
+      return;
   }
   ensureCursorVisible();
   updateCursorViews();
@@ -932,13 +1030,16 @@ std::vector<TimeSeriesPlot*> ReplayWorkspace::plots() const {
   return out;
 }
 
-TimeSeriesPlot* ReplayWorkspace::orientationPlot(std::size_t k) const { return k < m_oriPlots.size() ? m_oriPlots[k] : nullptr; }
+TimeSeriesPlot* ReplayWorkspace::orientationPlot(std::size_t k) const {
+  return k < m_oriPlots.size() ? m_oriPlots[k] : nullptr;
+}
 
 QString ReplayWorkspace::statusText() const { return m_status; }
 
 // ---- Calibration ----------------------------------------------------------------------------
 
-core::Result<void> ReplayWorkspace::setCalibration(std::optional<core::calibration::CalibrationInfo> cal, const QString& label) {
+core::Result<void> ReplayWorkspace::setCalibration(
+    std::optional<core::calibration::CalibrationInfo> cal, const QString& label) {
   if (!m_original) return core::fail(core::ErrorKind::State, "no recording open");
   if (cal) {
     auto applied = core::calibration::applyCalibration(*m_original, *cal);
@@ -990,7 +1091,8 @@ void ReplayWorkspace::setCalibrationApplied(bool on) {
 }
 
 void ReplayWorkspace::chooseCalibrationFile() {
-  const QString path = QFileDialog::getOpenFileName(this, tr("Calibration"), QString(), tr("Calibration JSON (*.json)"));
+  const QString path = QFileDialog::getOpenFileName(this, tr("Calibration"), QString(),
+                                                    tr("Calibration JSON (*.json)"));
   if (path.isEmpty()) return;
   auto read = core::calibration::readCalibrationFile(path.toStdString());
   if (!read) {
@@ -1004,12 +1106,14 @@ void ReplayWorkspace::chooseCalibrationFile() {
 void ReplayWorkspace::calibrationFromStore() {
   if (!m_original) return;
   const QString root = QSettings()
-                           .value(QStringLiteral("calibration/storeRoot"), QDir::home().filePath(QStringLiteral("GimbalLab/calibrations")))
+                           .value(QStringLiteral("calibration/storeRoot"),
+                                  QDir::home().filePath(QStringLiteral("GimbalLab/calibrations")))
                            .toString();
   const core::calibration::CalibrationStore store(root.toStdString());
   auto found = store.closestForRecording(*m_original);
   if (!found) {
-    QMessageBox::information(this, tr("Calibration"), QString::fromStdString(found.error().message));
+    QMessageBox::information(this, tr("Calibration"),
+                             QString::fromStdString(found.error().message));
     return;
   }
   auto read = core::calibration::readCalibrationFile(found->path);
@@ -1017,7 +1121,10 @@ void ReplayWorkspace::calibrationFromStore() {
     QMessageBox::warning(this, tr("Calibration"), QString::fromStdString(read.error().message));
     return;
   }
-  if (auto r = setCalibration(read->info, tr("store: %1").arg(QFileInfo(QString::fromStdString(found->path)).fileName())); !r)
+  if (auto r = setCalibration(
+          read->info,
+          tr("store: %1").arg(QFileInfo(QString::fromStdString(found->path)).fileName()));
+      !r)
     QMessageBox::warning(this, tr("Calibration"), QString::fromStdString(r.error().message));
 }
 
@@ -1034,7 +1141,9 @@ core::Result<void> ReplayWorkspace::exportRangeCsv(const QString& path) const {
   const auto& t = m_work->t_s;
   const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), a) - t.begin());
   const auto last = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), b) - t.begin());
-  if (last <= first) return core::fail(core::ErrorKind::Usage, "the range " + std::to_string(a) + " .. " + std::to_string(b) + " s holds no samples");
+  if (last <= first)
+    return core::fail(core::ErrorKind::Usage, "the range " + std::to_string(a) + " .. " +
+                                                  std::to_string(b) + " s holds no samples");
   std::vector<cr::FilterTrack> tracks;
   for (const auto& tr_ : m_tracks) tracks.push_back(*tr_);
   const core::Recording out = cr::exportRange(*m_work, first, last, tracks);
@@ -1064,20 +1173,26 @@ core::Result<void> ReplayWorkspace::savePlot(TimeSeriesPlot* plot, const QString
       ok = painter.end();
     }
   } else {
-    return core::fail(core::ErrorKind::Usage, path.toStdString() + ": the plot is saved as .png, .svg or .pdf");
+    return core::fail(core::ErrorKind::Usage,
+                      path.toStdString() + ": the plot is saved as .png, .svg or .pdf");
   }
   if (!ok) return core::fail(core::ErrorKind::Io, path.toStdString() + ": cannot write the plot");
   return {};
 }
 
-core::Result<QStringList> ReplayWorkspace::saveAllPlots(const QString& dir, const QString& ext) const {
+core::Result<QStringList> ReplayWorkspace::saveAllPlots(const QString& dir,
+                                                        const QString& ext) const {
   QStringList files;
   QDir d(dir);
-  if (!d.exists() && !QDir().mkpath(dir)) return core::fail(core::ErrorKind::Io, dir.toStdString() + ": cannot create the folder");
-  std::vector<std::pair<TimeSeriesPlot*, QString>> all{{m_acc, QStringLiteral("acc")}, {m_gyr, QStringLiteral("gyr")}};
+  if (!d.exists() && !QDir().mkpath(dir))
+    return core::fail(core::ErrorKind::Io, dir.toStdString() + ": cannot create the folder");
+  std::vector<std::pair<TimeSeriesPlot*, QString>> all{{m_acc, QStringLiteral("acc")},
+                                                       {m_gyr, QStringLiteral("gyr")}};
   if (!m_mag->isHidden()) all.emplace_back(m_mag, QStringLiteral("mag"));
   for (std::size_t k = 0; k < m_oriPlots.size() && k < m_tracks.size(); ++k)
-    all.emplace_back(m_oriPlots[k], QStringLiteral("orientation_%1_%2").arg(k + 1).arg(QString::fromStdString(m_tracks[k]->choice.name)));
+    all.emplace_back(m_oriPlots[k], QStringLiteral("orientation_%1_%2")
+                                        .arg(k + 1)
+                                        .arg(QString::fromStdString(m_tracks[k]->choice.name)));
   if (!m_error->isHidden()) all.emplace_back(m_error, QStringLiteral("error"));
   for (const auto& [plot, name] : all) {
     const QString path = d.filePath(name + QLatin1Char('.') + ext);
@@ -1090,7 +1205,8 @@ core::Result<QStringList> ReplayWorkspace::saveAllPlots(const QString& dir, cons
 core::Result<void> ReplayWorkspace::save3dView(const QString& path) const {
   m_view->render();
   const QImage img = m_view->grabFramebuffer();
-  if (img.isNull() || !img.save(path, "PNG")) return core::fail(core::ErrorKind::Io, path.toStdString() + ": cannot write the 3D view");
+  if (img.isNull() || !img.save(path, "PNG"))
+    return core::fail(core::ErrorKind::Io, path.toStdString() + ": cannot write the 3D view");
   return {};
 }
 

@@ -68,7 +68,9 @@ class ReplayWorkspace : public QWidget {
   void setFilters(const std::vector<core::replay::FilterChoice>& filters);
   std::vector<core::replay::FilterChoice> filters() const;
   /// Results of the runs shown now, in the order of filters().
-  const std::vector<std::shared_ptr<const core::replay::FilterTrack>>& tracks() const { return m_tracks; }
+  const std::vector<std::shared_ptr<const core::replay::FilterTrack>>& tracks() const {
+    return m_tracks;
+  }
   /// True while a recomputation runs.
   bool computing() const { return m_pending; }
   /// Runs stopped because a newer change came.
@@ -89,7 +91,8 @@ class ReplayWorkspace : public QWidget {
   bool euler() const { return m_euler; }
 
   /// Applies a calibration to the recording (nullopt: none); filters run again.
-  core::Result<void> setCalibration(std::optional<core::calibration::CalibrationInfo> cal, const QString& label = {});
+  core::Result<void> setCalibration(std::optional<core::calibration::CalibrationInfo> cal,
+                                    const QString& label = {});
   /// Toggles the calibration set last (no effect without one).
   void setCalibrationApplied(bool on);
 
@@ -135,7 +138,8 @@ class ReplayWorkspace : public QWidget {
   void rebuildSessionPanel();
   void scheduleRecompute();
   void recompute();
-  void onRuns(std::uint64_t generation, core::Result<std::vector<core::replay::FilterTrack>> result);
+  void onRuns(std::uint64_t generation,
+              core::Result<std::vector<core::replay::FilterTrack>> result);
   void updateCursorViews();
   void update3d();
   void updateMetrics();
@@ -167,7 +171,8 @@ class ReplayWorkspace : public QWidget {
   std::uint64_t m_wanted = 0;
   bool m_pending = false;
   QTimer m_debounce;
-  std::map<std::string, std::shared_ptr<const core::replay::FilterTrack>> m_cache;  // key: name + params
+  std::map<std::string, std::shared_ptr<const core::replay::FilterTrack>>
+      m_cache;  // key: name + params
   std::vector<std::shared_ptr<const core::replay::FilterTrack>> m_tracks;
   QString m_status;
 

@@ -95,7 +95,8 @@ double ReplayClock::advance(double wall_dt_s) {
   double t = m_cursor + wall_dt_s * m_speed;
   if (m_loop) {
     const double len = m_loop->second - m_loop->first;
-    if (t >= m_loop->second || t < m_loop->first) t = m_loop->first + std::fmod(std::max(0.0, t - m_loop->first), len);
+    if (t >= m_loop->second || t < m_loop->first)
+      t = m_loop->first + std::fmod(std::max(0.0, t - m_loop->first), len);
   } else if (t >= end()) {
     t = end();
     m_playing = false;
@@ -129,12 +130,18 @@ bool ReplayClock::jumpPrevious(std::span<const double> marks) {
 
 const char* logKindName(LogKind k) {
   switch (k) {
-    case LogKind::Step: return "step";
-    case LogKind::Redo: return "redo";
-    case LogKind::Skip: return "skip";
-    case LogKind::Event: return "event";
-    case LogKind::Gap: return "gap";
-    case LogKind::Warning: return "warning";
+    case LogKind::Step:
+      return "step";
+    case LogKind::Redo:
+      return "redo";
+    case LogKind::Skip:
+      return "skip";
+    case LogKind::Event:
+      return "event";
+    case LogKind::Gap:
+      return "gap";
+    case LogKind::Warning:
+      return "warning";
   }
   return "event";
 }
@@ -145,7 +152,8 @@ std::vector<double> SessionTimeline::marks() const {
     if (std::isfinite(r.t0_s)) out.push_back(r.t0_s);
   std::sort(out.begin(), out.end());
   // A redone attempt and the attempt after it may start within a sample of each other: one mark.
-  out.erase(std::unique(out.begin(), out.end(), [](double a, double b) { return b - a < 0.01; }), out.end());
+  out.erase(std::unique(out.begin(), out.end(), [](double a, double b) { return b - a < 0.01; }),
+            out.end());
   return out;
 }
 
@@ -163,7 +171,8 @@ std::optional<gimbal::DialAngles> SessionTimeline::dialsAt(double t) const {
   // The row that began last before t (rows are in the order they began).
   std::optional<std::size_t> last;
   for (std::size_t i = 0; i < rows.size(); ++i)
-    if (std::isfinite(rows[i].t0_s) && rows[i].t0_s <= t && rows[i].step < protocol->steps.size()) last = i;
+    if (std::isfinite(rows[i].t0_s) && rows[i].t0_s <= t && rows[i].step < protocol->steps.size())
+      last = i;
   if (!last) {
     for (const StepRow& r : rows)
       if (r.step < protocol->steps.size()) return protocol->steps[r.step].dials;
@@ -182,8 +191,10 @@ std::optional<gimbal::DialAngles> SessionTimeline::dialsAt(double t) const {
 }
 
 SessionTimeline buildSessionTimeline(std::span<const session::StepRecord> steps,
-                                     std::span<const session::NoteRecord> notes, const Recording& rec,
-                                     std::optional<protocols::Protocol> protocol, std::string protocol_name) {
+                                     std::span<const session::NoteRecord> notes,
+                                     const Recording& rec,
+                                     std::optional<protocols::Protocol> protocol,
+                                     std::string protocol_name) {
   using session::StepStatus;
   SessionTimeline tl;
   tl.protocol = std::move(protocol);
@@ -196,8 +207,11 @@ SessionTimeline buildSessionTimeline(std::span<const session::StepRecord> steps,
     if (*t > rec_end + 1e6) return rec.first_sample_unix_s ? *t - *rec.first_sample_unix_s : kNaN;
     return *t;
   };
-  const auto sampleTime = [&](std::size_t i) { return i < rec.n() ? rec.t_s[i] : (rec.n() ? rec_end : kNaN); };
-  std::map<std::pair<int, int>, std::size_t> open;  // (step, repetition) -> row of its current attempt
+  const auto sampleTime = [&](std::size_t i) {
+    return i < rec.n() ? rec.t_s[i] : (rec.n() ? rec_end : kNaN);
+  };
+  std::map<std::pair<int, int>, std::size_t>
+      open;  // (step, repetition) -> row of its current attempt
   for (const session::StepRecord& s : steps) {
     const auto key = std::make_pair(s.step_index, s.repetition);
     auto it = open.find(key);
@@ -223,7 +237,9 @@ SessionTimeline buildSessionTimeline(std::span<const session::StepRecord> steps,
     }
     LogEntry e;
     e.row = it->second;
-    e.kind = s.status == StepStatus::kRedo ? LogKind::Redo : s.status == StepStatus::kSkipped ? LogKind::Skip : LogKind::Step;
+    e.kind = s.status == StepStatus::kRedo      ? LogKind::Redo
+             : s.status == StepStatus::kSkipped ? LogKind::Skip
+                                                : LogKind::Step;
     const std::string who = s.step_id + " (repetition " + std::to_string(s.repetition + 1) + ")";
     if (s.status == StepStatus::kRedo || s.status == StepStatus::kSkipped) {
       row.note = s.note;
@@ -275,9 +291,11 @@ Result<SessionTimeline> readSessionTimeline(const std::string& path, const Recor
     else
       problem = p.error().message;
   }
-  SessionTimeline tl = buildSessionTimeline(reader->steps(), reader->notes(), rec, std::move(protocol), name);
+  SessionTimeline tl =
+      buildSessionTimeline(reader->steps(), reader->notes(), rec, std::move(protocol), name);
   if (!problem.empty()) tl.problems.push_back(problem);
-  if (name.empty()) tl.problems.push_back(path + ": the session names no protocol (no expected poses)");
+  if (name.empty())
+    tl.problems.push_back(path + ": the session names no protocol (no expected poses)");
   return tl;
 }
 
@@ -303,10 +321,14 @@ std::vector<std::string> offeredFilters() {
 
 const char* referenceLabel(ReferenceKind k) {
   switch (k) {
-    case ReferenceKind::Broad: return "inclination error vs optical reference (BROAD, movement samples)";
-    case ReferenceKind::Truth: return "inclination error vs simulator truth";
-    case ReferenceKind::ExpectedPose: return "error vs expected pose (static steps)";
-    case ReferenceKind::None: break;
+    case ReferenceKind::Broad:
+      return "inclination error vs optical reference (BROAD, movement samples)";
+    case ReferenceKind::Truth:
+      return "inclination error vs simulator truth";
+    case ReferenceKind::ExpectedPose:
+      return "error vs expected pose (static steps)";
+    case ReferenceKind::None:
+      break;
   }
   return "no reference";
 }
@@ -316,7 +338,8 @@ std::vector<const StepRow*> staticRowsWithSpan(const SessionTimeline& s) {
   std::vector<const StepRow*> out;
   if (!s.protocol) return out;
   for (const StepRow& r : s.rows)
-    if (r.hasSpan() && r.status == session::StepStatus::kDone && r.step < s.protocol->steps.size() &&
+    if (r.hasSpan() && r.status == session::StepStatus::kDone &&
+        r.step < s.protocol->steps.size() &&
         s.protocol->steps[r.step].kind == protocols::StepKind::Static)
       out.push_back(&r);
   return out;
@@ -324,7 +347,8 @@ std::vector<const StepRow*> staticRowsWithSpan(const SessionTimeline& s) {
 }  // namespace
 
 ReferenceKind referenceOf(const Recording& rec, const SessionTimeline* session) {
-  if (rec.n() > 0 && rec.ref_q_ES.size() == rec.n() && rec.movement.size() == rec.n()) return ReferenceKind::Broad;
+  if (rec.n() > 0 && rec.ref_q_ES.size() == rec.n() && rec.movement.size() == rec.n())
+    return ReferenceKind::Broad;
   if (rec.n() > 0 && rec.true_q_ES.size() == rec.n()) return ReferenceKind::Truth;
   if (session && !staticRowsWithSpan(*session).empty()) return ReferenceKind::ExpectedPose;
   return ReferenceKind::None;
@@ -339,10 +363,13 @@ void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeli
   const ReferenceKind kind = referenceOf(rec, session);
   if (kind == ReferenceKind::Broad) {
     for (std::size_t i = 0; i < n; ++i)
-      if (rec.movement[i]) track.error_deg[i] = filters::broadInclinationError(track.q_ES[i], rec.ref_q_ES[i]) * math::kDegPerRad;
+      if (rec.movement[i])
+        track.error_deg[i] =
+            filters::broadInclinationError(track.q_ES[i], rec.ref_q_ES[i]) * math::kDegPerRad;
   } else if (kind == ReferenceKind::Truth) {
     for (std::size_t i = 0; i < n; ++i)
-      track.error_deg[i] = filters::broadInclinationError(track.q_ES[i], rec.true_q_ES[i]) * math::kDegPerRad;
+      track.error_deg[i] =
+          filters::broadInclinationError(track.q_ES[i], rec.true_q_ES[i]) * math::kDegPerRad;
   }
   if (session && session->protocol) {
     const auto rows = staticRowsWithSpan(*session);
@@ -364,14 +391,17 @@ void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeli
           const std::size_t a = std::min(*r->start, n), b = std::min(*r->end, n);
           if (b <= a) continue;
           for (std::size_t i = a; i < b; ++i)
-            track.error_deg[i] = math::geodesicAngle(expected[k], track.heading_align * track.q_ES[i]) * math::kDegPerRad;
+            track.error_deg[i] =
+                math::geodesicAngle(expected[k], track.heading_align * track.q_ES[i]) *
+                math::kDegPerRad;
           ++k;
         }
       }
       const std::string& method = session->protocol->method;
       if ((method == "steps18" || method == "defined-steps") && means.size() >= 2) {
-        const auto errs = method == "steps18" ? evaluation::steps18Errors(means, expected)
-                                              : evaluation::definedStepsErrors(means, expected, dial_deg);
+        const auto errs = method == "steps18"
+                              ? evaluation::steps18Errors(means, expected)
+                              : evaluation::definedStepsErrors(means, expected, dial_deg);
         double s = 0.0;
         for (const auto& e : errs) s += e.angle_err_deg * e.angle_err_deg;
         if (!errs.empty()) {
@@ -392,10 +422,14 @@ void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeli
   track.rmse_deg = m ? std::sqrt(s / static_cast<double>(m)) : kNaN;
 }
 
-Result<FilterTrack> runTrack(const FilterChoice& choice, const Recording& rec, const SessionTimeline* session,
-                             filters::InitMode init, const std::atomic<bool>* cancel) {
+Result<FilterTrack> runTrack(const FilterChoice& choice, const Recording& rec,
+                             const SessionTimeline* session, filters::InitMode init,
+                             const std::atomic<bool>* cancel) {
   filters::ProgressFn progress;
-  if (cancel) progress = [cancel](std::size_t, std::size_t) { return !cancel->load(std::memory_order_relaxed); };
+  if (cancel)
+    progress = [cancel](std::size_t, std::size_t) {
+      return !cancel->load(std::memory_order_relaxed);
+    };
   auto q = filters::runFilter(choice.name, choice.params, rec, init, progress);
   if (cancel && cancel->load()) return fail(ErrorKind::Cancelled, "cancelled");
   if (!q) return std::unexpected(q.error());
@@ -439,15 +473,17 @@ void BackgroundRuns::cancelAll() {
 
 void BackgroundRuns::wait() { reap(true); }
 
-std::uint64_t BackgroundRuns::submit(std::shared_ptr<const Recording> rec, std::shared_ptr<const SessionTimeline> session,
-                                     std::vector<FilterChoice> choices, filters::InitMode init, Done done) {
+std::uint64_t BackgroundRuns::submit(std::shared_ptr<const Recording> rec,
+                                     std::shared_ptr<const SessionTimeline> session,
+                                     std::vector<FilterChoice> choices, filters::InitMode init,
+                                     Done done) {
   for (auto& w : m_workers) w->cancel = true;
   reap(false);
   const std::uint64_t gen = ++m_generation;
   auto worker = std::make_unique<Worker>();
   Worker* w = worker.get();
-  w->thread = std::thread([this, w, gen, rec = std::move(rec), session = std::move(session), choices = std::move(choices),
-                           init, done = std::move(done)] {
+  w->thread = std::thread([this, w, gen, rec = std::move(rec), session = std::move(session),
+                           choices = std::move(choices), init, done = std::move(done)] {
     std::vector<FilterTrack> tracks;
     std::optional<Error> error;
     for (const FilterChoice& c : choices) {
@@ -484,7 +520,8 @@ std::vector<std::string> trackColumnPrefixes(std::span<const FilterTrack> tracks
   return out;
 }
 
-Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end, std::span<const FilterTrack> tracks) {
+Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end,
+                      std::span<const FilterTrack> tracks) {
   end = std::min(end, rec.n());
   begin = std::min(begin, end);
   Recording out = rec.slice(begin, end);
@@ -512,7 +549,8 @@ Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end, 
 namespace {
 /// Adds the min and max of points (t, v)[a, b) in time order (NaN, NaN when none is finite).
 template <class At>
-void minMax(std::size_t a, std::size_t b, const At& at, std::vector<double>& keys, std::vector<double>& values) {
+void minMax(std::size_t a, std::size_t b, const At& at, std::vector<double>& keys,
+            std::vector<double>& values) {
   double tmin = kNaN, vmin = kNaN, tmax = kNaN, vmax = kNaN, t_first = kNaN;
   bool any = false;
   for (std::size_t i = a; i < b; ++i) {
@@ -544,7 +582,8 @@ void minMax(std::size_t a, std::size_t b, const At& at, std::vector<double>& key
 }
 }  // namespace
 
-Envelope::Envelope(std::span<const double> t_s, Channel channel, std::shared_ptr<const void> keep_alive)
+Envelope::Envelope(std::span<const double> t_s, Channel channel,
+                   std::shared_ptr<const void> keep_alive)
     : m_t(t_s), m_ch(channel), m_keep(std::move(keep_alive)) {
   const std::size_t n = m_t.size();
   for (std::size_t bucket : {std::size_t{16}, std::size_t{256}, std::size_t{4096}}) {
@@ -556,12 +595,14 @@ Envelope::Envelope(std::span<const double> t_s, Channel channel, std::shared_ptr
     lv.v.reserve(2 * nb);
     if (m_levels.empty()) {
       const auto raw = [this](std::size_t i) { return std::make_pair(m_t[i], m_ch.at(i)); };
-      for (std::size_t b = 0; b < nb; ++b) minMax(b * bucket, std::min(n, (b + 1) * bucket), raw, lv.t, lv.v);
+      for (std::size_t b = 0; b < nb; ++b)
+        minMax(b * bucket, std::min(n, (b + 1) * bucket), raw, lv.t, lv.v);
     } else {
       const Level& fine = m_levels.back();
       const std::size_t per = bucket / fine.bucket, np = fine.t.size();
       const auto pts = [&fine](std::size_t i) { return std::make_pair(fine.t[i], fine.v[i]); };
-      for (std::size_t b = 0; b < nb; ++b) minMax(2 * b * per, std::min(np, 2 * (b + 1) * per), pts, lv.t, lv.v);
+      for (std::size_t b = 0; b < nb; ++b)
+        minMax(2 * b * per, std::min(np, 2 * (b + 1) * per), pts, lv.t, lv.v);
     }
     m_levels.push_back(std::move(lv));
   }
@@ -573,8 +614,8 @@ std::size_t Envelope::levelBytes() const {
   return s;
 }
 
-void Envelope::points(std::size_t first, std::size_t last, std::size_t bucket, std::vector<double>& keys,
-                      std::vector<double>& values) const {
+void Envelope::points(std::size_t first, std::size_t last, std::size_t bucket,
+                      std::vector<double>& keys, std::vector<double>& values) const {
   last = std::min(last, m_t.size());
   if (first >= last) return;
   if (bucket <= 1) {
@@ -596,7 +637,8 @@ void Envelope::points(std::size_t first, std::size_t last, std::size_t bucket, s
   values.reserve(values.size() + 2 * nb);
   if (!lv) {
     const auto raw = [this](std::size_t i) { return std::make_pair(m_t[i], m_ch.at(i)); };
-    for (std::size_t a = first; a < last; a += bucket) minMax(a, std::min(last, a + bucket), raw, keys, values);
+    for (std::size_t a = first; a < last; a += bucket)
+      minMax(a, std::min(last, a + bucket), raw, keys, values);
     return;
   }
   const std::size_t per = bucket / lv->bucket, np = lv->t.size();

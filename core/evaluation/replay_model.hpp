@@ -103,14 +103,14 @@ class ReplayClock {
 
 /// One attempt of a protocol step in a session, as its step log records it.
 struct StepRow {
-  std::size_t step = 0;        ///< index into Protocol::steps
-  std::string id;              ///< step id
-  int repetition = 0;          ///< 0-based
+  std::size_t step = 0;                                        ///< index into Protocol::steps
+  std::string id;                                              ///< step id
+  int repetition = 0;                                          ///< 0-based
   session::StepStatus status = session::StepStatus::kPending;  ///< last status of the attempt
   std::optional<std::size_t> start, end;  ///< samples [start, end), when the log has them
   double t0_s = std::numeric_limits<double>::quiet_NaN();  ///< start time (recording time)
   double t1_s = std::numeric_limits<double>::quiet_NaN();  ///< end time
-  std::string note;            ///< last note of the attempt (the reason of a redo or skip)
+  std::string note;  ///< last note of the attempt (the reason of a redo or skip)
   bool hasSpan() const { return start.has_value() && end.has_value() && *end > *start; }
 };
 
@@ -138,8 +138,8 @@ struct LogEntry {
 struct SessionTimeline {
   std::string protocol_name;
   std::optional<protocols::Protocol> protocol;  ///< the protocol, when it is known here
-  std::vector<StepRow> rows;   ///< attempts in the order they began
-  std::vector<LogEntry> log;   ///< step records, notes and warnings, sorted by time
+  std::vector<StepRow> rows;                    ///< attempts in the order they began
+  std::vector<LogEntry> log;          ///< step records, notes and warnings, sorted by time
   std::vector<std::string> problems;  ///< e.g. protocol not found (the steps are still listed)
   /// Start times of the rows, sorted, those less than 10 ms apart merged (the places "next /
   /// previous step" goes to).
@@ -155,8 +155,10 @@ struct SessionTimeline {
 /// session's own recording: sample indices and times are those of the log). `protocol` is
 /// the session's protocol when it could be found.
 SessionTimeline buildSessionTimeline(std::span<const session::StepRecord> steps,
-                                     std::span<const session::NoteRecord> notes, const Recording& rec,
-                                     std::optional<protocols::Protocol> protocol, std::string protocol_name);
+                                     std::span<const session::NoteRecord> notes,
+                                     const Recording& rec,
+                                     std::optional<protocols::Protocol> protocol,
+                                     std::string protocol_name);
 
 /// Opens a session file and builds its timeline (the protocol is looked up by its name on the
 /// protocol search path; when it is missing the timeline says so in `problems`).
@@ -188,16 +190,16 @@ ReferenceKind referenceOf(const Recording& rec, const SessionTimeline* session);
 /// One filter's output over the whole recording with its errors.
 struct FilterTrack {
   FilterChoice choice;
-  std::vector<Quat> q_ES;       ///< one per sample
+  std::vector<Quat> q_ES;         ///< one per sample
   std::vector<double> error_deg;  ///< per-sample error against the reference, NaN = not scored
   double rmse_deg = std::numeric_limits<double>::quiet_NaN();  ///< RMSE of error_deg
-  std::size_t n_scored = 0;     ///< samples in the RMSE
+  std::size_t n_scored = 0;                                    ///< samples in the RMSE
   /// Heading alignment of the estimate to the reference (identity when there is none or the
   /// reference is BROAD / the truth, which are compared in the earth frame).
   Quat heading_align = Quat::Identity();
   /// Thesis errors of a gimbal-protocol session: RMSE over steps of the error angle, deg.
   std::optional<double> thesis_rmse_deg;
-  std::string thesis_method;    ///< "steps18" or "defined-steps"
+  std::string thesis_method;  ///< "steps18" or "defined-steps"
 };
 
 /// The per-sample error of q_ES against the recording's reference and its RMSE (fills
@@ -206,8 +208,9 @@ void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeli
 
 /// Runs one filter over `rec` (SI units) and computes its errors. `cancel` (may be null) stops
 /// the run: the error then has kind Cancelled.
-Result<FilterTrack> runTrack(const FilterChoice& choice, const Recording& rec, const SessionTimeline* session,
-                             filters::InitMode init, const std::atomic<bool>* cancel = nullptr);
+Result<FilterTrack> runTrack(const FilterChoice& choice, const Recording& rec,
+                             const SessionTimeline* session, filters::InitMode init,
+                             const std::atomic<bool>* cancel = nullptr);
 
 /// Background recomputation: submit() starts the runs of a set of filters on a worker thread
 /// and cancels every run submitted before it; only the newest submission delivers its result
@@ -215,14 +218,16 @@ Result<FilterTrack> runTrack(const FilterChoice& choice, const Recording& rec, c
 /// waits.
 class BackgroundRuns {
  public:
-  using Done = std::function<void(std::uint64_t generation, Result<std::vector<FilterTrack>> tracks)>;
+  using Done =
+      std::function<void(std::uint64_t generation, Result<std::vector<FilterTrack>> tracks)>;
   BackgroundRuns();
   BackgroundRuns(const BackgroundRuns&) = delete;
   BackgroundRuns& operator=(const BackgroundRuns&) = delete;
   ~BackgroundRuns();
 
   /// Starts the runs; returns the submission's generation (1, 2, ...).
-  std::uint64_t submit(std::shared_ptr<const Recording> rec, std::shared_ptr<const SessionTimeline> session,
+  std::uint64_t submit(std::shared_ptr<const Recording> rec,
+                       std::shared_ptr<const SessionTimeline> session,
                        std::vector<FilterChoice> filters, filters::InitMode init, Done done);
   /// Cancels every run (none delivers).
   void cancelAll();
@@ -247,7 +252,8 @@ std::vector<std::string> trackColumnPrefixes(std::span<const FilterTrack> tracks
 /// Samples [begin, end) of `rec` with each track's orientation as extra channels
 /// PREFIX_q_w, PREFIX_q_x, PREFIX_q_y, PREFIX_q_z (trackColumnPrefixes), ready for
 /// io::writeRecordingCsv with all_channels.
-Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end, std::span<const FilterTrack> tracks);
+Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end,
+                      std::span<const FilterTrack> tracks);
 
 /// Envelope of one channel for drawing at a zoom level: for every bucket of samples the
 /// smallest and the largest value, in the order they occur, so that a line through the points
@@ -265,7 +271,8 @@ class Envelope {
   };
   Envelope() = default;
   /// The channel's data must outlive the envelope (keep_alive may hold it).
-  Envelope(std::span<const double> t_s, Channel channel, std::shared_ptr<const void> keep_alive = {});
+  Envelope(std::span<const double> t_s, Channel channel,
+           std::shared_ptr<const void> keep_alive = {});
   std::size_t size() const { return m_t.size(); }
   /// The sample times.
   std::span<const double> times() const { return m_t; }
@@ -279,7 +286,8 @@ class Envelope {
  private:
   struct Level {
     std::size_t bucket = 0;
-    std::vector<double> t, v;  ///< 2 points per bucket: its min and max in time order (NaN, NaN: none finite)
+    std::vector<double> t,
+        v;  ///< 2 points per bucket: its min and max in time order (NaN, NaN: none finite)
   };
   std::span<const double> m_t;
   Channel m_ch;

@@ -6,6 +6,7 @@
 //   xvfb-run -a -s "-screen 0 1600x1200x24" build/dev/tests/bench/bench_replay
 #include <benchmark/benchmark.h>
 
+#include <qcustomplot.h>
 #include <QApplication>
 #include <QElapsedTimer>
 #include <cmath>
@@ -13,7 +14,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <qcustomplot.h>
 #include <string>
 
 #include "core/evaluation/replay_model.hpp"
@@ -47,9 +47,12 @@ std::shared_ptr<const core::Recording> hourRecording() {
     for (std::size_t i = 0; i < kHour; ++i) {
       const double t = static_cast<double>(i) * dt;
       r->t_s[i] = t;
-      const Eigen::Vector3d w(0.6 * std::sin(0.21 * t), 0.5 * std::sin(0.13 * t + 1.0), 0.8 * std::sin(0.07 * t + 2.0));
-      r->gyr_rad_s[i] = w + Eigen::Vector3d(1e-3 * std::sin(37.0 * t), 1e-3 * std::cos(41.0 * t), 0.0);
-      r->acc_m_s2[i] = q.conjugate() * Eigen::Vector3d(0, 0, 9.81) + Eigen::Vector3d(0.02 * std::sin(29.0 * t), 0.0, 0.0);
+      const Eigen::Vector3d w(0.6 * std::sin(0.21 * t), 0.5 * std::sin(0.13 * t + 1.0),
+                              0.8 * std::sin(0.07 * t + 2.0));
+      r->gyr_rad_s[i] =
+          w + Eigen::Vector3d(1e-3 * std::sin(37.0 * t), 1e-3 * std::cos(41.0 * t), 0.0);
+      r->acc_m_s2[i] = q.conjugate() * Eigen::Vector3d(0, 0, 9.81) +
+                       Eigen::Vector3d(0.02 * std::sin(29.0 * t), 0.0, 0.0);
       r->mag_uT[i] = q.conjugate() * Eigen::Vector3d(20.0, 0.0, -40.0);
       const Eigen::Vector3d h = 0.5 * w * dt;
       q = (q * core::math::Quat(1.0, h.x(), h.y(), h.z())).normalized();
@@ -70,8 +73,8 @@ double rssMiB(const char* key) {
 struct Shown {
   std::unique_ptr<ui::ReplayWorkspace> w;
 };
-Shown g_shown;             // destroyed by main() while the QApplication exists
-double g_baseline_MiB = 0; // resident set with the workspace shown, before the recording
+Shown g_shown;              // destroyed by main() while the QApplication exists
+double g_baseline_MiB = 0;  // resident set with the workspace shown, before the recording
 
 /// The workspace, shown, with the hour and two filters (an offline one first when the
 /// registry has one, then Madgwick) computed.
@@ -86,7 +89,8 @@ ui::ReplayWorkspace& workspace() {
     x.w->openRecording(hourRecording());
     QElapsedTimer t;
     t.start();
-    while ((x.w->computing() || x.w->tracks().size() < x.w->filters().size()) && t.elapsed() < 60000)
+    while ((x.w->computing() || x.w->tracks().size() < x.w->filters().size()) &&
+           t.elapsed() < 60000)
       QCoreApplication::processEvents(QEventLoop::AllEvents, 10);
     QCoreApplication::processEvents();
     return x;
@@ -113,10 +117,12 @@ void BM_Memory(benchmark::State& state) {
 BENCHMARK(BM_Memory)->Iterations(1);
 
 void BM_ReadHourCsv(benchmark::State& state) {
-  const std::string path = (std::filesystem::temp_directory_path() / "gimballab_bench_replay_hour.csv").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "gimballab_bench_replay_hour.csv").string();
   core::io::CsvWriteOptions opt;
   opt.all_channels = true;
-  if (!std::filesystem::exists(path)) (void)core::io::writeRecordingCsv(*hourRecording(), path, opt);
+  if (!std::filesystem::exists(path))
+    (void)core::io::writeRecordingCsv(*hourRecording(), path, opt);
   for (auto _ : state) {
     auto r = core::io::loadRecording(path);
     benchmark::DoNotOptimize(r);
@@ -147,7 +153,8 @@ void BM_OpenUntilFiltersShown(benchmark::State& state) {
   QCoreApplication::processEvents();
   for (auto _ : state) {
     w.openRecording(hourRecording());
-    while (w.computing() || w.tracks().size() < w.filters().size()) QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+    while (w.computing() || w.tracks().size() < w.filters().size())
+      QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
     replotAll(w);
   }
   state.counters["filters"] = static_cast<double>(w.filters().size());
@@ -184,7 +191,13 @@ void BM_PanReplot(benchmark::State& state) {
   for (auto* p : w.plots()) points += p->pointsLoaded();
   state.counters["points_loaded"] = static_cast<double>(points);
 }
-BENCHMARK(BM_PanReplot)->Arg(3580)->Arg(600)->Arg(60)->Arg(5)->Unit(benchmark::kMillisecond)->Iterations(40);
+BENCHMARK(BM_PanReplot)
+    ->Arg(3580)
+    ->Arg(600)
+    ->Arg(60)
+    ->Arg(5)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(40);
 
 /// Zoom in and out about the middle: each step changes the envelope's resolution.
 void BM_ZoomReplot(benchmark::State& state) {
@@ -209,8 +222,12 @@ void BM_RecomputeFilterHour(benchmark::State& state, const char* name) {
     benchmark::DoNotOptimize(t);
   }
 }
-BENCHMARK_CAPTURE(BM_RecomputeFilterHour, madgwick, "madgwick")->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK_CAPTURE(BM_RecomputeFilterHour, mahony, "mahony")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_RecomputeFilterHour, madgwick, "madgwick")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_RecomputeFilterHour, mahony, "mahony")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK_CAPTURE(BM_RecomputeFilterHour, vqf, "vqf")->Unit(benchmark::kMillisecond)->Iterations(3);
 
 /// Playing at 10x: the time of one frame (advance, cursor, 3D) while the view pages along.

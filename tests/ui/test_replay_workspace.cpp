@@ -2,6 +2,7 @@
 // the error plot of a BROAD trial gives `broad`'s RMSE, every plot (mag included) follows the
 // accelerometer's time axis, an exported range reads back through the CSV reader, the keys
 // move the cursor, the session's steps and log are listed, and the plots and 3D view are saved.
+#include <qcustomplot.h>
 #include <QApplication>
 #include <QDir>
 #include <QFile>
@@ -14,7 +15,6 @@
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QtTest>
-#include <qcustomplot.h>
 
 #include <cmath>
 
@@ -70,11 +70,13 @@ bool waitForTracks(ReplayWorkspace& w, std::size_t n) {
 /// A small session of the defined-steps protocol on the ideal simulated gimbal: every step
 /// done, one redo (with its reason) before the first turn, the last step skipped, a note.
 std::string writeSession(const QString& dir) {
-  auto protocol = core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
+  auto protocol =
+      core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
   if (!protocol) qFatal("%s", protocol.error().message.c_str());
   core::protocols::OperatorTiming timing;
   timing.jitter = false;
-  const auto sim = core::protocols::simulateProtocol(*protocol, core::gimbal::SimulationParams{}, timing);
+  const auto sim =
+      core::protocols::simulateProtocol(*protocol, core::gimbal::SimulationParams{}, timing);
   const std::string path = QDir(dir).filePath(QStringLiteral("replay.gimbal")).toStdString();
   core::session::SessionMeta meta;
   meta.sensor_id = "sim0";
@@ -127,15 +129,18 @@ class TestReplayWorkspace : public QObject {
     QCOMPARE(w.reference(), core::replay::ReferenceKind::Broad);
     QCOMPARE(w.view3d()->apparatus(), widgets::Apparatus::Sensor);
     // Independent of the workspace: the registry's batch run, BROAD's initialisation.
-    const auto madgwick = core::filters::runFilter("madgwick", {}, *rec, core::filters::InitMode::BroadFirst);
-    const auto mahony = core::filters::runFilter("mahony", {}, *rec, core::filters::InitMode::BroadFirst);
+    const auto madgwick =
+        core::filters::runFilter("madgwick", {}, *rec, core::filters::InitMode::BroadFirst);
+    const auto mahony =
+        core::filters::runFilter("mahony", {}, *rec, core::filters::InitMode::BroadFirst);
     QVERIFY(madgwick && mahony);
     for (std::size_t i : {std::size_t{0}, rec->n() / 3, rec->n() - 1}) {
       w.setCursor(rec->t_s[i]);
       QCOMPARE(w.clock().sample(), i);
       const auto& ghosts = w.view3d()->ghosts();
       QCOMPARE(ghosts.size(), std::size_t{2});
-      QVERIFY2(ghosts[0].q_ES.isApprox((*madgwick)[i].normalized(), 1e-12), qPrintable(QString::number(i)));
+      QVERIFY2(ghosts[0].q_ES.isApprox((*madgwick)[i].normalized(), 1e-12),
+               qPrintable(QString::number(i)));
       QVERIFY(ghosts[1].q_ES.isApprox((*mahony)[i].normalized(), 1e-12));
       const QColor c = ui::ReplayFilterPanel::colour("mahony");
       QCOMPARE(ghosts[1].r, static_cast<double>(c.redF()));
@@ -163,7 +168,8 @@ class TestReplayWorkspace : public QObject {
     QCOMPARE(w.errorPlot()->bucketLoaded(), std::size_t{1});
     QCPGraph* g = w.errorPlot()->plot()->graph(0);
     int checked = 0;
-    for (auto it = g->data()->findBegin(rec->t_s[a]); it != g->data()->findEnd(rec->t_s[a + 200]); ++it) {
+    for (auto it = g->data()->findBegin(rec->t_s[a]); it != g->data()->findEnd(rec->t_s[a + 200]);
+         ++it) {
       const auto i = core::replay::nearestSample(rec->t_s, it->key);
       const double e = track.error_deg[i];
       if (std::isnan(e)) {
@@ -187,18 +193,26 @@ class TestReplayWorkspace : public QObject {
     QCOMPARE(n, broad->n_scored);
     QVERIFY(std::abs(std::sqrt(s / static_cast<double>(n)) - broad->inclination_rmse_deg) < 1e-9);
     QVERIFY(std::abs(track.rmse_deg - broad->inclination_rmse_deg) < 1e-9);
-    QCOMPARE(w.metricsTable()->item(0, 1)->text(), QString::number(broad->inclination_rmse_deg, 'f', 3));
+    QCOMPARE(w.metricsTable()->item(0, 1)->text(),
+             QString::number(broad->inclination_rmse_deg, 'f', 3));
     // And it is what `gimballab-cli broad` says.
     const QString cli = qEnvironmentVariable("GIMBALLAB_CLI");
     if (!cli.isEmpty() && QFile::exists(cli)) {
       QProcess p;
-      p.start(cli, {QStringLiteral("broad"), QString::fromStdString(test::testData(kTrial)), QStringLiteral("--filter"),
-                    QStringLiteral("madgwick"), QStringLiteral("--json")});
+      p.start(cli,
+              {QStringLiteral("broad"), QString::fromStdString(test::testData(kTrial)),
+               QStringLiteral("--filter"), QStringLiteral("madgwick"), QStringLiteral("--json")});
       QVERIFY(p.waitForFinished(60000));
       QCOMPARE(p.exitCode(), 0);
       const auto j = QJsonDocument::fromJson(p.readAllStandardOutput()).object();
-      const double cliRmse = j.value(QStringLiteral("trials")).toArray().at(0).toObject().value(QStringLiteral("inclination_rmse_deg")).toDouble();
-      QVERIFY2(std::abs(cliRmse - track.rmse_deg) < 1e-9, qPrintable(QStringLiteral("%1 vs %2").arg(cliRmse).arg(track.rmse_deg)));
+      const double cliRmse = j.value(QStringLiteral("trials"))
+                                 .toArray()
+                                 .at(0)
+                                 .toObject()
+                                 .value(QStringLiteral("inclination_rmse_deg"))
+                                 .toDouble();
+      QVERIFY2(std::abs(cliRmse - track.rmse_deg) < 1e-9,
+               qPrintable(QStringLiteral("%1 vs %2").arg(cliRmse).arg(track.rmse_deg)));
     }
   }
 
@@ -250,7 +264,8 @@ class TestReplayWorkspace : public QObject {
     QCOMPARE(back->n(), b - a + 1);
     QCOMPARE(back->t_s.front(), rec->t_s[a]);
     QVERIFY(back->acc_m_s2.back() == rec->acc_m_s2[b]);
-    for (const char* col : {"madgwick_q_w", "madgwick_q_x", "madgwick_q_y", "madgwick_q_z", "vqf_q_w", "vqf_q_z"})
+    for (const char* col :
+         {"madgwick_q_w", "madgwick_q_x", "madgwick_q_y", "madgwick_q_z", "vqf_q_w", "vqf_q_z"})
       QVERIFY2(back->extra.count(col), col);
     for (std::size_t i = 0; i < back->n(); ++i) {
       QCOMPARE(back->extra.at("madgwick_q_w")[i], w.tracks()[0]->q_ES[a + i].w());
@@ -259,7 +274,8 @@ class TestReplayWorkspace : public QObject {
     // The reference and its mask come along.
     QCOMPARE(back->movement.size(), back->n());
     // Plots and the 3D view.
-    for (const QString& ext : {QStringLiteral("png"), QStringLiteral("svg"), QStringLiteral("pdf")}) {
+    for (const QString& ext :
+         {QStringLiteral("png"), QStringLiteral("svg"), QStringLiteral("pdf")}) {
       auto files = w.saveAllPlots(dir.filePath(ext), ext);
       QVERIFY(files.has_value());
       QCOMPARE(files->size(), static_cast<qsizetype>(w.plots().size()));
@@ -311,7 +327,9 @@ class TestReplayWorkspace : public QObject {
     w.setFocus();
     const auto marks = s->marks();
     QVERIFY(marks.size() > 3);
-    const auto isMark = [&](double t) { return std::find(marks.begin(), marks.end(), t) != marks.end(); };
+    const auto isMark = [&](double t) {
+      return std::find(marks.begin(), marks.end(), t) != marks.end();
+    };
     w.setCursor(0.0);
     QTest::keyClick(&w, Qt::Key_PageDown);
     const double m1 = w.cursor();
@@ -368,9 +386,11 @@ class TestReplayWorkspace : public QObject {
                       w.stepTable()->visualItemRect(w.stepTable()->item(row, 0)).center());
     QCOMPARE(w.cursor(), r.t0_s);
     const auto& step = s->protocol->steps[r.step];
-    if (step.kind == core::protocols::StepKind::Static) QCOMPARE(w.view3d()->dials().outer_deg, step.dials.outer_deg);
+    if (step.kind == core::protocols::StepKind::Static)
+      QCOMPARE(w.view3d()->dials().outer_deg, step.dials.outer_deg);
     const auto& t = *w.tracks().front();
-    QVERIFY(w.view3d()->ghosts().front().q_ES.isApprox((t.heading_align * t.q_ES[w.clock().sample()]).normalized(), 1e-12));
+    QVERIFY(w.view3d()->ghosts().front().q_ES.isApprox(
+        (t.heading_align * t.q_ES[w.clock().sample()]).normalized(), 1e-12));
     w.setEuler(false);
     w.setCursor(r.t0_s + 0.5 * (r.t1_s - r.t0_s));
     screenshot(&w, QStringLiteral("replay_session"));
@@ -391,14 +411,16 @@ class TestReplayWorkspace : public QObject {
     QVERIFY(waitForTracks(w, 1));
     QCOMPARE(w.tracks().front()->choice.params.at("beta"), 0.05);
     QVERIFY(w.tracks().front()->rmse_deg != first);
-    const auto direct = core::filters::runFilter("madgwick", {{"beta", 0.05}}, *rec, core::filters::InitMode::BroadFirst);
+    const auto direct = core::filters::runFilter("madgwick", {{"beta", 0.05}}, *rec,
+                                                 core::filters::InitMode::BroadFirst);
     QVERIFY(w.tracks().front()->q_ES.back().isApprox(direct->back(), 1e-15));
   }
 
   void tuningCurvePassesThroughBroadAtEveryGridValue() {
-    const std::vector<std::string> trials{"broad/02_undisturbed_slow_rotation_B.hdf5", "broad/16_undisturbed_fast_translation_B.hdf5",
-                                          "broad/25_disturbed_tapping_B.hdf5", "broad/27_disturbed_phone_vibration_B.hdf5",
-                                          "broad/32_disturbed_attached_magnet_1cm.hdf5"};
+    const std::vector<std::string> trials{
+        "broad/02_undisturbed_slow_rotation_B.hdf5", "broad/16_undisturbed_fast_translation_B.hdf5",
+        "broad/25_disturbed_tapping_B.hdf5", "broad/27_disturbed_phone_vibration_B.hdf5",
+        "broad/32_disturbed_attached_magnet_1cm.hdf5"};
     GIMBALLAB_QSKIP_WITHOUT_TEST_DATA(trials[0], trials[1], trials[2], trials[3], trials[4]);
     ReplayWorkspace w;
     w.resize(1500, 950);
@@ -423,14 +445,17 @@ class TestReplayWorkspace : public QObject {
     for (const auto& point : res.grid) {
       double sum = 0.0;
       for (const auto& rec : recs) {
-        auto q = core::filters::runFilter("madgwick", point.params, *rec, core::filters::InitMode::BroadFirst);
+        auto q = core::filters::runFilter("madgwick", point.params, *rec,
+                                          core::filters::InitMode::BroadFirst);
         QVERIFY(q.has_value());
         sum += core::filters::broadErrors(*q, *rec)->inclination_rmse_deg;
       }
-      QVERIFY2(std::abs(sum / 5.0 - point.mean_rmse_deg) < 1e-9, qPrintable(QString::number(point.params.at("beta"))));
+      QVERIFY2(std::abs(sum / 5.0 - point.mean_rmse_deg) < 1e-9,
+               qPrintable(QString::number(point.params.at("beta"))));
     }
     // The optimum is marked on the curve: the best point is the smallest.
-    for (const auto& point : res.grid) QVERIFY(res.grid[res.best].mean_rmse_deg <= point.mean_rmse_deg);
+    for (const auto& point : res.grid)
+      QVERIFY(res.grid[res.best].mean_rmse_deg <= point.mean_rmse_deg);
     QCOMPARE(panel->plot()->graphCount(), 2);
     QCOMPARE(panel->plot()->graph(1)->data()->at(0)->value, res.grid[res.best].mean_rmse_deg);
     // The CLI at the best value.
@@ -439,12 +464,14 @@ class TestReplayWorkspace : public QObject {
       QStringList args{QStringLiteral("broad")};
       for (const auto& t : trials) args << QString::fromStdString(test::testData(t));
       args << QStringLiteral("--filter") << QStringLiteral("madgwick") << QStringLiteral("--param")
-           << QStringLiteral("beta=%1").arg(res.grid[res.best].params.at("beta"), 0, 'g', 17) << QStringLiteral("--json");
+           << QStringLiteral("beta=%1").arg(res.grid[res.best].params.at("beta"), 0, 'g', 17)
+           << QStringLiteral("--json");
       QProcess p;
       p.start(cli, args);
       QVERIFY(p.waitForFinished(60000));
       const auto j = QJsonDocument::fromJson(p.readAllStandardOutput()).object();
-      QVERIFY(std::abs(j.value(QStringLiteral("mean_inclination_rmse_deg")).toDouble() - res.grid[res.best].mean_rmse_deg) < 1e-9);
+      QVERIFY(std::abs(j.value(QStringLiteral("mean_inclination_rmse_deg")).toDouble() -
+                       res.grid[res.best].mean_rmse_deg) < 1e-9);
     }
     // "Use best" puts the parameters into the comparison.
     emit panel->useParameters(res.filter, res.grid[res.best].params);

@@ -104,10 +104,12 @@ TEST(ReplayClock, JumpsBetweenMarks) {
 }
 
 TEST(SessionTimeline, StepsRedoSkipNotesAndWarnings) {
-  auto protocol = core::protocols::loadProtocolFile(test::resources("protocols/steps18-pitch.json"));
+  auto protocol =
+      core::protocols::loadProtocolFile(test::resources("protocols/steps18-pitch.json"));
   ASSERT_TRUE(protocol.has_value()) << protocol.error().message;
   core::Recording rec = stillRecording(2000, 100.0);  // 0 .. 19.99 s
-  rec.warnings.emplace_back(core::WarningKind::SamplesLost, "3 samples lost", core::Where("x", 1500));
+  rec.warnings.emplace_back(core::WarningKind::SamplesLost, "3 samples lost",
+                            core::Where("x", 1500));
   using core::session::StepRecord;
   using core::session::StepStatus;
   std::vector<StepRecord> steps;
@@ -153,9 +155,11 @@ TEST(SessionTimeline, StepsRedoSkipNotesAndWarnings) {
       EXPECT_LE(tl.log[i - 1].t_s, tl.log[i].t_s);
     }
   }
-  const auto gap = std::find_if(tl.log.begin(), tl.log.end(), [](const LogEntry& e) { return e.kind == LogKind::Gap; });
+  const auto gap = std::find_if(tl.log.begin(), tl.log.end(),
+                                [](const LogEntry& e) { return e.kind == LogKind::Gap; });
   EXPECT_DOUBLE_EQ(gap->t_s, 15.0);
-  const auto event = std::find_if(tl.log.begin(), tl.log.end(), [](const LogEntry& e) { return e.kind == LogKind::Event; });
+  const auto event = std::find_if(tl.log.begin(), tl.log.end(),
+                                  [](const LogEntry& e) { return e.kind == LogKind::Event; });
   ASSERT_TRUE(event->row.has_value());
   EXPECT_EQ(*event->row, 0u) << "the note lies in the first step";
   // Marks and the dials: the rotation step moves from 0 to 18 deg outer.
@@ -196,7 +200,8 @@ TEST(ReplayErrors, BroadErrorSeriesGivesTheBroadMetric) {
 }
 
 TEST(ReplayErrors, ExpectedPoseErrorIsZeroForAHeadingOffsetEstimate) {
-  auto protocol = core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
+  auto protocol =
+      core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
   ASSERT_TRUE(protocol.has_value()) << protocol.error().message;
   const auto statics = protocol->staticSteps();
   ASSERT_GE(statics.size(), 3u);
@@ -213,7 +218,8 @@ TEST(ReplayErrors, ExpectedPoseErrorIsZeroForAHeadingOffsetEstimate) {
     s.start_sample = 100 * k + 10;
     s.end_sample = 100 * k + 90;
     steps.push_back(s);
-    for (std::size_t i = 100 * k; i < 100 * (k + 1); ++i) tr.q_ES[i] = offset * protocol->steps[statics[k]].expected_q_ES;
+    for (std::size_t i = 100 * k; i < 100 * (k + 1); ++i)
+      tr.q_ES[i] = offset * protocol->steps[statics[k]].expected_q_ES;
   }
   const SessionTimeline tl = buildSessionTimeline(steps, {}, rec, *protocol, protocol->name);
   ASSERT_EQ(referenceOf(rec, &tl), ReferenceKind::ExpectedPose);
@@ -225,7 +231,8 @@ TEST(ReplayErrors, ExpectedPoseErrorIsZeroForAHeadingOffsetEstimate) {
   EXPECT_LT(*tr.thesis_rmse_deg, 1e-6);
   EXPECT_EQ(tr.thesis_method, "defined-steps");
   // A tilt of 2 deg in every hold after the first is seen as 2 deg.
-  for (std::size_t i = 100; i < rec.n(); ++i) tr.q_ES[i] = tr.q_ES[i] * core::math::rotX(2.0 * core::math::kRadPerDeg);
+  for (std::size_t i = 100; i < rec.n(); ++i)
+    tr.q_ES[i] = tr.q_ES[i] * core::math::rotX(2.0 * core::math::kRadPerDeg);
   computeErrors(tr, rec, &tl);
   EXPECT_NEAR(tr.error_deg[150], 2.0, 1e-6);
   EXPECT_NEAR(*tr.thesis_rmse_deg, 2.0, 1e-6);
@@ -242,14 +249,17 @@ TEST(ReplayRuns, OnlyTheNewestSubmissionDelivers) {
     delivered.push_back(gen);
     if (r) got = std::move(*r);
   };
-  runs.submit(rec, nullptr, {{"madgwick", {}}, {"mahony", {}}}, core::filters::InitMode::First, done);
-  const auto g2 = runs.submit(rec, nullptr, {{"madgwick", {{"beta", 0.05}}}}, core::filters::InitMode::First, done);
+  runs.submit(rec, nullptr, {{"madgwick", {}}, {"mahony", {}}}, core::filters::InitMode::First,
+              done);
+  const auto g2 = runs.submit(rec, nullptr, {{"madgwick", {{"beta", 0.05}}}},
+                              core::filters::InitMode::First, done);
   runs.wait();
   ASSERT_EQ(delivered.size(), 1u);
   EXPECT_EQ(delivered[0], g2);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].choice.params.at("beta"), 0.05);
-  auto direct = core::filters::runFilter("madgwick", {{"beta", 0.05}}, *rec, core::filters::InitMode::First);
+  auto direct =
+      core::filters::runFilter("madgwick", {{"beta", 0.05}}, *rec, core::filters::InitMode::First);
   ASSERT_TRUE(direct.has_value());
   EXPECT_TRUE(got[0].q_ES.back().isApprox(direct->back(), 0.0));
   // A bad parameter is an error, delivered.
@@ -301,7 +311,8 @@ TEST(ReplayEnvelope, EveryBucketKeepsItsMinimumAndMaximum) {
   for (std::size_t i = 50000; i < 50100; ++i) v[i] = NAN;
   const Envelope env(t, {v.data(), 1, 2.0});
   EXPECT_GT(env.levelBytes(), 0u);
-  for (std::size_t bucket : {std::size_t{8}, std::size_t{64}, std::size_t{1024}, std::size_t{8192}}) {
+  for (std::size_t bucket :
+       {std::size_t{8}, std::size_t{64}, std::size_t{1024}, std::size_t{8192}}) {
     std::vector<double> k, p;
     env.points(1000, 90000, bucket, k, p);
     const std::size_t first = 1000 - 1000 % bucket;
@@ -337,6 +348,7 @@ TEST(ReplayFilters, OfflineFiltersComeFirst) {
   for (const auto& n : names) {
     const bool streaming = core::filters::findFilter(n)->streaming;
     if (streaming) streaming_seen = true;
-    EXPECT_FALSE(!streaming && streaming_seen) << n << " is batch-only but comes after a streaming filter";
+    EXPECT_FALSE(!streaming && streaming_seen)
+        << n << " is batch-only but comes after a streaming filter";
   }
 }

@@ -152,4 +152,26 @@ void Recording::append(const Recording& chunk) {
   }
 }
 
+double rateFromTimeStamps(const std::vector<double>& t_s, double gap_factor, double fallback) {
+  std::vector<double> dt;
+  dt.reserve(t_s.size());
+  for (std::size_t i = 1; i < t_s.size(); ++i) {
+    const double d = t_s[i] - t_s[i - 1];
+    if (d > 0.0 && std::isfinite(d)) dt.push_back(d);
+  }
+  if (dt.empty()) return fallback;
+  std::vector<double> sorted = dt;
+  const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+  std::nth_element(sorted.begin(), mid, sorted.end());
+  const double median = *mid;
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (const double d : dt)
+    if (d <= gap_factor * median && d >= median / gap_factor) {
+      sum += d;
+      ++n;
+    }
+  return n > 0 && sum > 0.0 ? static_cast<double>(n) / sum : 1.0 / median;
+}
+
 }  // namespace gimballab::core

@@ -89,6 +89,16 @@ struct Recording {
 /// orientations (BROAD's optical reference has NaN rows by design) and extra channels.
 /// A NilsPod sensor that was not enabled is NaN in every sample; its reader says so, so such
 /// an all-NaN sensor of a NilsPod recording is not reported again here.
+/// A step between consecutive time stamps is regular within this factor of the median interval;
+/// longer steps are gaps (dropped samples). Shared by the live stream statistics and the readers.
+inline constexpr double kRegularIntervalFactor = 1.5;
+
+/// The sampling rate shown by time stamps t_s (s): the number of regular intervals over their
+/// sum, where regular means between median / gap_factor and gap_factor x median (gaps and
+/// repeated stamps left out); 1 / median when none is regular, `fallback` when no two stamps
+/// increase. The device clock's rate of a live session (docs/ARCHITECTURE.md, live devices).
+double rateFromTimeStamps(const std::vector<double>& t_s, double gap_factor, double fallback = 0.0);
+
 std::vector<Warning> nonFiniteSampleWarnings(const Recording& rec);
 
 /// The messages of `rec.warnings`, in order, for lists that show text only.

@@ -96,6 +96,19 @@ QString saveFileName(QWidget* parent, const QString& dialog, const QString& capt
   return path;
 }
 
+QStringList openFileNames(QWidget* parent, const QString& dialog, const QString& caption,
+                          const QString& filter) {
+  const QStringList paths = QFileDialog::getOpenFileNames(parent, caption, lastFolder(dialog), filter);
+  if (!paths.isEmpty()) rememberFolder(dialog, paths.first());
+  return paths;
+}
+
+QString existingFolder(QWidget* parent, const QString& dialog, const QString& caption) {
+  const QString path = QFileDialog::getExistingDirectory(parent, caption, lastFolder(dialog));
+  rememberFolder(dialog, path);
+  return path;
+}
+
 void saveWindow(const QMainWindow* window) {
   QSettings s;
   s.setValue(kGeometry, window->saveGeometry());

@@ -30,6 +30,11 @@ QString openFileName(QWidget* parent, const QString& dialog, const QString& capt
 QString saveFileName(QWidget* parent, const QString& dialog, const QString& caption,
                      const QString& filter, const QString& suggestedName = {});
 
+/// Several files (QFileDialog::getOpenFileNames) and a folder (getExistingDirectory), the same way.
+QStringList openFileNames(QWidget* parent, const QString& dialog, const QString& caption,
+                          const QString& filter);
+QString existingFolder(QWidget* parent, const QString& dialog, const QString& caption);
+
 /// Saves / restores the window's geometry and state and the sizes of every splitter inside it
 /// (keyed by their order under each tab of the window).
 void saveWindow(const QMainWindow* window);

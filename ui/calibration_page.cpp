@@ -1,4 +1,5 @@
 #include "ui/calibration_page.hpp"
+#include "ui/app_settings.hpp"
 
 #include <QAction>
 #include <QApplication>
@@ -82,16 +83,15 @@ void CalibrationPage::buildUi() {
   auto* bar = new QToolBar(this);
   bar->setToolButtonStyle(Qt::ToolButtonTextOnly);
   bar->addAction(tr("Open…"), this, [this] {
-    const QString p = QFileDialog::getOpenFileName(this, tr("Open calibration session"), QString(),
-                                                   tr("Recordings (*.bin *.csv *.hdf5 *.h5 *.gimbal);;All files (*)"));
+    const QString p = settings::openFileName(this, QStringLiteral("calibration-page-open-calibration-session"), tr("Open calibration session"), tr("Recordings (*.bin *.csv *.hdf5 *.h5 *.gimbal);;All files (*)"));
     if (!p.isEmpty()) openFile(p);
   });
   bar->addAction(tr("Load sections…"), this, [this] {
-    const QString p = QFileDialog::getOpenFileName(this, tr("Load sections"), QString(), tr("Section list (*.json)"));
+    const QString p = settings::openFileName(this, QStringLiteral("calibration-page-load-sections"), tr("Load sections"), tr("Section list (*.json)"));
     if (!p.isEmpty()) loadSectionsFile(p);
   });
   bar->addAction(tr("Save sections…"), this, [this] {
-    const QString p = QFileDialog::getSaveFileName(this, tr("Save sections"), QString(), tr("Section list (*.json)"));
+    const QString p = settings::saveFileName(this, QStringLiteral("calibration-page-save-sections"), tr("Save sections"), tr("Section list (*.json)"));
     if (!p.isEmpty()) saveSectionsFile(p);
   });
   bar->addSeparator();
@@ -229,7 +229,7 @@ void CalibrationPage::buildUi() {
   auto* browse = new QPushButton(tr("…"), this);
   browse->setFixedWidth(32);
   connect(browse, &QPushButton::clicked, this, [this] {
-    const QString d = QFileDialog::getExistingDirectory(this, tr("Calibration store"), m_store->text());
+    const QString d = settings::existingFolder(this, QStringLiteral("calibration-page-calibration-store"), tr("Calibration store"));
     if (!d.isEmpty()) setStoreRoot(d);
   });
   auto* storeRow = new QHBoxLayout;

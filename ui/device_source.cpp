@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "ui/log_file.hpp"
+
 namespace gimballab::ui {
 
 SampleSource::SampleSource(QObject* parent) : QObject(parent) {
@@ -18,6 +20,7 @@ void SampleSource::setStallTimeout(double seconds) {
 void SampleSource::setStatus(const QString& s) {
   if (s == m_status) return;
   m_status = s;
+  qCInfo(lcDevice).noquote() << "source:" << s;  // started, receiving, silent, stopped, failing
   emit statusChanged(s);
 }
 

@@ -1,4 +1,5 @@
 #include "ui/evaluation_page.hpp"
+#include "ui/app_settings.hpp"
 
 #include <qcustomplot.h>
 #include <QApplication>
@@ -102,8 +103,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   simulate->setToolTip(tr("Replace the list by five simulated repetitions of two sensors with typical errors"));
   auto* remove = new QPushButton(tr("Remove"), this);
   connect(addButton, &QPushButton::clicked, this, [this] {
-    const QStringList files = QFileDialog::getOpenFileNames(this, tr("Add recordings"), QString(),
-                                                            tr("Recordings (*.bin *.csv *.hdf5 *.gimbal);;All files (*)"));
+    const QStringList files = settings::openFileNames(this, QStringLiteral("evaluation-page-add-recordings"), tr("Add recordings"), tr("Recordings (*.bin *.csv *.hdf5 *.gimbal);;All files (*)"));
     addFiles(files);
   });
   connect(simulate, &QPushButton::clicked, this, [this] { addSimulated(2, 5); });
@@ -117,7 +117,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   auto* calBrowse = new QPushButton(tr("…"), this);
   calBrowse->setFixedWidth(32);
   connect(calBrowse, &QPushButton::clicked, this, [this] {
-    const QString f = QFileDialog::getOpenFileName(this, tr("Calibration"), QString(), tr("Calibration (*.json)"));
+    const QString f = settings::openFileName(this, QStringLiteral("evaluation-page-calibration"), tr("Calibration"), tr("Calibration (*.json)"));
     if (!f.isEmpty()) m_calPath->setText(f);
   });
   m_filters = new QTreeWidget(this);
@@ -205,7 +205,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   auto* copyShortcut = new QShortcut(QKeySequence::Copy, m_table);
   connect(copyShortcut, &QShortcut::activated, this, [this] { QApplication::clipboard()->setText(tableText()); });
   connect(exportButton, &QPushButton::clicked, this, [this] {
-    const QString dir = QFileDialog::getExistingDirectory(this, tr("Export evaluation to folder"));
+    const QString dir = settings::existingFolder(this, QStringLiteral("evaluation-page-export-evaluation-to-folder"), tr("Export evaluation to folder"));
     if (dir.isEmpty()) return;
     const QString err = exportCsv(dir);
     if (!err.isEmpty()) QMessageBox::warning(this, tr("Export failed"), err);

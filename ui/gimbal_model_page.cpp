@@ -1,6 +1,7 @@
 /// \file gimbal_model_page.cpp
 /// The Gimbal page (gimbal_model_page.hpp).
 #include "ui/gimbal_model_page.hpp"
+#include "ui/app_settings.hpp"
 
 #include <QDoubleSpinBox>
 #include <QFileDialog>
@@ -152,11 +153,11 @@ GimbalModelPage::GimbalModelPage(QWidget* parent) : QWidget(parent) {
   layout->addWidget(split, 1);
 
   connect(m_open, &QPushButton::clicked, this, [this] {
-    const QStringList files = QFileDialog::getOpenFileNames(this, tr("Recordings of %1").arg(QLatin1String(kProtocol)));
+    const QStringList files = settings::openFileNames(this, QStringLiteral("gimbal-model-page-recordings-of"), tr("Recordings of %1").arg(QLatin1String(kProtocol)), {});
     if (!files.isEmpty() && openRecordings(files)) estimate();
   });
   connect(m_cal, &QPushButton::clicked, this, [this] {
-    const QString f = QFileDialog::getOpenFileName(this, tr("Sensor calibration"), {}, tr("Calibration (*.json)"));
+    const QString f = settings::openFileName(this, QStringLiteral("gimbal-model-page-sensor-calibration"), tr("Sensor calibration"), tr("Calibration (*.json)"));
     if (!f.isEmpty()) setCalibrationFile(f);
   });
   connect(m_sim, &QPushButton::clicked, this, [this] {
@@ -165,7 +166,7 @@ GimbalModelPage::GimbalModelPage(QWidget* parent) : QWidget(parent) {
   });
   connect(m_estimate, &QPushButton::clicked, this, [this] { estimate(); });
   connect(m_save, &QPushButton::clicked, this, [this] {
-    const QString f = QFileDialog::getSaveFileName(this, tr("Save the gimbal model"), QStringLiteral("GIMBAL.json"), tr("Gimbal model (*.json)"));
+    const QString f = settings::saveFileName(this, QStringLiteral("gimbal-model-page-save-the-gimbal-model"), tr("Save the gimbal model"), tr("Gimbal model (*.json)"), QStringLiteral("GIMBAL.json"));
     if (!f.isEmpty()) save(f);
   });
   connect(m_exaggeration, &QDoubleSpinBox::valueChanged, this, [this] { updateView(); });

@@ -1,6 +1,7 @@
 /// \file noise_page.cpp
 /// The Noise page (noise_page.hpp).
 #include "ui/noise_page.hpp"
+#include "ui/app_settings.hpp"
 
 #include <qcustomplot.h>
 
@@ -135,7 +136,7 @@ NoisePage::NoisePage(QWidget* parent) : QWidget(parent) {
   auto* exportButton = new QPushButton(tr("Export CSV…"), this);
 
   connect(open, &QPushButton::clicked, this, [this] {
-    const QString f = QFileDialog::getOpenFileName(this, tr("Open a static recording"));
+    const QString f = settings::openFileName(this, QStringLiteral("noise-page-open-a-static-recording"), tr("Open a static recording"), {});
     if (!f.isEmpty()) openFile(f);
   });
   connect(m_analyse, &QPushButton::clicked, this, [this] { analyse(); });
@@ -143,8 +144,7 @@ NoisePage::NoisePage(QWidget* parent) : QWidget(parent) {
   auto* copyShortcut = new QShortcut(QKeySequence::Copy, m_table);
   connect(copyShortcut, &QShortcut::activated, this, [this] { QApplication::clipboard()->setText(tableText()); });
   connect(exportButton, &QPushButton::clicked, this, [this] {
-    const QString f = QFileDialog::getSaveFileName(this, tr("Export the noise figures"), QStringLiteral("noise.csv"),
-                                                   tr("CSV (*.csv)"));
+    const QString f = settings::saveFileName(this, QStringLiteral("noise-page-export-the-noise-figures"), tr("Export the noise figures"), tr("CSV (*.csv)"), QStringLiteral("noise.csv"));
     if (f.isEmpty()) return;
     if (const QString e = exportCsv(f); !e.isEmpty()) m_status->setText(e);
   });

@@ -1,4 +1,5 @@
 #include "ui/replay_tuning_panel.hpp"
+#include "ui/app_settings.hpp"
 
 #include <qcustomplot.h>
 #include <QCheckBox>
@@ -87,7 +88,7 @@ ReplayTuningPanel::ReplayTuningPanel(QWidget* parent)
   m_files->setMaximumHeight(70);
   auto* add = new QPushButton(tr("Add recordings…"), this);
   connect(add, &QPushButton::clicked, this, [this] {
-    const QStringList paths = QFileDialog::getOpenFileNames(this, tr("Recordings to tune on"));
+    const QStringList paths = settings::openFileNames(this, QStringLiteral("replay-tuning-panel-recordings-to-tune-on"), tr("Recordings to tune on"), {});
     for (const QString& p : paths) {
       auto r = core::io::loadRecording(p.toStdString());
       if (!r) {

@@ -40,7 +40,9 @@
 #include "core/calibration/calibration_store.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_csv.hpp"
+#include "ui/app_settings.hpp"
 #include "ui/replay_filter_panel.hpp"
+#include "ui/report_export.hpp"
 #include "ui/replay_tuning_panel.hpp"
 #include "widgets/gimbal_view_3d.hpp"
 #include "widgets/time_series_plot.hpp"
@@ -200,26 +202,27 @@ void ReplayWorkspace::buildUi() {
   exportButton->setPopupMode(QToolButton::InstantPopup);
   auto* menu = new QMenu(exportButton);
   menu->addAction(tr("Selected range as recording CSV…"), this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, tr("Export range"), QString(),
-                                                      tr("Recording CSV (*.csv)"));
+    const QString path = settings::saveFileName(this, QStringLiteral("replay-workspace-export-range"), tr("Export range"), tr("Recording CSV (*.csv)"));
     if (path.isEmpty()) return;
     if (auto r = exportRangeCsv(path); !r)
       QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
   });
   for (const QString& ext : {QStringLiteral("png"), QStringLiteral("svg"), QStringLiteral("pdf")})
     menu->addAction(tr("Every plot as %1…").arg(ext.toUpper()), this, [this, ext] {
-      const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the plots"));
+      const QString dir = settings::existingFolder(this, QStringLiteral("replay-workspace-folder-for-the-plots"), tr("Folder for the plots"));
       if (dir.isEmpty()) return;
       if (auto r = saveAllPlots(dir, ext); !r)
         QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
     });
   menu->addAction(tr("3D view as PNG…"), this, [this] {
     const QString path =
-        QFileDialog::getSaveFileName(this, tr("3D view"), QString(), tr("PNG (*.png)"));
+        settings::saveFileName(this, QStringLiteral("replay-workspace-3d-view"), tr("3D view"), tr("PNG (*.png)"));
     if (path.isEmpty()) return;
     if (auto r = save3dView(path); !r)
       QMessageBox::warning(this, tr("Export"), QString::fromStdString(r.error().message));
   });
+  menu->addSeparator();
+  menu->addAction(tr("Report (PDF)…"), this, &ReplayWorkspace::exportReport);
   exportButton->setMenu(menu);
   bl->addWidget(exportButton);
 
@@ -1091,8 +1094,7 @@ void ReplayWorkspace::setCalibrationApplied(bool on) {
 }
 
 void ReplayWorkspace::chooseCalibrationFile() {
-  const QString path = QFileDialog::getOpenFileName(this, tr("Calibration"), QString(),
-                                                    tr("Calibration JSON (*.json)"));
+  const QString path = settings::openFileName(this, QStringLiteral("replay-workspace-calibration"), tr("Calibration"), tr("Calibration JSON (*.json)"));
   if (path.isEmpty()) return;
   auto read = core::calibration::readCalibrationFile(path.toStdString());
   if (!read) {
@@ -1208,6 +1210,36 @@ core::Result<void> ReplayWorkspace::save3dView(const QString& path) const {
   if (img.isNull() || !img.save(path, "PNG"))
     return core::fail(core::ErrorKind::Io, path.toStdString() + ": cannot write the 3D view");
   return {};
+}
+
+void ReplayWorkspace::exportReport() {
+  if (!m_original) return;
+  const std::string path = m_original->source_path;
+  // A session's report has its metadata, step log and stored results; any other recording is
+  // reported as its raw data with its sections and the errors of the compared filters.
+  if (m_session && !path.empty()) {
+    exportReportDialog(this, path);
+    return;
+  }
+  ReportInputs in;
+  const std::string name = path.empty() ? std::string("recording") : QFileInfo(QString::fromStdString(path)).fileName().toStdString();
+  in.title = "Replay of " + name;
+  in.source = path;
+  ReportInputs::RawData raw;
+  raw.name = name;
+  raw.recording = *m_original;
+  const auto& rec = *m_original;
+  for (const auto& sec : rec.sections)
+    if (sec.start < sec.end && sec.end <= rec.n())
+      raw.bands.push_back({rec.t_s[sec.start], rec.t_s[sec.end - 1], sec.label, TimeBand::Kind::Step});
+  in.raw.push_back(std::move(raw));
+  const std::string ref = cr::referenceLabel(m_reference);
+  for (const auto& t : m_tracks)
+    if (std::isfinite(t->rmse_deg))
+      in.notes.push_back(t->choice.name + ": RMSE " + core::formatFixed(t->rmse_deg, 3) + " deg (" + ref + ", " +
+                         std::to_string(t->n_scored) + " samples scored)" +
+                         (t->thesis_rmse_deg ? "; thesis step RMSE " + core::formatFixed(*t->thesis_rmse_deg, 3) + " deg" : ""));
+  exportReportDialog(this, in, QString::fromStdString(name) + QStringLiteral(".pdf"));
 }
 
 }  // namespace gimballab::ui

@@ -105,6 +105,9 @@ class ReplayWorkspace : public QWidget {
   core::Result<QStringList> saveAllPlots(const QString& dir, const QString& ext) const;
   /// Saves the 3D view as PNG.
   core::Result<void> save3dView(const QString& path) const;
+  /// Asks for a PDF file and writes the report of what is open: a session's full report, or
+  /// the recording with its sections and the compared filters' errors.
+  void exportReport();
 
   widgets::TimeSeriesPlot* accPlot() const { return m_acc; }
   widgets::TimeSeriesPlot* gyrPlot() const { return m_gyr; }

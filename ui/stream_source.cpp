@@ -1,5 +1,7 @@
 #include "ui/stream_source.hpp"
 
+#include "ui/log_file.hpp"
+
 namespace gimballab::ui {
 
 StreamSource::StreamSource(std::unique_ptr<core::io::LiveStream> stream, QObject* parent)
@@ -55,6 +57,7 @@ void StreamSource::readNow() {
   for (const auto& m : m_stream->takeMalformed()) {
     // The text is the bytes as received, quoted; Latin-1 shows any byte.
     const QString text = QString::fromLatin1(m.text.data(), static_cast<qsizetype>(m.text.size()));
+    qCWarning(lcDevice).noquote() << m_stream->name().c_str() << "line" << m.line_no << "malformed:" << m.reason.c_str();
     emit error(tr("%1: line %2 malformed (%3): \"%4\"")
                    .arg(QString::fromStdString(m_stream->name()))
                    .arg(m.line_no)
@@ -62,6 +65,7 @@ void StreamSource::readNow() {
   }
   if (!chunk) {
     const QString why = QString::fromStdString(chunk.error().message);
+    qCWarning(lcDevice).noquote() << "source failed:" << why;
     stop();
     setStatus(tr("stopped: %1").arg(why));
     emit error(why);

@@ -1,4 +1,5 @@
 #include "ui/wizard_step_page.hpp"
+#include "ui/app_settings.hpp"
 
 #include <QFileDialog>
 #include <QFont>
@@ -146,8 +147,7 @@ WizardStepPage::WizardStepPage(QWidget* parent) : QWidget(parent) {
     il->addWidget(browse);
     il->addWidget(align);
     connect(browse, &QPushButton::clicked, this, [this] {
-      const QString f = QFileDialog::getOpenFileName(this, tr("Sensor recording"), QString(),
-                                                     tr("Recordings (*.bin *.csv *.gimbal);;All files (*)"));
+      const QString f = settings::openFileName(this, QStringLiteral("wizard-step-page-sensor-recording"), tr("Sensor recording"), tr("Recordings (*.bin *.csv *.gimbal);;All files (*)"));
       if (!f.isEmpty()) m_importPath->setText(f);
     });
     connect(align, &QPushButton::clicked, this, [this] { emit importRequested(m_importPath->text()); });

@@ -4,7 +4,6 @@
 #include <iomanip>
 
 #include "cli/command.hpp"
-#include "core/guided/guided_session.hpp"
 #include "core/io/recording_loader.hpp"
 
 namespace gimballab::cli {
@@ -53,27 +52,11 @@ std::vector<std::string> sensorsOf(const core::Recording& r) {
   return s;
 }
 
-/// A session of a live device stores no nominal rate: its rate is the one measured on the
-/// device clock (stored when the session finished, else from the time stamps), and the timing
-/// warnings stored with it are typed warnings of the recording.
-void sessionTiming(core::Recording& r) {
-  if (!(r.rate_hz > 0.0)) {
-    const auto stored = r.metadata.find("measured_rate_hz");
-    const auto v = stored != r.metadata.end() ? core::guided::parseNumber(stored->second) : std::nullopt;
-    r.rate_hz = v && *v > 0.0 ? *v : core::guided::measuredRate_hz(r, 0.0);
-  }
-  for (const auto& [key, kind] : {std::pair{"rate_warning", core::WarningKind::Timing},
-                                  std::pair{"drop_warning", core::WarningKind::SamplesLost}})
-    if (const auto it = r.metadata.find(key); it != r.metadata.end() && !it->second.empty())
-      r.warnings.push_back({kind, it->second, {r.source_path, std::nullopt, key}});
-}
-
 int runInfo(const InfoOptions& o) {
   int failed = kExitOk;
   auto rec = loadInput(o.file, o.from_units, o.rate_hz, failed);
   if (!rec) return failed;
   core::Recording& r = *rec;
-  if (r.format == "session") sessionTiming(r);
   nlohmann::ordered_json j;
   j["file"] = o.file;
   j["format"] = r.format;

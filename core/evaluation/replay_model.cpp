@@ -311,9 +311,12 @@ std::vector<double> sectionMarks(const Recording& rec) {
 // ---- Filters and errors ---------------------------------------------------------------------
 
 std::vector<std::string> offeredFilters() {
+  // The offline smoother first: after the fact it is the most accurate (docs/ALGORITHMS.md),
+  // then the other batch-only filters, then the streaming ones.
   std::vector<std::string> out;
+  if (filters::findFilter("smoother")) out.push_back("smoother");
   for (const auto& f : filters::listFilters())
-    if (!f.streaming) out.push_back(f.name);
+    if (!f.streaming && f.name != "smoother") out.push_back(f.name);
   for (const auto& f : filters::listFilters())
     if (f.streaming) out.push_back(f.name);
   return out;

@@ -59,25 +59,7 @@ std::string fixed(double v, int prec) {
 }  // namespace
 
 double measuredRate_hz(const Recording& rec, double fallback) {
-  std::vector<double> dt;
-  dt.reserve(rec.n());
-  for (std::size_t i = 1; i < rec.n(); ++i) {
-    const double d = rec.t_s[i] - rec.t_s[i - 1];
-    if (d > 0.0 && std::isfinite(d)) dt.push_back(d);
-  }
-  if (dt.empty()) return fallback;
-  std::vector<double> sorted = dt;
-  auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
-  std::nth_element(sorted.begin(), mid, sorted.end());
-  const double median = *mid;
-  double sum = 0.0;
-  std::size_t n = 0;
-  for (const double d : dt)
-    if (d <= io::StreamStatistics::kGapIntervals * median && d >= median / io::StreamStatistics::kGapIntervals) {
-      sum += d;
-      ++n;
-    }
-  return n > 0 && sum > 0.0 ? static_cast<double>(n) / sum : 1.0 / median;
+  return rateFromTimeStamps(rec.t_s, io::StreamStatistics::kGapIntervals, fallback);
 }
 
 struct GuidedSession::Impl {

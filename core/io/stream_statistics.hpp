@@ -31,7 +31,7 @@ namespace gimballab::core::io {
 class StreamStatistics {
  public:
   /// A step longer than this many nominal intervals is a gap.
-  static constexpr double kGapIntervals = 1.5;
+  static constexpr double kGapIntervals = kRegularIntervalFactor;
   /// Relative difference of measured and nominal rate above which rateWarning() warns.
   static constexpr double kRateTolerance = 0.005;
 

@@ -3,7 +3,10 @@
 #include "core/session/session_db.hpp"
 #include "core/session/session_queries.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <utility>
 
 namespace gimballab::core::session {
 
@@ -84,6 +87,16 @@ Result<Recording> SessionReader::recording() const {
   const SessionMeta& m = m_impl->stored.meta;
   rec->units = m.units;
   rec->rate_hz = m.rate_hz;
+  if (!(rec->rate_hz > 0.0)) {
+    // A live device's session has no nominal rate: its rate is the one measured on the device
+    // clock, stored when the session finished, else read off the time stamps.
+    double stored = 0.0;
+    if (const auto it = m.values.find("measured_rate_hz"); it != m.values.end()) {
+      const auto& v = it->second;
+      if (std::from_chars(v.data(), v.data() + v.size(), stored).ec != std::errc{} || !std::isfinite(stored)) stored = 0.0;
+    }
+    rec->rate_hz = stored > 0.0 ? stored : rateFromTimeStamps(rec->t_s, kRegularIntervalFactor);
+  }
   rec->format = "session";
   rec->source_path = m_impl->path;
   rec->sensor_id = m.sensor_id;
@@ -95,6 +108,11 @@ Result<Recording> SessionReader::recording() const {
   rec->metadata["created_utc"] = m.created_utc;
   rec->metadata["status"] = std::string(toString(m_impl->stored.status));
   if (!m_impl->stored.closed_utc.empty()) rec->metadata["closed_utc"] = m_impl->stored.closed_utc;
+  // The device's timing warnings stored with the session are warnings of its recording.
+  for (const auto& [key, kind] : {std::pair{"rate_warning", WarningKind::Timing},
+                                  std::pair{"drop_warning", WarningKind::SamplesLost}})
+    if (const auto it = m.values.find(key); it != m.values.end() && !it->second.empty())
+      rec->warnings.push_back({kind, it->second, {m_impl->path, std::nullopt, key}});
   if (m_impl->stored.status == SessionStatus::kOpen)
     rec->warnings.push_back({WarningKind::Truncated,
                              m_impl->path +

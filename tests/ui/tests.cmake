@@ -1,12 +1,13 @@
 # ui tests (QtTest, offscreen platform). gimballab_add_qtest comes from tests/widgets/tests.cmake,
 # which is included first.
 # The live source (StreamSource over the core streams) needs only QtCore and the core guided
-# module, so its test compiles ui/device_source.cpp and ui/stream_source.cpp itself instead of
+# module, so its test compiles ui/device_source.cpp, ui/stream_source.cpp and ui/log_file.cpp itself instead of
 # linking the whole gimballab_ui (which pulls in the VTK widgets).
 gimballab_add_qtest(test_device_sources
   SOURCES ui/test_device_sources.cpp
     ${PROJECT_SOURCE_DIR}/ui/device_source.cpp ${PROJECT_SOURCE_DIR}/ui/device_source.hpp
     ${PROJECT_SOURCE_DIR}/ui/stream_source.cpp ${PROJECT_SOURCE_DIR}/ui/stream_source.hpp
+    ${PROJECT_SOURCE_DIR}/ui/log_file.cpp ${PROJECT_SOURCE_DIR}/ui/log_file.hpp
   LINK gimballab_core_guided Qt6::Core)
 target_include_directories(test_device_sources PRIVATE ${PROJECT_SOURCE_DIR})
 
@@ -25,7 +26,7 @@ gimballab_add_qtest(test_loader_service SOURCES ui/test_loader_service.cpp LINK 
 gimballab_add_qtest(test_report_writer SOURCES ui/test_report_writer.cpp LINK gimballab_report)
 
 # Teach mode: every lesson's slides and experiments, presenter mode, one loop of the kiosk demo.
-gimballab_add_qtest(test_lesson_player SOURCES ui/test_lesson_player.cpp LINK gimballab_ui gimballab_core_lessons)
+gimballab_add_qtest(test_lesson_player SOURCES ui/test_lesson_player.cpp LINK gimballab_ui gimballab_core_lessons GL)
 # The export menus of every plot (PNG / SVG / PDF) and table (copy, CSV).
 gimballab_add_qtest(test_report_export SOURCES ui/test_report_export.cpp LINK gimballab_report)
 
@@ -34,7 +35,7 @@ gimballab_add_qtest(test_report_export SOURCES ui/test_report_export.cpp LINK gi
 gimballab_add_qtest(test_noise_ci_pages SOURCES ui/test_noise_ci_pages.cpp LINK gimballab_ui)
 
 # The Gimbal page: a simulated gimbal-identify session estimated, its table and GIMBAL.json.
-gimballab_add_qtest(test_gimbal_model_page SOURCES ui/test_gimbal_model_page.cpp LINK gimballab_ui)
+gimballab_add_qtest(test_gimbal_model_page SOURCES ui/test_gimbal_model_page.cpp LINK gimballab_ui GL)
 
 # The replay and inspection workspace (plots, cursor, 3D ghosts, export, keys).
 gimballab_add_qtest(test_replay_workspace SOURCES ui/test_replay_workspace.cpp LINK gimballab_ui GL)
@@ -43,6 +44,6 @@ gimballab_add_qtest(test_replay_workspace SOURCES ui/test_replay_workspace.cpp L
 gimballab_add_qtest(test_app_habits SOURCES ui/test_app_habits.cpp LINK gimballab_ui GL)
 
 # Live devices in the GUI: the wizard's rate line on the device clock, the serial port list.
-gimballab_add_qtest(test_live_devices_ui SOURCES ui/test_live_devices_ui.cpp LINK gimballab_ui)
+gimballab_add_qtest(test_live_devices_ui SOURCES ui/test_live_devices_ui.cpp LINK gimballab_ui GL)
 # The live monitor page (any source, statistics, VQF view, recording with markers).
 gimballab_add_qtest(test_live_monitor SOURCES ui/test_live_monitor.cpp LINK gimballab_ui)

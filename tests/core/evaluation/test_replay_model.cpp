@@ -344,6 +344,8 @@ TEST(ReplayEnvelope, EveryBucketKeepsItsMinimumAndMaximum) {
 TEST(ReplayFilters, OfflineFiltersComeFirst) {
   const auto names = offeredFilters();
   ASSERT_EQ(names.size(), core::filters::listFilters().size());
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "smoother") << "the offline smoother is offered first";
   bool streaming_seen = false;
   for (const auto& n : names) {
     const bool streaming = core::filters::findFilter(n)->streaming;

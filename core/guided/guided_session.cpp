@@ -82,6 +82,7 @@ struct GuidedSession::Impl {
   bool stepsChanged = true;
   std::optional<io::StreamStatistics> timing;  // from the first chunk of this run
   std::int64_t counterDrops = 0;
+  std::optional<SensorLogging> logging;  // internal:ble:ADDRESS, the sensor's own recording
 
   void say(std::string text, bool alarm) { messages.push_back({std::move(text), alarm}); }
   int repetitions() const {
@@ -97,7 +98,41 @@ struct GuidedSession::Impl {
   /// The session's recording in SI units with the applied calibration (noise, gimbal model).
   Result<Recording> calibratedRecording() const;
   bool storeResult(const std::string& kind, const nlohmann::json& j, std::string& summary);
+  /// Notes the state of the sensor's recording in the session (value sensor_logging).
+  void noteLogging(const std::string& state, const std::string& text);
+  void pollLogging();
+  /// Stops the sensor's recording; false (with an alarm) when it could not be stopped.
+  bool stopLogging(const std::string& why);
 };
+
+void GuidedSession::Impl::noteLogging(const std::string& state, const std::string& text) {
+  if (!writer) return;
+  if (auto r = writer->setValue("sensor_logging", state); !r) say("Session value not stored: " + r.error().message, true);
+  (void)writer->addNote(text);
+}
+
+void GuidedSession::Impl::pollLogging() {
+  if (!logging) return;
+  if (auto r = logging->poll(); !r) {
+    say(r.error().message, true);
+    noteLogging(logging->state() == SensorLogging::State::Lost ? "lost" : "failed", r.error().message);
+  }
+}
+
+bool GuidedSession::Impl::stopLogging(const std::string& why) {
+  if (!logging || logging->state() == SensorLogging::State::Stopped) return true;
+  const bool failedBefore = logging->state() == SensorLogging::State::Failed;
+  if (auto r = logging->stop(); !r) {
+    say(r.error().message, true);
+    noteLogging("stop_failed", r.error().message);
+    return false;
+  }
+  if (failedBefore) return true;
+  const std::string text = "The sensor's recording was stopped over Bluetooth (" + why + ").";
+  say(text, false);
+  noteLogging(why == "session cancelled" ? "cancelled" : "stopped", text);
+  return true;
+}
 
 void GuidedSession::Impl::handleEvents() {
   if (!engine) return;
@@ -150,7 +185,12 @@ void GuidedSession::Impl::afterTimed(const Result<void>& r) {
   if (!r) say(r.error().message, true);
   logTimedSteps();
   stepsChanged = true;
-  if (timed->finished())
+  if (!timed->finished()) return;
+  if (logging && stopLogging("all steps logged"))
+    say("All steps are logged. Copy the sensor's file to this computer and import it: the steps are found in it by "
+        "their times and by what the data shows.",
+        false);
+  else
     say("All steps are logged. Stop the sensor's recording, copy its file to this computer and import it: the "
         "steps are found in it by their times and by what the data shows.",
         false);
@@ -185,18 +225,33 @@ Result<GuidedSession> GuidedSession::create(GuidedSessionSetup setup, double now
   if (internal) {
     meta.values["step_clock"] = "Unix time of the computer, s";
     meta.values["log_started_unix_s"] = numberText(now_s);
+    if (!setup.source.ble_address.empty()) {
+      // The sensor's recording starts with the session; no session file when it cannot.
+      auto lg = SensorLogging::start(setup.source.ble_address);
+      if (!lg) return std::unexpected(lg.error());
+      impl->logging.emplace(std::move(*lg));
+      meta.values["sensor_logging"] = "started";
+    }
   }
   ses::SessionWriterParams wp;
   // A simulated session can be produced again; live data gets one fsync per block.
   if (setup.source.simulated()) wp.durability = ses::Durability::kNormal;
   auto w = ses::SessionWriter::create(impl->path, meta, wp);
-  if (!w) return std::unexpected(w.error());
+  if (!w) {
+    if (impl->logging) (void)impl->logging->stop();  // no session, no recording
+    return std::unexpected(w.error());
+  }
   impl->writer.emplace(std::move(*w));
   impl->setup = std::move(setup);
   if (internal) {
     impl->timed = std::make_unique<proto::TimedStepLog>(impl->protocol, impl->repetitions());
     impl->timed->begin(now_s);
-    impl->say("Start the sensor's own recording now. No live data: confirm each step with Space.", false);
+    if (impl->logging)
+      impl->say(impl->logging->describe() + (impl->logging->wasLoggingAlready() ? " (it was recording already)" : "") +
+                    ". No live data: confirm each step with Space.",
+                false);
+    else
+      impl->say("Start the sensor's own recording now. No live data: confirm each step with Space.", false);
   } else {
     proto::EngineParams ep;
     ep.repetitions = impl->setup.repetitions;
@@ -264,6 +319,25 @@ Result<GuidedSession> GuidedSession::resume(const std::string& path, double now_
         proto::rebuildTimedStepLog(*p, impl->repetitions(), *started, logged));
     if (!impl->timed->finished()) impl->timed->redo(now_s);  // the interrupted step starts over
     (void)impl->writer->addNote("session resumed");
+    if (!impl->timed->finished() && !setup->source.ble_address.empty()) {
+      // The sensor may still record (the app was closed or crashed): keep its recording, or
+      // start a new one. A sensor out of reach does not stop the resume.
+      auto lg = SensorLogging::start(setup->source.ble_address);
+      if (!lg) {
+        impl->say(lg.error().message + ". Make sure the sensor records (start it by hand).", true);
+        impl->noteLogging("failed", lg.error().message);
+      } else {
+        impl->logging.emplace(std::move(*lg));
+        if (impl->logging->wasLoggingAlready()) {
+          impl->say(impl->logging->describe() + ": it kept recording, carry on.", false);
+        } else {
+          impl->say(impl->logging->describe() +
+                        ": its recording had stopped, a new one was started (the steps before are in its earlier file).",
+                    true);
+          impl->noteLogging("started", "The sensor's recording was started again on resume.");
+        }
+      }
+    }
     impl->say(impl->timed->finished() ? "Session resumed: all steps are logged, import the sensor's recording."
                                       : "Session resumed at step " + std::to_string(impl->timed->step() + 1) + ".",
               false);
@@ -449,7 +523,9 @@ void GuidedSession::togglePause(double now_s) {
 }
 
 bool GuidedSession::tick(double now_s) {
-  if (!m->timed || m->timedPaused || m->timed->finished() || m->done) return false;
+  if (m->done) return false;
+  m->pollLogging();
+  if (!m->timed || m->timedPaused || m->timed->finished()) return false;
   const std::size_t step = m->timed->step();
   const int rep = m->timed->repetition();
   m->timed->tick(now_s);
@@ -519,8 +595,22 @@ bool GuidedSession::readyToFinish() const {
 
 void GuidedSession::abandon() {
   m->writer.reset();  // commits what is buffered, leaves the session open
+  m->logging.reset();  // as a crash would: the sensor keeps recording
   m->done = true;
 }
+
+void GuidedSession::cancel(const std::string& reason) {
+  if (m->done) return;
+  m->stopLogging("session cancelled");
+  if (m->writer) {
+    (void)m->writer->addNote("session cancelled" + (reason.empty() ? std::string() : ": " + reason));
+    m->writer.reset();
+  }
+  m->say("Session cancelled; it can be resumed from its file.", false);
+  m->done = true;
+}
+
+const SensorLogging* GuidedSession::sensorLogging() const { return m->logging ? &*m->logging : nullptr; }
 
 bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
   const double rate = out.measured_rate_hz;

@@ -12,7 +12,11 @@
 /// calibration store) or the evaluation (stored in the session), and closes the file.
 /// "Sensor records internally" (SourceKind::Internal) has no live data: next() confirms a
 /// step on the caller's clock (`now_s`, Unix time), tick() runs the hold countdown, and at
-/// the end importRecording() places the logged steps on the sensor's file.
+/// the end importRecording() places the logged steps on the sensor's file. With a Bluetooth
+/// address (source "internal:ble:ADDRESS") create() starts the NilsPod's recording (no session
+/// file when it cannot), tick() watches the link, and the recording is stopped when the last
+/// step is logged or on cancel(); abandon() and the destructor leave it running (a resumed
+/// session finds it still recording).
 ///
 /// Not thread-safe; all calls from one thread. Moving is allowed, copying is not.
 #include <memory>
@@ -26,6 +30,7 @@
 #include "core/calibration/section_source.hpp"
 #include "core/evaluation/evaluation.hpp"
 #include "core/guided/guided_setup.hpp"
+#include "core/guided/sensor_logging.hpp"
 #include "core/io/stream_statistics.hpp"
 #include "core/protocols/protocol.hpp"
 #include "core/protocols/session_engine.hpp"
@@ -120,7 +125,9 @@ class GuidedSession {
   Result<void> skip(const std::string& reason, double now_s);
   void togglePause(double now_s);
   bool paused() const;
-  /// Internal recordings: advances a running hold countdown. Returns true when the step changed.
+  /// Internal recordings: advances a running hold countdown and watches the sensor's recording
+  /// over Bluetooth (a lost link or a sensor that stopped is an alarm message). Returns true
+  /// when the step changed.
   bool tick(double now_s);
 
   /// Internal recordings, after the last step: places the logged steps on the sensor's
@@ -137,6 +144,11 @@ class GuidedSession {
   bool finished() const;
   /// Drops the file without closing it (as a crash would): the session stays resumable.
   void abandon();
+  /// The operator ends the session without results: stops the sensor's recording (internal
+  /// with Bluetooth), notes `reason` in the file and leaves it resumable.
+  void cancel(const std::string& reason);
+  /// The sensor's recording started over Bluetooth (internal:ble:ADDRESS), or nullptr.
+  const SensorLogging* sensorLogging() const;
 
   /// Messages since the last call.
   std::vector<OperatorMessage> takeMessages();

@@ -97,7 +97,8 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
   const auto bad = [&](const std::string& why) {
     return fail(ErrorKind::Usage,
                 "source '" + std::string(spec) + "': " + why +
-                    " (expected simulator, simulator-manual, internal, serial:PORT, udp:PORT, replay:FILE or ble:ADDRESS)",
+                    " (expected simulator, simulator-manual, internal, internal:ble:ADDRESS, serial:PORT, udp:PORT, replay:FILE or "
+                    "ble:ADDRESS)",
                 {{}, {}, "source", {}});
   };
   const auto colon = spec.find(':');
@@ -125,6 +126,13 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
       if (arg.empty()) return bad("the sensor's Bluetooth address is missing");
       s.ble_address = std::string(arg);
       break;
+    case SourceKind::Internal:
+      // internal:ble:ADDRESS: the session starts and stops the NilsPod's recording over Bluetooth.
+      if (colon == std::string_view::npos) break;
+      if (!arg.starts_with("ble:") || arg.size() <= 4)
+        return bad("'internal' takes no argument, or ble:ADDRESS of the NilsPod whose recording it starts and stops");
+      s.ble_address = std::string(arg.substr(4));
+      break;
     default:
       if (colon != std::string_view::npos) return bad("this source takes no ':' argument");
       break;
@@ -138,6 +146,7 @@ std::string SourceSettings::spec() const {
     case SourceKind::Udp: return "udp:" + std::to_string(udp_port);
     case SourceKind::Replay: return "replay:" + replay_file;
     case SourceKind::Ble: return "ble:" + ble_address;
+    case SourceKind::Internal: return ble_address.empty() ? std::string("internal") : "internal:ble:" + ble_address;
     default: return std::string(toString(kind));
   }
 }
@@ -184,7 +193,8 @@ session::SessionMeta GuidedSessionSetup::toMetadata() const {
   }
   if (source.kind == SourceKind::Udp) v["udp_port"] = std::to_string(source.udp_port);
   if (source.kind == SourceKind::Replay) v["replay_file"] = source.replay_file;
-  if (source.kind == SourceKind::Ble) v["ble_address"] = source.ble_address;
+  if (source.kind == SourceKind::Ble || (source.kind == SourceKind::Internal && !source.ble_address.empty()))
+    v["ble_address"] = source.ble_address;
   if (!source.device_profile.empty()) v["device_profile"] = source.device_profile;
   if (!calibration_path.empty()) v["calibration_applied"] = calibration_path;
   if (!store_root.empty()) v["store_root"] = store_root;

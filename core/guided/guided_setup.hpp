@@ -10,7 +10,9 @@
 ///   repetitions, source_kind (see toString(SourceKind)), source_spec ("udp:5005"), speed,
 ///   serial_port, baud, udp_port, replay_file, device_profile, calibration_applied, store_root,
 ///   sim_rate_hz, sim_gravity_m_s2, sim_seed, sim_sensor_id, sim_imu, sim_gimbal (JSON),
-///   log_started_unix_s (sensor records internally).
+///   log_started_unix_s (sensor records internally), ble_address (ble; internal with its
+///   recording started over Bluetooth), sensor_logging (the last state of that recording:
+///   started, stopped, cancelled, lost, failed).
 /// Files written before version 2 stored the source as the index of the app's source list
 /// ("source_index": 0 simulator 1x, 1 simulator at "speed", 2 hand-driven simulator, 3 serial,
 /// 4 UDP, 5 internal); fromMetadata() reads those too.
@@ -37,6 +39,8 @@ enum class SourceKind {
   Replay,
   /// The sensor records to its own memory (NilsPod): the operator confirms each step, the
   /// step times are logged on the computer clock and the sensor's file is imported at the end.
+  /// With a ble_address the session starts and stops the NilsPod's recording over Bluetooth LE
+  /// (core/guided/sensor_logging.hpp).
   Internal,
   /// A NilsPod over Bluetooth LE (core/io/nilspod_ble_transport.hpp), its address in
   /// ble_address: configuration read from the sensor, samples timed by its counter.
@@ -55,10 +59,11 @@ struct SourceSettings {
   int baud = 0;                ///< serial: baud rate; 0 = the device profile's
   int udp_port = 0;            ///< udp: local port (1..65535)
   std::string replay_file;     ///< replay: the recording to play back
-  std::string ble_address;     ///< ble: the sensor's Bluetooth address ("C4:9E:8A:12:6F:13")
+  std::string ble_address;     ///< ble, internal: the sensor's Bluetooth address ("C4:9E:8A:12:6F:13")
   std::string device_profile;  ///< serial / udp: device profile file; empty = generic (g, deg/s)
 
-  /// Parses a command-line spec: "simulator", "simulator-manual", "internal", "serial:PORT",
+  /// Parses a command-line spec: "simulator", "simulator-manual", "internal",
+  /// "internal:ble:ADDRESS", "serial:PORT",
   /// "udp:PORT", "replay:FILE", "ble:ADDRESS". Errors (ErrorKind::Usage) name the spec and what is expected.
   static Result<SourceSettings> fromSpec(std::string_view spec);
   /// The spec of these settings (inverse of fromSpec).

@@ -1,3 +1,3 @@
 gimballab_core_module(guided
-  SOURCES guided/guided_setup.cpp guided/guided_session.cpp guided/source_factory.cpp
+  SOURCES guided/guided_setup.cpp guided/guided_session.cpp guided/source_factory.cpp guided/sensor_logging.cpp
   DEPS math io session calibration gimbal protocols evaluation)

@@ -165,11 +165,23 @@ void BleStream::close() {
 
 FakePeripheral::FakePeripheral(Options o) : m_o(std::move(o)) { std::sort(m_o.lost.begin(), m_o.lost.end()); }
 
-Result<std::vector<Advertisement>> FakePeripheral::scan(double) { return std::vector<Advertisement>{{m_o.address, m_o.name, -58}}; }
+Result<std::vector<Advertisement>> FakePeripheral::scan(double) {
+  if (!m_reachable) return std::vector<Advertisement>{};
+  return std::vector<Advertisement>{{m_o.address, m_o.name, -58}};
+}
+
+void FakePeripheral::flashFull() {
+  if (m_state != OperationState::Logging) return;
+  m_state = OperationState::Idle;
+  m_error = 4;
+  m_stateChanged = true;
+}
 
 Result<void> FakePeripheral::connect(const std::string& address, double) {
-  if (!same(address, m_o.address)) return std::unexpected(deviceError(address, "no such device in range (not found while scanning)"));
+  if (!same(address, m_o.address) || !m_reachable)
+    return std::unexpected(deviceError(address, "no such device in range (not found while scanning)"));
   m_connected = true;
+  m_notifyStream = m_notifyState = false;  // a new link has no subscriptions
   return {};
 }
 
@@ -185,6 +197,7 @@ Result<Bytes> FakePeripheral::read(std::string_view service, std::string_view ch
     if (same(ch, kSamplingRateCharacteristic)) return encodeSamplingRate(m_o.config.rate_hz);
     if (same(ch, kSystemStateCharacteristic)) {
       SystemState s;
+      s.error_code = m_error;
       s.state = m_state;
       s.battery_percent = 87;
       return encodeSystemState(s);
@@ -199,6 +212,8 @@ Result<void> FakePeripheral::write(std::string_view service, std::string_view ch
     return std::unexpected(deviceError(m_o.address, "characteristic " + std::string(ch) + " cannot be written", "characteristic"));
   m_commands.push_back(value);
   const auto before = m_state;
+  const auto errorBefore = m_error;
+  m_error = 0;
   switch (value[0]) {
     case 0xC2:
       if (m_state == OperationState::Idle) {
@@ -210,14 +225,17 @@ Result<void> FakePeripheral::write(std::string_view service, std::string_view ch
       if (m_state == OperationState::Streaming) m_state = OperationState::Idle;
       break;
     case 0xC4:
-      if (m_state == OperationState::Idle) m_state = OperationState::Logging;
+      if (m_o.logging_error != 0)
+        m_error = m_o.logging_error;
+      else if (m_state == OperationState::Idle)
+        m_state = OperationState::Logging;
       break;
     case 0xC3:
       if (m_state == OperationState::Logging) m_state = OperationState::Idle;
       break;
     default: break;
   }
-  m_stateChanged |= before != m_state;
+  m_stateChanged |= before != m_state || errorBefore != m_error || m_error != 0;
   return {};
 }
 
@@ -234,6 +252,7 @@ Result<std::vector<Notification>> FakePeripheral::wait(double) {
   std::vector<Notification> out;
   if (m_stateChanged && m_notifyState) {
     SystemState s;
+    s.error_code = m_error;
     s.state = m_state;
     s.battery_percent = 87;
     out.push_back({std::string(kSystemStateCharacteristic), encodeSystemState(s)});

@@ -129,6 +129,9 @@ class FakePeripheral final : public Transport {
     std::vector<std::size_t> lost;      ///< sample indices never sent (radio losses)
     bool lose_link_after_notifications = false;
     std::size_t link_lost_after = 0;    ///< with the flag above: the link drops after this many
+    /// Nonzero: start logging is refused, the system state reports this error code (4: no
+    /// memory, the flash is full) and the sensor stays idle.
+    std::uint8_t logging_error = 0;
   };
   explicit FakePeripheral(Options o);
   Result<std::vector<Advertisement>> scan(double timeout_s) override;
@@ -148,10 +151,20 @@ class FakePeripheral final : public Transport {
   std::size_t loggedSamples() const { return m_logged; }
   /// Samples sent (notified) so far.
   std::size_t sentSamples() const { return m_sent; }
+  /// The radio link drops (the sensor walked out of range); with `reachable` a new connect()
+  /// finds it again, else connect() fails as for a sensor that is gone. The sensor keeps its
+  /// state (a logging sensor keeps logging).
+  void loseLink(bool reachable = true) {
+    m_connected = false;
+    m_reachable = reachable;
+  }
+  /// The sensor leaves logging on its own (its flash is full): state idle, error code 4.
+  void flashFull();
 
  private:
   Options m_o;
-  bool m_connected = false;
+  bool m_connected = false, m_reachable = true;
+  std::uint8_t m_error = 0;
   bool m_notifyStream = false, m_notifyState = false, m_stateChanged = false;
   OperationState m_state = OperationState::Idle;
   std::vector<Bytes> m_commands;

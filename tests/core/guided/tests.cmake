@@ -1,2 +1,3 @@
 gimballab_add_gtest(test_guided_session SOURCES core/guided/test_guided_session.cpp LINK gimballab_core_guided)
 gimballab_add_gtest(test_live_timing SOURCES core/guided/test_live_timing.cpp LINK gimballab_core_guided)
+gimballab_add_gtest(test_sensor_logging SOURCES core/guided/test_sensor_logging.cpp LINK gimballab_core_guided)

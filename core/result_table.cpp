@@ -1,5 +1,7 @@
 #include "core/result_table.hpp"
 
+#include "core/atomic_file.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -23,10 +25,6 @@ std::vector<std::size_t> widths(const ResultTable& t) {
   for (const auto& r : t.rows)
     for (std::size_t c = 0; c < r.size(); ++c) w[c] = std::max(w[c], r[c].size());
   return w;
-}
-
-std::string ioMessage(const std::string& path, const std::string& what, int err) {
-  return path + ": cannot write (" + what + ": " + std::strerror(err) + ")";
 }
 
 }  // namespace
@@ -104,44 +102,7 @@ std::string plainText(const ResultTable& t) {
 }
 
 Result<void> writeTextFileAtomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  static std::atomic<unsigned> counter{0};
-  std::string tmp;
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = (dir / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                  std::to_string(counter++)))
-              .string();
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && errno != EEXIST) break;
-  }
-  if (fd < 0)
-    return fail(ErrorKind::Io, ioMessage(path, "cannot create a file in " + dir.string(), errno),
-                {path});
-  const auto abandon = [&](const std::string& what, int err) {
-    if (fd >= 0) ::close(fd);
-    ::unlink(tmp.c_str());
-    return fail(ErrorKind::Io, ioMessage(path, what, err), {path});
-  };
-  const char* p = text.data();
-  std::size_t left = text.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return abandon("write", errno);
-    }
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0 && errno != EINVAL) return abandon("flush", errno);
-  const int closed = ::close(fd);
-  fd = -1;
-  if (closed != 0) return abandon("close", errno);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) return abandon("rename", errno);
-  return {};
+  return writeFileAtomic(path, text);
 }
 
 Result<void> writeCsv(const ResultTable& t, const std::string& path) {

@@ -102,9 +102,9 @@ std::string tsvText(const ResultTable& t);
 /// right-aligned) and the notes.
 std::string plainText(const ResultTable& t);
 
-/// Writes `text` to `path` atomically: a temporary file in the same folder, flushed and closed,
-/// then renamed over `path`. On error (ErrorKind::Io, naming the path) no temporary file is
-/// left and an existing file at `path` is unchanged.
+/// Writes `text` to `path` atomically: writeFileAtomic (core/atomic_file.hpp), the one writer
+/// of whole files. On error (ErrorKind::Io, naming the path) no temporary file is left and an
+/// existing file at `path` is unchanged.
 Result<void> writeTextFileAtomic(const std::string& path, const std::string& text);
 
 /// Writes csvText(t) to `path` atomically (see writeTextFileAtomic).

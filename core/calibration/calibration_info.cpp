@@ -1,4 +1,6 @@
 #include "core/calibration/calibration_info.hpp"
+
+#include "core/atomic_file.hpp"
 #include "core/json_text.hpp"
 
 #include <Eigen/LU>
@@ -266,12 +268,7 @@ Result<std::string> calibrationToJsonString(const CalibrationInfo& info) {
 Result<void> writeCalibrationFile(const CalibrationInfo& info, const std::string& path) {
   auto text = calibrationToJsonString(info);
   if (!text) return fail(path + ": " + text.error().message);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return fail(path + ": cannot open for writing");
-  out << *text;
-  out.close();
-  if (!out) return fail(path + ": write failed");
-  return {};
+  return writeFileAtomic(path, *text);  // the old file or the whole new one, never a part
 }
 
 Result<double> gyrFactorToCalUnit(const std::string& recording_unit, const std::string& cal_unit) {

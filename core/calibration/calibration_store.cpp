@@ -1,11 +1,19 @@
 #include "core/calibration/calibration_store.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <cstring>
 #include <system_error>
+#include <thread>
+
+#include "core/atomic_file.hpp"
 
 namespace gimballab::core::calibration {
 
@@ -81,6 +89,70 @@ Result<CalTime> parseCalTime(const std::string& text) {
 
 CalibrationStore::CalibrationStore(std::string root) : m_root(std::move(root)) {}
 
+namespace {
+
+/// An exclusive flock() on {root}/.lock, released when destroyed (also when the process dies).
+class StoreLock {
+ public:
+  static Result<StoreLock> acquire(const fs::path& root, int timeout_ms) {
+    const std::string file = (root / ".lock").string();
+    StoreLock lock;
+    lock.m_fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (lock.m_fd < 0)
+      return fail(ErrorKind::Io,
+                  "calibration store: cannot open its lock file " + file + ": " +
+                      std::strerror(errno),
+                  {file});
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::milliseconds(std::max(0, timeout_ms));
+    while (::flock(lock.m_fd, LOCK_EX | LOCK_NB) != 0) {
+      if (errno != EWOULDBLOCK && errno != EINTR)
+        return fail(ErrorKind::Io,
+                    "calibration store: cannot lock " + file + ": " + std::strerror(errno), {file});
+      if (std::chrono::steady_clock::now() >= deadline)
+        return fail(ErrorKind::State,
+                    "calibration store " + root.string() + ": locked by another process for " +
+                        std::to_string(timeout_ms) + " ms (" + file + "); try again",
+                    {file});
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return lock;
+  }
+  StoreLock(StoreLock&& o) noexcept : m_fd(o.m_fd) { o.m_fd = -1; }
+  StoreLock& operator=(StoreLock&&) = delete;
+  StoreLock(const StoreLock&) = delete;
+  ~StoreLock() {
+    if (m_fd >= 0) ::close(m_fd);  // closing the last descriptor releases the flock
+  }
+
+ private:
+  StoreLock() = default;
+  int m_fd = -1;
+};
+
+/// Sequence number of a stem "{id}_{time}" (1) or "{id}_{time}_{N}" (N >= 2); 0 if neither.
+int stemSequence(const std::string& stem, const std::string& id, CalTime* time) {
+  const std::size_t base = id.size() + 17;  // id, '_', "YYYY-MM-DD_HH-MM"
+  if (stem.size() < base || lowerId(stem.substr(0, id.size())) != id || stem[id.size()] != '_')
+    return 0;
+  auto t = parseCalTime(stem.substr(id.size() + 1, 16));
+  if (!t) return 0;
+  int seq = 1;
+  if (stem.size() > base) {
+    if (stem[base] != '_' || stem.size() > base + 6) return 0;
+    int n = 0;
+    const char* first = stem.data() + base + 1;
+    const char* last = stem.data() + stem.size();
+    const auto [end, err] = std::from_chars(first, last, n);
+    if (err != std::errc() || end != last || n < 2 || *first == '0') return 0;
+    seq = n;
+  }
+  *time = *t;
+  return seq;
+}
+
+}  // namespace
+
 Result<std::string> CalibrationStore::save(const CalibrationInfo& info,
                                            const std::string& sensor_id, CalTime time) const {
   if (const auto why = sensorIdProblem(sensor_id); !why.empty())
@@ -89,9 +161,21 @@ Result<std::string> CalibrationStore::save(const CalibrationInfo& info,
   const fs::path dir = fs::path(m_root) / id / std::string(calTypeName(info.cal_type));
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) return fail("calibration store: cannot create " + dir.string() + ": " + ec.message());
-  const fs::path file =
-      dir / (id + "_" + formatCalTime(std::chrono::floor<std::chrono::minutes>(time)) + ".json");
+  if (ec)
+    return fail(ErrorKind::Io,
+                "calibration store: cannot create the folder " + dir.string() + ": " + ec.message(),
+                {dir.string()});
+  auto lock = StoreLock::acquire(m_root, m_lock_timeout_ms);
+  if (!lock) return std::unexpected(lock.error());
+  // Under the lock no other process picks a name, so the first free one stays ours.
+  const std::string stem = id + "_" + formatCalTime(std::chrono::floor<std::chrono::minutes>(time));
+  fs::path file = dir / (stem + ".json");
+  for (int n = 2; fs::exists(file, ec) || fs::is_symlink(file, ec); ++n) {
+    if (n > 99999)
+      return fail(ErrorKind::Io, "calibration store: too many calibrations named " + stem,
+                  {dir.string()});
+    file = dir / (stem + "_" + std::to_string(n) + ".json");
+  }
   if (auto w = writeCalibrationFile(info, file.string()); !w) return std::unexpected(w.error());
   return file.string();
 }
@@ -109,23 +193,21 @@ Result<std::vector<StoredCalibration>> CalibrationStore::list(
   for (auto it = fs::recursive_directory_iterator(base, ec);
        !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (!it->is_regular_file(ec) || it->path().extension() != ".json") continue;
-    const std::string stem = it->path().stem().string();
-    if (stem.size() != id.size() + 17 || lowerId(stem.substr(0, id.size())) != id ||
-        stem[id.size()] != '_')
-      continue;
-    auto t = parseCalTime(stem.substr(id.size() + 1));
-    if (!t) continue;
+    CalTime t{};
+    const int seq = stemSequence(it->path().stem().string(), id, &t);
+    if (seq == 0) continue;
     auto cal = readCalibrationFile(it->path().string());
     if (!cal) {
       if (skipped) skipped->push_back(cal.error().message);
       continue;
     }
     if (type && cal->info.cal_type != *type) continue;
-    out.push_back({it->path().string(), id, cal->info.cal_type, *t});
+    out.push_back({it->path().string(), id, cal->info.cal_type, t, seq});
   }
   if (ec) return fail("calibration store: cannot read " + base.string() + ": " + ec.message());
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
-    return a.time != b.time ? a.time < b.time : a.path < b.path;
+    if (a.time != b.time) return a.time < b.time;
+    return a.sequence != b.sequence ? a.sequence < b.sequence : a.path < b.path;
   });
   return out;
 }
@@ -141,8 +223,8 @@ Result<StoredCalibration> CalibrationStore::closest(const std::string& sensor_id
     if (search == CalSearch::Before && c.time > time) continue;
     if (search == CalSearch::After && c.time < time) continue;
     const auto d = c.time > time ? c.time - time : time - c.time;
-    // Oldest first, so on a tie the earlier calibration stays.
-    if (!best || d < best_d) {
+    // Oldest first, so on a tie the earlier calibration stays; of one minute, the last saved.
+    if (!best || d < best_d || (d == best_d && c.time == best->time)) {
       best = &c;
       best_d = d;
     }

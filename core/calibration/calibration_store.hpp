@@ -2,8 +2,15 @@
 /// \file calibration_store.hpp
 /// A folder of calibration files in imucal's suggested layout (docs/FORMATS.md; imucal.management):
 ///   {root}/{sensor_id}/{cal_type}/{sensor_id}_YYYY-MM-DD_HH-MM.json   (time in UTC)
-/// with the sensor id lower-case and alphanumeric. Finds the calibrations of a sensor and the one
-/// closest in time to a recording.
+/// with the sensor id lower-case and alphanumeric. A second calibration of the same sensor and
+/// type in the same minute is kept beside the first as {sensor_id}_YYYY-MM-DD_HH-MM_2.json (then
+/// _3, ...), never over it. Finds the calibrations of a sensor and the one closest in time to a
+/// recording.
+///
+/// Several processes (two app windows, a CLI session) may use one store at once: save() holds
+/// an exclusive lock on {root}/.lock (flock) while it picks the file name and writes the file,
+/// and writes it atomically (core/atomic_file.hpp), so no save overwrites another and a reader
+/// never sees a partial file. Reading needs no lock.
 #include <chrono>
 #include <optional>
 #include <string>
@@ -29,6 +36,7 @@ struct StoredCalibration {
   std::string sensor_id;                 ///< lower-case id from the file name
   CalType cal_type = CalType::Ferraris;  ///< from the file content
   CalTime time;                          ///< from the file name
+  int sequence = 1;                      ///< 1, or N of a "_N" name (the N-th save in that minute)
 };
 
 /// Which side of the requested time a calibration may be on.
@@ -51,17 +59,22 @@ class CalibrationStore {
   /// Root folder.
   const std::string& root() const { return m_root; }
 
-  /// Writes `info` to {root}/{id}/{cal_type}/{id}_{time}.json and returns the path. Error when
-  /// sensorIdProblem(id) is not empty or the file cannot be written.
+  /// Writes `info` to {root}/{id}/{cal_type}/{id}_{time}.json (or _N.json when that minute is
+  /// taken) and returns the path. Error when sensorIdProblem(id) is not empty, the store is
+  /// locked by another process for longer than lock_timeout_ms, or the file cannot be written
+  /// (ErrorKind::Io, naming the file; nothing is left behind).
   Result<std::string> save(const CalibrationInfo& info, const std::string& sensor_id,
                            CalTime time) const;
-  /// Calibrations of a sensor (any sub-folder of {root}/{id}), oldest first, optionally of one
+  /// How long save() waits for another process's lock, ms. Default 10000.
+  void setLockTimeout(int ms) { m_lock_timeout_ms = ms; }
+  /// Calibrations of a sensor (any sub-folder of {root}/{id}), oldest first (in a minute, in the
+  /// order saved), optionally of one
   /// type; files that match the name pattern but cannot be read are listed in `skipped`.
   Result<std::vector<StoredCalibration>> list(const std::string& sensor_id,
                                               std::optional<CalType> type = {},
                                               std::vector<std::string>* skipped = nullptr) const;
   /// The calibration of a sensor closest to `time` (see CalSearch). Error when there is none,
-  /// naming the sensor and the root.
+  /// naming the sensor and the root. Of several saved in the same minute, the last one saved.
   Result<StoredCalibration> closest(const std::string& sensor_id, CalTime time,
                                     CalSearch search = CalSearch::Closest,
                                     std::optional<CalType> type = {}) const;
@@ -73,6 +86,7 @@ class CalibrationStore {
 
  private:
   std::string m_root;
+  int m_lock_timeout_ms = 10000;
 };
 
 }  // namespace gimballab::core::calibration

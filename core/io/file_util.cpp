@@ -60,13 +60,7 @@ Result<std::uint64_t> fileSize(const std::string& path) {
 }
 
 Result<void> writeFileText(const std::string& path, const std::string& text) {
-  FilePtr f(std::fopen(path.c_str(), "wb"));
-  if (!f) return fail(path + ": cannot create (" + sysError() + ")");
-  if (std::fwrite(text.data(), 1, text.size(), f.get()) != text.size())
-    return fail(path + ": write error (" + sysError() + ")");
-  if (std::fclose(f.release()) != 0)
-    return fail(path + ": write error on close (" + sysError() + ")");
-  return {};
+  return writeFileAtomic(path, text);
 }
 
 void adviseHugePages(void* data, std::size_t bytes) {

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.hpp"
 #include "core/result.hpp"
 
 namespace gimballab::core::io {
@@ -15,7 +16,8 @@ Result<std::string> readFileText(const std::string& path);
 Result<std::string> readFilePrefix(const std::string& path, std::size_t max_bytes);
 /// File size in bytes.
 Result<std::uint64_t> fileSize(const std::string& path);
-/// Writes text to a file (replacing it); the error names the file.
+/// Writes text to a file (replacing it) atomically: writeFileAtomic (core/atomic_file.hpp), so an
+/// error or a kill leaves the old file or nothing; the error names the file.
 Result<void> writeFileText(const std::string& path, const std::string& text);
 /// True if a regular file exists at path.
 bool fileExists(const std::string& path);

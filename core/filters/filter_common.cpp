@@ -63,4 +63,24 @@ Quat initialOrientation(std::span<const Vec3> acc, InitMode mode) {
   return math::orientationFromGravity(math::medianVector(first));
 }
 
+namespace detail {
+namespace {
+void require(std::vector<std::string>& problems, bool ok, double v, const char* name, const char* bound,
+             const char* unit) {
+  if (ok) return;
+  std::string m = std::string(name) + " must be finite and " + bound;
+  if (unit && *unit) m += std::string(" (") + unit + ")";
+  problems.push_back(m + ", got " + std::to_string(v));
+}
+}  // namespace
+
+void requirePositive(std::vector<std::string>& problems, double v, const char* name, const char* unit) {
+  require(problems, std::isfinite(v) && v > 0.0, v, name, "> 0", unit);
+}
+
+void requireNonNegative(std::vector<std::string>& problems, double v, const char* name, const char* unit) {
+  require(problems, std::isfinite(v) && v >= 0.0, v, name, ">= 0", unit);
+}
+}  // namespace detail
+
 }  // namespace gimballab::core::filters

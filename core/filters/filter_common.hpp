@@ -191,6 +191,11 @@ inline Quat normalisedOr(double w, double x, double y, double z, const Quat& fal
 /// q normalised; a non-finite or zero-norm q is replaced by `fallback`.
 inline Quat normalisedOr(const Quat& q, const Quat& fallback) { return normalisedOr(q.w(), q.x(), q.y(), q.z(), fallback); }
 
+/// Checks of a parameter for a filter's validate(): each appends "<name> must be finite and > 0
+/// (<unit>), got <v>" (or ">= 0") to `problems` when `v` is not. An empty unit is left out.
+void requirePositive(std::vector<std::string>& problems, double v, const char* name, const char* unit);
+void requireNonNegative(std::vector<std::string>& problems, double v, const char* name, const char* unit);
+
 }  // namespace detail
 
 /// Input arrays of a batch run (gyr and acc of equal length). The sample time is dt_const_s

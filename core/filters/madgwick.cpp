@@ -4,7 +4,7 @@ namespace gimballab::core::filters {
 
 std::vector<std::string> MadgwickParams::validate() const {
   std::vector<std::string> p;
-  if (!std::isfinite(beta) || beta < 0.0) p.push_back("beta must be finite and >= 0 (rad/s), got " + std::to_string(beta));
+  detail::requireNonNegative(p, beta, "beta", "rad/s");
   return p;
 }
 

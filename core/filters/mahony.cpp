@@ -4,8 +4,8 @@ namespace gimballab::core::filters {
 
 std::vector<std::string> MahonyParams::validate() const {
   std::vector<std::string> p;
-  if (!std::isfinite(kp) || kp < 0.0) p.push_back("kp must be finite and >= 0 (1/s), got " + std::to_string(kp));
-  if (!std::isfinite(ki) || ki < 0.0) p.push_back("ki must be finite and >= 0 (1/s^2), got " + std::to_string(ki));
+  detail::requireNonNegative(p, kp, "kp", "1/s");
+  detail::requireNonNegative(p, ki, "ki", "1/s^2");
   return p;
 }
 

@@ -161,23 +161,17 @@ inline Quat levelledStart(const Quat& q0, const BatchInput& in) {
 
 std::vector<std::string> SmootherParams::validate() const {
   std::vector<std::string> p;
-  auto positive = [&](double v, const char* name, const char* unit) {
-    if (!std::isfinite(v) || !(v > 0.0))
-      p.push_back(std::string(name) + " must be finite and > 0 (" + unit + "), got " + std::to_string(v));
-  };
-  positive(gyr_noise_deg_s_rhz, "gyr_noise", "deg/s/sqrt(Hz)");
-  positive(acc_noise_m_s2_rhz, "acc_noise", "m/s^2/sqrt(Hz)");
-  positive(vel_noise_m_s_rhz, "vel_noise", "m/s/sqrt(Hz)");
-  positive(rest_vel_noise_m_s, "rest_vel_noise", "m/s");
-  positive(acc_disturbance_m_s2, "acc_disturbance", "m/s^2");
-  positive(bias_sigma_init_deg_s, "bias_sigma_init", "deg/s");
-  positive(rest_gyr_noise_deg_s, "rest_gyr_noise", "deg/s");
-  positive(rest_th_gyr_deg_s, "rest_th_gyr", "deg/s");
-  positive(rest_th_acc_m_s2, "rest_th_acc", "m/s^2");
-  if (!std::isfinite(bias_walk_deg_s_rs) || bias_walk_deg_s_rs < 0.0)
-    p.push_back("bias_walk must be finite and >= 0 (deg/s/sqrt(s)), got " + std::to_string(bias_walk_deg_s_rs));
-  if (!std::isfinite(rest_min_t_s) || rest_min_t_s < 0.0)
-    p.push_back("rest_min_t must be finite and >= 0 (s), got " + std::to_string(rest_min_t_s));
+  detail::requirePositive(p, gyr_noise_deg_s_rhz, "gyr_noise", "deg/s/sqrt(Hz)");
+  detail::requirePositive(p, acc_noise_m_s2_rhz, "acc_noise", "m/s^2/sqrt(Hz)");
+  detail::requirePositive(p, vel_noise_m_s_rhz, "vel_noise", "m/s/sqrt(Hz)");
+  detail::requirePositive(p, rest_vel_noise_m_s, "rest_vel_noise", "m/s");
+  detail::requirePositive(p, acc_disturbance_m_s2, "acc_disturbance", "m/s^2");
+  detail::requirePositive(p, bias_sigma_init_deg_s, "bias_sigma_init", "deg/s");
+  detail::requirePositive(p, rest_gyr_noise_deg_s, "rest_gyr_noise", "deg/s");
+  detail::requirePositive(p, rest_th_gyr_deg_s, "rest_th_gyr", "deg/s");
+  detail::requirePositive(p, rest_th_acc_m_s2, "rest_th_acc", "m/s^2");
+  detail::requireNonNegative(p, bias_walk_deg_s_rs, "bias_walk", "deg/s/sqrt(s)");
+  detail::requireNonNegative(p, rest_min_t_s, "rest_min_t", "s");
   return p;
 }
 

@@ -88,24 +88,17 @@ inline Eigen::Matrix3d rotMat(const Quat& q) {
 
 std::vector<std::string> VqfParams::validate() const {
   std::vector<std::string> p;
-  auto positive = [&](double v, const char* name, const char* unit) {
-    if (!std::isfinite(v) || !(v > 0.0))
-      p.push_back(std::string(name) + " must be finite and > 0 (" + unit + "), got " + std::to_string(v));
-  };
-  positive(tau_acc_s, "tau_acc", "s");
-  positive(bias_sigma_init_deg_s, "bias_sigma_init", "deg/s");
-  positive(bias_forgetting_time_s, "bias_forgetting_time", "s");
-  positive(bias_clip_deg_s, "bias_clip", "deg/s");
-  positive(bias_sigma_motion_deg_s, "bias_sigma_motion", "deg/s");
-  positive(bias_sigma_rest_deg_s, "bias_sigma_rest", "deg/s");
-  positive(rest_filter_tau_s, "rest_filter_tau", "s");
-  positive(rest_th_gyr_deg_s, "rest_th_gyr", "deg/s");
-  positive(rest_th_acc_m_s2, "rest_th_acc", "m/s^2");
-  if (!std::isfinite(bias_vertical_forgetting_factor) || bias_vertical_forgetting_factor < 0.0)
-    p.push_back("bias_vertical_forgetting_factor must be finite and >= 0, got " +
-                std::to_string(bias_vertical_forgetting_factor));
-  if (!std::isfinite(rest_min_t_s) || rest_min_t_s < 0.0)
-    p.push_back("rest_min_t must be finite and >= 0 (s), got " + std::to_string(rest_min_t_s));
+  detail::requirePositive(p, tau_acc_s, "tau_acc", "s");
+  detail::requirePositive(p, bias_sigma_init_deg_s, "bias_sigma_init", "deg/s");
+  detail::requirePositive(p, bias_forgetting_time_s, "bias_forgetting_time", "s");
+  detail::requirePositive(p, bias_clip_deg_s, "bias_clip", "deg/s");
+  detail::requirePositive(p, bias_sigma_motion_deg_s, "bias_sigma_motion", "deg/s");
+  detail::requirePositive(p, bias_sigma_rest_deg_s, "bias_sigma_rest", "deg/s");
+  detail::requirePositive(p, rest_filter_tau_s, "rest_filter_tau", "s");
+  detail::requirePositive(p, rest_th_gyr_deg_s, "rest_th_gyr", "deg/s");
+  detail::requirePositive(p, rest_th_acc_m_s2, "rest_th_acc", "m/s^2");
+  detail::requireNonNegative(p, bias_vertical_forgetting_factor, "bias_vertical_forgetting_factor", "");
+  detail::requireNonNegative(p, rest_min_t_s, "rest_min_t", "s");
   return p;
 }
 

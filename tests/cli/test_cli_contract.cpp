@@ -17,42 +17,16 @@
 #include "core/session/session_writer.hpp"
 #include "protocols/protocol_test_util.hpp"
 #include "test_paths.hpp"
+#include "cli_run.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
+using gimballab::test::CliRun;
+using gimballab::test::lastStderr;
 
-std::string cli() {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  return p ? p : "gimballab-cli";
-}
-
-/// Runs the CLI with arguments (shell-quoted by the caller where needed); stderr is appended
-/// to the output after a marker line so failures show it.
-CliRun run(const std::string& args) {
-  CliRun r;
-  const std::string cmd = "'" + cli() + "' " + args + " 2>/tmp/gimballab_cli_test_stderr";
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string lastStderr() {
-  std::ifstream f("/tmp/gimballab_cli_test_stderr");
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+CliRun run(const std::string& args) { return gimballab::test::runCli(args); }
 
 std::string firstLine(const fs::path& p) {
   std::ifstream f(p);

@@ -17,38 +17,16 @@
 #include "core/filters/broad_metric.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/broad_reader.hpp"
+#include "cli_run.hpp"
 #include "test_paths.hpp"
 
 using nlohmann::json;
 
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using gimballab::test::CliRun;
 
-CliRun run(const std::string& args) {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  const std::string err_path = "/tmp/gimballab_cli_filters_stderr_" + std::to_string(::getpid());
-  const std::string cmd =
-      "'" + std::string(p ? p : "gimballab-cli") + "' " + args + " 2>" + err_path;
-  CliRun r;
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_path);
-  std::stringstream s;
-  s << e.rdbuf();
-  r.err = s.str();
-  std::remove(err_path.c_str());
-  return r;
-}
+CliRun run(const std::string& args) { return gimballab::test::runCli(args); }
 
 const char* const kTrials[] = {"02_undisturbed_slow_rotation_B.hdf5",
                                "16_undisturbed_fast_translation_B.hdf5",

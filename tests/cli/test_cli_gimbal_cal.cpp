@@ -13,38 +13,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli_run.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
+using gimballab::test::CliRun;
+using gimballab::test::lastStderr;
 
-fs::path stderrPath() { return fs::temp_directory_path() / ("gimballab_gimbal_cal_stderr_" + std::to_string(::getpid())); }
-
-CliRun run(const std::string& args) {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  const std::string cmd = "'" + std::string(p ? p : "gimballab-cli") + "' " + args + " 2>'" + stderrPath().string() + "'";
-  CliRun r;
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string lastStderr() {
-  std::ifstream f(stderrPath());
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+CliRun run(const std::string& args) { return gimballab::test::runCli(args); }
 
 std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
@@ -76,7 +55,6 @@ class CliGimbalCal : public ::testing::Test {
   }
   void TearDown() override {
     fs::remove_all(dir);
-    fs::remove(stderrPath());
   }
   fs::path dir;
 };

@@ -13,20 +13,14 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli_run.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string cli() {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  return p ? p : "gimballab-cli";
-}
+using gimballab::test::CliRun;
 
 fs::path dir() {
   static const fs::path d = [] {
@@ -37,23 +31,7 @@ fs::path dir() {
   return d;
 }
 
-CliRun run(const std::string& args) {
-  CliRun r;
-  const fs::path err = dir() / "stderr.txt";
-  const std::string cmd = "'" + cli() + "' " + args + " 2>'" + err.string() + "'";
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err);
-  std::stringstream s;
-  s << e.rdbuf();
-  r.err = s.str();
-  return r;
-}
+CliRun run(const std::string& args) { return gimballab::test::runCli(args); }
 
 std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 

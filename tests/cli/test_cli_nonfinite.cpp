@@ -12,37 +12,13 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli_run.hpp"
 #include "test_paths.hpp"
 
 namespace {
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
+using gimballab::test::CliRun;
 
-std::string cli() {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  return p ? p : "gimballab-cli";
-}
-
-CliRun run(const std::string& args) {
-  CliRun r;
-  const std::string err_path = gimballab::test::tempPath("cli_nonfinite", "stderr");
-  const std::string cmd = "'" + cli() + "' " + args + " 2>'" + err_path + "'";
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_path);
-  std::stringstream s;
-  s << e.rdbuf();
-  r.err = s.str();
-  std::remove(err_path.c_str());
-  return r;
-}
+CliRun run(const std::string& args) { return gimballab::test::runCli(args); }
 
 /// 200 samples at 100 Hz, at rest; gyr_y is NaN at 17 and 18 and +Inf at 150, acc_z is -Inf
 /// at 60.

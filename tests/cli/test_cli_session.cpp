@@ -22,6 +22,7 @@
 #include "core/math/rotation.hpp"
 #include "core/protocols/protocol.hpp"
 #include "core/protocols/protocol_simulator.hpp"
+#include "cli_run.hpp"
 #include "test_paths.hpp"
 
 namespace fs = std::filesystem;
@@ -29,34 +30,12 @@ using nlohmann::json;
 
 namespace {
 
-std::string cli() {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  return p ? p : "gimballab-cli";
-}
-
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
+using gimballab::test::CliRun;
+using gimballab::test::cliPath;
 
 /// Runs the CLI through the shell with `args`; stdout and stderr apart.
 CliRun run(const std::string& args, const std::string& prefix = {}) {
-  CliRun r;
-  const std::string errFile = gimballab::test::tempPath("cli_session", "stderr");
-  const std::string cmd = prefix + "'" + cli() + "' " + args + " 2>'" + errFile + "'";
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(errFile);
-  std::stringstream s;
-  s << e.rdbuf();
-  r.err = s.str();
-  fs::remove(errFile);
-  return r;
+  return gimballab::test::runCli(args, prefix);
 }
 
 struct Dir {
@@ -181,7 +160,7 @@ TEST(CliSession, UdpDeviceTimeStampsGiveTheRateAndTheGyroScale) {
   const auto sim = gimballab::core::protocols::simulateProtocol(*p, sp);
 
   const std::string outFile = (d.path / "out.json").string();
-  const std::string cmd = "'" + cli() + "' session run --protocol ferraris-gimbal --source udp:" + std::to_string(port) +
+  const std::string cmd = "'" + cliPath() + "' session run --protocol ferraris-gimbal --source udp:" + std::to_string(port) +
                           " --timeout-s 120 --json --quiet " + d.flags() + " > '" + outFile + "' 2>&1";
   std::thread runner([&] { (void)std::system(cmd.c_str()); });
   std::this_thread::sleep_for(std::chrono::milliseconds(600));  // the CLI binds its port

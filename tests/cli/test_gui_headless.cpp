@@ -11,14 +11,11 @@
 #include <sstream>
 #include <string>
 
+#include "cli_run.hpp"
 #include "test_paths.hpp"
 
 namespace {
-struct AppRun {
-  int code = -1;
-  bool signalled = false;
-  std::string out, err;
-};
+using AppRun = gimballab::test::CliRun;
 
 std::string app() {
   const char* p = std::getenv("GIMBALLAB_GUI_APP");
@@ -27,25 +24,8 @@ std::string app() {
 
 /// Runs the GUI with `env_prefix` (e.g. "DISPLAY=:9") in an environment without a display.
 AppRun run(const std::string& args, const std::string& env_prefix = {}) {
-  AppRun r;
-  const std::string err_path = gimballab::test::tempPath("gui_headless", "stderr");
-  const std::string cmd = "env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM " + env_prefix +
-                          " '" + app() + "' " + args + " 2>'" + err_path + "' </dev/null";
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  // A shell reports a child killed by a signal as 128 + signal.
-  r.signalled = !WIFEXITED(status) || r.code > 128;
-  std::ifstream e(err_path);
-  std::stringstream s;
-  s << e.rdbuf();
-  r.err = s.str();
-  std::remove(err_path.c_str());
-  return r;
+  return gimballab::test::runShell("env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM " + env_prefix + " '" +
+                                   app() + "' " + args + " </dev/null");
 }
 
 std::size_t lines(const std::string& s) {

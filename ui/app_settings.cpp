@@ -20,6 +20,7 @@ const QString kTheme = QStringLiteral("view/theme");
 const QString kFontScale = QStringLiteral("view/fontScale");
 const QString kSource = QStringLiteral("session/source");
 const QString kProfile = QStringLiteral("session/deviceProfile");
+const QString kPage = QStringLiteral("pages/%1/%2");
 
 /// Each splitter under the window with a stable key: the object name of the tab page it
 /// sits in (else its tab's position) and its place in that page's splitter list.
@@ -140,5 +141,15 @@ QString lastSource() { return QSettings().value(kSource).toString(); }
 void setLastSource(const QString& spec) { QSettings().setValue(kSource, spec); }
 QString lastDeviceProfile() { return QSettings().value(kProfile).toString(); }
 void setLastDeviceProfile(const QString& path) { QSettings().setValue(kProfile, path); }
+
+QVariant pageValue(const QString& page, const QString& key, const QVariant& fallback) {
+  return QSettings().value(kPage.arg(page, key), fallback);
+}
+void setPageValue(const QString& page, const QString& key, const QVariant& value) {
+  QSettings().setValue(kPage.arg(page, key), value);
+}
+bool hasPageValue(const QString& page, const QString& key) {
+  return QSettings().contains(kPage.arg(page, key));
+}
 
 }  // namespace gimballab::ui::settings

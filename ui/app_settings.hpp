@@ -3,9 +3,10 @@
 /// What the application remembers between runs (QSettings, organisation and application
 /// "GimbalLab"): the window's geometry and its splitters, the last folder of each file dialog,
 /// the recent files (missing ones pruned), the theme and the font scale, the last live source
-/// and device profile. One place for the keys.
+/// and device profile, and each page's own choices (pageValue). One place for the keys.
 #include <QString>
 #include <QStringList>
+#include <QVariant>
 
 class QWidget;
 class QMainWindow;
@@ -51,5 +52,11 @@ QString lastSource();
 void setLastSource(const QString& spec);
 QString lastDeviceProfile();
 void setLastDeviceProfile(const QString& path);
+
+/// A page's own remembered choices (the evaluation page's protocol, filters and their
+/// parameters, ...), stored under "pages/<page>/<key>": the stored value, else `fallback`.
+QVariant pageValue(const QString& page, const QString& key, const QVariant& fallback = {});
+void setPageValue(const QString& page, const QString& key, const QVariant& value);
+bool hasPageValue(const QString& page, const QString& key);
 
 }  // namespace gimballab::ui::settings

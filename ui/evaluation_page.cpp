@@ -26,6 +26,8 @@
 #include <QTimer>
 #include <QTreeWidget>
 #include <QVBoxLayout>
+#include <cmath>
+#include <limits>
 
 #include "core/calibration/calibration_info.hpp"
 #include "core/evaluation/evaluation_tables.hpp"
@@ -33,7 +35,9 @@
 #include "core/io/recording_loader.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "ui/recording_loader_service.hpp"
+#include "ui/report_charts.hpp"
 #include "ui/report_export.hpp"
+#include "ui/theme.hpp"
 #include "widgets/time_series_plot.hpp"
 
 namespace gimballab::ui {
@@ -41,8 +45,17 @@ namespace gimballab::ui {
 namespace ev = core::evaluation;
 
 namespace {
-const QColor kSeries[] = {QColor(214, 39, 40), QColor(31, 119, 180), QColor(44, 160, 44), QColor(255, 127, 14),
-                          QColor(148, 103, 189), QColor(140, 86, 75), QColor(227, 119, 194), QColor(127, 127, 127)};
+/// The page's remembered choices (settings::pageValue).
+const QString kPage = QStringLiteral("evaluation");
+QString filterKey(const QString& filter, const QString& what) {
+  return QStringLiteral("filters/%1/%2").arg(filter, what);
+}
+
+/// An error message in the theme's error colour.
+QString errorHtml(const QString& text) {
+  return QStringLiteral("<span style='color:%1'>%2</span>")
+      .arg(Theme::instance()->statusColour(Theme::Status::Error).name(), text.toHtmlEscaped());
+}
 
 /// The bootstrap intervals at the level chosen on `page` (its "ciLevel" box), or none.
 std::optional<ev::EvaluationIntervals> intervalsFor(const QWidget* page, const ev::EvaluationResult& r) {
@@ -56,14 +69,10 @@ std::optional<ev::EvaluationIntervals> intervalsFor(const QWidget* page, const e
   return std::move(*ci);
 }
 
-QCustomPlot* stepPlot(const QString& title, QWidget* parent) {
+/// An empty step chart; plotStepErrors (the report's chart) fills it after a run.
+QCustomPlot* stepPlot(const QString& name, QWidget* parent) {
   auto* p = new QCustomPlot(parent);
-  p->plotLayout()->insertRow(0);
-  p->plotLayout()->addElement(0, 0, new QCPTextElement(p, title, QFont(parent->font().family(), 10, QFont::Bold)));
-  p->xAxis->setLabel(QObject::tr("step"));
-  p->yAxis->setLabel(QObject::tr("RMSE over repetitions (°)"));
-  p->legend->setVisible(true);
-  p->legend->setFont(QFont(parent->font().family(), 8));
+  p->setObjectName(name);
   p->setInteractions(QCP::iRangeDrag | QCP::iRangeZoom);
   p->setMinimumHeight(220);
   return p;
@@ -113,6 +122,7 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
     refreshInputTable();
   });
   m_calPath = new QLineEdit(this);
+  m_calPath->setObjectName(QStringLiteral("calibrationPath"));
   m_calPath->setPlaceholderText(tr("none (recordings in m/s², rad/s)"));
   auto* calBrowse = new QPushButton(tr("…"), this);
   calBrowse->setFixedWidth(32);
@@ -151,9 +161,10 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   ciLevel->addItem(tr("90 % bootstrap CI"), 90.0);
   ciLevel->addItem(tr("95 % bootstrap CI"), 95.0);
   ciLevel->addItem(tr("99 % bootstrap CI"), 99.0);
-  ciLevel->setToolTip(tr("Percentile bootstrap over the repetitions (2000 resamples, seed 1) for every RMSE, "
-                         "and the paired comparison of the filters; with few repetitions the interval is too narrow "
-                         "(5 repetitions: 57 to 84 % coverage at a nominal 95 %)."));
+  ciLevel->setToolTip(tr("Bias-corrected expanded percentile bootstrap over the repetitions (2000 resamples, "
+                         "seed 1) for every RMSE, and the paired comparison of the filters; a nominal 95 % "
+                         "interval contains the long-run RMSE in about 93 to 96 % of cases from 5 or 20 "
+                         "repetitions (less for strongly skewed errors)."));
   connect(ciLevel, &QComboBox::currentIndexChanged, this, [this] {
     if (m_result && !m_running) showResult();
   });
@@ -229,8 +240,8 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
   });
   tableButtons->addWidget(reportButton);
   tl->addLayout(tableButtons);
-  m_rollPlot = stepPlot(tr("Roll error per step"), this);
-  m_pitchPlot = stepPlot(tr("Pitch error per step"), this);
+  m_rollPlot = stepPlot(QStringLiteral("rollSteps"), this);
+  m_pitchPlot = stepPlot(QStringLiteral("pitchSteps"), this);
   auto* stepsPage = new QWidget(this);
   auto* sp = new QVBoxLayout(stepsPage);
   sp->addWidget(m_rollPlot);
@@ -258,6 +269,70 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
     if (m_result && !m_running) run();
   });
   m_status->setText(tr("Add recordings (or simulate some), choose the filters, then Evaluate."));
+
+  // The choices of the last run of the app, then every change remembered.
+  restoreChoices();
+  connect(m_protocol, &QComboBox::currentIndexChanged, this,
+          [this] { settings::setPageValue(kPage, QStringLiteral("protocol"), m_protocol->currentData()); });
+  connect(m_calPath, &QLineEdit::textChanged, this,
+          [](const QString& path) { settings::setPageValue(kPage, QStringLiteral("calibration"), path.trimmed()); });
+  for (auto [box, key] : {std::pair{m_sections, QStringLiteral("sections")},
+                          std::pair{m_aggregation, QStringLiteral("aggregation")},
+                          std::pair{ciLevel, QStringLiteral("ciLevel")}})
+    connect(box, &QComboBox::currentIndexChanged, this,
+            [box, key] { settings::setPageValue(kPage, key, box->currentData()); });
+  connect(m_filters, &QTreeWidget::itemChanged, this, [](QTreeWidgetItem* it, int) {
+    if (!it->parent()) {
+      settings::setPageValue(kPage, filterKey(it->data(0, Qt::UserRole).toString(), QStringLiteral("enabled")),
+                             it->checkState(0) == Qt::Checked);
+      return;
+    }
+    bool ok = false;
+    const double v = it->text(1).toDouble(&ok);
+    if (ok && std::isfinite(v))
+      settings::setPageValue(kPage,
+                             filterKey(it->parent()->data(0, Qt::UserRole).toString(), it->data(0, Qt::UserRole).toString()),
+                             v);
+  });
+}
+
+void EvaluationPage::restoreChoices() {
+  const QSignalBlocker blockFilters(m_filters);
+  if (const QVariant p = settings::pageValue(kPage, QStringLiteral("protocol")); p.isValid()) setProtocol(p.toString());
+  // A calibration file that has gone since is not brought back.
+  if (const QString cal = settings::pageValue(kPage, QStringLiteral("calibration")).toString();
+      !cal.isEmpty() && QFileInfo(cal).isFile())
+    m_calPath->setText(cal);
+  auto* ciLevel = findChild<QComboBox*>(QStringLiteral("ciLevel"));
+  for (auto [box, key] : {std::pair{m_sections, QStringLiteral("sections")},
+                          std::pair{m_aggregation, QStringLiteral("aggregation")},
+                          std::pair{ciLevel, QStringLiteral("ciLevel")}}) {
+    const QVariant v = settings::pageValue(kPage, key);
+    if (!v.isValid() || !box) continue;
+    // Stored as the item's data (a name or a level); a value no item has is ignored.
+    for (int i = 0; i < box->count(); ++i)
+      if (box->itemData(i).toString() == v.toString()) box->setCurrentIndex(i);
+  }
+  for (int i = 0; i < m_filters->topLevelItemCount(); ++i) {
+    QTreeWidgetItem* it = m_filters->topLevelItem(i);
+    const QString name = it->data(0, Qt::UserRole).toString();
+    if (const QVariant on = settings::pageValue(kPage, filterKey(name, QStringLiteral("enabled"))); on.isValid())
+      it->setCheckState(0, on.toBool() ? Qt::Checked : Qt::Unchecked);
+    const auto* info = core::filters::findFilter(name.toStdString());
+    for (int c = 0; c < it->childCount(); ++c) {
+      QTreeWidgetItem* child = it->child(c);
+      const QString param = child->data(0, Qt::UserRole).toString();
+      bool ok = false;
+      const double v = settings::pageValue(kPage, filterKey(name, param)).toDouble(&ok);
+      if (!ok || !std::isfinite(v)) continue;
+      // Only values inside the parameter's sensible range come back.
+      bool inRange = true;
+      if (info)
+        for (const auto& p : info->params)
+          if (p.name == param.toStdString()) inRange = v >= p.min_value && v <= p.max_value;
+      if (inRange) child->setText(1, QString::number(v, 'g', 10));
+    }
+  }
 }
 
 void EvaluationPage::buildFilterTree() {
@@ -304,6 +379,30 @@ void EvaluationPage::setFilterParam(const QString& filter, const QString& param,
     for (int c = 0; c < it->childCount(); ++c)
       if (it->child(c)->data(0, Qt::UserRole).toString() == param) it->child(c)->setText(1, QString::number(value, 'g', 10));
   }
+}
+
+QString EvaluationPage::protocolName() const { return m_protocol->currentData().toString(); }
+
+bool EvaluationPage::filterEnabled(const QString& filter) const {
+  for (int i = 0; i < m_filters->topLevelItemCount(); ++i) {
+    const auto* it = m_filters->topLevelItem(i);
+    if (it->data(0, Qt::UserRole).toString() == filter) return it->checkState(0) == Qt::Checked;
+  }
+  return false;
+}
+
+double EvaluationPage::filterParam(const QString& filter, const QString& param) const {
+  for (int i = 0; i < m_filters->topLevelItemCount(); ++i) {
+    const auto* it = m_filters->topLevelItem(i);
+    if (it->data(0, Qt::UserRole).toString() != filter) continue;
+    for (int c = 0; c < it->childCount(); ++c)
+      if (it->child(c)->data(0, Qt::UserRole).toString() == param) {
+        bool ok = false;
+        const double v = it->child(c)->text(1).toDouble(&ok);
+        return ok ? v : std::numeric_limits<double>::quiet_NaN();
+      }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 void EvaluationPage::addRecording(std::shared_ptr<const core::Recording> rec, const QString& sensor) {
@@ -425,7 +524,7 @@ void EvaluationPage::run() {
   ev::EvaluationOptions options = currentOptions(&error);
   if (!error.isEmpty()) {
     m_lastError = error;
-    m_status->setText(tr("<span style='color:#c0392b'>%1</span>").arg(error.toHtmlEscaped()));
+    m_status->setText(errorHtml(error));
     emit finished(false);
     return;
   }
@@ -463,7 +562,7 @@ void EvaluationPage::run() {
     }
     if (!result->has_value()) {
       m_lastError = QString::fromStdString(result->error().message);
-      m_status->setText(tr("<span style='color:#c0392b'>%1</span>").arg(m_lastError.toHtmlEscaped()));
+      m_status->setText(errorHtml(m_lastError));
       emit finished(false);
       return;
     }
@@ -511,29 +610,9 @@ void EvaluationPage::showResult() {
   for (const auto& n : m_shown.notes)
     note += QStringLiteral("<br>") + QString::fromStdString(n).toHtmlEscaped();
   m_tableNote->setText(note);
-  for (auto [plot, which] : {std::pair{m_rollPlot, 0}, std::pair{m_pitchPlot, 1}}) {
-    plot->clearGraphs();
-    int colour = 0;
-    for (const auto& row : r.table) {
-      const auto& series = which == 0 ? row.roll.per_step_rmse_deg : row.pitch.per_step_rmse_deg;
-      QVector<double> x, y;
-      for (std::size_t s = 0; s < series.size(); ++s) {
-        x << static_cast<double>(s + 1);
-        y << series[s];
-      }
-      QCPGraph* g = plot->addGraph();
-      g->setName(QString::fromStdString(row.sensor + " · " + row.filter));
-      QPen pen(kSeries[colour % 8]);
-      pen.setWidthF(1.5);
-      if (row.sensor != r.table.front().sensor) pen.setStyle(Qt::DashLine);
-      g->setPen(pen);
-      g->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCircle, 4));
-      g->setData(x, y, true);
-      colour = (colour + 1) % static_cast<int>(r.filters.size() ? r.filters.size() : 1);
-    }
-    plot->xAxis->setLabel(r.method == "steps18" ? tr("18° step") : tr("position (defined steps)"));
-    plot->rescaleAxes();
-    plot->yAxis->setRangeLower(0);
+  // The report's chart (ui/report_charts), one for each axis.
+  for (auto [plot, axis] : {std::pair{m_rollPlot, StepAxis::Roll}, std::pair{m_pitchPlot, StepAxis::Pitch}}) {
+    plotStepErrors(plot, r, ChartStyle{}, axis);
     plot->replot();
   }
   {

@@ -4,8 +4,11 @@
 /// filters and their parameters; run the thesis-style evaluation in a worker thread with
 /// progress and cancel; show the result table in the thesis layout (core's evaluationTable,
 /// copyable, exported as the evaluation folder of `gimballab-cli evaluate`),
-/// per-step error plots for roll and pitch, and the static sections on the recording's plot.
-/// Files are read through RecordingLoaderService (worker thread, progress, units question).
+/// per-step error plots for roll and pitch (the PDF report's chart, ui/report_charts), and the
+/// static sections on the recording's plot. Files are read through RecordingLoaderService
+/// (worker thread, progress, units question). The protocol, calibration file, section method,
+/// table, interval level and every filter's check and parameters are remembered (QSettings,
+/// settings::pageValue) and come back in the next page made.
 #include <QWidget>
 #include <atomic>
 #include <memory>
@@ -73,6 +76,14 @@ class EvaluationPage : public QWidget {
   int recordingCount() const { return static_cast<int>(m_inputs.size()); }
   /// The list of recordings: file name, sensor, repetition.
   QTableWidget* inputTable() const { return m_inputTable; }
+  /// The per-step error charts of the last result (plotStepErrors for roll and for pitch).
+  QCustomPlot* rollPlot() const { return m_rollPlot; }
+  QCustomPlot* pitchPlot() const { return m_pitchPlot; }
+  /// The protocol chosen (its name).
+  QString protocolName() const;
+  /// Whether a filter is checked, and a parameter's value as shown (NaN when unknown).
+  bool filterEnabled(const QString& filter) const;
+  double filterParam(const QString& filter, const QString& param) const;
 
  signals:
   void finished(bool ok);
@@ -81,6 +92,7 @@ class EvaluationPage : public QWidget {
 
  private:
   void buildFilterTree();
+  void restoreChoices();
   void refreshInputTable();
   void showResult();
   void showSections(int input);

@@ -9,6 +9,7 @@
 #include <QVBoxLayout>
 #include <cmath>
 
+#include "ui/theme.hpp"
 #include "widgets/dial_control.hpp"
 #include "widgets/gimbal_view_3d.hpp"
 
@@ -76,7 +77,7 @@ InteractiveGimbalPage::InteractiveGimbalPage(QWidget* parent) : QWidget(parent) 
                              std::pair{tr("Accelerometer"), m_acc}, std::pair{tr("Gyroscope"), m_gyr},
                              std::pair{tr("Axis up"), m_up}}) {
     auto* n = new QLabel(name, values);
-    n->setStyleSheet(QStringLiteral("color: #555;"));
+    Theme::instance()->setMuted(n);
     valueLayout->addWidget(n, row, 0, Qt::AlignTop);
     valueLayout->addWidget(label, row, 1);
     ++row;
@@ -114,6 +115,8 @@ InteractiveGimbalPage::InteractiveGimbalPage(QWidget* parent) : QWidget(parent) 
   m_clock.start();
   updateReadouts(Vec3::Zero());
   m_view->setDials(m_shown);
+  // The lock note's colours are the theme's status colours.
+  connect(Theme::instance(), &Theme::changed, this, [this] { m_lock->setText(lockText()); });
 }
 
 widgets::DialControl* InteractiveGimbalPage::dial(Joint j) const {
@@ -156,24 +159,30 @@ void InteractiveGimbalPage::tick() {
 }
 
 QString InteractiveGimbalPage::lockText() const {
+  const Theme* theme = Theme::instance();
+  const QString error = theme->statusColour(Theme::Status::Error).name();
+  const QString warning = theme->statusColour(Theme::Status::Warning).name();
   const double margin = m_model.lockMargin_deg(m_shown);
   if (margin < 0.5)
-    return tr("<b style='color:#c0392b'>Gimbal lock.</b> The outer device is at %1°: the inner axis "
+    return tr("<b style='color:%2'>Gimbal lock.</b> The outer device is at %1°: the inner axis "
               "(Z<sub>S</sub>) is vertical and parallel to the bearing axis, so bearing and inner device "
               "turn the sensor about the same axis and one degree of freedom is lost.")
-        .arg(m_shown.outer_deg, 0, 'f', 0);
+        .arg(m_shown.outer_deg, 0, 'f', 0)
+        .arg(error);
   if (margin < 30.0)
-    return tr("<b style='color:#d68910'>Near gimbal lock.</b> Inner and bearing axes are %1° apart; at 0° "
+    return tr("<b style='color:%2'>Near gimbal lock.</b> Inner and bearing axes are %1° apart; at 0° "
               "(outer at 0° or 180°) one degree of freedom is lost.")
-        .arg(margin, 0, 'f', 1);
+        .arg(margin, 0, 'f', 1)
+        .arg(warning);
   QString s = tr("All three axes are independent (inner and bearing axes %1° apart; 90° is best, reached "
                  "at outer 90°).")
                   .arg(margin, 0, 'f', 1);
   const auto e = core::math::toEulerZyxDeg(m_model.q_ES(m_shown));
   if (std::abs(std::abs(e.pitch_deg) - 90.0) < 10.0)
-    s += tr("<br><b style='color:#d68910'>Euler singularity:</b> pitch is %1°; near ±90° the ZYX angles "
+    s += tr("<br><b style='color:%2'>Euler singularity:</b> pitch is %1°; near ±90° the ZYX angles "
             "cannot separate roll from yaw (the gimbal itself is fine here).")
-             .arg(e.pitch_deg, 0, 'f', 1);
+             .arg(e.pitch_deg, 0, 'f', 1)
+             .arg(warning);
   return s;
 }
 

@@ -11,6 +11,7 @@
 #include <QVBoxLayout>
 
 #include "core/math/rotation.hpp"
+#include "ui/theme.hpp"
 #include "widgets/time_series_plot.hpp"
 
 namespace gimballab::ui {
@@ -107,6 +108,10 @@ RecordingPage::RecordingPage(QWidget* parent) : QWidget(parent) {
   layout->addWidget(plots, 1);
   m_acc->hide();
   m_gyr->hide();
+  // The summary's names are drawn in the theme's muted colour.
+  connect(Theme::instance(), &Theme::changed, this, [this] {
+    if (m_rec) showSummary();
+  });
 }
 
 void RecordingPage::setRecording(std::shared_ptr<const core::Recording> rec) {
@@ -128,8 +133,15 @@ void RecordingPage::setRecording(std::shared_ptr<const core::Recording> rec) {
     m_mag->hide();
   }
 
-  auto row = [](const QString& k, const QString& v) {
-    return QStringLiteral("<tr><td style='color:#555; padding-right:10px'>%1</td><td><b>%2</b></td></tr>").arg(k, v.toHtmlEscaped());
+  showSummary();
+}
+
+void RecordingPage::showSummary() {
+  const core::Recording& r = *m_rec;
+  const QString muted = Theme::instance()->mutedTextColour().name();
+  auto row = [&muted](const QString& k, const QString& v) {
+    return QStringLiteral("<tr><td style='color:%3; padding-right:10px'>%1</td><td><b>%2</b></td></tr>")
+        .arg(k, v.toHtmlEscaped(), muted);
   };
   QString html = QStringLiteral("<table>");
   html += row(tr("File"), QFileInfo(QString::fromStdString(r.source_path)).fileName());

@@ -36,6 +36,7 @@ class RecordingPage : public QWidget {
   static QString fileUnits(const core::Recording& r);
 
  private:
+  void showSummary();
   std::shared_ptr<const core::Recording> m_rec;
   QLabel* m_summary;
   QListWidget* m_warnings;

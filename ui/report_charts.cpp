@@ -137,9 +137,9 @@ std::vector<GradeCheck> worstCheckPerSection(const std::vector<GradeCheck>& chec
   return out;
 }
 
-void plotStepErrors(QCustomPlot* plot, const ev::EvaluationResult& r, const ChartStyle& s) {
+void plotStepErrors(QCustomPlot* plot, const ev::EvaluationResult& r, const ChartStyle& s, StepAxis axis) {
   resetPlot(plot);
-  const bool roll = r.axis == "roll";
+  const bool roll = axis == StepAxis::Roll || (axis == StepAxis::Protocol && r.axis == "roll");
   addTitle(plot,
            QObject::tr("%1 error per step (RMSE over repetitions)")
                .arg(roll ? QObject::tr("Roll") : QObject::tr("Pitch")),

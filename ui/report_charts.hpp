@@ -64,8 +64,12 @@ struct TimeBand {
 /// Colour of a grade on plots (green, amber, red).
 QColor gradeColour(core::calibration::Grade g);
 
+/// Which error a step chart shows: the protocol's axis (r.axis; the report's chart), or roll or
+/// pitch (the evaluation page shows both).
+enum class StepAxis { Protocol, Roll, Pitch };
+
 void plotStepErrors(QCustomPlot* plot, const core::evaluation::EvaluationResult& r,
-                    const ChartStyle& style = {});
+                    const ChartStyle& style = {}, StepAxis axis = StepAxis::Protocol);
 void plotGrades(QCustomPlot* plot, const std::vector<GradeCheck>& checks, const ChartStyle& style = {});
 /// Long recordings are thinned to at most `max_points` per channel, keeping each bucket's
 /// smallest and largest value (the envelope stays as it is).

@@ -141,7 +141,7 @@ void SessionWizard::updateRateLine() {
   if (w) text += QStringLiteral("<br>") + tr("Warning: %1").arg(q(w->message).toHtmlEscaped());
   m_rate->setText(text);
   m_rate->setStyleSheet(m_rateWarning ? QStringLiteral("QLabel { font-size:12pt; padding:4px; background:#fff3e0; color:#b71c1c; }")
-                                      : QStringLiteral("QLabel { font-size:12pt; padding:4px; color:#37474f; }"));
+                                      : QStringLiteral("QLabel { font-size:12pt; padding:4px; }"));
   m_rate->setVisible(true);
 }
 

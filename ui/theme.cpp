@@ -12,6 +12,7 @@
 #include <QWidget>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 
 #include "widgets/vtk_gl_widget.hpp"
@@ -23,6 +24,19 @@ namespace {
 constexpr const char* kOriginal = "gimballabThemeOriginal";  // the colour a page gave, per key
 constexpr const char* kApplied = "gimballabThemeApplied";    // the colour the theme put there
 constexpr const char* kHooked = "gimballabThemeHooked";
+constexpr const char* kMuted = "gimballabThemeMuted";  // the widget's text is secondary
+
+/// sRGB channel to linear light (WCAG 2).
+double linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+double luminance(const QColor& c) {
+  return 0.2126 * linear(c.redF()) + 0.7152 * linear(c.greenF()) + 0.0722 * linear(c.blueF());
+}
+
+QColor mix(const QColor& a, const QColor& b, double t) {
+  return QColor::fromRgbF(static_cast<float>(a.redF() + (b.redF() - a.redF()) * t),
+                          static_cast<float>(a.greenF() + (b.greenF() - a.greenF()) * t),
+                          static_cast<float>(a.blueF() + (b.blueF() - a.blueF()) * t));
+}
 
 bool paletteIsDark(const QPalette& p) { return p.color(QPalette::Window).lightness() < 128; }
 
@@ -184,6 +198,30 @@ QColor Theme::statusColour(Status s) const {
   return {};
 }
 
+double Theme::contrast(const QColor& a, const QColor& b) {
+  const double la = luminance(a), lb = luminance(b);
+  return (std::max(la, lb) + 0.05) / (std::min(la, lb) + 0.05);
+}
+
+QColor Theme::mutedTextColour() const {
+  const QPalette pal = QApplication::palette();
+  const QColor text = pal.color(QPalette::WindowText), window = pal.color(QPalette::Window);
+  // As far towards the background as 4.5 : 1 allows, at most 40 % of the way.
+  for (double t = 0.40; t > 0.0; t -= 0.05)
+    if (const QColor c = mix(text, window, t); contrast(c, window) >= 4.5) return c;
+  return text;
+}
+
+void Theme::setMuted(QWidget* w) const {
+  if (!w) return;
+  w->setProperty(kMuted, true);
+  QPalette p = w->palette();
+  const QColor c = mutedTextColour();
+  p.setColor(QPalette::WindowText, c);
+  p.setColor(QPalette::Text, c);
+  w->setPalette(p);
+}
+
 void Theme::applyTo(QCustomPlot* plot) const {
   if (!plot) return;
   const QPalette pal = QApplication::palette();
@@ -279,6 +317,8 @@ void Theme::applyEverywhere() {
       plot->replot(QCustomPlot::rpQueuedReplot);
     } else if (auto* view = qobject_cast<widgets::VtkGlWidget*>(w)) {
       applyTo(view);
+    } else if (w->property(kMuted).toBool()) {
+      setMuted(w);
     }
   }
 }

@@ -13,6 +13,7 @@
 #include <QString>
 
 class QCustomPlot;
+class QWidget;
 
 namespace gimballab::widgets {
 class VtkGlWidget;
@@ -49,6 +50,13 @@ class Theme : public QObject {
   enum class Status { Ok, Warning, Error };
   /// Colour of a status text or marker, readable on the current window colour.
   QColor statusColour(Status s) const;
+  /// Secondary text (names beside values, hints): between the window's text and its
+  /// background, with a contrast of at least 4.5 : 1 on the window colour.
+  QColor mutedTextColour() const;
+  /// Shows `w`'s text in mutedTextColour(), now and after every change of the theme.
+  void setMuted(QWidget* w) const;
+  /// Contrast ratio of two colours (WCAG 2 relative luminance, 1 .. 21).
+  static double contrast(const QColor& a, const QColor& b);
 
   /// Colours one plot / one 3D view with the current palette (done for every plot and view by
   /// the theme; public for widgets drawn off-screen, e.g. the report's charts).

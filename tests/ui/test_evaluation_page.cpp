@@ -1,8 +1,13 @@
 // The evaluation workspace runs the thesis-style evaluation on simulated sessions and reads
 // recording files through the loader service (asynchronously, in the order given, a file that is
-// no recording named in a warning).
+// no recording named in a warning); its step charts are the report's; its choices (protocol,
+// calibration, filters and their parameters, ...) come back in the next page made.
+#include <qcustomplot.h>
 #include <QDir>
+#include <QComboBox>
+#include <QLineEdit>
 #include <QMessageBox>
+#include <QSettings>
 #include <QSignalSpy>
 #include <QTableWidget>
 #include <QTemporaryDir>
@@ -11,9 +16,11 @@
 #include <QtTest>
 
 #include "core/evaluation/evaluation_tables.hpp"
+#include "core/filters/filter_registry.hpp"
 #include "test_paths.hpp"
 #include "ui/evaluation_page.hpp"
 #include "ui/recording_loader_service.hpp"
+#include "ui/report_charts.hpp"
 #include "widgets/vtk_gl_widget.hpp"
 
 using gimballab::ui::EvaluationPage;
@@ -54,6 +61,9 @@ class MessageBoxCloser {
 class TestEvaluationPage : public QObject {
   Q_OBJECT
  private slots:
+  // Each test starts from the app's defaults: nothing remembered by an earlier one.
+  void init() { QSettings().clear(); }
+
   void evaluatesSimulatedRepetitions() {
     EvaluationPage page;
     page.resize(1400, 850);
@@ -108,6 +118,33 @@ class TestEvaluationPage : public QObject {
     QCOMPARE(summaryJson["inputs"][3]["sensor"].get<std::string>(), std::string("Sensor 2"));
     maybeScreenshot(page, "evaluation-page.png");
 
+    // The step charts are the report's chart (plotStepErrors), one per axis: same lines, same
+    // names, same values.
+    for (auto [plot, axis, title] :
+         {std::tuple{page.rollPlot(), gimballab::ui::StepAxis::Roll, "Roll error per step"},
+          std::tuple{page.pitchPlot(), gimballab::ui::StepAxis::Pitch, "Pitch error per step"}}) {
+      QCustomPlot reference;
+      gimballab::ui::plotStepErrors(&reference, r, {}, axis);
+      QCOMPARE(plot->graphCount(), static_cast<int>(r.table.size()));
+      QCOMPARE(plot->graphCount(), reference.graphCount());
+      for (int g = 0; g < plot->graphCount(); ++g) {
+        QCOMPARE(plot->graph(g)->name(), reference.graph(g)->name());
+        QCOMPARE(plot->graph(g)->pen().style(), reference.graph(g)->pen().style());
+        const auto& want = axis == gimballab::ui::StepAxis::Roll ? r.table[static_cast<std::size_t>(g)].roll.per_step_rmse_deg
+                                                                 : r.table[static_cast<std::size_t>(g)].pitch.per_step_rmse_deg;
+        QCOMPARE(plot->graph(g)->dataCount(), static_cast<int>(want.size()));
+        for (int i = 0; i < plot->graph(g)->dataCount(); ++i) {
+          QCOMPARE(plot->graph(g)->data()->at(i)->key, static_cast<double>(i + 1));
+          QCOMPARE(plot->graph(g)->data()->at(i)->value, want[static_cast<std::size_t>(i)]);
+        }
+      }
+      QString shownTitle;
+      for (QCPLayoutElement* el : plot->plotLayout()->elements(true))
+        if (auto* t = qobject_cast<QCPTextElement*>(el)) shownTitle = t->text();
+      QVERIFY2(shownTitle.startsWith(QLatin1String(title)), qPrintable(shownTitle));
+      QCOMPARE(plot->yAxis->range().lower, 0.0);
+    }
+
     // Changing a parameter recomputes by itself.
     page.setFilterParam("madgwick", "beta", 0.05);
     QTRY_COMPARE_WITH_TIMEOUT(done.count(), 2, 60000);
@@ -161,6 +198,70 @@ class TestEvaluationPage : public QObject {
     QVERIFY2(closer.texts.first().contains(QLatin1String("not a recognised recording")), qPrintable(closer.texts.first()));
   }
 
+  void remembersItsChoicesInTheNextPage() {
+    QTemporaryDir dir;
+    const QString cal = dir.filePath(QStringLiteral("cal.json"));
+    {
+      QFile f(cal);
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      f.write("{}");
+    }
+    QString defaultProtocol;
+    {
+      EvaluationPage page;
+      // The defaults of a first start.
+      defaultProtocol = page.protocolName();
+      QVERIFY(defaultProtocol != QStringLiteral("defined-steps-roll"));
+      QVERIFY(page.filterEnabled(QStringLiteral("gyro")));
+      QVERIFY(!page.filterEnabled(QStringLiteral("vqf")));
+      QCOMPARE(page.filterParam(QStringLiteral("madgwick"), QStringLiteral("beta")),
+               gimballab::core::filters::findFilter("madgwick")->params.front().default_value);
+      QVERIFY(page.setProtocol(QStringLiteral("defined-steps-roll")));
+      page.setFilterEnabled(QStringLiteral("gyro"), false);
+      page.setFilterEnabled(QStringLiteral("vqf"), true);
+      page.setFilterParam(QStringLiteral("madgwick"), QStringLiteral("beta"), 0.0421);
+      page.setFilterParam(QStringLiteral("mahony"), QStringLiteral("kp"), 0.75);
+      for (auto [name, data] : {std::pair{"ciLevel", QVariant(95.0)}}) {
+        auto* box = page.findChild<QComboBox*>(QLatin1String(name));
+        QVERIFY(box);
+        box->setCurrentIndex(box->findData(data));
+      }
+      auto* calPath = page.findChild<QLineEdit*>(QStringLiteral("calibrationPath"));
+      QVERIFY(calPath);
+      calPath->setText(cal);
+    }
+    EvaluationPage next;
+    QCOMPARE(next.protocolName(), QStringLiteral("defined-steps-roll"));
+    QVERIFY(!next.filterEnabled(QStringLiteral("gyro")));
+    QVERIFY(next.filterEnabled(QStringLiteral("vqf")));
+    QVERIFY(next.filterEnabled(QStringLiteral("madgwick")));
+    QCOMPARE(next.filterParam(QStringLiteral("madgwick"), QStringLiteral("beta")), 0.0421);
+    QCOMPARE(next.filterParam(QStringLiteral("mahony"), QStringLiteral("kp")), 0.75);
+    QCOMPARE(next.findChild<QComboBox*>(QStringLiteral("ciLevel"))->currentData().toDouble(), 95.0);
+    QCOMPARE(next.findChild<QLineEdit*>(QStringLiteral("calibrationPath"))->text(), cal);
+
+    // A calibration file that has gone, a parameter out of its range and an unknown protocol
+    // are not brought back: the page starts with the defaults there.
+    QVERIFY(QFile::remove(cal));
+    QSettings s;
+    s.setValue(QStringLiteral("pages/evaluation/filters/madgwick/beta"), 7.5);  // range 0 .. 1
+    s.setValue(QStringLiteral("pages/evaluation/protocol"), QStringLiteral("no-such-protocol"));
+    EvaluationPage third;
+    QCOMPARE(third.findChild<QLineEdit*>(QStringLiteral("calibrationPath"))->text(), QString());
+    QCOMPARE(third.filterParam(QStringLiteral("madgwick"), QStringLiteral("beta")),
+             gimballab::core::filters::findFilter("madgwick")->params.front().default_value);
+    QCOMPARE(third.protocolName(), defaultProtocol);
+    QCOMPARE(third.filterParam(QStringLiteral("mahony"), QStringLiteral("kp")), 0.75);
+  }
+
+  void aFreshStartHasTheDefaults() {
+    // init() cleared what the test before stored: nothing leaks from one test into the next.
+    EvaluationPage page;
+    QVERIFY(page.filterEnabled(QStringLiteral("gyro")));
+    QVERIFY(!page.filterEnabled(QStringLiteral("vqf")));
+    QCOMPARE(page.findChild<QComboBox*>(QStringLiteral("ciLevel"))->currentData().toDouble(), 0.0);
+  }
+
   void explainsWhatIsMissing() {
     EvaluationPage page;
     QSignalSpy done(&page, &EvaluationPage::finished);
@@ -179,8 +280,13 @@ class TestEvaluationPage : public QObject {
 };
 
 int main(int argc, char** argv) {
+  // Remembered choices go to a folder of this run, never to the user's settings.
+  QTemporaryDir home;
+  qputenv("XDG_CONFIG_HOME", home.filePath(QStringLiteral("config")).toUtf8());
   gimballab::widgets::VtkGlWidget::setDefaultSurfaceFormat();
   QApplication app(argc, argv);
+  QCoreApplication::setOrganizationName(QStringLiteral("GimbalLab"));
+  QCoreApplication::setApplicationName(QStringLiteral("GimbalLabEvaluationTest"));
   TestEvaluationPage t;
   return QTest::qExec(&t, argc, argv);
 }

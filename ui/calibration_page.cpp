@@ -30,6 +30,7 @@
 #include <cmath>
 #include <qcustomplot.h>
 
+#include "core/atomic_file.hpp"
 #include "core/calibration/auto_sections.hpp"
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/section_source.hpp"
@@ -529,13 +530,11 @@ bool CalibrationPage::loadSectionsFile(const QString& path) {
 }
 
 bool CalibrationPage::saveSectionsFile(const QString& path) {
-  QFile f(path);
-  if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate)) {
-    showMessage(tr("Cannot write %1: %2").arg(path, f.errorString()), true);
+  const std::string text = core::jsonText(cal::sectionsToJson(m_sections), 4) + "\n";
+  if (auto w = core::writeFileAtomic(path.toStdString(), text); !w) {
+    showMessage(QString::fromStdString(w.error().message), true);
     return false;
   }
-  const std::string text = core::jsonText(cal::sectionsToJson(m_sections), 4) + "\n";
-  f.write(text.data(), static_cast<qint64>(text.size()));
   showMessage(tr("Sections written to %1.").arg(path));
   return true;
 }

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 
+#include "core/atomic_file.hpp"
 #include "core/evaluation/gimbal_calibration.hpp"
 #include "core/io/recording_loader.hpp"
 #include "core/json_text.hpp"
@@ -296,10 +297,8 @@ bool GimbalModelPage::save(const QString& path) {
     setStatus(tr("Nothing to save: estimate first."), true);
     return false;
   }
-  std::ofstream f(path.toStdString());
-  f << core::jsonText(m_result->toJson(), 2) << "\n";
-  if (!f) {
-    setStatus(path + tr(": cannot write the gimbal model"), true);
+  if (auto w = core::writeFileAtomic(path.toStdString(), core::jsonText(m_result->toJson(), 2) + "\n"); !w) {
+    setStatus(QString::fromStdString(w.error().message), true);
     return false;
   }
   setStatus(tr("Wrote %1 (use it with evaluate --gimbal).").arg(path));

@@ -25,6 +25,7 @@
 #include <functional>
 #include <memory>
 
+#include "core/atomic_file.hpp"
 #include "core/io/recording_loader.hpp"
 #include "ui/app_settings.hpp"
 #include "ui/calibration_page.hpp"
@@ -310,7 +311,12 @@ bool MainWindow::copySelection() {
 bool MainWindow::exportViewImage(const QString& path) {
   QWidget* page = m_tabs->currentWidget();
   const QPixmap pix = page ? page->grab() : QPixmap();
-  if (pix.isNull() || !pix.save(path, "PNG")) {
+  const auto saved = core::writeFileAtomicVia(path.toStdString(), [&](const std::string& temp) -> core::Result<void> {
+    if (pix.isNull() || !pix.save(QString::fromStdString(temp), "PNG"))
+      return core::fail(core::ErrorKind::Io, path.toStdString() + ": the image was not written");
+    return {};
+  });
+  if (!saved) {
     m_lastError = tr("Cannot write the image %1").arg(path);
     qCWarning(lcApp).noquote() << m_lastError;
     return false;

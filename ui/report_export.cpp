@@ -14,6 +14,8 @@
 #include <QSvgGenerator>
 #include <qcustomplot.h>
 
+#include "core/atomic_file.hpp"
+
 namespace gimballab::ui {
 
 namespace cal = core::calibration;
@@ -83,14 +85,19 @@ ReportInputs evaluationReportInputs(const ev::EvaluationResult& r, const std::st
 core::Result<void> savePlot(QCustomPlot* plot, const QString& file) {
   const QString suffix = QFileInfo(file).suffix().toLower();
   const std::string where = file.toStdString();
+  if (suffix != QLatin1String("png") && suffix != QLatin1String("pdf") && suffix != QLatin1String("svg"))
+    return core::fail(core::ErrorKind::Usage, where + ": give a file ending in .png, .svg or .pdf", {where});
+  // Drawn into a temporary file beside the target, renamed when complete (core/atomic_file).
+  return core::writeFileAtomicVia(where, [&](const std::string& temp_path) -> core::Result<void> {
+  const QString temp = QString::fromStdString(temp_path);
   bool ok = false;
   if (suffix == QLatin1String("png")) {
-    ok = plot->savePng(file, 0, 0, 2.0);
+    ok = plot->savePng(temp, 0, 0, 2.0);
   } else if (suffix == QLatin1String("pdf")) {
-    ok = plot->savePdf(file);
-  } else if (suffix == QLatin1String("svg")) {
+    ok = plot->savePdf(temp);
+  } else {
     QSvgGenerator svg;
-    svg.setFileName(file);
+    svg.setFileName(temp);
     svg.setSize(plot->size());
     svg.setViewBox(QRect(QPoint(0, 0), plot->size()));
     svg.setTitle(QStringLiteral("GimbalLab plot"));
@@ -102,12 +109,11 @@ core::Result<void> savePlot(QCustomPlot* plot, const QString& file) {
       plot->toPainter(&painter, plot->width(), plot->height());
       painter.end();
     }
-  } else {
-    return core::fail(core::ErrorKind::Usage, where + ": give a file ending in .png, .svg or .pdf", {where});
   }
-  if (!ok || !QFileInfo::exists(file))
-    return core::fail(core::ErrorKind::Io, where + ": the plot was not written (folder missing or not writable?)", {where});
+  if (!ok || !QFileInfo::exists(temp))
+    return core::fail(core::ErrorKind::Io, where + ": the plot was not written", {where});
   return {};
+  });
 }
 
 core::ResultTable tableFromModel(const QAbstractItemModel* model) {

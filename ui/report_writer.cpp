@@ -9,6 +9,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+
+#include "core/atomic_file.hpp"
 #include <map>
 #include <set>
 #include <sstream>
@@ -522,18 +524,24 @@ core::Result<ReportOutput> writeReportPdf(const ReportInputs& in, const std::str
     }
   }
 
-  QPdfWriter writer(QString::fromStdString(pdf_path));
-  writer.setPageSize(QPageSize(QPageSize::A4));
-  writer.setPageMargins(QMarginsF(18, 14, 18, 12), QPageLayout::Millimeter);
-  writer.setResolution(300);
-  writer.setTitle(qs(in.title));
-  writer.setCreator(QStringLiteral("GimbalLab " GIMBALLAB_VERSION));
-  for (const auto& [name, text] : files)
-    writer.addFileAttachment(qs(fs::path(name).filename().string()), QByteArray::fromStdString(text),
-                             QStringLiteral("application/json"));
-  auto pages = doc.write(writer, pdf_path);
-  if (!pages) return std::unexpected(pages.error());
-  out.pages = *pages;
+  // Drawn into a temporary file beside the target and renamed when complete (core/atomic_file):
+  // a failure or a kill half-way leaves the old report, never a cut PDF.
+  auto written = core::writeFileAtomicVia(pdf_path, [&](const std::string& temp) -> core::Result<void> {
+    QPdfWriter writer(QString::fromStdString(temp));
+    writer.setPageSize(QPageSize(QPageSize::A4));
+    writer.setPageMargins(QMarginsF(18, 14, 18, 12), QPageLayout::Millimeter);
+    writer.setResolution(300);
+    writer.setTitle(qs(in.title));
+    writer.setCreator(QStringLiteral("GimbalLab " GIMBALLAB_VERSION));
+    for (const auto& [name, text] : files)
+      writer.addFileAttachment(qs(fs::path(name).filename().string()), QByteArray::fromStdString(text),
+                               QStringLiteral("application/json"));
+    auto pages = doc.write(writer, pdf_path);
+    if (!pages) return std::unexpected(pages.error());
+    out.pages = *pages;
+    return {};
+  });
+  if (!written) return std::unexpected(written.error());
   if (!QFile::exists(qs(pdf_path)))
     return core::fail(core::ErrorKind::Io, pdf_path + ": the PDF was not written", {pdf_path});
   return out;

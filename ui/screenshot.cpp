@@ -6,14 +6,21 @@
 #include <QWidget>
 #include <cstdio>
 
+#include "core/atomic_file.hpp"
+
 namespace gimballab::ui {
 
 void scheduleScreenshot(QWidget* w, const QString& path, int after_ms) {
   QTimer::singleShot(after_ms, w, [w, path] {
     w->repaint();
     const QPixmap pix = w->grab();
-    if (pix.isNull() || !pix.save(path, "PNG")) {
-      std::fprintf(stderr, "error: cannot write screenshot %s\n", qPrintable(path));
+    const auto saved = core::writeFileAtomicVia(path.toStdString(), [&](const std::string& temp) -> core::Result<void> {
+      if (pix.isNull() || !pix.save(QString::fromStdString(temp), "PNG"))
+        return core::fail(core::ErrorKind::Io, path.toStdString() + ": the image was not written");
+      return {};
+    });
+    if (!saved) {
+      std::fprintf(stderr, "error: cannot write screenshot %s: %s\n", qPrintable(path), saved.error().message.c_str());
       QApplication::exit(1);
       return;
     }

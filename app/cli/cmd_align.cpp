@@ -8,6 +8,7 @@
 #include <iomanip>
 
 #include "cli/command.hpp"
+#include "core/atomic_file.hpp"
 #include "core/protocols/step_log_alignment.hpp"
 #include "core/session/session_reader.hpp"
 
@@ -68,9 +69,8 @@ int runAlign(const AlignOptions& o) {
       return reportError(sectionsProblem.empty() ? "--sections-out: protocol '" + protocol->name +
                                                        "' is not a calibration protocol"
                                                  : sectionsProblem);
-    std::ofstream f(o.sections_out);
-    f << sections->dump(4) << "\n";
-    if (!f) return reportError(o.sections_out + ": cannot write the section list");
+    if (auto w = core::writeFileAtomic(o.sections_out, sections->dump(4) + "\n"); !w)
+      return reportError(w.error().message);
   }
 
   if (o.json) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/command.hpp"
+#include "core/atomic_file.hpp"
 #include "core/calibration/calibration_info.hpp"
 #include "core/evaluation/gimbal_calibration.hpp"
 #include "core/io/recording_loader.hpp"
@@ -56,9 +57,8 @@ int runGimbalCal(const GimbalCalOptions& o) {
                        (r.error().kind == core::ErrorKind::Units ? " (pass --cal CAL.json)" : ""));
   const nlohmann::json j = r->toJson();
   if (!o.out.empty()) {
-    std::ofstream f(o.out);
-    f << core::jsonText(j, 2) << "\n";
-    if (!f) return reportError(o.out + ": cannot write the gimbal model");
+    if (auto w = core::writeFileAtomic(o.out, core::jsonText(j, 2) + "\n"); !w)
+      return reportError(w.error().message);
   }
   if (o.json) {
     printJson(j);

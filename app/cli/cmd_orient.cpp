@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "cli/command.hpp"
+#include "core/atomic_file.hpp"
 #include "core/calibration/calibration_info.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_loader.hpp"
@@ -59,9 +60,9 @@ int runOrient(const OrientOptions& o) {
   auto q = flt::runFilter(o.filter, params, data, init);
   if (!q) return reportError(q.error().message);
 
-  std::ofstream f(o.out, std::ios::binary | std::ios::trunc);
-  if (!f) return reportError(o.out + ": cannot open for writing");
-  f << "t_s,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg\n";
+  auto f = core::AtomicFile::create(o.out);  // the old file or the whole new one, never a part
+  if (!f) return reportError(f.error().message);
+  std::string text = "t_s,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg\n";
   std::string line;
   for (std::size_t i = 0; i < q->size(); ++i) {
     const core::math::Quat p = core::math::positiveW((*q)[i]);
@@ -72,10 +73,14 @@ int runOrient(const OrientOptions& o) {
       putNumber(line, v);
     }
     line += '\n';
-    f << line;
+    text += line;
+    if (text.size() >= (1u << 20) || i + 1 == q->size()) {
+      if (auto w = f->write(text); !w) return reportError(w.error().message);
+      text.clear();
+    }
   }
-  f.close();
-  if (!f) return reportError(o.out + ": write failed");
+  if (auto w = f->write(text); !w) return reportError(w.error().message);
+  if (auto w = f->commit(); !w) return reportError(w.error().message);
   if (o.json) {
     nlohmann::json pj = nlohmann::json::object();
     for (const auto& [k, v] : params) pj[k] = v;

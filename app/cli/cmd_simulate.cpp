@@ -3,6 +3,7 @@
 #include "core/json_text.hpp"
 
 #include "cli/command.hpp"
+#include "core/atomic_file.hpp"
 #include "core/io/recording_csv.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 
@@ -33,9 +34,7 @@ core::Result<Errors> errorsFrom(const std::string& spec, uint64_t seed, const ch
 }
 
 bool writeJsonFile(const std::string& path, const nlohmann::json& j) {
-  std::ofstream f(path);
-  f << core::jsonText(j, 2) << "\n";
-  return static_cast<bool>(f);
+  return core::writeFileAtomic(path, core::jsonText(j, 2) + "\n").has_value();
 }
 
 int runSimulate(const SimulateOptions& o) {

@@ -1,10 +1,12 @@
 /// \file bootstrap.cpp
-/// Percentile bootstrap over repetitions and paired filter comparisons (bootstrap.hpp).
+/// Bias-corrected expanded percentile bootstrap over repetitions and paired filter comparisons
+/// (bootstrap.hpp).
 #include "core/evaluation/bootstrap.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <random>
 
 namespace gimballab::core::evaluation {
@@ -56,24 +58,98 @@ struct Prepared {
   }
 };
 
+/// The statistic of all repetitions, once each.
+double allOf(const Prepared& prep, std::vector<double>& scratch) {
+  std::vector<std::size_t> all(prep.reps);
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return prep.stat(all, scratch);
+}
+
 /// Linear-interpolation quantile of sorted values (type 7).
 double quantile(const std::vector<double>& sorted, double p) {
   if (sorted.empty()) return kNaN;
+  p = std::clamp(p, 0.0, 1.0);
   const double h = p * static_cast<double>(sorted.size() - 1);
   const auto lo = static_cast<std::size_t>(std::floor(h));
   const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
   return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
 }
 
-Interval percentile(std::vector<double> v, double level_pct) {
-  std::sort(v.begin(), v.end());
-  const double tail = (1.0 - level_pct / 100.0) / 2.0;
-  return {quantile(v, tail), quantile(v, 1.0 - tail)};
+/// Standard normal distribution function.
+double normalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+
+/// Its inverse, by bisection (to 1e-12; p in (0, 1)).
+double normalQuantile(double p) {
+  double lo = -40.0, hi = 40.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-12; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (normalCdf(mid) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
-/// Resampled statistics of one or two matrices from the same draws; fn(draw) gives the value.
+/// Student t distribution function with an integer number of degrees of freedom nu >= 1, in
+/// closed form (the finite series for odd and even nu).
+double studentCdf(double t, int nu) {
+  const double th = std::atan(t / std::sqrt(static_cast<double>(nu)));
+  const double c = std::cos(th), s = std::sin(th);
+  double a = 0.0;  // P(|T| < |t|)
+  if (nu % 2 == 1) {
+    double term = c, sum = 0.0;
+    if (nu > 1) {
+      sum = term;
+      for (int k = 3; k <= nu - 2; k += 2) {
+        term *= c * c * static_cast<double>(k - 1) / static_cast<double>(k);
+        sum += term;
+      }
+    }
+    a = 2.0 / std::numbers::pi * (th + s * sum);
+  } else {
+    double term = 1.0, sum = 1.0;
+    for (int k = 2; k <= nu - 2; k += 2) {
+      term *= c * c * static_cast<double>(k - 1) / static_cast<double>(k);
+      sum += term;
+    }
+    a = s * sum;
+  }
+  return 0.5 + 0.5 * std::copysign(std::abs(a), t);
+}
+
+/// Upper quantile t_{p, nu} (P(T <= t) = p, p > 0.5), by bisection.
+double studentQuantile(double p, int nu) {
+  double lo = 0.0, hi = 1.0;
+  while (studentCdf(hi, nu) < p && hi < 1e12) hi *= 2.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-12 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (studentCdf(mid, nu) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/// The bias-corrected, expanded percentile interval of the resampled values `v` around the
+/// estimate `est` from n repetitions (bootstrap.hpp): with q_p the p-quantile of v,
+/// z = Phi^-1((1 + level) / 2), k = sqrt(n / (n - 1)) * t_{(1 + level) / 2, n - 1} / z and the
+/// bootstrap bias b = mean(v) - est,
+///   interval = est - 2 b + k * (q_{(1 - level) / 2} - q_0.5, q_{(1 + level) / 2} - q_0.5).
+Interval correctedPercentile(std::vector<double> v, double est, std::size_t n, double level_pct) {
+  if (v.empty() || n < 2 || !std::isfinite(est)) return {};
+  std::sort(v.begin(), v.end());
+  double mean = 0.0;
+  for (const double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  const double p = 0.5 + level_pct / 200.0;
+  const double nn = static_cast<double>(n);
+  const double k =
+      std::sqrt(nn / (nn - 1.0)) * studentQuantile(p, static_cast<int>(n) - 1) / normalQuantile(p);
+  const double centre = est - 2.0 * (mean - est);
+  const double median = quantile(v, 0.5);
+  return {centre + k * (quantile(v, 1.0 - p) - median), centre + k * (quantile(v, p) - median)};
+}
+
+/// Resampled statistics of one or two matrices from the same draws; fn(draw) gives the value,
+/// `est` the estimate from all repetitions.
 template <class Fn>
-Interval resample(std::size_t reps, const BootstrapParams& p, uint64_t seed, Fn fn) {
+Interval resample(std::size_t reps, const BootstrapParams& p, uint64_t seed, double est, Fn fn) {
   if (reps < 2) return {};
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<std::size_t> pick(0, reps - 1);
@@ -84,7 +160,7 @@ Interval resample(std::size_t reps, const BootstrapParams& p, uint64_t seed, Fn 
     for (auto& d : draw) d = pick(rng);
     values.push_back(fn(draw));
   }
-  return percentile(std::move(values), p.level_pct);
+  return correctedPercentile(std::move(values), est, reps, p.level_pct);
 }
 
 /// Seed of a sensor's resampling stream: the same for all filters of the sensor, so that the
@@ -119,7 +195,9 @@ Matrices matricesOf(const EvaluationResult& r, const std::string& sensor,
   return m;
 }
 
-nlohmann::json numOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json numOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 void putInterval(nlohmann::json& j, const std::string& stem, const Interval& i) {
   j[stem + "_ci_lo_deg"] = numOrNull(i.lo_deg);
@@ -148,7 +226,8 @@ PairedComparison compare(const Matrices& a, const Matrices& b, const std::string
 std::vector<std::string> BootstrapParams::validate() const {
   std::vector<std::string> p;
   if (!(level_pct > 0.0 && level_pct < 100.0))
-    p.push_back("the confidence level must be between 0 and 100 %, not " + formatFixed(level_pct, 2));
+    p.push_back("the confidence level must be between 0 and 100 %, not " +
+                formatFixed(level_pct, 2));
   if (n_resamples < 100)
     p.push_back("at least 100 bootstrap resamples are needed, not " + std::to_string(n_resamples));
   return p;
@@ -156,17 +235,15 @@ std::vector<std::string> BootstrapParams::validate() const {
 
 double tableRmse(const std::vector<std::vector<double>>& e, Aggregation mode) {
   const Prepared prep(e, mode);
-  std::vector<std::size_t> all(prep.reps);
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
   std::vector<double> scratch;
-  return prep.stat(all, scratch);
+  return allOf(prep, scratch);
 }
 
 Interval bootstrapRmse(const std::vector<std::vector<double>>& e, Aggregation mode,
                        const BootstrapParams& params, uint64_t seed) {
   const Prepared prep(e, mode);
   std::vector<double> scratch;
-  return resample(prep.reps, params, seed,
+  return resample(prep.reps, params, seed, allOf(prep, scratch),
                   [&](const std::vector<std::size_t>& d) { return prep.stat(d, scratch); });
 }
 
@@ -176,7 +253,8 @@ Interval bootstrapRmseDifference(const std::vector<std::vector<double>>& a,
   if (a.size() != b.size()) return {};
   const Prepared pa(a, mode), pb(b, mode);
   std::vector<double> scratch;
-  return resample(pa.reps, params, seed, [&](const std::vector<std::size_t>& d) {
+  const double est = allOf(pa, scratch) - allOf(pb, scratch);
+  return resample(pa.reps, params, seed, est, [&](const std::vector<std::size_t>& d) {
     return pa.stat(d, scratch) - pb.stat(d, scratch);
   });
 }
@@ -247,11 +325,12 @@ nlohmann::json intervalsJson(const EvaluationIntervals& ci) {
   j["level_pct"] = ci.params.level_pct;
   j["n_resamples"] = ci.params.n_resamples;
   j["seed"] = ci.params.seed;
-  j["method"] = "percentile bootstrap over repetitions";
+  j["method"] = "bias-corrected expanded percentile bootstrap over repetitions";
   j["aggregation"] = aggregationName(ci.aggregation);
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& r : ci.rows) {
-    nlohmann::json o = {{"sensor", r.sensor}, {"filter", r.filter}, {"n_repetitions", r.n_repetitions}};
+    nlohmann::json o = {
+        {"sensor", r.sensor}, {"filter", r.filter}, {"n_repetitions", r.n_repetitions}};
     putInterval(o, "rmse_roll", r.roll);
     putInterval(o, "rmse_pitch", r.pitch);
     putInterval(o, "rmse_angle", r.angle);

@@ -1,19 +1,37 @@
 #pragma once
 /// \file bootstrap.hpp
-/// Uncertainty of the evaluation tables: seeded percentile bootstrap confidence intervals over
-/// the repetitions (Efron & Tibshirani, "An Introduction to the Bootstrap", 1993, ch. 13) for
+/// Uncertainty of the evaluation tables: seeded bootstrap confidence intervals over the
+/// repetitions (Efron & Tibshirani, "An Introduction to the Bootstrap", 1993, ch. 10 and 13) for
 /// every RMSE of a table row, and a paired comparison of two filters of one sensor (the
 /// difference of their RMSEs with its interval, the repetitions resampled jointly so that what
 /// both filters share - the same recordings - cancels).
 ///
-/// A resample draws n_repetitions repetitions with replacement (all steps of a drawn repetition
-/// go together) and recomputes the table's RMSE in the table's own aggregation
-/// (aggregation.hpp); the interval is the (1 - level)/2 and (1 + level)/2 quantiles of the
-/// resampled RMSEs. With few repetitions the percentile interval is too narrow: a nominal 95 %
-/// interval from 5 repetitions covers 84 % (repetitions aggregation) or 57 % (steps, biased
-/// low by the square root of few values), from 20 repetitions 94 % or 85 %, measured in
-/// tests/core/evaluation/test_bootstrap.cpp (docs/ALGORITHMS.md). The tables say how many
-/// repetitions went in.
+/// A resample draws n repetitions with replacement from the n at hand (all steps of a drawn
+/// repetition go together) and recomputes the table's RMSE in the table's own aggregation
+/// (aggregation.hpp). The interval is a bias-corrected, expanded percentile interval of the
+/// resampled RMSEs v: with the estimate e from all repetitions, the bootstrap bias
+/// b = mean(v) - e, the level's quantiles q_lo, q_hi of v ((1 - level) / 2, (1 + level) / 2),
+/// the median q_0.5 and z = Phi^-1((1 + level) / 2),
+///   k = sqrt(n / (n - 1)) * t_{(1 + level) / 2, n - 1} / z,
+///   interval = e - 2 b + k * (q_lo - q_0.5, q_hi - q_0.5).
+/// - The expansion k widens the percentile interval about its median, keeping its shape: the
+///   resamples spread as the n repetitions at hand do (variance (n - 1) / n too small) and from
+///   few repetitions the spread itself is uncertain (Student t instead of normal quantiles;
+///   the idea of Hesterberg's expanded percentile interval, 2015, applied as a scale rather than
+///   as quantile levels, which for 5 repetitions would lie beyond the resamples' own range).
+///   k = 1.58 for 5 repetitions, 1.10 for 20, at 95 %.
+/// - The bias correction: the steps aggregation's per-step RMSE over few repetitions is biased
+///   low (E sqrt(x) < sqrt(E x), about -5 % for 5 repetitions of normal errors) and the bias does
+///   not shrink with the number of steps while the interval does. The resamples show the same
+///   bias again (their mean lies below e), but only part of it (about 60 % for 5 repetitions,
+///   80 % for 20); the interval is therefore centred on e - 2 b. For a mean (repetitions
+///   aggregation, differences of it) b is only resampling noise.
+/// Coverage of a nominal 95 % interval over 400 seeds (tests/core/evaluation/test_bootstrap.cpp,
+/// docs/ALGORITHMS.md): a normal model with a repetition effect 0.925 to 0.958 for 5 and 20
+/// repetitions in both aggregations; the simulator's pitch errors with Madgwick 0.940 to 0.950;
+/// its geodesic angle errors, right-skewed over the repetitions, 0.838 (steps) and 0.915
+/// (repetitions) from 5 repetitions, 0.922 and 0.935 from 20. (The plain percentile interval
+/// covered 0.57 to 0.84 from 5 repetitions.) The tables say how many repetitions went in.
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -47,14 +65,14 @@ struct Interval {
 /// The table's RMSE of one error matrix e[r][s] (deg): aggregateErrors(e, mode).rmse_mean_deg.
 double tableRmse(const std::vector<std::vector<double>>& e, Aggregation mode);
 
-/// Percentile interval of tableRmse over repetitions resampled with replacement, drawn from
-/// `seed` (the same seed draws the same repetitions for any matrix of as many rows). Fewer than
-/// 2 rows give NaN.
+/// Bias-corrected expanded percentile interval (above) of tableRmse over repetitions resampled
+/// with replacement, drawn from `seed` (the same seed draws the same repetitions for any matrix
+/// of as many rows). Fewer than 2 rows give NaN.
 Interval bootstrapRmse(const std::vector<std::vector<double>>& e, Aggregation mode,
                        const BootstrapParams& params, uint64_t seed);
 
-/// Percentile interval of tableRmse(a) - tableRmse(b) over repetitions resampled jointly
-/// (the same draw for both; a and b must have the same shape).
+/// The same interval of tableRmse(a) - tableRmse(b) over repetitions resampled jointly (the
+/// same draw for both; a and b must have the same shape).
 Interval bootstrapRmseDifference(const std::vector<std::vector<double>>& a,
                                  const std::vector<std::vector<double>>& b, Aggregation mode,
                                  const BootstrapParams& params, uint64_t seed);
@@ -72,23 +90,23 @@ struct RowIntervals {
 /// Paired comparison of two filters on the same repetitions of one sensor: RMSE(a) - RMSE(b),
 /// deg, negative when a is better, with its intervals.
 struct PairedComparison {
-  std::string sensor;          ///< sensor label
-  std::string filter_a;        ///< first filter
-  std::string filter_b;        ///< second filter
-  int n_repetitions = 0;       ///< repetitions resampled jointly
-  double roll_diff_deg = 0.0;  ///< rmse_roll(a) - rmse_roll(b)
-  double pitch_diff_deg = 0.0; ///< rmse_pitch(a) - rmse_pitch(b)
-  double angle_diff_deg = 0.0; ///< rmse_angle(a) - rmse_angle(b)
-  Interval roll, pitch, angle; ///< intervals of the differences
+  std::string sensor;           ///< sensor label
+  std::string filter_a;         ///< first filter
+  std::string filter_b;         ///< second filter
+  int n_repetitions = 0;        ///< repetitions resampled jointly
+  double roll_diff_deg = 0.0;   ///< rmse_roll(a) - rmse_roll(b)
+  double pitch_diff_deg = 0.0;  ///< rmse_pitch(a) - rmse_pitch(b)
+  double angle_diff_deg = 0.0;  ///< rmse_angle(a) - rmse_angle(b)
+  Interval roll, pitch, angle;  ///< intervals of the differences
 };
 
 /// The intervals of every RMSE of an evaluation's table and the paired comparison of every pair
 /// of filters of each sensor (in filter order).
 struct EvaluationIntervals {
-  BootstrapParams params;                    ///< settings used
+  BootstrapParams params;                        ///< settings used
   Aggregation aggregation = Aggregation::Steps;  ///< aggregation of the resampled RMSEs
-  std::vector<RowIntervals> rows;            ///< one per EvaluationResult::table row, same order
-  std::vector<PairedComparison> comparisons; ///< per sensor, filter pairs (i < j)
+  std::vector<RowIntervals> rows;             ///< one per EvaluationResult::table row, same order
+  std::vector<PairedComparison> comparisons;  ///< per sensor, filter pairs (i < j)
 };
 
 /// Bootstrap of an evaluation result's tables (the step errors in r.steps). A result without

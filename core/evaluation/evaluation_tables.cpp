@@ -38,10 +38,9 @@ const RowIntervals* rowIntervals(const EvaluationIntervals* ci, const TableRow& 
 
 std::string intervalsNote(const EvaluationIntervals& ci) {
   return "CI: " + formatFixed(ci.params.level_pct, 0) +
-         " % percentile bootstrap over the repetitions (" + std::to_string(ci.params.n_resamples) +
-         " resamples, seed " + std::to_string(ci.params.seed) +
-         "); with few repetitions it is too narrow (a nominal 95 % interval from 5 repetitions "
-         "covers 57 to 84 %, from 20 repetitions 85 to 94 %).";
+         " % bias-corrected expanded percentile bootstrap over the repetitions (" +
+         std::to_string(ci.params.n_resamples) + " resamples, seed " +
+         std::to_string(ci.params.seed) + ").";
 }
 
 ResultTable build(const EvaluationResult& r, const std::string& title,

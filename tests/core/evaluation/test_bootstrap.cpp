@@ -9,6 +9,7 @@
 #include "core/evaluation/aggregation.hpp"
 #include "core/evaluation/bootstrap.hpp"
 #include "core/evaluation/evaluation_tables.hpp"
+#include "core/protocols/protocol_simulator.hpp"
 
 namespace ev = gimballab::core::evaluation;
 using Matrix = std::vector<std::vector<double>>;
@@ -45,7 +46,8 @@ ErrorModel model20() {
 double longRun(const ErrorModel& m, ev::Aggregation mode) {
   if (mode == ev::Aggregation::Steps) {
     double a = 0.0;
-    for (const double mu : m.mu) a += std::sqrt(mu * mu + m.sd_rep * m.sd_rep + m.sd_step * m.sd_step);
+    for (const double mu : m.mu)
+      a += std::sqrt(mu * mu + m.sd_rep * m.sd_rep + m.sd_step * m.sd_step);
     return a / static_cast<double>(m.mu.size());
   }
   std::mt19937_64 rng(424242);
@@ -98,6 +100,22 @@ TEST(Bootstrap, IntervalsAreSeededAndBracketTheEstimate) {
   EXPECT_GT(w.hi_deg, a.hi_deg);
 }
 
+// Known answers of the expansion: from 2 or 3 repetitions of one step the resampled means
+// have their smallest and largest values beyond the 2.5 % tails and a symmetric distribution,
+// so the interval is centre +- k * half-range with k = sqrt(n / (n - 1)) * t_{0.975, n-1} /
+// z_0.975: 1.4142 * 12.7062 / 1.95996 = 9.1683 (n = 2), 1.2247 * 4.3027 / 1.95996 = 2.6887
+// (n = 3). The centre moves by twice the resampling noise of the mean (about 0.02 here).
+TEST(Bootstrap, ExpansionFactorKnownAnswers) {
+  const ev::BootstrapParams p;
+  const auto two = ev::bootstrapRmse(Matrix{{1.0}, {3.0}}, ev::Aggregation::Repetitions, p, 8);
+  EXPECT_NEAR(two.hi_deg - two.lo_deg, 2.0 * 9.1683, 1e-3);
+  EXPECT_NEAR(0.5 * (two.lo_deg + two.hi_deg), 2.0, 0.08);
+  const auto three =
+      ev::bootstrapRmse(Matrix{{0.0}, {1.0}, {2.0}}, ev::Aggregation::Repetitions, p, 8);
+  EXPECT_NEAR(three.hi_deg - three.lo_deg, 2.0 * 2.6887, 1e-3);
+  EXPECT_NEAR(0.5 * (three.lo_deg + three.hi_deg), 1.0, 0.08);
+}
+
 TEST(Bootstrap, DegenerateInputs) {
   const ev::BootstrapParams p;
   // One repetition: no interval.
@@ -116,37 +134,148 @@ TEST(Bootstrap, DegenerateInputs) {
   EXPECT_FALSE(bad.validate().empty());
 }
 
-// Coverage of the nominal 95 % percentile interval over 400 seeds: the share of seeds whose
-// interval contains the long-run value (the table's RMSE with infinitely many repetitions).
-// Measured with this model and these seeds (printed by the test):
-//   Repetitions aggregation: 5 repetitions 0.840, 20 repetitions 0.940;
-//   Steps aggregation:       5 repetitions 0.573, 20 repetitions 0.845.
-// The percentile bootstrap treats the repetitions at hand as the population, so with few of them
-// it is too narrow: for a mean of n values (Repetitions) it covers about what a normal interval
-// of width z * sqrt((n-1)/n) with the sample STD does, about 83 % for n = 5 and 93 % for n = 20.
-// The Steps aggregation (the default; the mean over steps of sqrt(mean over repetitions of
-// e^2)) is in addition biased low with few repetitions (E sqrt(x) < sqrt(E x)), and the bias
-// does not shrink with the number of steps while the interval does: with noise-dominated step
-// errors as here it covers well under the nominal share. The bands below are those measured
-// values with room for the seeds' own scatter (+-2.5 % at 400 seeds); they fail when the
-// intervals become much narrower or wider than a percentile bootstrap gives.
+// Coverage of the nominal 95 % interval over 400 seeds: the share of seeds whose interval
+// contains the long-run value (the table's RMSE with infinitely many repetitions) of a model
+// with a repetition effect and step noise. Measured with this model and these seeds (printed by
+// the test), bias-corrected expanded percentile (bootstrap.hpp):
+//   Repetitions aggregation: 5 repetitions 0.950, 20 repetitions 0.958;
+//   Steps aggregation:       5 repetitions 0.925, 20 repetitions 0.958.
+// (The plain percentile interval gave 0.840 / 0.940 and 0.573 / 0.845.) At 400 seeds the
+// share itself scatters by +-1.1 % (one standard deviation at 95 %); the band 0.92 to 0.98 fails
+// when the intervals are clearly too narrow or too wide.
 TEST(Bootstrap, CoverageOverSeedsWith5And20Repetitions) {
   const ErrorModel m = model20();
-  struct Band {
+  for (const auto mode : {ev::Aggregation::Repetitions, ev::Aggregation::Steps}) {
+    const double c5 = coverage(m, mode, 5, 400);
+    const double c20 = coverage(m, mode, 20, 400);
+    std::printf("model coverage (%s): 5 repetitions %.3f, 20 repetitions %.3f (nominal 0.95)\n",
+                ev::aggregationName(mode), c5, c20);
+    EXPECT_GT(c5, 0.92) << ev::aggregationName(mode);
+    EXPECT_LT(c5, 0.98) << ev::aggregationName(mode);
+    EXPECT_GT(c20, 0.92) << ev::aggregationName(mode);
+    EXPECT_LT(c20, 0.98) << ev::aggregationName(mode);
+  }
+}
+
+namespace {
+
+/// Step errors of the project's simulator and a filter: a pool of repetitions of one short
+/// simulated session (the first six steps of defined-steps-pitch, 4 s holds) of one sensor with
+/// typical errors and its exact calibration, each repetition with its own noise seed, evaluated
+/// with Madgwick (thesis parameters). Computed once.
+struct SimulatedPool {
+  Matrix pitch, angle;  // e[r][s], deg
+};
+
+const SimulatedPool& simulatedPool() {
+  static const SimulatedPool pool = [] {
+    namespace pr = gimballab::core::protocols;
+    namespace gm = gimballab::core::gimbal;
+    auto found = pr::findProtocol("defined-steps-pitch");
+    EXPECT_TRUE(found.has_value()) << (found ? "" : found.error().message);
+    SimulatedPool out;
+    if (!found) return out;
+    pr::Protocol p = *found;
+    p.steps.resize(7);
+    for (auto& s : p.steps) s.hold_s = 4.0;
+    const gm::ImuErrors imu = gm::ImuErrors::typical(3);
+    std::vector<ev::EvaluationInput> inputs;
+    constexpr int kPool = 160;
+    for (int rep = 1; rep <= kPool; ++rep) {
+      gm::SimulationParams sp;
+      sp.seed = 5000 + static_cast<uint64_t>(rep);
+      sp.imu = imu;
+      ev::EvaluationInput in;
+      in.recording = pr::simulateProtocol(p, sp).recording;
+      in.sensor = "S";
+      in.repetition = rep;
+      inputs.push_back(std::move(in));
+    }
+    ev::EvaluationOptions o;
+    o.filters = {{"madgwick", {}}};
+    gimballab::core::calibration::CalibrationInfo c;
+    c.from_acc_unit = "m/s^2";
+    c.from_gyr_unit = "deg/s";
+    c.K_a = imu.K_a;
+    c.R_a = imu.R_a;
+    c.b_a = imu.b_a;
+    c.K_g = imu.K_g;
+    c.R_g = imu.R_g;
+    c.K_ga = imu.K_ga;
+    c.b_g = imu.b_g;
+    c.cal_type = gimballab::core::calibration::CalType::Turntable;
+    o.calibration = c;
+    const auto r = ev::evaluate(inputs, p, o);
+    EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().message);
+    if (!r) return out;
+    const std::size_t n_steps = p.staticSteps().size() - 1;
+    out.pitch.assign(kPool, std::vector<double>(n_steps));
+    out.angle = out.pitch;
+    for (const auto& s : r->steps) {
+      const auto i = static_cast<std::size_t>(s.repetition - 1);
+      const auto k = static_cast<std::size_t>(s.step - 1);
+      out.pitch[i][k] = s.error.pitch_err_deg;
+      out.angle[i][k] = s.error.angle_err_deg;
+    }
+    return out;
+  }();
+  return pool;
+}
+
+/// Share of seeds whose interval from `reps` repetitions drawn from the pool contains the
+/// pool's own table RMSE (the long-run value of repetitions drawn from it).
+double poolCoverage(const Matrix& pool, ev::Aggregation mode, std::size_t reps, int seeds) {
+  const double truth = ev::tableRmse(pool, mode);
+  ev::BootstrapParams p;
+  p.n_resamples = 1000;
+  int hit = 0;
+  for (int k = 0; k < seeds; ++k) {
+    std::mt19937_64 rng(2000 + static_cast<uint64_t>(k));
+    std::uniform_int_distribution<std::size_t> pick(0, pool.size() - 1);
+    Matrix e;
+    for (std::size_t r = 0; r < reps; ++r) e.push_back(pool[pick(rng)]);
+    const ev::Interval ci = ev::bootstrapRmse(e, mode, p, 31 + static_cast<uint64_t>(k));
+    if (ci.lo_deg <= truth && truth <= ci.hi_deg) ++hit;
+  }
+  return static_cast<double>(hit) / seeds;
+}
+
+}  // namespace
+
+// The same on the simulator's own errors: repetitions drawn from the simulated pool, the
+// long-run value the pool's RMSE. Measured (printed by the test):
+//   pitch, Repetitions: 5 repetitions 0.950, 20 repetitions 0.940;
+//   pitch, Steps:       5 repetitions 0.940, 20 repetitions 0.943;
+//   angle, Repetitions: 5 repetitions 0.915, 20 repetitions 0.935;
+//   angle, Steps:       5 repetitions 0.838, 20 repetitions 0.922.
+// The pitch errors (the protocol's own axis, the thesis' column) are near-normal over the
+// repetitions and reach the nominal share. The geodesic angle errors are strongly right-skewed
+// over the repetitions (per-repetition RMSE: median 0.033, 90th percentile 0.064, largest
+// 0.128 deg): five repetitions mostly miss the rare large ones, which no resampling of those
+// five can know about, so its intervals from 5 repetitions fall short; its band is wider.
+TEST(Bootstrap, CoverageOnSimulatedSessions) {
+  const SimulatedPool& pool = simulatedPool();
+  ASSERT_EQ(pool.pitch.size(), 160u);
+  struct Case {
+    const char* name;
+    const Matrix* e;
     ev::Aggregation mode;
-    double lo5, hi5, lo20, hi20;
+    double lo5;
   };
-  for (const Band& b : {Band{ev::Aggregation::Repetitions, 0.76, 0.90, 0.89, 0.975},
-                        Band{ev::Aggregation::Steps, 0.48, 0.68, 0.78, 0.91}}) {
-    const double c5 = coverage(m, b.mode, 5, 400);
-    const double c20 = coverage(m, b.mode, 20, 400);
-    std::printf("coverage (%s): 5 repetitions %.3f, 20 repetitions %.3f (nominal 0.95)\n",
-                ev::aggregationName(b.mode), c5, c20);
-    EXPECT_GT(c5, b.lo5) << ev::aggregationName(b.mode);
-    EXPECT_LT(c5, b.hi5) << ev::aggregationName(b.mode);
-    EXPECT_GT(c20, b.lo20) << ev::aggregationName(b.mode);
-    EXPECT_LT(c20, b.hi20) << ev::aggregationName(b.mode);
-    EXPECT_GT(c20, c5) << ev::aggregationName(b.mode);
+  for (const Case& c : {Case{"pitch", &pool.pitch, ev::Aggregation::Repetitions, 0.92},
+                        Case{"pitch", &pool.pitch, ev::Aggregation::Steps, 0.92},
+                        Case{"angle", &pool.angle, ev::Aggregation::Repetitions, 0.89},
+                        Case{"angle", &pool.angle, ev::Aggregation::Steps, 0.80}}) {
+    const double c5 = poolCoverage(*c.e, c.mode, 5, 400);
+    const double c20 = poolCoverage(*c.e, c.mode, 20, 400);
+    std::printf(
+        "simulator coverage (%s, %s): 5 repetitions %.3f, 20 repetitions %.3f, long-run "
+        "RMSE %.4f deg\n",
+        c.name, ev::aggregationName(c.mode), c5, c20, ev::tableRmse(*c.e, c.mode));
+    EXPECT_GT(c5, c.lo5) << c.name << " " << ev::aggregationName(c.mode);
+    EXPECT_LT(c5, 0.98) << c.name << " " << ev::aggregationName(c.mode);
+    EXPECT_GT(c20, 0.91) << c.name << " " << ev::aggregationName(c.mode);
+    EXPECT_LT(c20, 0.98) << c.name << " " << ev::aggregationName(c.mode);
   }
 }
 
@@ -165,7 +294,8 @@ TEST(Bootstrap, PairedComparisonCancelsWhatTheFiltersShare) {
   const ev::BootstrapParams p;
   const auto d = ev::bootstrapRmseDifference(a, b, ev::Aggregation::Steps, p, 4);
   const auto ia = ev::bootstrapRmse(a, ev::Aggregation::Steps, p, 4);
-  const double diff = ev::tableRmse(a, ev::Aggregation::Steps) - ev::tableRmse(b, ev::Aggregation::Steps);
+  const double diff =
+      ev::tableRmse(a, ev::Aggregation::Steps) - ev::tableRmse(b, ev::Aggregation::Steps);
   EXPECT_LT(diff, 0.0);
   EXPECT_LT(d.lo_deg, diff);
   EXPECT_GT(d.hi_deg, diff);
@@ -228,7 +358,8 @@ TEST(Bootstrap, EvaluationResultRowsAndComparisons) {
   EXPECT_FALSE(ev::compareFilters(r, "s3", "madgwick", "mahony", {}).has_value());
   EXPECT_FALSE(ev::compareFilters(r, "s1", "madgwick", "vqf", {}).has_value());
 
-  nlohmann::json summary = {{"tables", nlohmann::json::array({{{"sensor", "s1"}, {"filter", "mahony"}}})}};
+  nlohmann::json summary = {
+      {"tables", nlohmann::json::array({{{"sensor", "s1"}, {"filter", "mahony"}}})}};
   ev::addIntervalsToSummary(summary, *ci);
   EXPECT_EQ(summary["tables"][0]["rmse_pitch_ci_lo_deg"].get<double>(), ci->rows[1].pitch.lo_deg);
   EXPECT_TRUE(summary["tables"][0].contains("rmse_roll_ci_hi_deg"));

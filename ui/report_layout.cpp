@@ -9,9 +9,31 @@
 #include <memory>
 #include <qcustomplot.h>
 
+#include "core/evaluation/bootstrap.hpp"
+#include "core/evaluation/evaluation_tables.hpp"
+#include "core/protocols/protocol.hpp"
 #include "ui/report_charts.hpp"
 
 namespace gimballab::ui {
+
+std::vector<core::ResultTable> evaluationReportTables(const core::evaluation::EvaluationResult& r,
+                                                      const nlohmann::json& summary,
+                                                      std::vector<std::string>* notes) {
+  namespace ev = core::evaluation;
+  const auto protocol = core::protocols::findProtocol(r.protocol);
+  if (summary.is_object() && summary.contains("confidence_intervals")) {
+    auto ci = ev::intervalsFromJson(summary["confidence_intervals"]);
+    if (ci) {
+      std::vector<core::ResultTable> out;
+      out.push_back(protocol ? ev::evaluationTable(r, *protocol, *ci)
+                             : ev::evaluationTable(r, *ci));
+      if (!ci->comparisons.empty()) out.push_back(ev::comparisonTable(*ci));
+      return out;
+    }
+    if (notes) notes->push_back("the confidence intervals were left out: " + ci.error().message);
+  }
+  return {protocol ? ev::evaluationTable(r, *protocol) : ev::evaluationTable(r)};
+}
 
 namespace {
 

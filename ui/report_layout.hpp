@@ -8,6 +8,7 @@
 #include <QString>
 #include <QStringList>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,21 @@
 class QCustomPlot;
 class QPdfWriter;
 
+namespace gimballab::core::evaluation {
+struct EvaluationResult;
+}
+
 namespace gimballab::ui {
+
+/// The tables of one stored evaluation for the report, in order: the thesis table (core
+/// evaluationTable, titled with its protocol when the protocol is known) - when the summary
+/// holds bootstrap intervals ("confidence_intervals" of `evaluate --ci`) with every RMSE's
+/// interval, followed by the paired comparison of its filters (comparisonTable; none for a
+/// single filter). Intervals that do not read back leave the plain table and a note naming the
+/// problem in `notes`.
+std::vector<core::ResultTable> evaluationReportTables(const core::evaluation::EvaluationResult& r,
+                                                      const nlohmann::json& summary,
+                                                      std::vector<std::string>* notes = nullptr);
 
 class ReportDocument {
  public:

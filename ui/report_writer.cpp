@@ -64,11 +64,6 @@ cal::CalibrationOutcome outcomeOf(const ReportInputs::Calibration& c,
   return cal::ungradedOutcome(c.info);
 }
 
-/// The evaluation table of a stored summary, with its protocol's title when the protocol is known.
-core::ResultTable evaluationTableOf(const ev::EvaluationResult& r) {
-  if (auto p = core::protocols::findProtocol(r.protocol)) return ev::evaluationTable(r, *p);
-  return ev::evaluationTable(r);
-}
 
 /// Sample index -> time, clamped to the recording.
 double timeAt(const core::Recording& rec, std::size_t i) {
@@ -280,7 +275,8 @@ std::vector<core::ResultTable> reportTables(const ReportInputs& in) {
       out.push_back(cal::sectionQualityTable(k.outcome));
   }
   for (const auto& e : c.evals)
-    if (e.result) out.push_back(evaluationTableOf(*e.result));
+    if (e.result)
+      for (auto& t : evaluationReportTables(*e.result, e.in->summary)) out.push_back(std::move(t));
   return out;
 }
 
@@ -493,14 +489,14 @@ core::Result<ReportOutput> writeReportPdf(const ReportInputs& in, const std::str
       doc.paragraph(qs(e.error), true);
       continue;
     }
-    const core::ResultTable table = evaluationTableOf(*e.result);
+    const std::vector<core::ResultTable> tables = evaluationReportTables(*e.result, e.in->summary);
     doc.heading(1, QObject::tr("Evaluation: %1").arg(qs(e.result->protocol)));
     doc.paragraph(QObject::tr("From %1").arg(qs(e.in->name)), true);
     if (hasSeries(*e.result)) {
       const ev::EvaluationResult* r = &*e.result;
       doc.chart([r](QCustomPlot* p, const ChartStyle& s) { plotStepErrors(p, *r, s); }, 230);
     }
-    doc.table(table);
+    for (const auto& t : tables) doc.table(t);
   }
   // Appendix: the calibration files as they are.
   std::vector<std::pair<std::string, std::string>> files;

@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 
+#include "cli_run.hpp"
 #include "test_paths.hpp"
 #include "ui/report_writer.hpp"
 
@@ -23,27 +24,10 @@ using nlohmann::json;
 
 namespace {
 
-std::string cli() {
-  const char* p = std::getenv("GIMBALLAB_CLI");
-  return p ? p : "gimballab-cli";
-}
+using gimballab::test::cliPath;
+using Shell = gimballab::test::CliRun;
 
-struct Shell {
-  int code = -1;
-  std::string out;
-};
-
-Shell sh(const std::string& cmd) {
-  Shell r;
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(f);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Shell sh(const std::string& cmd) { return gimballab::test::runShell(cmd); }
 
 std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
@@ -85,7 +69,7 @@ Page readPgm(const fs::path& file) {
 /// Writes the report of `source` with --json and checks its pages; returns the PDF's text.
 std::string checkReport(const fs::path& source, const fs::path& dir, const std::set<std::string>& kinds) {
   const fs::path pdf = dir / "report.pdf";
-  const Shell r = sh("'" + cli() + "' report " + q(source) + " --out " + q(pdf) + " --json");
+  const Shell r = sh(gimballab::test::shellQuoted(cliPath()) + " report " + q(source) + " --out " + q(pdf) + " --json");
   EXPECT_EQ(r.code, 0) << r.out;
   const json j = json::parse(r.out, nullptr, false);
   EXPECT_FALSE(j.is_discarded()) << r.out;
@@ -157,7 +141,7 @@ std::string checkReport(const fs::path& source, const fs::path& dir, const std::
 
 TEST(ReportPages, DemoDay) {
   Dir d("demo");
-  const Shell demo = sh("'" + cli() + "' demo --out " + q(d.path / "day") + " --sensors 2 --repetitions 2 --json 2>/dev/null");
+  const Shell demo = sh(gimballab::test::shellQuoted(cliPath()) + " demo --out " + q(d.path / "day") + " --sensors 2 --repetitions 2 --json 2>/dev/null");
   ASSERT_EQ(demo.code, 0) << demo.out;
   const std::string text = checkReport(d.path / "day", d.path, {"recording", "calibration", "evaluation"});
   // Degrees with 3 decimals in the evaluation tables; the contents list and the appendix.
@@ -169,7 +153,7 @@ TEST(ReportPages, DemoDay) {
 
 TEST(ReportPages, GuidedSession) {
   Dir d("session");
-  const Shell run = sh("'" + cli() + "' session run --protocol ferraris-gimbal --source simulator --sim-imu typical --speed 50 "
+  const Shell run = sh(gimballab::test::shellQuoted(cliPath()) + " session run --protocol ferraris-gimbal --source simulator --sim-imu typical --speed 50 "
                      "--sensor NilsPodX-6F13 --operator 'A. Tester' --json --session-dir " + q(d.path / "sessions") +
                      " --store " + q(d.path / "store") + " 2>/dev/null");
   ASSERT_EQ(run.code, 0) << run.out;

@@ -209,8 +209,9 @@ void addEvaluate(CLI::App& app) {
   sub->add_option("--out", o->out, "Output directory")->required();
   sub->add_option("--ci", o->ci_pct,
                   "Bootstrap confidence intervals of every RMSE at this level, %, e.g. 95 "
-                  "(percentile, over repetitions; adds rmse_*_ci_lo/hi_deg to summary.csv and "
-                  "paired filter comparisons to summary.json)");
+                  "(bias-corrected expanded percentile, over repetitions; adds "
+                  "rmse_*_ci_lo/hi_deg to summary.csv and paired filter comparisons to "
+                  "summary.json)");
   sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples with --ci. Default 2000");
   sub->add_option("--seed", o->seed, "Seed of the bootstrap resampling with --ci. Default 1");
   sub->add_flag("--json", o->json, "Print summary.json on stdout");

@@ -1,5 +1,7 @@
 #include "core/calibration/calibration_info.hpp"
 
+#include "core/io/file_util.hpp"
+
 #include "core/atomic_file.hpp"
 #include "core/json_text.hpp"
 
@@ -228,13 +230,19 @@ Result<CalibrationRead> calibrationFromJson(const nlohmann::json& j, const std::
 }
 
 Result<CalibrationRead> readCalibrationFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(path + ": cannot open calibration file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, false);
-  if (j.is_discarded()) return fail(path + ": not valid JSON");
-  return calibrationFromJson(j, path);
+  auto text = io::readSmallFile(path, std::uint64_t{16} << 20, "a calibration file");
+  if (!text) return std::unexpected(text.error());
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
+  if (j.is_discarded()) return fail(ErrorKind::Format, path + ": not valid JSON", {path});
+  auto r = calibrationFromJson(j, path);
+  if (!r) {
+    // Whatever is wrong with the content is a Format error of this file.
+    Error e = r.error();
+    if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Format;
+    if (e.where.file.empty()) e.where.file = path;
+    return std::unexpected(std::move(e));
+  }
+  return r;
 }
 
 nlohmann::ordered_json calibrationToJson(const CalibrationInfo& info) {

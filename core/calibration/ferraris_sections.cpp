@@ -1,5 +1,7 @@
 #include "core/calibration/ferraris_sections.hpp"
 
+#include "core/io/file_util.hpp"
+
 #include <algorithm>
 #include <fstream>
 #include <sstream>
@@ -115,13 +117,19 @@ Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::st
 }
 
 Result<FerrarisSections> readSectionsFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(path + ": cannot open section list");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, false);
-  if (j.is_discarded()) return fail(path + ": not valid JSON");
-  return sectionsFromJson(j, path);
+  auto text = io::readSmallFile(path, std::uint64_t{16} << 20, "a section list");
+  if (!text) return std::unexpected(text.error());
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
+  if (j.is_discarded()) return fail(ErrorKind::Format, path + ": not valid JSON", {path});
+  auto r = sectionsFromJson(j, path);
+  if (!r) {
+    // Whatever is wrong with the content is a Format error of this file.
+    Error e = r.error();
+    if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Format;
+    if (e.where.file.empty()) e.where.file = path;
+    return std::unexpected(std::move(e));
+  }
+  return r;
 }
 
 nlohmann::ordered_json sectionsToJson(const FerrarisSections& s) {

@@ -296,6 +296,10 @@ void DeviceLineDecoder::decodeLine(std::string_view line, Recording& out) {
   for (std::size_t i = 0; i < want; ++i)
     if (std::isnan(v[i]))
       return reject(line, "field " + std::to_string(i + 1) + " is not a finite number");
+  // A number the profile's scale takes beyond double range (1e308 g) is no sample either.
+  for (std::size_t i = 1; i <= 6; ++i)
+    if (!std::isfinite(v[i] * (i <= 3 ? m_profile.accToSi() : m_profile.gyrToSi())))
+      return reject(line, "field " + std::to_string(i + 1) + " is out of range (not finite in SI units)");
   if (m_profile.counter) {
     const double c = v[7];
     if (c < 0.0 || c != std::floor(c) || (m_profile.counter_modulo > 0.0 && c >= m_profile.counter_modulo))

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <memory>
 
+#include <sys/stat.h>
+
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -23,9 +25,10 @@ std::string sysError() { return std::strerror(errno); }
 
 Result<std::string> readFilePrefix(const std::string& path, std::size_t max_bytes) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return fail(path + ": is a directory, not a file");
+  if (std::filesystem::is_directory(path, ec))
+    return fail(ErrorKind::Io, path + ": is a directory, not a file", {path});
   FilePtr f(std::fopen(path.c_str(), "rb"));
-  if (!f) return fail(path + ": cannot open (" + sysError() + ")");
+  if (!f) return fail(ErrorKind::Io, path + ": cannot open (" + sysError() + ")", {path});
   std::string out;
   std::size_t chunk = 1 << 20;
   while (out.size() < max_bytes) {
@@ -35,7 +38,8 @@ Result<std::string> readFilePrefix(const std::string& path, std::size_t max_byte
     const std::size_t got = std::fread(out.data() + old, 1, want, f.get());
     out.resize(old + got);
     if (got < want) {
-      if (std::ferror(f.get())) return fail(path + ": read error (" + sysError() + ")");
+      if (std::ferror(f.get()))
+        return fail(ErrorKind::Io, path + ": read error (" + sysError() + ")", {path});
       break;
     }
   }
@@ -45,6 +49,7 @@ Result<std::string> readFilePrefix(const std::string& path, std::size_t max_byte
 Result<std::string> readFileText(const std::string& path) {
   auto size = fileSize(path);
   if (!size) return std::unexpected(size.error());
+  if (auto dense = checkNotSparse(path, *size); !dense) return std::unexpected(dense.error());
   // Reserve the known size, then read until EOF (the file may grow or shrink meanwhile).
   return readFilePrefix(path, static_cast<std::size_t>(-1));
 }
@@ -52,11 +57,41 @@ Result<std::string> readFileText(const std::string& path) {
 Result<std::uint64_t> fileSize(const std::string& path) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) return fail(path + ": file not found");
-  if (std::filesystem::is_directory(status)) return fail(path + ": is a directory, not a file");
+  if (ec || !std::filesystem::exists(status))
+    return fail(ErrorKind::Io, path + ": file not found", {path});
+  if (std::filesystem::is_directory(status))
+    return fail(ErrorKind::Io, path + ": is a directory, not a file", {path});
   const auto size = std::filesystem::file_size(path, ec);
-  if (ec) return fail(path + ": cannot get the file size (" + ec.message() + ")");
+  if (ec)
+    return fail(ErrorKind::Io, path + ": cannot get the file size (" + ec.message() + ")", {path});
   return static_cast<std::uint64_t>(size);
+}
+
+Result<void> checkNotSparse(const std::string& path, std::uint64_t size) {
+  constexpr std::uint64_t kSmall = std::uint64_t{64} << 20;
+  if (size < kSmall) return {};
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return {};
+  const auto stored = static_cast<std::uint64_t>(st.st_blocks) * 512;
+  if (stored >= size / 8) return {};
+  return fail(ErrorKind::Format,
+              path + ": " + std::to_string(size) + " bytes of which only " +
+                  std::to_string(stored) +
+                  " are stored on disk (a sparse file whose holes read as zero bytes); not a "
+                  "recording or data file",
+              {path});
+}
+
+Result<std::string> readSmallFile(const std::string& path, std::uint64_t max_bytes,
+                                  std::string_view what) {
+  auto size = fileSize(path);
+  if (!size) return std::unexpected(size.error());
+  if (*size > max_bytes)
+    return fail(ErrorKind::Format,
+                path + ": " + std::to_string(*size) + " bytes, too large for " + std::string(what) +
+                    " (at most " + std::to_string(max_bytes) + ")",
+                {path});
+  return readFilePrefix(path, static_cast<std::size_t>(max_bytes));
 }
 
 Result<void> writeFileText(const std::string& path, const std::string& text) {

@@ -3,6 +3,7 @@
 /// Small file helpers shared by the readers and writers of core/io.
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/atomic_file.hpp"
@@ -16,6 +17,15 @@ Result<std::string> readFileText(const std::string& path);
 Result<std::string> readFilePrefix(const std::string& path, std::size_t max_bytes);
 /// File size in bytes.
 Result<std::uint64_t> fileSize(const std::string& path);
+/// A Format error when the file is large (64 MiB or more) but mostly holes (fewer than an
+/// eighth of its bytes stored): a sparse file reads as zero bytes, which no format holds; lets
+/// readers refuse it at once instead of decoding gigabytes of zeros.
+Result<void> checkNotSparse(const std::string& path, std::uint64_t size);
+/// Whole file, refused (Format, naming the file and both sizes) when larger than `max_bytes`;
+/// for small formats (JSON) whose readers hold the text in memory. `what` names the format in
+/// the message ("a calibration file"). Io errors as readFilePrefix.
+Result<std::string> readSmallFile(const std::string& path, std::uint64_t max_bytes,
+                                  std::string_view what);
 /// Writes text to a file (replacing it) atomically: writeFileAtomic (core/atomic_file.hpp), so an
 /// error or a kill leaves the old file or nothing; the error names the file.
 Result<void> writeFileText(const std::string& path, const std::string& text);

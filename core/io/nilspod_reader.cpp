@@ -695,8 +695,11 @@ Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes, const s
 Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progress) {
   auto size = fileSize(path);
   if (!size) return std::unexpected(size.error());
+  if (auto dense = checkNotSparse(path, *size); !dense) return std::unexpected(dense.error());
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "rb"));
-  if (!f) return fail(path + ": cannot open (" + std::string(std::strerror(errno)) + ")");
+  if (!f)
+    return fail(ErrorKind::Io, path + ": cannot open (" + std::string(std::strerror(errno)) + ")",
+                {path});
   std::uint8_t head[64];
   const std::size_t got = std::fread(head, 1, sizeof head, f.get());
   auto h = checkedHeader({head, got}, path);

@@ -1,5 +1,6 @@
 #include "core/io/recording_loader.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 
@@ -96,15 +97,41 @@ Result<Recording> loadAny(const std::string& path, const LoadOptions& options);
 
 Result<Recording> loadRecording(const std::string& path, const LoadOptions& options) {
   auto rec = loadAny(path, options);
+  if (!rec) {
+    // Every reader's failure names the file; what is not an I/O, units, rate or cancel problem
+    // is the content not being what its format requires.
+    Error e = rec.error();
+    if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Format;
+    if (e.where.file.empty()) e.where.file = path;
+    return std::unexpected(std::move(e));
+  }
   // One check for every reader: NaN / Inf samples are read, never silently.
   if (rec)
     for (auto& w : nonFiniteSampleWarnings(*rec)) rec->warnings.push_back(std::move(w));
+  // And time that does not increase (duplicate stamps, a step back), once per recording, where
+  // the reader did not say so itself.
+  if (rec && std::none_of(rec->warnings.begin(), rec->warnings.end(),
+                          [](const Warning& w) { return w.kind == WarningKind::Timing; })) {
+    const auto& t = rec->t_s;
+    for (std::size_t i = 1; i < t.size(); ++i)
+      if (!(t[i] > t[i - 1])) {
+        rec->warnings.push_back({WarningKind::Timing,
+                                 path + ": time does not increase at sample " + std::to_string(i) +
+                                     " (" + std::to_string(t[i - 1]) + " s -> " +
+                                     std::to_string(t[i]) + " s)",
+                                 {path, i, "t_s"}});
+        break;
+      }
+  }
   return rec;
 }
 
 namespace {
 Result<Recording> loadAny(const std::string& path, const LoadOptions& options) {
-  if (auto size = fileSize(path); !size) return std::unexpected(size.error());
+  auto size = fileSize(path);
+  if (!size) return std::unexpected(size.error());
+  if (auto dense = checkNotSparse(path, *size); !dense) return std::unexpected(dense.error());
+  if (auto readable = readFilePrefix(path, 1); !readable) return std::unexpected(readable.error());
   const std::string format = classify(path);
   const ProgressFn& progress = options.progress;
   // Readers without their own reporting: a call at start and one at the end.

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/io/file_util.hpp"
 #include "core/resource_paths.hpp"
 
 namespace gimballab::core::lessons {
@@ -178,12 +179,12 @@ Result<Lesson> lessonFromJson(const json& j, const std::string& file) {
 }
 
 Result<Lesson> loadLesson(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) return fail(ErrorKind::Io, path + ": cannot be read", Where{path});
+  auto text = io::readSmallFile(path, std::uint64_t{16} << 20, "a lesson file");
+  if (!text) return std::unexpected(text.error());
   json j;
   try {
-    f >> j;
-  } catch (const json::parse_error& e) {
+    j = json::parse(*text);
+  } catch (const json::exception& e) {  // syntax, and numbers beyond double range
     return fail(ErrorKind::Format, path + ": not valid JSON (" + e.what() + ")", Where{path});
   }
   return lessonFromJson(j, path);

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/io/file_util.hpp"
 #include "core/resource_paths.hpp"
 
 namespace gimballab::core::protocols {
@@ -107,12 +108,30 @@ void deriveStep(ProtocolStep& s) {
 
 }  // namespace
 
+namespace {
+Result<Protocol> parseProtocolText(const std::string& json_text, const std::string& where);
+}  // namespace
+
 Result<Protocol> parseProtocol(const std::string& json_text, const std::string& where) {
+  auto p = parseProtocolText(json_text, where);
+  if (!p) {
+    // Every problem of the definition is a Protocol error of its file (JSON syntax: Format).
+    Error e = p.error();
+    if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Protocol;
+    if (e.where.file.empty()) e.where.file = where;
+    return std::unexpected(std::move(e));
+  }
+  return p;
+}
+
+namespace {
+Result<Protocol> parseProtocolText(const std::string& json_text, const std::string& where) {
   json j;
   try {
     j = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    return fail(where + ": not valid JSON (" + std::string(e.what()) + ")");
+  } catch (const json::exception& e) {  // syntax, and numbers beyond double range
+    return fail(ErrorKind::Format, where + ": not valid JSON (" + std::string(e.what()) + ")",
+                {where});
   }
   if (!j.is_object()) return fail(where + ": a protocol must be a JSON object");
   if (j.contains("format") && j.at("format") != "gimballab-protocol")
@@ -210,12 +229,14 @@ Result<Protocol> parseProtocol(const std::string& json_text, const std::string& 
   return p;
 }
 
+/// Protocol definitions are a few KiB; anything this big is not one (and is not read whole).
+constexpr std::uint64_t kMaxProtocolBytes = std::uint64_t{16} << 20;
+}  // namespace
+
 Result<Protocol> loadProtocolFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(path + ": cannot open protocol file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parseProtocol(ss.str(), path);
+  auto text = io::readSmallFile(path, kMaxProtocolBytes, "a protocol file");
+  if (!text) return std::unexpected(text.error());
+  return parseProtocol(*text, path);
 }
 
 std::vector<std::string> protocolSearchPath() {

@@ -7,7 +7,9 @@
 #include <vtkTextProperty.h>
 #include <QApplication>
 #include <QEvent>
+#include <QProxyStyle>
 #include <QStyle>
+#include <QStyleOption>
 #include <QStyleFactory>
 #include <QWidget>
 #include <algorithm>
@@ -68,6 +70,25 @@ QPen withColour(QPen pen, const QColor& c) {
   pen.setColor(c);
   return pen;
 }
+
+/// Fusion for the dark theme: Fusion outlines check boxes and radio buttons with the window
+/// colour darkened, which vanishes on a dark base (the unchecked boxes of a tree or table were
+/// invisible); here the outline is drawn from a light grey instead.
+class DarkFusionStyle : public QProxyStyle {
+ public:
+  DarkFusionStyle() : QProxyStyle(QStyleFactory::create(QStringLiteral("Fusion"))) {}
+  void drawPrimitive(PrimitiveElement pe, const QStyleOption* opt, QPainter* p, const QWidget* w) const override {
+    if (pe == PE_IndicatorCheckBox || pe == PE_IndicatorRadioButton) {
+      if (const auto* button = qstyleoption_cast<const QStyleOptionButton*>(opt)) {
+        QStyleOptionButton o(*button);
+        o.palette.setColor(QPalette::Window, QColor(160, 164, 172));  // Fusion's outline: this, darker
+        QProxyStyle::drawPrimitive(pe, &o, p, w);
+        return;
+      }
+    }
+    QProxyStyle::drawPrimitive(pe, opt, p, w);
+  }
+};
 
 std::map<const void*, std::array<double, 3>>& textActorColours() {
   static std::map<const void*, std::array<double, 3>> colours;
@@ -165,7 +186,7 @@ void Theme::apply(ThemeChoice choice) {
       QApplication::setPalette(lightPalette());
       break;
     case ThemeChoice::Dark:
-      QApplication::setStyle(QStringLiteral("Fusion"));
+      QApplication::setStyle(new DarkFusionStyle);
       QApplication::setPalette(darkPalette());
       break;
   }

@@ -256,18 +256,20 @@ void WizardStepPage::setStatus(int status, const QString& word) {
 
 void WizardStepPage::showStepTarget(const proto::Protocol& p, std::size_t index) {
   const auto& st = p.steps[index];
-  m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
-                           .arg(index + 1)
-                           .arg(p.steps.size())
-                           .arg(q(st.id), q(proto::stepKindName(st.kind))));
-  m_dials[0]->setText(dialText(tr("Bearing"), st.dials.bearing_deg));
-  m_dials[1]->setText(dialText(tr("Outer"), st.dials.outer_deg));
-  m_dials[2]->setText(dialText(tr("Inner"), st.dials.inner_deg));
-  for (int i = 0; i < 3; ++i) {
-    const bool turned = st.joint && static_cast<int>(*st.joint) == i;
-    m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; border:3px solid #f57f17;") : QString());
-  }
-  if (m_viewStep != index) {  // the 3D view renders only when the step changes
+  // The title, the dials (their style sheets are costly) and the 3D view change with the step
+  // only, not with every frame.
+  if (m_viewStep != index) {
+    m_stepTitle->setText(tr("Step %1 of %2 · %3 (%4)")
+                             .arg(index + 1)
+                             .arg(p.steps.size())
+                             .arg(q(st.id), q(proto::stepKindName(st.kind))));
+    m_dials[0]->setText(dialText(tr("Bearing"), st.dials.bearing_deg));
+    m_dials[1]->setText(dialText(tr("Outer"), st.dials.outer_deg));
+    m_dials[2]->setText(dialText(tr("Inner"), st.dials.inner_deg));
+    for (int i = 0; i < 3; ++i) {
+      const bool turned = st.joint && static_cast<int>(*st.joint) == i;
+      m_dials[i]->setStyleSheet(turned ? QStringLiteral("background:#fff59d; color:#212121; border:3px solid #f57f17;") : QString());
+    }
     m_viewStep = index;
     m_view->setDials(st.dials);
     m_view->setHighlight(st.joint);
@@ -396,7 +398,10 @@ void WizardStepPage::rebuildStepList(const core::guided::GuidedSession& s) {
                                          .arg(cur ? QStringLiteral("▶ ") : QString())
                                          .arg(i + 1)
                                          .arg(q(p.steps[i].id), statusWord(status[i]).toLower()));
-    item->setBackground(statusColor(status[i]));
+    if (status[i] != Status::Pending) {  // waiting steps keep the theme's colours
+      item->setBackground(statusColor(status[i]));
+      item->setForeground(QColor(0x21, 0x21, 0x21));  // dark text on the light status colours, in either theme
+    }
     if (!tips[i].isEmpty()) item->setToolTip(tips[i]);
     if (cur) {  // the current step: bold, in its own colour, in view
       QFont f = item->font();

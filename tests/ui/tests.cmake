@@ -47,3 +47,6 @@ gimballab_add_qtest(test_app_habits SOURCES ui/test_app_habits.cpp LINK gimballa
 gimballab_add_qtest(test_live_devices_ui SOURCES ui/test_live_devices_ui.cpp LINK gimballab_ui GL)
 # The live monitor page (any source, statistics, VQF view, recording with markers).
 gimballab_add_qtest(test_live_monitor SOURCES ui/test_live_monitor.cpp LINK gimballab_ui)
+# Light and dark theme: the texts, plots and 3D views of the gimbal, recording, evaluation and
+# guided session pages read well (contrast), with screenshots of each.
+gimballab_add_qtest(test_theme_pages SOURCES ui/test_theme_pages.cpp LINK gimballab_ui GL)

@@ -130,10 +130,16 @@ ReplayTuningPanel::ReplayTuningPanel(QWidget* parent)
   buttons->addWidget(m_run);
   buttons->addWidget(m_cancelButton);
   buttons->addWidget(m_use);
+  m_onSelection = new QCheckBox(tr("selected range only"), this);
+  m_onSelection->setToolTip(
+      tr("Run the grid on the range selected on the plots (drag on a plot, or I and O) of the "
+         "recording shown; the other files are tuned on whole"));
+  m_onSelection->setEnabled(false);
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(form);
   layout->addLayout(grid);
   layout->addWidget(m_two);
+  layout->addWidget(m_onSelection);
   layout->addWidget(new QLabel(tr("Also tuned on:"), this));
   layout->addWidget(m_files);
   layout->addLayout(buttons);
@@ -174,6 +180,7 @@ void ReplayTuningPanel::setRecording(std::shared_ptr<const core::Recording> rec,
   cancel();
   m_rec = std::move(rec);
   m_protocol = protocol;
+  setSelection(0, 0);
   const bool broad =
       m_rec && m_rec->ref_q_ES.size() == m_rec->n() && m_rec->movement.size() == m_rec->n();
   m_metric->setCurrentIndex(broad || protocol.empty() ? 0 : 1);
@@ -184,6 +191,27 @@ void ReplayTuningPanel::setRecording(std::shared_ptr<const core::Recording> rec,
                      m_more.empty() ? QString()
                                     : tr(" and %n more", nullptr, static_cast<int>(m_more.size())))
           : QString());
+}
+
+void ReplayTuningPanel::setSelection(std::size_t first, std::size_t last) {
+  m_selFirst = first;
+  m_selLast = last;
+  const bool have = m_rec && first < last && last <= m_rec->n();
+  m_onSelection->setEnabled(have);
+  m_onSelection->setText(have ? tr("selected range only (%n samples)", nullptr,
+                                   static_cast<int>(last - first))
+                              : tr("selected range only"));
+}
+
+void ReplayTuningPanel::setOnSelection(bool on) { m_onSelection->setChecked(on); }
+
+bool ReplayTuningPanel::onSelection() const { return m_onSelection->isChecked(); }
+
+std::pair<std::size_t, std::size_t> ReplayTuningPanel::tunedRange() const {
+  const std::size_t n = m_rec ? m_rec->n() : 0;
+  if (m_onSelection->isChecked() && m_selFirst < m_selLast && m_selLast <= n)
+    return {m_selFirst, m_selLast};
+  return {0, n};
 }
 
 void ReplayTuningPanel::addRecording(std::shared_ptr<const core::Recording> rec) {
@@ -247,7 +275,11 @@ void ReplayTuningPanel::run() {
     return;
   }
   std::vector<core::Recording> inputs;
-  inputs.push_back(*m_rec);
+  const auto [first, last] = tunedRange();
+  if (first == 0 && last == m_rec->n())
+    inputs.push_back(*m_rec);
+  else
+    inputs.push_back(m_rec->slice(first, last));
   for (const auto& r : m_more) inputs.push_back(*r);
   m_cancel = std::make_shared<std::atomic<bool>>(false);
   m_running = true;

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "core/evaluation/tuning.hpp"
@@ -39,6 +40,14 @@ class ReplayTuningPanel : public QWidget {
   void setRecording(std::shared_ptr<const core::Recording> rec, const std::string& protocol);
   /// Further recordings to tune on.
   void addRecording(std::shared_ptr<const core::Recording> rec);
+  /// The workspace's selected range as samples [first, last) of the shown recording (first >=
+  /// last: none). With "selected range only" checked the grid runs on those samples of it.
+  void setSelection(std::size_t first, std::size_t last);
+  /// Tune on the selected range only (has no effect without a selection).
+  void setOnSelection(bool on);
+  bool onSelection() const;
+  /// The samples of the shown recording the grid runs on: [0, n) or the selection.
+  std::pair<std::size_t, std::size_t> tunedRange() const;
   /// The request the controls describe now.
   core::evaluation::TuneRequest request() const;
   void setRequest(const core::evaluation::TuneRequest& r);
@@ -70,6 +79,8 @@ class ReplayTuningPanel : public QWidget {
   QComboBox* m_metric;
   AxisRow m_axis[2];
   QCheckBox* m_two;
+  QCheckBox* m_onSelection;
+  std::size_t m_selFirst = 0, m_selLast = 0;
   QListWidget* m_files;
   QPushButton* m_run;
   QPushButton* m_cancelButton;

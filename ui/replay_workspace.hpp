@@ -9,6 +9,10 @@
 /// export of the range, the plots and the 3D view. The state without widgets lives in
 /// core/evaluation/replay_model.hpp.
 ///
+/// Mouse on any plot: a click moves the cursor; dragging selects a range (shown on every plot;
+/// the loop, the errors "in the selection", the range export and "tune on the selected range"
+/// use it); Shift+drag pans; the wheel zooms the time axis.
+///
 /// Keys (while the workspace has the focus): Space play / pause; Left / Right one sample;
 /// Shift+Left / Right one second; PageUp / PageDown previous / next step or section; Home / End;
 /// + / - speed; I / O start / end of the selection at the cursor; L loop the selection;
@@ -95,6 +99,14 @@ class ReplayWorkspace : public QWidget {
                                     const QString& label = {});
   /// Toggles the calibration set last (no effect without one).
   void setCalibrationApplied(bool on);
+  /// A calibrated gimbal model for the expected poses of a session's steps (nullopt: the ideal
+  /// gimbal); filters' errors are computed again. Refused without a session.
+  core::Result<void> setGimbalModel(std::optional<core::gimbal::GimbalErrors> gimbal,
+                                    const QString& label = {});
+  /// The selected range as samples [first, last) of the recording ({0, 0}: none).
+  std::pair<std::size_t, std::size_t> selectionSamples() const;
+  /// Shows only the step-log entries of this kind (nullopt: every entry).
+  void setLogFilter(std::optional<core::replay::LogKind> kind);
 
   /// Writes the selected range (the visible range without a selection) as recording CSV with
   /// each filter's orientation (columns FILTER_q_w ... FILTER_q_z).
@@ -122,6 +134,7 @@ class ReplayWorkspace : public QWidget {
   ReplayTuningPanel* tuningPanel() const { return m_tuning; }
   QTableWidget* stepTable() const { return m_steps; }
   QListWidget* logList() const { return m_log; }
+  QComboBox* logFilter() const { return m_logKind; }
   QTableWidget* metricsTable() const { return m_metrics; }
   /// The status line under the filters (what runs, what failed).
   QString statusText() const;
@@ -152,6 +165,9 @@ class ReplayWorkspace : public QWidget {
   void zoomToSelection();
   void showAllTime();
   void chooseCalibrationFile();
+  void chooseGimbalFile();
+  void attachRangeDrag(widgets::TimeSeriesPlot* plot);
+  void applyLogFilter();
   void calibrationFromStore();
   const std::vector<double>& marks() const { return m_marks; }
 
@@ -168,6 +184,12 @@ class ReplayWorkspace : public QWidget {
   QTimer m_playTimer;
   QElapsedTimer m_playElapsed;
   double m_selA, m_selB;
+  /// A press on a plot: a drag from it selects a range (the plot, its time and x in pixels).
+  struct Drag {
+    QPointer<widgets::TimeSeriesPlot> plot;
+    double t0 = 0.0, x0 = 0.0;
+    bool selecting = false;
+  } m_drag;
   bool m_euler = false;
 
   core::replay::BackgroundRuns m_runs;
@@ -207,6 +229,8 @@ class ReplayWorkspace : public QWidget {
   QTableWidget* m_metrics;
   QTableWidget* m_steps;
   QListWidget* m_log;
+  QComboBox* m_logKind;
+  QLabel* m_gimbalStatus;
   QWidget* m_sessionTab;
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <thread>
 
+#include "core/evaluation/gimbal_calibration.hpp"
 #include "core/evaluation/step_errors.hpp"
 #include "core/filters/broad_metric.hpp"
 #include "core/filters/filter_registry.hpp"
@@ -138,12 +139,37 @@ const char* logKindName(LogKind k) {
       return "skip";
     case LogKind::Event:
       return "event";
+    case LogKind::Hold:
+      return "hold";
     case LogKind::Gap:
       return "gap";
     case LogKind::Warning:
       return "warning";
+    case LogKind::Marker:
+      return "marker";
+    case LogKind::Note:
+      return "note";
   }
-  return "event";
+  return "note";
+}
+
+LogKind logKindOf(session::NoteKind k) {
+  using session::NoteKind;
+  switch (k) {
+    case NoteKind::kEvent:
+      return LogKind::Event;
+    case NoteKind::kHold:
+      return LogKind::Hold;
+    case NoteKind::kGap:
+      return LogKind::Gap;
+    case NoteKind::kWarning:
+      return LogKind::Warning;
+    case NoteKind::kMarker:
+      return LogKind::Marker;
+    case NoteKind::kNote:
+      break;
+  }
+  return LogKind::Note;
 }
 
 std::vector<double> SessionTimeline::marks() const {
@@ -256,7 +282,7 @@ SessionTimeline buildSessionTimeline(std::span<const session::StepRecord> steps,
   }
   for (const session::NoteRecord& n : notes) {
     LogEntry e;
-    e.kind = LogKind::Event;
+    e.kind = logKindOf(n.kind);
     e.text = n.text;
     e.t_s = onRecording(n.t_s);
     if (std::isfinite(e.t_s)) e.row = tl.rowAt(e.t_s);
@@ -347,19 +373,49 @@ std::vector<const StepRow*> staticRowsWithSpan(const SessionTimeline& s) {
       out.push_back(&r);
   return out;
 }
+
+void sumSquares(std::span<const double> e, double& s, std::size_t& m) {
+  for (double v : e)
+    if (std::isfinite(v)) {
+      s += v * v;
+      ++m;
+    }
+}
 }  // namespace
+
+bool hasExpectedPoses(const SessionTimeline* session) {
+  return session && !staticRowsWithSpan(*session).empty();
+}
+
+Quat expectedPose(const SessionTimeline& session, std::size_t step) {
+  if (!session.protocol || step >= session.protocol->steps.size()) return Quat::Identity();
+  return evaluation::referenceQ_ES(session.protocol->steps[step], session.gimbal);
+}
 
 ReferenceKind referenceOf(const Recording& rec, const SessionTimeline* session) {
   if (rec.n() > 0 && rec.ref_q_ES.size() == rec.n() && rec.movement.size() == rec.n())
     return ReferenceKind::Broad;
   if (rec.n() > 0 && rec.true_q_ES.size() == rec.n()) return ReferenceKind::Truth;
-  if (session && !staticRowsWithSpan(*session).empty()) return ReferenceKind::ExpectedPose;
+  if (hasExpectedPoses(session)) return ReferenceKind::ExpectedPose;
   return ReferenceKind::None;
+}
+
+std::pair<double, std::size_t> rmseOver(std::span<const double> errors, std::size_t first,
+                                        std::size_t last) {
+  last = std::min(last, errors.size());
+  double s = 0.0;
+  std::size_t m = 0;
+  if (first < last) sumSquares(errors.subspan(first, last - first), s, m);
+  return {m ? std::sqrt(s / static_cast<double>(m)) : kNaN, m};
 }
 
 void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeline* session) {
   const std::size_t n = std::min(track.q_ES.size(), rec.n());
   track.error_deg.assign(n, kNaN);
+  track.pose_error_deg.clear();
+  track.pose_error_deg.shrink_to_fit();
+  track.pose_rmse_deg = kNaN;
+  track.pose_n_scored = 0;
   track.heading_align = Quat::Identity();
   track.thesis_rmse_deg.reset();
   track.thesis_method.clear();
@@ -378,27 +434,32 @@ void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeli
     const auto rows = staticRowsWithSpan(*session);
     std::vector<Quat> means, expected;
     std::vector<double> dial_deg;
+    std::vector<std::pair<std::size_t, std::size_t>> spans;
     for (const StepRow* r : rows) {
       const std::size_t a = std::min(*r->start, n), b = std::min(*r->end, n);
       if (b <= a) continue;
       means.push_back(math::quaternionMean(std::span<const Quat>(track.q_ES.data() + a, b - a)));
-      const auto& step = session->protocol->steps[r->step];
-      expected.push_back(step.expected_q_ES);
-      dial_deg.push_back(step.dials.outer_deg);
+      expected.push_back(expectedPose(*session, r->step));
+      dial_deg.push_back(session->protocol->steps[r->step].dials.outer_deg);
+      spans.emplace_back(a, b);
     }
     if (!means.empty()) {
+      // Aligned as the evaluation's defined steps are: the heading once, on the first static
+      // step; then during every static step the geodesic angle to its expected pose.
       track.heading_align = evaluation::headingAlignment(expected.front(), means.front());
-      if (kind == ReferenceKind::ExpectedPose) {
-        std::size_t k = 0;
-        for (const StepRow* r : rows) {
-          const std::size_t a = std::min(*r->start, n), b = std::min(*r->end, n);
-          if (b <= a) continue;
-          for (std::size_t i = a; i < b; ++i)
-            track.error_deg[i] =
-                math::geodesicAngle(expected[k], track.heading_align * track.q_ES[i]) *
-                math::kDegPerRad;
-          ++k;
-        }
+      std::vector<double>* out = &track.error_deg;
+      if (kind != ReferenceKind::ExpectedPose) {
+        track.pose_error_deg.assign(n, kNaN);
+        out = &track.pose_error_deg;
+      }
+      for (std::size_t k = 0; k < spans.size(); ++k)
+        for (std::size_t i = spans[k].first; i < spans[k].second; ++i)
+          (*out)[i] = math::geodesicAngle(expected[k], track.heading_align * track.q_ES[i]) *
+                      math::kDegPerRad;
+      if (kind != ReferenceKind::ExpectedPose) {
+        const auto [r, m] = rmseOver(track.pose_error_deg, 0, n);
+        track.pose_rmse_deg = r;
+        track.pose_n_scored = m;
       }
       const std::string& method = session->protocol->method;
       if ((method == "steps18" || method == "defined-steps") && means.size() >= 2) {
@@ -414,15 +475,9 @@ void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeli
       }
     }
   }
-  double s = 0.0;
-  std::size_t m = 0;
-  for (double e : track.error_deg)
-    if (std::isfinite(e)) {
-      s += e * e;
-      ++m;
-    }
+  const auto [r, m] = rmseOver(track.error_deg, 0, n);
   track.n_scored = m;
-  track.rmse_deg = m ? std::sqrt(s / static_cast<double>(m)) : kNaN;
+  track.rmse_deg = r;
 }
 
 Result<FilterTrack> runTrack(const FilterChoice& choice, const Recording& rec,
@@ -550,38 +605,36 @@ Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end,
 // ---- Envelope -------------------------------------------------------------------------------
 
 namespace {
-/// Adds the min and max of points (t, v)[a, b) in time order (NaN, NaN when none is finite).
-template <class At>
-void minMax(std::size_t a, std::size_t b, const At& at, std::vector<double>& keys,
-            std::vector<double>& values) {
-  double tmin = kNaN, vmin = kNaN, tmax = kNaN, vmax = kNaN, t_first = kNaN;
-  bool any = false;
-  for (std::size_t i = a; i < b; ++i) {
-    const auto [t, v] = at(i);
-    if (std::isnan(t_first)) t_first = t;
+/// The min and max of points (sample, v)[a, b) in time order, handed to put(sample, v) (the
+/// first sample with NaN twice when no value is finite).
+template <class At, class Put>
+void minMax(std::size_t a, std::size_t b, const At& at, const Put& put) {
+  double vmin = kNaN, vmax = kNaN;
+  std::size_t imin = 0, imax = 0, i_first = 0;
+  bool any = false, first = true;
+  for (std::size_t k = a; k < b; ++k) {
+    const auto [i, v] = at(k);
+    if (first) i_first = i;
+    first = false;
     if (!std::isfinite(v)) continue;
     if (!any || v < vmin) {
       vmin = v;
-      tmin = t;
+      imin = i;
     }
     if (!any || v > vmax) {
       vmax = v;
-      tmax = t;
+      imax = i;
     }
     any = true;
   }
   if (!any) {
-    keys.push_back(t_first);
-    values.push_back(kNaN);
-    keys.push_back(t_first);
-    values.push_back(kNaN);
+    put(i_first, kNaN);
+    put(i_first, kNaN);
     return;
   }
-  const bool minFirst = tmin <= tmax;
-  keys.push_back(minFirst ? tmin : tmax);
-  values.push_back(minFirst ? vmin : vmax);
-  keys.push_back(minFirst ? tmax : tmin);
-  values.push_back(minFirst ? vmax : vmin);
+  const bool minFirst = imin <= imax;
+  put(minFirst ? imin : imax, minFirst ? vmin : vmax);
+  put(minFirst ? imax : imin, minFirst ? vmax : vmin);
 }
 }  // namespace
 
@@ -589,23 +642,28 @@ Envelope::Envelope(std::span<const double> t_s, Channel channel,
                    std::shared_ptr<const void> keep_alive)
     : m_t(t_s), m_ch(channel), m_keep(std::move(keep_alive)) {
   const std::size_t n = m_t.size();
-  for (std::size_t bucket : {std::size_t{16}, std::size_t{256}, std::size_t{4096}}) {
+  for (std::size_t bucket : {std::size_t{32}, std::size_t{512}, std::size_t{8192}}) {
     if (n < 4 * bucket) break;
     Level lv;
     lv.bucket = bucket;
     const std::size_t nb = (n + bucket - 1) / bucket;
-    lv.t.reserve(2 * nb);
+    lv.i.reserve(2 * nb);
     lv.v.reserve(2 * nb);
+    const auto put = [&lv](std::size_t i, double v) {
+      lv.i.push_back(static_cast<std::uint32_t>(i));
+      lv.v.push_back(v);
+    };
     if (m_levels.empty()) {
-      const auto raw = [this](std::size_t i) { return std::make_pair(m_t[i], m_ch.at(i)); };
-      for (std::size_t b = 0; b < nb; ++b)
-        minMax(b * bucket, std::min(n, (b + 1) * bucket), raw, lv.t, lv.v);
+      const auto raw = [this](std::size_t i) { return std::make_pair(i, m_ch.at(i)); };
+      for (std::size_t b = 0; b < nb; ++b) minMax(b * bucket, std::min(n, (b + 1) * bucket), raw, put);
     } else {
       const Level& fine = m_levels.back();
-      const std::size_t per = bucket / fine.bucket, np = fine.t.size();
-      const auto pts = [&fine](std::size_t i) { return std::make_pair(fine.t[i], fine.v[i]); };
+      const std::size_t per = bucket / fine.bucket, np = fine.i.size();
+      const auto pts = [&fine](std::size_t k) {
+        return std::make_pair(static_cast<std::size_t>(fine.i[k]), fine.v[k]);
+      };
       for (std::size_t b = 0; b < nb; ++b)
-        minMax(2 * b * per, std::min(np, 2 * (b + 1) * per), pts, lv.t, lv.v);
+        minMax(2 * b * per, std::min(np, 2 * (b + 1) * per), pts, put);
     }
     m_levels.push_back(std::move(lv));
   }
@@ -613,7 +671,8 @@ Envelope::Envelope(std::span<const double> t_s, Channel channel,
 
 std::size_t Envelope::levelBytes() const {
   std::size_t s = 0;
-  for (const Level& l : m_levels) s += (l.t.capacity() + l.v.capacity()) * sizeof(double);
+  for (const Level& l : m_levels)
+    s += l.i.capacity() * sizeof(std::uint32_t) + l.v.capacity() * sizeof(double);
   return s;
 }
 
@@ -638,16 +697,21 @@ void Envelope::points(std::size_t first, std::size_t last, std::size_t bucket,
   const std::size_t nb = (last - first + bucket - 1) / bucket;
   keys.reserve(keys.size() + 2 * nb);
   values.reserve(values.size() + 2 * nb);
+  const auto put = [&](std::size_t i, double v) {
+    keys.push_back(m_t[i]);
+    values.push_back(v);
+  };
   if (!lv) {
-    const auto raw = [this](std::size_t i) { return std::make_pair(m_t[i], m_ch.at(i)); };
-    for (std::size_t a = first; a < last; a += bucket)
-      minMax(a, std::min(last, a + bucket), raw, keys, values);
+    const auto raw = [this](std::size_t i) { return std::make_pair(i, m_ch.at(i)); };
+    for (std::size_t a = first; a < last; a += bucket) minMax(a, std::min(last, a + bucket), raw, put);
     return;
   }
-  const std::size_t per = bucket / lv->bucket, np = lv->t.size();
-  const auto pts = [lv](std::size_t i) { return std::make_pair(lv->t[i], lv->v[i]); };
+  const std::size_t per = bucket / lv->bucket, np = lv->i.size();
+  const auto pts = [lv](std::size_t k) {
+    return std::make_pair(static_cast<std::size_t>(lv->i[k]), lv->v[k]);
+  };
   for (std::size_t a = first / lv->bucket; a * lv->bucket < last; a += per)
-    minMax(2 * a, std::min(np, 2 * (a + per)), pts, keys, values);
+    minMax(2 * a, std::min(np, 2 * (a + per)), pts, put);
 }
 
 std::size_t envelopeBucket(std::size_t visible_samples, std::size_t max_points) {

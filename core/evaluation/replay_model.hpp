@@ -12,8 +12,13 @@
 ///   likewise in the earth frame (heading of a 6D filter is arbitrary);
 /// - a session of a gimbal protocol: during each static step, the geodesic angle between the
 ///   estimate and the step's expected orientation after aligning the heading once on the first
-///   static step (step_errors.hpp, defined steps). The thesis errors of the protocol's method
+///   static step (step_errors.hpp, defined steps). The expected orientation is the step's dial
+///   setting through the gimbal's kinematic chain (evaluation::referenceQ_ES: the ideal chain,
+///   or a calibrated gimbal model when one is given). The thesis errors of the protocol's method
 ///   (18 deg method or defined steps) are computed from the step means as the evaluation does.
+///
+/// A session with truth columns (a simulated session) has both: the error against the truth
+/// is the track's error, the error against the expected pose its pose error beside it.
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -119,12 +124,21 @@ enum class LogKind {
   Step,     ///< a step became active or was done
   Redo,     ///< the operator repeated a step (note: the reason)
   Skip,     ///< the operator skipped a step (note: the reason)
-  Event,    ///< an event of the session (hold restarted, wrong pose, turn started, ...)
-  Gap,      ///< samples are missing (the recording's warning)
-  Warning,  ///< any other warning of the recording
+  Event,    ///< an event of the session (wrong pose, turn started, session resumed, ...)
+  Hold,     ///< a hold was restarted or broken (the sensor moved during a static step)
+  Gap,      ///< samples are missing (the recording's warning or a device gap note)
+  Warning,  ///< any other warning of the recording or the session
+  Marker,   ///< a marker set while recording
+  Note,     ///< a note of the operator, or a note of a file without note kinds
 };
-/// "step", "redo", "skip", "event", "gap", "warning".
+/// Every kind, in the order the log's filter offers them.
+inline constexpr LogKind kLogKinds[] = {LogKind::Step,  LogKind::Redo,    LogKind::Skip,
+                                        LogKind::Event, LogKind::Hold,    LogKind::Gap,
+                                        LogKind::Warning, LogKind::Marker, LogKind::Note};
+/// "step", "redo", "skip", "event", "hold", "gap", "warning", "marker", "note".
 const char* logKindName(LogKind k);
+/// The log kind of a stored session note.
+LogKind logKindOf(session::NoteKind k);
 
 /// One line of the step log, in time order.
 struct LogEntry {
@@ -141,6 +155,9 @@ struct SessionTimeline {
   std::vector<StepRow> rows;                    ///< attempts in the order they began
   std::vector<LogEntry> log;          ///< step records, notes and warnings, sorted by time
   std::vector<std::string> problems;  ///< e.g. protocol not found (the steps are still listed)
+  /// The gimbal's construction errors (a calibrated model, GIMBAL.json): the expected poses
+  /// are then those of this gimbal; nullopt: the ideal chain.
+  std::optional<gimbal::GimbalErrors> gimbal;
   /// Start times of the rows, sorted, those less than 10 ms apart merged (the places "next /
   /// previous step" goes to).
   std::vector<double> marks() const;
@@ -181,6 +198,13 @@ std::vector<std::string> offeredFilters();
 
 /// What the error of a filter is measured against.
 enum class ReferenceKind { None, Broad, Truth, ExpectedPose };
+
+/// True when the session has static steps with samples and a known protocol: errors against
+/// their expected poses can be computed.
+bool hasExpectedPoses(const SessionTimeline* session);
+/// The expected orientation of a protocol step: its dials through the session's gimbal model
+/// (the ideal chain without one).
+Quat expectedPose(const SessionTimeline& session, std::size_t step);
 /// The label of the error plot's axis and of the figure beside it.
 const char* referenceLabel(ReferenceKind k);
 
@@ -197,6 +221,12 @@ struct FilterTrack {
   /// Heading alignment of the estimate to the reference (identity when there is none or the
   /// reference is BROAD / the truth, which are compared in the earth frame).
   Quat heading_align = Quat::Identity();
+  /// Error against the expected pose of the static steps (NaN outside them) when the session
+  /// has expected poses and the track's error is measured against another reference (truth or
+  /// BROAD); empty otherwise (with ReferenceKind::ExpectedPose it is error_deg itself).
+  std::vector<double> pose_error_deg;
+  double pose_rmse_deg = std::numeric_limits<double>::quiet_NaN();  ///< RMSE of pose_error_deg
+  std::size_t pose_n_scored = 0;
   /// Thesis errors of a gimbal-protocol session: RMSE over steps of the error angle, deg.
   std::optional<double> thesis_rmse_deg;
   std::string thesis_method;  ///< "steps18" or "defined-steps"
@@ -205,6 +235,10 @@ struct FilterTrack {
 /// The per-sample error of q_ES against the recording's reference and its RMSE (fills
 /// error_deg, rmse_deg, n_scored, heading_align and the thesis errors of `track`).
 void computeErrors(FilterTrack& track, const Recording& rec, const SessionTimeline* session);
+
+/// RMSE and count of the finite values of errors[first, last) (NaN, 0 when none).
+std::pair<double, std::size_t> rmseOver(std::span<const double> errors, std::size_t first,
+                                        std::size_t last);
 
 /// Runs one filter over `rec` (SI units) and computes its errors. `cancel` (may be null) stops
 /// the run: the error then has kind Cancelled.
@@ -257,9 +291,10 @@ Recording exportRange(const Recording& rec, std::size_t begin, std::size_t end,
 
 /// Envelope of one channel for drawing at a zoom level: for every bucket of samples the
 /// smallest and the largest value, in the order they occur, so that a line through the points
-/// covers every sample's value (the picture of the raw data at that resolution). Levels of 16,
-/// 256 and 4096 samples per bucket are precomputed; any other bucket size is built from the
-/// next finer level. NaN samples are skipped (a bucket of NaN only gives one NaN point: a gap).
+/// covers every sample's value (the picture of the raw data at that resolution). Levels of 32,
+/// 512 and 8192 samples per bucket are precomputed (finer buckets are built from the samples
+/// in view, which costs less than holding them); any other bucket size is built from the next
+/// finer level. NaN samples are skipped (a bucket of NaN only gives one NaN point: a gap).
 class Envelope {
  public:
   /// A channel: value i is data[i * stride] * scale (e.g. one axis of a Vector3d array).
@@ -284,10 +319,13 @@ class Envelope {
   std::size_t levelBytes() const;
 
  private:
+  /// 2 points per bucket: its min and max in time order, as sample index and value (the
+  /// bucket's first sample and NaN twice when none is finite). 12 bytes a point: the times
+  /// are those of the samples.
   struct Level {
     std::size_t bucket = 0;
-    std::vector<double> t,
-        v;  ///< 2 points per bucket: its min and max in time order (NaN, NaN: none finite)
+    std::vector<std::uint32_t> i;
+    std::vector<double> v;
   };
   std::span<const double> m_t;
   Channel m_ch;

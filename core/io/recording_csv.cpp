@@ -2,10 +2,13 @@
 #include "core/json_text.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "core/io/file_util.hpp"
@@ -442,13 +445,19 @@ Result<void> readRows(std::string_view text, std::size_t pos, std::size_t line_n
                       const Plan& p, const std::string& name, const ProgressFn& progress,
                       Columns& out) {
   const std::size_t ncols = p.columns.size();
-  // Reserve from the length of the first data row.
+  // Reserve from the mean length of the first data rows (the first alone may be much shorter:
+  // "0,0,0,9.81,..." before the noise sets in), with 5 % to spare.
   {
     // pos is one past the end when the header row is the last line without a line break.
     const std::size_t rest = pos < text.size() ? text.size() - pos : 0;
-    const std::size_t e = rest ? text.find('\n', pos) : std::string_view::npos;
-    const std::size_t len = rest ? (e == std::string_view::npos ? text.size() : e) - pos + 1 : 1;
-    const std::size_t est = rest / std::max<std::size_t>(len, 8) + 16;
+    std::size_t e = pos, rows = 0;
+    while (rest && rows < 64 && e < text.size()) {
+      const std::size_t nl = text.find('\n', e);
+      e = nl == std::string_view::npos ? text.size() : nl + 1;
+      ++rows;
+    }
+    const std::size_t len = rows ? std::max<std::size_t>((e - pos) / rows, 8) : 8;
+    const std::size_t est = rest / len + rest / len / 20 + 16;
     if (p.has_time) reserveLarge(out.t, est);
     if (p.has_index) reserveLarge(out.index, est);
     reserveLarge(out.acc, est);
@@ -1043,10 +1052,60 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   return rec;
 }
 
+namespace {
+/// A whole file in one block: allocated once at the file's size (no zero fill, no regrowth
+/// while reading, huge pages where the system has them) and read in large blocks straight
+/// into it. An hour of samples is 100+ MB: growing a string chunk by chunk copied and cleared
+/// it several times over, which cost more than parsing it.
+struct FileBlock {
+  std::unique_ptr<char[]> data;
+  std::size_t size = 0;
+  std::string_view view() const { return {data.get(), size}; }
+};
+
+Result<FileBlock> readWholeFile(const std::string& path) {
+  auto size = fileSize(path);  // names a missing file or a folder
+  if (!size) return std::unexpected(size.error());
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!f) return fail(ErrorKind::Io, path + ": cannot open (" + std::strerror(errno) + ")",
+                      Where(path));
+  std::setvbuf(f.get(), nullptr, _IONBF, 0);
+  // One byte more than the size: reading it tells whether the file grew meanwhile.
+  std::size_t cap = static_cast<std::size_t>(*size) + 1;
+  FileBlock b;
+  b.data.reset(new char[cap]);
+  adviseHugePages(b.data.get(), cap);
+  constexpr std::size_t kBlock = std::size_t{8} << 20;
+  for (;;) {
+    if (b.size == cap) {
+      // The file grew while it was read: read on to its end.
+      const std::size_t bigger = cap + cap / 2 + kBlock;
+      std::unique_ptr<char[]> d(new char[bigger]);
+      std::memcpy(d.get(), b.data.get(), b.size);
+      b.data = std::move(d);
+      cap = bigger;
+    }
+    const std::size_t want = std::min(kBlock, cap - b.size);
+    const std::size_t got = std::fread(b.data.get() + b.size, 1, want, f.get());
+    b.size += got;
+    if (got < want) {
+      if (std::ferror(f.get()))
+        return fail(ErrorKind::Io, path + ": read error (" + std::strerror(errno) + ")",
+                    Where(path));
+      break;
+    }
+  }
+  return b;
+}
+}  // namespace
+
 Result<Recording> readRecordingCsv(const std::string& path, const CsvReadOptions& options) {
-  auto text = readFileText(path);
-  if (!text) return std::unexpected(text.error());
-  auto rec = readRecordingCsvBuffer(*text, options, path);
+  // The text is freed once parsed, before the sidecar is read.
+  auto rec = [&]() -> Result<Recording> {
+    auto text = readWholeFile(path);
+    if (!text) return std::unexpected(text.error());
+    return readRecordingCsvBuffer(text->view(), options, path);
+  }();
   if (!rec) return rec;
   if (rec->metadata["csv_dialect"] == "recording") {
     const double rate_from_t = rec->rate_hz;

@@ -151,16 +151,21 @@ Result<std::vector<ResultRecord>> loadResults(sqlite3* db, const std::string& pa
   return out;
 }
 
-Result<std::vector<NoteRecord>> loadNotes(sqlite3* db, const std::string& path) {
+Result<std::vector<NoteRecord>> loadNotes(sqlite3* db, const std::string& path, int version) {
+  const bool kinds = version >= 2;
   auto st = Statement::prepare(db, path, "read notes",
-                               "SELECT text, t_s, created_utc FROM note ORDER BY id");
+                               kinds ? "SELECT text, t_s, created_utc, kind FROM note ORDER BY id"
+                                     : "SELECT text, t_s, created_utc FROM note ORDER BY id");
   if (!st) return std::unexpected(st.error());
   std::vector<NoteRecord> out;
   for (;;) {
     auto r = st->step();
     if (!r) return std::unexpected(r.error());
     if (!*r) break;
-    out.push_back(NoteRecord{st->text(0), optReal(*st, 1), st->text(2)});
+    NoteRecord n{st->text(0), optReal(*st, 1), st->text(2)};
+    // A kind this build does not know (a newer writer's) reads as a generic note.
+    if (kinds) n.kind = parseNoteKind(st->text(3)).value_or(NoteKind::kNote);
+    out.push_back(std::move(n));
   }
   return out;
 }

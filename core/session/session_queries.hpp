@@ -37,7 +37,8 @@ Result<SampleExtent> loadSampleExtent(sqlite3* db, const std::string& path);
 Result<std::vector<StepRecord>> loadSteps(sqlite3* db, const std::string& path);
 Result<std::optional<StepRecord>> loadLastStep(sqlite3* db, const std::string& path);
 Result<std::vector<ResultRecord>> loadResults(sqlite3* db, const std::string& path);
-Result<std::vector<NoteRecord>> loadNotes(sqlite3* db, const std::string& path);
+/// Notes of a file of schema `version` (before version 2 notes have no kind: kNote).
+Result<std::vector<NoteRecord>> loadNotes(sqlite3* db, const std::string& path, int version);
 /// All samples, checked block by block (contiguous indices, blob sizes, same tracks), read in
 /// one read transaction so that a concurrent writer cannot tear the result.
 Result<Recording> loadSamples(sqlite3* db, const std::string& path);

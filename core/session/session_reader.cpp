@@ -32,10 +32,8 @@ SessionReader::~SessionReader() = default;
 Result<SessionReader> SessionReader::open(const std::string& path) {
   auto opened = detail::openSessionDb(path, true, kReaderBusyTimeout_ms, "open session");
   if (!opened) return std::unexpected(opened.error());
-  if (opened->schema_version != detail::kSchemaVersion)
-    return fail(path + ": open session: schema version " + std::to_string(opened->schema_version) +
-                " must be upgraded to " + std::to_string(detail::kSchemaVersion) +
-                " first (SessionWriter::openForResume upgrades it)");
+  // Older versions (openSessionDb refuses newer ones) are read as they are, a reader never
+  // writes: what they lack reads as its default (version 1: every note is a generic note).
   auto impl = std::make_unique<Impl>();
   impl->path = path;
   impl->db = std::move(opened->db);
@@ -53,7 +51,7 @@ Result<SessionReader> SessionReader::open(const std::string& path) {
     auto results = detail::loadResults(db, path);
     if (!results) return std::unexpected(results.error());
     impl->results = std::move(*results);
-    auto notes = detail::loadNotes(db, path);
+    auto notes = detail::loadNotes(db, path, opened->schema_version);
     if (!notes) return std::unexpected(notes.error());
     impl->notes = std::move(*notes);
     return {};

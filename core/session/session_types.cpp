@@ -34,6 +34,31 @@ std::optional<StepStatus> parseStepStatus(std::string_view text) {
   return std::nullopt;
 }
 
+std::string_view toString(NoteKind kind) {
+  switch (kind) {
+    case NoteKind::kNote:
+      return "note";
+    case NoteKind::kEvent:
+      return "event";
+    case NoteKind::kHold:
+      return "hold";
+    case NoteKind::kGap:
+      return "gap";
+    case NoteKind::kWarning:
+      return "warning";
+    case NoteKind::kMarker:
+      return "marker";
+  }
+  return "note";
+}
+
+std::optional<NoteKind> parseNoteKind(std::string_view text) {
+  for (NoteKind k : {NoteKind::kNote, NoteKind::kEvent, NoteKind::kHold, NoteKind::kGap,
+                     NoteKind::kWarning, NoteKind::kMarker})
+    if (toString(k) == text) return k;
+  return std::nullopt;
+}
+
 std::string StepRecord::check() const {
   const std::string who = "step " + std::to_string(step_index) + " ('" + step_id + "')";
   if (step_index < 0) return who + ": step_index is negative";

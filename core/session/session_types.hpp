@@ -91,11 +91,27 @@ struct ResultRecord {
   std::string created_utc;  ///< UTC, ISO 8601; filled in by addResult() when empty
 };
 
-/// A free-text note of the operator.
+/// What a note tells (stored with it; files written before note kinds read as kNote).
+enum class NoteKind {
+  kNote,     ///< free text of the operator (the default)
+  kEvent,    ///< an event of the session (wrong pose, turn started, session resumed, ...)
+  kHold,     ///< a hold was restarted or broken (the sensor moved during a static step)
+  kGap,      ///< samples are missing (a gap of the device's data)
+  kWarning,  ///< a warning of the session (rate, drops, ...)
+  kMarker,   ///< a marker set while recording
+};
+
+/// "note", "event", "hold", "gap", "warning" or "marker".
+std::string_view toString(NoteKind kind);
+/// Inverse of toString(NoteKind); nullopt for any other text.
+std::optional<NoteKind> parseNoteKind(std::string_view text);
+
+/// A note of the operator or of the session.
 struct NoteRecord {
   std::string text;           ///< the note
   std::optional<double> t_s;  ///< recording time the note refers to, s, if any
   std::string created_utc;    ///< UTC, ISO 8601; filled in by addNote() when empty
+  NoteKind kind = NoteKind::kNote;  ///< what it tells
 };
 
 /// Current time as UTC ISO 8601 with milliseconds, e.g. "2026-12-12T07:08:03.250Z".

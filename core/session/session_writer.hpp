@@ -15,7 +15,7 @@
 ///                 sum of n of all earlier blocks.
 ///   step_log      append-only step log (StepRecord)
 ///   result        results as JSON text (ResultRecord)
-///   note          operator notes (NoteRecord)
+///   note          notes of the operator and the session, each with its kind (NoteRecord)
 ///
 /// Commit policy: samples are buffered in memory and committed in one transaction per block.
 /// A block never spans SessionWriterParams::max_block_s of sample time (0.2 s by default,
@@ -133,8 +133,9 @@ class SessionWriter {
   Result<void> logStep(StepRecord step);
   /// Stores a result; `json` must be valid JSON. `created_utc` is set to now when empty.
   Result<void> addResult(ResultRecord result);
-  /// Stores a note, optionally tied to recording time t_s (s, finite).
-  Result<void> addNote(const std::string& text, std::optional<double> t_s = std::nullopt);
+  /// Stores a note of a kind, optionally tied to recording time t_s (s, finite).
+  Result<void> addNote(const std::string& text, std::optional<double> t_s = std::nullopt,
+                       NoteKind kind = NoteKind::kNote);
   /// Sets (inserts or replaces) a free key/value of the session metadata.
   Result<void> setValue(const std::string& key, const std::string& value);
 

@@ -113,6 +113,19 @@ void BM_Memory(benchmark::State& state) {
   state.counters["baseline_MiB"] = g_baseline_MiB;
   state.counters["workspace_MiB"] = rssMiB("VmRSS:") - g_baseline_MiB;
   state.counters["peak_MiB"] = rssMiB("VmHWM:");
+  // What the data itself takes: the recording's samples and the filters' tracks.
+  const auto& r = *w.recording();
+  const double rec_bytes = static_cast<double>(
+      r.t_s.capacity() * sizeof(double) +
+      (r.acc_m_s2.capacity() + r.gyr_rad_s.capacity() + r.mag_uT.capacity()) *
+          sizeof(Eigen::Vector3d));
+  double track_bytes = 0.0;
+  for (const auto& t : w.tracks())
+    track_bytes += static_cast<double>(
+        t->q_ES.capacity() * sizeof(core::math::Quat) +
+        (t->error_deg.capacity() + t->pose_error_deg.capacity()) * sizeof(double));
+  state.counters["recording_MiB"] = rec_bytes / 1048576.0;
+  state.counters["tracks_MiB"] = track_bytes / 1048576.0;
 }
 BENCHMARK(BM_Memory)->Iterations(1);
 

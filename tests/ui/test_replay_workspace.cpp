@@ -8,6 +8,7 @@
 #include <QFile>
 #include <QJsonArray>
 #include <QJsonDocument>
+#include <QComboBox>
 #include <QJsonObject>
 #include <QListWidget>
 #include <QProcess>
@@ -19,6 +20,7 @@
 #include <cmath>
 
 #include "core/evaluation/replay_model.hpp"
+#include "core/evaluation/step_errors.hpp"
 #include "core/filters/broad_metric.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_csv.hpp"
@@ -68,16 +70,20 @@ bool waitForTracks(ReplayWorkspace& w, std::size_t n) {
 }
 
 /// A small session of the defined-steps protocol on the ideal simulated gimbal: every step
-/// done, one redo (with its reason) before the first turn, the last step skipped, a note.
-std::string writeSession(const QString& dir) {
+/// done, one redo (with its reason) before the first turn, the last step skipped, notes of
+/// several kinds. Without `truth` the simulator's truth columns are left out (as a recorded
+/// session has none).
+std::string writeSession(const QString& dir, bool truth = true,
+                         const QString& name = QStringLiteral("replay.gimbal")) {
   auto protocol =
       core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
   if (!protocol) qFatal("%s", protocol.error().message.c_str());
   core::protocols::OperatorTiming timing;
   timing.jitter = false;
-  const auto sim =
+  auto sim =
       core::protocols::simulateProtocol(*protocol, core::gimbal::SimulationParams{}, timing);
-  const std::string path = QDir(dir).filePath(QStringLiteral("replay.gimbal")).toStdString();
+  if (!truth) sim.recording.true_q_ES.clear();
+  const std::string path = QDir(dir).filePath(name).toStdString();
   core::session::SessionMeta meta;
   meta.sensor_id = "sim0";
   meta.protocol = protocol->name;
@@ -107,7 +113,11 @@ std::string writeSession(const QString& dir) {
     }
     if (auto r = w->logStep(rec); !r) qFatal("%s", r.error().message.c_str());
   }
-  (void)w->addNote("hold restarted: the frame swung", sim.spans[2].t0_s + 1.0);
+  using core::session::NoteKind;
+  (void)w->addNote("hold restarted: the frame swung", sim.spans[2].t0_s + 1.0, NoteKind::kHold);
+  (void)w->addNote("bubble level checked", sim.spans[0].t0_s + 0.5);
+  (void)w->addNote("tapped the frame", sim.spans[3].t0_s + 0.2, NoteKind::kMarker);
+  (void)w->addNote("0.3 s of samples missing", sim.spans[4].t0_s + 0.1, NoteKind::kGap);
   if (auto r = w->close(); !r) qFatal("%s", r.error().message.c_str());
   return path;
 }
@@ -394,6 +404,259 @@ class TestReplayWorkspace : public QObject {
     w.setEuler(false);
     w.setCursor(r.t0_s + 0.5 * (r.t1_s - r.t0_s));
     screenshot(&w, QStringLiteral("replay_session"));
+  }
+
+  void dragOnAPlotSelectsARange() {
+    QTemporaryDir dir;
+    const std::string path = writeSession(dir.path());
+    auto loaded = core::io::loadRecording(path);
+    QVERIFY(loaded.has_value());
+    const auto rec = std::make_shared<const core::Recording>(std::move(*loaded));
+    ReplayWorkspace w;
+    w.resize(1500, 950);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    w.openRecording(rec);
+    w.setFilters({{"madgwick", {}}});
+    QVERIFY(waitForTracks(w, 1));
+    w.accPlot()->setTimeRange(0.0, 40.0);
+    QCoreApplication::processEvents();
+    // Drag on the gyroscope plot from 10 s to 20 s (right to left: either way).
+    QCustomPlot* cp = w.gyrPlot()->plot();
+    const QRect ar = cp->axisRect()->rect();
+    const double y = ar.center().y();
+    const QPointF from(cp->xAxis->coordToPixel(20.0), y), to(cp->xAxis->coordToPixel(10.0), y);
+    const auto send = [&](QEvent::Type type, QPointF at, Qt::MouseButton b, Qt::MouseButtons bs,
+                          Qt::KeyboardModifiers mods = {}) {
+      QMouseEvent e(type, at, cp->mapToGlobal(at), b, bs, mods);
+      QCoreApplication::sendEvent(cp, &e);
+    };
+    send(QEvent::MouseButtonPress, from, Qt::LeftButton, Qt::LeftButton);
+    for (int k = 1; k <= 10; ++k)
+      send(QEvent::MouseMove, from + (to - from) * (k / 10.0), Qt::NoButton, Qt::LeftButton);
+    send(QEvent::MouseButtonRelease, to, Qt::LeftButton, Qt::NoButton);
+    const double px = 40.0 / ar.width();  // one pixel in s
+    QVERIFY2(std::abs(w.selection().first - 10.0) < 2 * px, qPrintable(QString::number(w.selection().first)));
+    QVERIFY(std::abs(w.selection().second - 20.0) < 2 * px);
+    // The drag did not pan: the time axis is where it was.
+    QCOMPARE(w.accPlot()->timeRangeLower(), 0.0);
+    QCOMPARE(w.accPlot()->timeRangeUpper(), 40.0);
+    // The press put the cursor where the drag began.
+    QVERIFY(std::abs(w.cursor() - 20.0) < 2 * px);
+    // Shown on every stacked plot.
+    for (auto* p : w.plots()) {
+      QCPItemRect* sel = nullptr;
+      for (int i = 0; i < p->plot()->itemCount(); ++i)
+        if (auto* r = qobject_cast<QCPItemRect*>(p->plot()->item(i));
+            r && r->visible() && r->brush().color() == QColor(255, 190, 0, 60))
+          sel = r;
+      QVERIFY2(sel, qPrintable(p->plot()->yAxis->label()));
+      QCOMPARE(sel->topLeft->coords().x(), w.selection().first);
+      QCOMPARE(sel->bottomRight->coords().x(), w.selection().second);
+    }
+    // The loop takes it.
+    QTest::keyClick(&w, Qt::Key_L);
+    QVERIFY(w.clock().loop().has_value());
+    QCOMPARE(w.clock().loop()->first, w.selection().first);
+    QCOMPARE(w.clock().loop()->second, w.selection().second);
+    // The errors in the selection: the RMSE over its samples.
+    const auto [a, b] = w.selectionSamples();
+    QVERIFY(rec->t_s[a] >= w.selection().first && rec->t_s[a - 1] < w.selection().first);
+    QVERIFY(rec->t_s[b - 1] <= w.selection().second && rec->t_s[b] > w.selection().second);
+    const auto& e = w.tracks().front()->error_deg;
+    double s = 0.0;
+    std::size_t m = 0;
+    for (std::size_t i = a; i < b; ++i)
+      if (std::isfinite(e[i])) {
+        s += e[i] * e[i];
+        ++m;
+      }
+    QVERIFY(m > 1000);
+    QVERIFY(!w.metricsTable()->isColumnHidden(5));
+    QCOMPARE(w.metricsTable()->item(0, 5)->text(),
+             QString::number(std::sqrt(s / static_cast<double>(m)), 'f', 3));
+    // Tuning on the selection runs on those samples.
+    auto* panel = w.tuningPanel();
+    panel->setOnSelection(true);
+    QCOMPARE(panel->tunedRange(), std::make_pair(a, b));
+    panel->setOnSelection(false);
+    QCOMPARE(panel->tunedRange(), std::make_pair(std::size_t{0}, rec->n()));
+    // A plain click moves the cursor and keeps the selection.
+    const QPointF at(cp->xAxis->coordToPixel(30.0), y);
+    send(QEvent::MouseButtonPress, at, Qt::LeftButton, Qt::LeftButton);
+    send(QEvent::MouseButtonRelease, at, Qt::LeftButton, Qt::NoButton);
+    QVERIFY(std::abs(w.cursor() - 30.0) < 2 * px);
+    QVERIFY(std::abs(w.selection().first - 10.0) < 2 * px);
+    // Shift+drag pans instead of selecting.
+    const auto before = w.selection();
+    send(QEvent::MouseButtonPress, at, Qt::LeftButton, Qt::LeftButton, Qt::ShiftModifier);
+    for (int k = 1; k <= 5; ++k)
+      send(QEvent::MouseMove, at - QPointF(20.0 * k, 0), Qt::NoButton, Qt::LeftButton,
+           Qt::ShiftModifier);
+    send(QEvent::MouseButtonRelease, at - QPointF(100, 0), Qt::LeftButton, Qt::NoButton,
+         Qt::ShiftModifier);
+    QVERIFY(w.accPlot()->timeRangeLower() > 1.0);
+    QCOMPARE(w.selection(), before);
+    w.accPlot()->setTimeRange(0.0, 40.0);
+    w.setCursor(15.0);
+    screenshot(&w, QStringLiteral("replay_selection"));
+  }
+
+  void expectedPoseErrorOfASessionWithAndWithoutTruth() {
+    QTemporaryDir dir;
+    const std::string withTruth = writeSession(dir.path(), true, QStringLiteral("truth.gimbal"));
+    const std::string noTruth = writeSession(dir.path(), false, QStringLiteral("plain.gimbal"));
+    const auto open = [](const std::string& p) {
+      auto r = core::io::loadRecording(p);
+      if (!r) qFatal("%s", r.error().message.c_str());
+      return std::make_shared<const core::Recording>(std::move(*r));
+    };
+    const auto recT = open(withTruth), recP = open(noTruth);
+    QCOMPARE(recT->true_q_ES.size(), recT->n());
+    QVERIFY(recP->true_q_ES.empty());
+    ReplayWorkspace plain;
+    plain.resize(1500, 950);
+    plain.show();
+    plain.openRecording(recP);
+    plain.setFilters({{"smoother", {}}, {"madgwick", {}}});
+    QVERIFY(waitForTracks(plain, 2));
+    QCOMPARE(plain.reference(), core::replay::ReferenceKind::ExpectedPose);
+    QVERIFY(!plain.errorPlot()->isHidden());
+    const core::replay::SessionTimeline timeline = *plain.session();  // a new gimbal model replaces it
+    const auto* s = &timeline;
+    // Independently: the first static step's mean sets the heading, then every sample of every
+    // static step is compared with its dials through the ideal gimbal chain.
+    const auto keep = plain.tracks()[1];  // kept: a new gimbal model replaces the tracks
+    const auto& t = *keep;
+    std::vector<const core::replay::StepRow*> stat;
+    for (const auto& r : s->rows)
+      if (r.hasSpan() && r.status == core::session::StepStatus::kDone &&
+          s->protocol->steps[r.step].kind == core::protocols::StepKind::Static)
+        stat.push_back(&r);
+    QVERIFY(stat.size() >= 5);
+    QCOMPARE(t.q_ES.size(), recP->n());
+    QVERIFY2(*stat[0]->end > *stat[0]->start && *stat[0]->end <= recP->n(),
+             qPrintable(QStringLiteral("%1 %2").arg(*stat[0]->start).arg(*stat[0]->end)));
+    const auto q0 = core::math::quaternionMean(
+        std::span<const core::math::Quat>(t.q_ES.data() + *stat[0]->start, *stat[0]->end - *stat[0]->start));
+    const auto align = core::evaluation::headingAlignment(
+        core::gimbal::GimbalModel::idealQ_ES(s->protocol->steps[stat[0]->step].dials), q0);
+    std::size_t scored = 0;
+    for (const auto* r : stat) {
+      const auto expected = core::gimbal::GimbalModel::idealQ_ES(s->protocol->steps[r->step].dials);
+      for (std::size_t i = *r->start; i < *r->end; i += 37) {
+        const double e = core::math::geodesicAngle(expected, align * t.q_ES[i]) * core::math::kDegPerRad;
+        QVERIFY2(std::abs(t.error_deg[i] - e) < 1e-9, qPrintable(QString::number(i)));
+      }
+      scored += *r->end - *r->start;
+    }
+    QCOMPARE(t.n_scored, scored);
+    // Outside the static steps nothing is scored.
+    QVERIFY(std::isnan(t.error_deg[(*stat[0]->end + *stat[1]->start) / 2]));
+    // On the ideal simulated gimbal the estimate is within a degree of every expected pose.
+    QVERIFY2(t.rmse_deg < 1.0, qPrintable(QString::number(t.rmse_deg)));
+    QVERIFY(plain.tracks()[0]->rmse_deg < 1.0);
+
+    // The simulated session with truth: the truth is the reference, the expected pose is drawn
+    // beside it (dashed) and is the same error as without truth.
+    ReplayWorkspace sim;
+    sim.resize(1500, 950);
+    sim.show();
+    sim.openRecording(recT);
+    sim.setFilters({{"smoother", {}}, {"madgwick", {}}});
+    QVERIFY(waitForTracks(sim, 2));
+    QCOMPARE(sim.reference(), core::replay::ReferenceKind::Truth);
+    for (std::size_t k = 0; k < 2; ++k) {
+      const auto& a = *sim.tracks()[k];
+      const auto& b = *plain.tracks()[k];
+      QCOMPARE(a.pose_error_deg.size(), recT->n());
+      QCOMPARE(a.pose_n_scored, b.n_scored);
+      QVERIFY(std::abs(a.pose_rmse_deg - b.rmse_deg) < 1e-9);
+      QVERIFY(std::abs(a.rmse_deg - a.pose_rmse_deg) > 1e-6);  // a different reference
+    }
+    QStringList legend = sim.errorPlot()->legendEntries();
+    QVERIFY2(legend.contains(QStringLiteral("madgwick · pose")), qPrintable(legend.join(',')));
+    QVERIFY(legend.contains(QStringLiteral("madgwick")));
+    QVERIFY(!sim.metricsTable()->isColumnHidden(3));
+    QCOMPARE(sim.metricsTable()->item(1, 3)->text(),
+             QString::number(sim.tracks()[1]->pose_rmse_deg, 'f', 3));
+    sim.accPlot()->setTimeRange(recT->t_s[*stat[1]->start] - 5.0, recT->t_s[*stat[3]->end] + 5.0);
+    sim.setCursor(recT->t_s[(*stat[2]->start + *stat[2]->end) / 2]);
+    screenshot(&sim, QStringLiteral("replay_expected_pose"));
+
+    // A calibrated gimbal model moves the expected poses.
+    core::gimbal::GimbalErrors g;
+    g.outer_zero_deg = 0.5;
+    g.mount_roll_deg = 0.3;
+    QVERIFY(plain.setGimbalModel(g, QStringLiteral("test gimbal")).has_value());
+    QVERIFY(waitForTracks(plain, 2));
+    const auto keepG = plain.tracks()[1];
+    const auto& tg = *keepG;
+    const core::gimbal::GimbalModel model(g);
+    const auto q0g = core::math::quaternionMean(
+        std::span<const core::math::Quat>(tg.q_ES.data() + *stat[0]->start, *stat[0]->end - *stat[0]->start));
+    const auto aligng =
+        core::evaluation::headingAlignment(model.q_ES(s->protocol->steps[stat[0]->step].dials), q0g);
+    const auto* r3 = stat[3];
+    const std::size_t i3 = (*r3->start + *r3->end) / 2;
+    const double e3 = core::math::geodesicAngle(model.q_ES(s->protocol->steps[r3->step].dials),
+                                                aligng * tg.q_ES[i3]) *
+                      core::math::kDegPerRad;
+    QVERIFY(std::abs(tg.error_deg[i3] - e3) < 1e-9);
+    QVERIFY(std::abs(tg.error_deg[i3] - t.error_deg[i3]) > 0.05);
+    core::gimbal::GimbalErrors bad;
+    bad.outer_zero_deg = std::nan("");
+    QVERIFY(!plain.setGimbalModel(bad).has_value());
+  }
+
+  void stepLogShowsNoteKindsAndFiltersByKind() {
+    QTemporaryDir dir;
+    const std::string path = writeSession(dir.path());
+    auto loaded = core::io::loadRecording(path);
+    QVERIFY(loaded.has_value());
+    const auto rec = std::make_shared<const core::Recording>(std::move(*loaded));
+    ReplayWorkspace w;
+    w.resize(1500, 950);
+    w.show();
+    w.openRecording(rec);
+    using core::replay::LogKind;
+    const auto kindOf = [&](const QString& text) -> std::optional<LogKind> {
+      for (const auto& e : w.session()->log)
+        if (QString::fromStdString(e.text).contains(text)) return e.kind;
+      return std::nullopt;
+    };
+    QCOMPARE(kindOf(QStringLiteral("frame swung")), std::optional(LogKind::Hold));
+    QCOMPARE(kindOf(QStringLiteral("bubble level")), std::optional(LogKind::Note));
+    QCOMPARE(kindOf(QStringLiteral("tapped the frame")), std::optional(LogKind::Marker));
+    QCOMPARE(kindOf(QStringLiteral("samples missing")), std::optional(LogKind::Gap));
+    QCOMPARE(kindOf(QStringLiteral("turned past the detent")), std::optional(LogKind::Redo));
+    QCOMPARE(kindOf(QStringLiteral("clamp loose")), std::optional(LogKind::Skip));
+    const auto visible = [&] {
+      QStringList out;
+      for (int i = 0; i < w.logList()->count(); ++i)
+        if (!w.logList()->item(i)->isHidden()) out << w.logList()->item(i)->text();
+      return out;
+    };
+    const int all = w.logList()->count();
+    QCOMPARE(visible().size(), all);
+    QVERIFY(visible().filter(QStringLiteral("[hold]")).size() == 1);
+    // The filter lists the kinds there are, with their counts.
+    QVERIFY(w.logFilter()->findText(QStringLiteral("hold (1)")) > 0);
+    QVERIFY(w.logFilter()->findText(QStringLiteral("skip (1)")) > 0);
+    QCOMPARE(w.logFilter()->findText(QStringLiteral("warning (0)")), -1);
+    w.setLogFilter(LogKind::Hold);
+    QCOMPARE(visible().size(), 1);
+    QVERIFY(visible().front().contains(QStringLiteral("frame swung")));
+    w.setLogFilter(LogKind::Skip);
+    QCOMPARE(visible().size(), 1);
+    QVERIFY(visible().front().contains(QStringLiteral("clamp loose")));
+    w.logFilter()->setCurrentIndex(w.logFilter()->findText(QStringLiteral("marker (1)")));
+    QCOMPARE(visible().size(), 1);
+    w.setLogFilter(std::nullopt);
+    QCOMPARE(visible().size(), all);
+    w.setLogFilter(LogKind::Gap);
+    w.findChild<QTabWidget*>()->setCurrentIndex(1);
+    screenshot(&w, QStringLiteral("replay_step_log_kinds"));
   }
 
   void parameterChangesRecomputeAndCancelStaleRuns() {

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "core/evaluation/replay_model.hpp"
+#include "core/evaluation/step_errors.hpp"
 #include "core/filters/broad_metric.hpp"
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_csv.hpp"
@@ -132,7 +133,12 @@ TEST(SessionTimeline, StepsRedoSkipNotesAndWarnings) {
   steps.push_back(rec_of(1, "step_01", StepStatus::kActive, {}, {}, 7.0, ""));
   steps.push_back(rec_of(1, "step_01", StepStatus::kDone, 700, 900, 7.0, "rotation complete"));
   steps.push_back(rec_of(2, "pos_01", StepStatus::kSkipped, {}, {}, 9.0, "clamp loose"));
-  std::vector<core::session::NoteRecord> notes{{"[hold_restarted] bumped", 3.0, ""}};
+  using core::session::NoteKind;
+  std::vector<core::session::NoteRecord> notes{{"bumped", 3.0, "", NoteKind::kHold},
+                                               {"level checked", 1.0, ""},
+                                               {"wrong pose", 8.5, "", NoteKind::kEvent},
+                                               {"tap", 12.0, "", NoteKind::kMarker},
+                                               {"rate 0.6 % off", {}, "", NoteKind::kWarning}};
   const SessionTimeline tl = buildSessionTimeline(steps, notes, rec, *protocol, "steps18-pitch");
   ASSERT_EQ(tl.rows.size(), 4u);
   EXPECT_EQ(tl.rows[0].status, StepStatus::kDone);
@@ -149,7 +155,16 @@ TEST(SessionTimeline, StepsRedoSkipNotesAndWarnings) {
   EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Redo), 1);
   EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Skip), 1);
   EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Event), 1);
+  EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Hold), 1);
+  EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Note), 1)
+      << "a note without a kind (old files) is a generic note";
+  EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Marker), 1);
+  EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Warning), 1);
   EXPECT_EQ(std::count(kinds.begin(), kinds.end(), LogKind::Gap), 1);
+  EXPECT_EQ(kinds.back(), LogKind::Warning) << "entries without a time come last";
+  for (LogKind k : kLogKinds) EXPECT_NE(std::string(logKindName(k)), "") << static_cast<int>(k);
+  EXPECT_EQ(std::string(logKindName(LogKind::Hold)), "hold");
+  EXPECT_EQ(logKindOf(NoteKind::kGap), LogKind::Gap);
   for (std::size_t i = 1; i < tl.log.size(); ++i) {
     if (std::isfinite(tl.log[i].t_s)) {
       EXPECT_LE(tl.log[i - 1].t_s, tl.log[i].t_s);
@@ -159,7 +174,7 @@ TEST(SessionTimeline, StepsRedoSkipNotesAndWarnings) {
                                 [](const LogEntry& e) { return e.kind == LogKind::Gap; });
   EXPECT_DOUBLE_EQ(gap->t_s, 15.0);
   const auto event = std::find_if(tl.log.begin(), tl.log.end(),
-                                  [](const LogEntry& e) { return e.kind == LogKind::Event; });
+                                  [](const LogEntry& e) { return e.kind == LogKind::Hold; });
   ASSERT_TRUE(event->row.has_value());
   EXPECT_EQ(*event->row, 0u) << "the note lies in the first step";
   // Marks and the dials: the rotation step moves from 0 to 18 deg outer.
@@ -236,6 +251,74 @@ TEST(ReplayErrors, ExpectedPoseErrorIsZeroForAHeadingOffsetEstimate) {
   computeErrors(tr, rec, &tl);
   EXPECT_NEAR(tr.error_deg[150], 2.0, 1e-6);
   EXPECT_NEAR(*tr.thesis_rmse_deg, 2.0, 1e-6);
+}
+
+// A simulated session has the truth and the expected poses: the truth is the track's error,
+// the expected pose's error is kept beside it; a calibrated gimbal model changes the latter.
+TEST(ReplayErrors, ExpectedPoseBesideTheTruthAndThroughAGimbalModel) {
+  auto protocol =
+      core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
+  ASSERT_TRUE(protocol.has_value()) << protocol.error().message;
+  const auto statics = protocol->staticSteps();
+  ASSERT_GE(statics.size(), 5u);
+  core::Recording rec = stillRecording(100 * statics.size(), 100.0);
+  rec.true_q_ES.resize(rec.n());
+  std::vector<core::session::StepRecord> steps;
+  FilterTrack tr;
+  tr.q_ES.resize(rec.n());
+  const Quat offset = core::math::rotZ(-0.4);
+  const Quat tilt = core::math::rotY(1.5 * core::math::kRadPerDeg);
+  for (std::size_t k = 0; k < statics.size(); ++k) {
+    core::session::StepRecord s;
+    s.step_index = static_cast<int>(statics[k]);
+    s.step_id = protocol->steps[statics[k]].id;
+    s.status = core::session::StepStatus::kDone;
+    s.start_sample = 100 * k + 10;
+    s.end_sample = 100 * k + 90;
+    steps.push_back(s);
+    for (std::size_t i = 100 * k; i < 100 * (k + 1); ++i) {
+      // The truth is the expected pose; the estimate is off by 1.5 deg of tilt after the
+      // first hold (the first sets the heading).
+      rec.true_q_ES[i] = protocol->steps[statics[k]].expected_q_ES;
+      tr.q_ES[i] = offset * rec.true_q_ES[i] * (k > 0 ? tilt : Quat::Identity());
+    }
+  }
+  SessionTimeline tl = buildSessionTimeline(steps, {}, rec, *protocol, protocol->name);
+  ASSERT_TRUE(hasExpectedPoses(&tl));
+  ASSERT_EQ(referenceOf(rec, &tl), ReferenceKind::Truth);
+  computeErrors(tr, rec, &tl);
+  EXPECT_EQ(tr.n_scored, rec.n()) << "the truth scores every sample";
+  ASSERT_EQ(tr.pose_error_deg.size(), rec.n());
+  EXPECT_EQ(tr.pose_n_scored, 80 * statics.size());
+  EXPECT_TRUE(std::isnan(tr.pose_error_deg[95])) << "between holds";
+  EXPECT_NEAR(tr.pose_error_deg[50], 0.0, 1e-6);
+  EXPECT_NEAR(tr.pose_error_deg[250], 1.5, 1e-6);
+  const double k1 = static_cast<double>(statics.size() - 1);
+  EXPECT_NEAR(tr.pose_rmse_deg, std::sqrt(k1 / static_cast<double>(statics.size())) * 1.5, 1e-6);
+  // The selection's RMSE: the samples of one hold only.
+  const auto [r, m] = rmseOver(tr.pose_error_deg, 200, 300);
+  EXPECT_EQ(m, 80u);
+  EXPECT_NEAR(r, 1.5, 1e-6);
+  EXPECT_EQ(rmseOver(tr.pose_error_deg, 92, 98).second, 0u);
+  EXPECT_TRUE(std::isnan(rmseOver(tr.pose_error_deg, 92, 98).first));
+  // Through a gimbal whose outer dial has a zero offset the expected poses are that gimbal's:
+  // the errors are those against its chain, no longer the 1.5 deg of the ideal one.
+  core::gimbal::GimbalErrors g;
+  g.outer_zero_deg = 1.5;
+  tl.gimbal = g;
+  const core::gimbal::GimbalModel model(g);
+  EXPECT_TRUE(expectedPose(tl, statics[2]).isApprox(model.q_ES(protocol->steps[statics[2]].dials)));
+  computeErrors(tr, rec, &tl);
+  const Quat align = core::evaluation::headingAlignment(
+      model.q_ES(protocol->steps[statics[0]].dials),
+      core::math::quaternionMean(std::span<const Quat>(tr.q_ES.data() + 10, 80)));
+  for (std::size_t i : {std::size_t{50}, std::size_t{250}, std::size_t{450}})
+    EXPECT_NEAR(tr.pose_error_deg[i],
+                core::math::geodesicAngle(model.q_ES(protocol->steps[statics[i / 100]].dials),
+                                          align * tr.q_ES[i]) *
+                    core::math::kDegPerRad,
+                1e-9);
+  EXPECT_GT(std::abs(tr.pose_error_deg[250] - 1.5), 0.1);
 }
 
 TEST(ReplayRuns, OnlyTheNewestSubmissionDelivers) {

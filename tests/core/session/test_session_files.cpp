@@ -262,5 +262,64 @@ TEST(SessionSchema, CreatedFilesCarryIdAndVersion) {
   sqlite3_close(db);
 }
 
+// Notes carry their kind; a file of version 1 (no kind column) still reads, its notes as
+// generic notes, and resuming it upgrades it so that new notes keep their kinds.
+TEST(SessionSchema, NoteKindsAndVersionOneFiles) {
+  ScratchDir dir;
+  const std::string path = dir.file("kinds.gimbal");
+  SessionMeta m;
+  m.rate_hz = kRate_hz;
+  {
+    auto w = SessionWriter::create(path, m);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->appendSamples(knownChunk(0, 100, kRate_hz)));
+    ASSERT_TRUE(w->addNote("free text"));
+    ASSERT_TRUE(w->addNote("frame swung", 0.05, NoteKind::kHold));
+    ASSERT_TRUE(w->addNote("tap", 0.06, NoteKind::kMarker));
+    ASSERT_TRUE(w->close());
+  }
+  {
+    auto r = SessionReader::open(path);
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->notes().size(), 3u);
+    EXPECT_EQ(r->notes()[0].kind, NoteKind::kNote);
+    EXPECT_EQ(r->notes()[1].kind, NoteKind::kHold);
+    EXPECT_EQ(r->notes()[2].kind, NoteKind::kMarker);
+  }
+  for (NoteKind k : {NoteKind::kNote, NoteKind::kEvent, NoteKind::kHold, NoteKind::kGap,
+                     NoteKind::kWarning, NoteKind::kMarker})
+    EXPECT_EQ(parseNoteKind(toString(k)), k);
+  EXPECT_FALSE(parseNoteKind("gossip"));
+  // A kind a newer writer might store reads as a generic note.
+  rawSql(path, "UPDATE note SET kind = 'gossip' WHERE text = 'tap';");
+  {
+    auto r = SessionReader::open(path);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->notes()[2].kind, NoteKind::kNote);
+  }
+  // The file as version 1 wrote it.
+  rawSql(path, "ALTER TABLE note DROP COLUMN kind; PRAGMA user_version = 1;");
+  {
+    auto r = SessionReader::open(path);
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->notes().size(), 3u);
+    EXPECT_EQ(r->notes()[1].text, "frame swung");
+    EXPECT_EQ(r->notes()[1].t_s, std::optional<double>(0.05));
+    for (const auto& n : r->notes()) EXPECT_EQ(n.kind, NoteKind::kNote) << n.text;
+    EXPECT_EQ(r->recording()->n(), 100u);
+  }
+  {
+    auto w = SessionWriter::openForResume(path);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->addNote("resumed", 0.099, NoteKind::kEvent));
+    ASSERT_TRUE(w->close());
+  }
+  auto r = SessionReader::open(path);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->notes().size(), 4u);
+  EXPECT_EQ(r->notes()[0].kind, NoteKind::kNote);
+  EXPECT_EQ(r->notes()[3].kind, NoteKind::kEvent);
+}
+
 }  // namespace
 }  // namespace gimballab::core::session

@@ -108,7 +108,16 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
       if (stalled && !o.quiet) std::cerr << source.name() << ": receiving again\n";
       stalled = false;
       lastData = now;
-      if (auto r = session.push(*chunk); !r && !o.quiet) std::cerr << "warning: " << r.error().message << "\n";
+      if (auto r = session.push(*chunk); !r) {
+        // The file cannot take samples (disk full, I/O error): stop now with what is stored,
+        // rather than go on recording into memory only.
+        if (r.error().kind == core::ErrorKind::Io) {
+          state = "interrupted";
+          why = r.error().message;
+          break;
+        }
+        if (!o.quiet) std::cerr << "warning: " << r.error().message << "\n";
+      }
       session.setCounterDrops(source.counterDrops());
       // The rate warning as soon as the device clock shows it (once).
       if (!rateWarned && static_cast<double>(session.timing().samples()) > 5.0 * std::max(1.0, session.timing().nominalRate_hz()))
@@ -171,7 +180,9 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
     if (!o.json && !o.quiet) std::cout << r.summary;
   } else {
     out["problems"] = {why};
-    code = reportError(session.path() + ": " + why + "; the session stays open: continue it with `gimballab-cli session resume " +
+    // Errors of the session file already start with its path.
+    const std::string said = why.starts_with(session.path()) ? why : session.path() + ": " + why;
+    code = reportError(said + "; the session stays open: continue it with `gimballab-cli session resume " +
                        session.path() + "`");
   }
   out["steps"] = stepsJson(session);

@@ -429,7 +429,10 @@ Result<void> GuidedSession::push(const Recording& chunkIn) {
   if (m->writer)
     if (auto r = m->writer->appendSamples(chunk); !r) {
       m->say("Samples not stored: " + r.error().message, true);
-      stored = fail(ErrorKind::Io, r.error().message, {m->path, {}, {}, {}});
+      // The writer refuses a bad chunk with a plain error (Other); the file failing to take it
+      // (disk full, I/O error, another writer, damage) has a kind of its own.
+      stored = fail(r.error().kind == ErrorKind::Other ? ErrorKind::Format : ErrorKind::Io, r.error().message,
+                    {m->path, {}, {}, {}});
     }
   if (!m->timing) {
     // The nominal rate is the source's (a device profile's rate_hz, the simulator's rate);

@@ -107,8 +107,10 @@ class GuidedSession {
 
   /// Feeds the samples of a source (time from the source's first sample; a source restarted
   /// after a resume is shifted behind the stored samples). Stores them, runs the engine on the
-  /// calibrated data. Errors: Io when the session file cannot store them (the engine still
-  /// sees them), State when the session does not take live data.
+  /// calibrated data. Errors: Io when the session file cannot store them (disk full, I/O error:
+  /// the samples stay buffered and the driver should stop; the engine still sees them), Format
+  /// when the session file refuses the chunk (e.g. time going backwards; later chunks are taken),
+  /// State when the session does not take live data.
   Result<void> push(const Recording& chunk);
   /// The calibrated form of a chunk, as the engine sees it (for plots and live estimates).
   Recording calibrated(const Recording& chunk) const;

@@ -1,7 +1,12 @@
 #include "core/session/session_db.hpp"
 
+#include <sys/resource.h>
+#include <sys/statvfs.h>
+
 #include <array>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
@@ -70,14 +75,67 @@ CREATE TABLE note (
 );
 )sql";
 
-// Version 2: each note has a kind (notes of version 1 files are generic notes).
-constexpr std::string_view kNoteKindV2 =
-    "ALTER TABLE note ADD COLUMN kind TEXT NOT NULL DEFAULT 'note';";
-
 constexpr std::array kMigrations = {
     Migration{1, "create the session schema", kSchemaV1},
-    Migration{2, "add the kind of each note", kNoteKindV2},
 };
+
+/// What a failed SQLite call means for the user: the kind of error and a hint. Storage faults
+/// (disk full, a file-size limit, an I/O error, a folder or file that may not be written) are
+/// ErrorKind::Io; damage is ErrorKind::Format.
+struct Failure {
+  ErrorKind kind = ErrorKind::Other;
+  std::string hint;
+};
+
+/// Why the files of the session at `path` may not grow, found by looking: the process's file
+/// size limit (RLIMIT_FSIZE) reached by the file or its -wal, or the disk (nearly) full. Empty
+/// when neither. SQLite's own error code does not tell these apart from other I/O errors.
+std::string noRoomReason(const std::string& path) {
+  if (path.empty()) return {};
+  std::error_code ec;
+  rlimit lim{};
+  if (::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY) {
+    for (const char* suffix : {"", "-wal", "-journal"}) {
+      const auto size = std::filesystem::file_size(path + suffix, ec);
+      if (!ec && size + 65536 >= lim.rlim_cur)
+        return "the file size limit of " + std::to_string(lim.rlim_cur) + " bytes is reached";
+    }
+  }
+  std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  struct statvfs vfs{};
+  if (::statvfs(dir.c_str(), &vfs) == 0) {
+    const auto free_bytes = static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
+    if (free_bytes < (std::uint64_t{1} << 20))
+      return "the disk is full: " + std::to_string(free_bytes) + " bytes free in " + dir.string();
+  }
+  return {};
+}
+
+Failure classify(sqlite3* db, int rc, const std::string& path = {}) {
+  const int err = db ? sqlite3_system_errno(db) : 0;
+  const std::string reason = err != 0 ? std::string(" (") + std::strerror(err) + ")" : std::string();
+  const bool no_room = err == ENOSPC || err == EFBIG || err == EDQUOT;
+  switch (rc & 0xff) {
+    case SQLITE_FULL:
+    case SQLITE_IOERR: {
+      if (const std::string why = noRoomReason(path); !why.empty())
+        return {ErrorKind::Io, " (" + why + ")"};
+      if ((rc & 0xff) == SQLITE_IOERR && !no_room) return {ErrorKind::Io, reason};
+      return {ErrorKind::Io, " (the disk is full or the file size limit is reached" +
+                                 (no_room ? std::string(": ") + std::strerror(err) : std::string()) +
+                                 ")"};
+    }
+    case SQLITE_CANTOPEN:
+    case SQLITE_READONLY:
+    case SQLITE_PERM:
+      return {ErrorKind::Io, reason.empty() ? " (the file or its folder may not be written)" : reason};
+    case SQLITE_BUSY: return {ErrorKind::State, " (the file is in use by another writer)"};
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB: return {ErrorKind::Format, " (the file is damaged or truncated)"};
+    default: return {};
+  }
+}
 
 std::uint32_t bigEndian32(const unsigned char* p) {
   return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
@@ -95,7 +153,7 @@ Result<Statement> Statement::prepare(sqlite3* db, const std::string& path, std::
                                     SQLITE_PREPARE_PERSISTENT, &raw, nullptr);
   if (rc != SQLITE_OK) {
     sqlite3_finalize(raw);
-    return fail(dbError(db, path, op));
+    return std::unexpected(dbFailure(db, path, op));
   }
   Statement s;
   s.m_stmt.reset(raw);
@@ -138,12 +196,11 @@ Result<bool> Statement::step() {
   const int rc = sqlite3_step(m_stmt.get());
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
-  std::string msg = m_context + ": " + sqlite3_errmsg(m_db);
-  if ((rc & 0xff) == SQLITE_BUSY) msg += " (the file is in use by another writer)";
-  if ((rc & 0xff) == SQLITE_CORRUPT || (rc & 0xff) == SQLITE_NOTADB)
-    msg += " (the file is damaged or truncated)";
+  const std::string file = m_context.substr(0, m_context.find(": "));
+  const Failure why = classify(m_db, rc, file);
+  std::string msg = m_context + ": " + sqlite3_errmsg(m_db) + why.hint;
   sqlite3_reset(m_stmt.get());
-  return fail(std::move(msg));
+  return fail(why.kind, std::move(msg), {file});
 }
 
 Result<void> Statement::run() {
@@ -185,19 +242,20 @@ std::span<const unsigned char> Statement::blob(int col) const {
 std::string dbError(sqlite3* db, const std::string& path, std::string_view op) {
   std::string msg = path + ": " + std::string(op) + ": " +
                     (db ? sqlite3_errmsg(db) : "out of memory opening the database");
-  if (db) {
-    const int rc = sqlite3_errcode(db) & 0xff;
-    if (rc == SQLITE_BUSY) msg += " (the file is in use by another writer)";
-    if (rc == SQLITE_CORRUPT || rc == SQLITE_NOTADB) msg += " (the file is damaged or truncated)";
-  }
+  if (db) msg += classify(db, sqlite3_extended_errcode(db), path).hint;
   return msg;
+}
+
+Error dbFailure(sqlite3* db, const std::string& path, std::string_view op) {
+  return Error{dbError(db, path, op),
+               db ? classify(db, sqlite3_extended_errcode(db), path).kind : ErrorKind::Other, {path}};
 }
 
 Result<void> exec(sqlite3* db, const std::string& path, std::string_view op, const char* sql) {
   char* err = nullptr;
   if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
     sqlite3_free(err);
-    return fail(dbError(db, path, op));
+    return std::unexpected(dbFailure(db, path, op));
   }
   return {};
 }
@@ -260,7 +318,7 @@ Result<OpenedDb> openSessionDb(const std::string& path, bool read_only, int busy
   const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
   const int rc = sqlite3_open_v2(path.c_str(), &raw, flags, nullptr);
   DbPtr db(raw);
-  if (rc != SQLITE_OK) return fail(dbError(raw, path, op));
+  if (rc != SQLITE_OK) return std::unexpected(dbFailure(raw, path, op));
   sqlite3_extended_result_codes(raw, 1);
   sqlite3_busy_timeout(raw, busy_timeout_ms);
 

@@ -19,7 +19,7 @@ namespace gimballab::core::session::detail {
 /// PRAGMA application_id of every session file: the ASCII bytes "GMBL".
 inline constexpr std::int32_t kApplicationId = 0x474D424C;
 /// Schema version (PRAGMA user_version) this build writes.
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 1;
 
 /// Closes a connection (sqlite3_close_v2).
 struct DbCloser {
@@ -67,8 +67,12 @@ class Statement {
   int m_bind_rc = SQLITE_OK;
 };
 
-/// "path: op: <SQLite message>" for the last error of `db`.
+/// "path: op: <SQLite message>" for the last error of `db`, with a hint (disk full, the system's
+/// reason of an I/O error, damage, another writer).
 std::string dbError(sqlite3* db, const std::string& path, std::string_view op);
+/// dbError() as an Error of the right kind: ErrorKind::Io for storage faults (disk full, file
+/// size limit, I/O error, not writable), Format for damage, State for a busy file.
+Error dbFailure(sqlite3* db, const std::string& path, std::string_view op);
 
 /// Executes SQL without result rows (several statements allowed).
 Result<void> exec(sqlite3* db, const std::string& path, std::string_view op, const char* sql);

@@ -111,7 +111,7 @@ struct SessionWriter::Impl {
          "?9, ?10)"},
         {&insert_result, "add result",
          "INSERT INTO result (kind, name, json, created_utc) VALUES (?1, ?2, ?3, ?4)"},
-        {&insert_note, "add note", "INSERT INTO note (text, t_s, created_utc, kind) VALUES (?1, ?2, ?3, ?4)"},
+        {&insert_note, "add note", "INSERT INTO note (text, t_s, created_utc) VALUES (?1, ?2, ?3)"},
         {&set_value, "set metadata value",
          "INSERT INTO meta (key, value) VALUES (?1, ?2) "
          "ON CONFLICT (key) DO UPDATE SET value = excluded.value"},
@@ -301,7 +301,15 @@ Result<SessionWriter> SessionWriter::create(const std::string& path, SessionMeta
     std::error_code ec;
     if (std::filesystem::exists(path, ec))
       return fail(op + ": the file already exists (resume it with openForResume)");
-    return fail(op + ": cannot create the file: " + std::strerror(err));
+    std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    if (dir.empty()) dir = ".";
+    return fail(ErrorKind::Io,
+                op + ": cannot create the session file in the folder " + dir.string() + ": " +
+                    std::strerror(err) +
+                    (err == EACCES || err == EROFS || err == EPERM
+                         ? " (the session folder must be writable)"
+                         : ""),
+                {path});
   }
   std::fclose(f);
 
@@ -313,7 +321,7 @@ Result<SessionWriter> SessionWriter::create(const std::string& path, SessionMeta
     sqlite3* raw = nullptr;
     const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE, nullptr);
     impl->db.reset(raw);
-    if (rc != SQLITE_OK) return fail(detail::dbError(raw, path, "create session"));
+    if (rc != SQLITE_OK) return std::unexpected(detail::dbFailure(raw, path, "create session"));
     sqlite3_extended_result_codes(raw, 1);
     sqlite3_busy_timeout(raw, params.busy_timeout_ms);
     if (auto ok = configureConnection(raw, path, params); !ok) return ok;
@@ -535,8 +543,7 @@ Result<void> SessionWriter::addResult(ResultRecord result) {
   });
 }
 
-Result<void> SessionWriter::addNote(const std::string& text, std::optional<double> t_s,
-                                    NoteKind kind) {
+Result<void> SessionWriter::addNote(const std::string& text, std::optional<double> t_s) {
   if (!m_impl) return fail("session writer: used after it was moved from");
   Impl& w = *m_impl;
   const std::string op = "add note";
@@ -550,7 +557,6 @@ Result<void> SessionWriter::addNote(const std::string& text, std::optional<doubl
     else
       w.insert_note.bindNull(2);
     w.insert_note.bind(3, created);
-    w.insert_note.bind(4, toString(kind));
     return w.insert_note.run();
   });
 }

@@ -33,6 +33,13 @@ add_dependencies(test_cli_session gimballab-cli)
 set_property(TEST test_cli_session APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_session PROPERTIES LABELS cli TIMEOUT 300)
 
+# Faults of a live UDP session: 20 SIGKILLs each resumed, the disk full (a file-size limit), a
+# read-only session folder.
+gimballab_add_gtest(test_cli_faults SOURCES cli/test_cli_faults.cpp LINK gimballab_core_session SQLite::SQLite3)
+add_dependencies(test_cli_faults gimballab-cli)
+set_property(TEST test_cli_faults APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+set_tests_properties(test_cli_faults PROPERTIES LABELS cli TIMEOUT 300)
+
 # `noise`, `simulate --protocol static-hold --hold-s` and `evaluate --ci`.
 gimballab_add_gtest(test_cli_noise_ci SOURCES cli/test_cli_noise_ci.cpp LINK gimballab_core_base)
 add_dependencies(test_cli_noise_ci gimballab-cli)

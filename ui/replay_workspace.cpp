@@ -40,6 +40,7 @@
 #include "core/atomic_file.hpp"
 #include "core/calibration/calibration_store.hpp"
 #include "core/filters/filter_registry.hpp"
+#include "core/gimbal/gimbal_identification.hpp"
 #include "core/io/recording_csv.hpp"
 #include "ui/app_settings.hpp"
 #include "ui/replay_filter_panel.hpp"
@@ -172,7 +173,9 @@ void ReplayWorkspace::buildUi() {
   m_loopButton = new QToolButton(bar);
   m_loopButton->setText(tr("Loop"));
   m_loopButton->setCheckable(true);
-  m_loopButton->setToolTip(tr("Loop the selected range (L); select with I and O at the cursor"));
+  m_loopButton->setToolTip(
+      tr("Loop the selected range (L); select by dragging on a plot, or with I and O at the "
+         "cursor"));
   connect(m_loopButton, &QToolButton::toggled, this, [this](bool on) { setLoop(on); });
   bl->addWidget(m_loopButton);
   bl->addSpacing(8);
@@ -247,6 +250,7 @@ void ReplayWorkspace::buildUi() {
     p->hide();
     m_plotLayout->addWidget(p, 1);
     connect(p, &TimeSeriesPlot::clickedAt, this, [this](double t) { setCursor(t); });
+    attachRangeDrag(p);
     return p;
   };
   m_acc = makePlot(tr("Accelerometer"), tr("acc (m/s²)"));
@@ -270,11 +274,17 @@ void ReplayWorkspace::buildUi() {
   m_filterPanel = new ReplayFilterPanel(filtersTab);
   connect(m_filterPanel, &ReplayFilterPanel::changed, this, &ReplayWorkspace::scheduleRecompute);
   fl->addWidget(m_filterPanel, 1);
-  m_metrics = new QTableWidget(0, 4, filtersTab);
-  m_metrics->setHorizontalHeaderLabels(
-      {tr("filter"), tr("RMSE (°)"), tr("scored"), tr("thesis (°)")});
+  m_metrics = new QTableWidget(0, 6, filtersTab);
+  m_metrics->setHorizontalHeaderLabels({tr("filter"), tr("RMSE (°)"), tr("scored"), tr("pose (°)"),
+                                        tr("thesis (°)"), tr("in sel. (°)")});
+  m_metrics->horizontalHeaderItem(3)->setToolTip(
+      tr("RMSE of the error against the expected pose of the static steps"));
+  m_metrics->horizontalHeaderItem(5)->setToolTip(
+      tr("RMSE of the error in the selected range (drag on a plot to select)"));
   m_metrics->verticalHeader()->hide();
-  m_metrics->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
+  // Up to six columns in the side panel: each as wide as its text, the filter name takes the rest.
+  m_metrics->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  m_metrics->horizontalHeader()->setSectionResizeMode(0, QHeaderView::Stretch);
   m_metrics->setEditTriggers(QAbstractItemView::NoEditTriggers);
   m_metrics->setMaximumHeight(130);
   auto* errBox = new QGroupBox(tr("Errors"), filtersTab);
@@ -321,7 +331,31 @@ void ReplayWorkspace::buildUi() {
     const auto& r = m_session->rows[static_cast<std::size_t>(row)];
     if (std::isfinite(r.t0_s)) setCursor(r.t0_s);
   });
-  m_log = new QListWidget(m_sessionTab);
+  auto* gimbalRow = new QHBoxLayout;
+  auto* gimbalButton = new QPushButton(tr("Gimbal model…"), m_sessionTab);
+  gimbalButton->setToolTip(
+      tr("A calibrated gimbal (GIMBAL.json of gimbal-cal): the expected poses of the steps are "
+         "those of this gimbal instead of the ideal one"));
+  connect(gimbalButton, &QPushButton::clicked, this, &ReplayWorkspace::chooseGimbalFile);
+  m_gimbalStatus = new QLabel(tr("expected poses: ideal gimbal"), m_sessionTab);
+  m_gimbalStatus->setStyleSheet(QStringLiteral("color:#555"));
+  gimbalRow->addWidget(gimbalButton);
+  gimbalRow->addWidget(m_gimbalStatus, 1);
+  sl->addLayout(gimbalRow);
+  auto* logBox = new QWidget(m_sessionTab);
+  auto* lbl = new QVBoxLayout(logBox);
+  lbl->setContentsMargins(0, 0, 0, 0);
+  auto* filterRow = new QHBoxLayout;
+  filterRow->addWidget(new QLabel(tr("Step log"), logBox));
+  filterRow->addStretch(1);
+  filterRow->addWidget(new QLabel(tr("show"), logBox));
+  m_logKind = new QComboBox(logBox);
+  m_logKind->setToolTip(tr("Show only the log entries of one kind"));
+  connect(m_logKind, &QComboBox::currentIndexChanged, this, [this] { applyLogFilter(); });
+  filterRow->addWidget(m_logKind);
+  lbl->addLayout(filterRow);
+  m_log = new QListWidget(logBox);
+  lbl->addWidget(m_log, 1);
   m_log->setWordWrap(true);
   m_log->setAlternatingRowColors(true);
   connect(m_log, &QListWidget::itemClicked, this, [this](QListWidgetItem* item) {
@@ -330,7 +364,7 @@ void ReplayWorkspace::buildUi() {
   });
   auto* split = new QSplitter(Qt::Vertical, m_sessionTab);
   split->addWidget(m_steps);
-  split->addWidget(m_log);
+  split->addWidget(logBox);
   sl->addWidget(split);
   m_side->addTab(m_sessionTab, tr("Steps"));
   // Tuning tab: a grid over one or two parameters.
@@ -402,6 +436,7 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
   }
   m_calStatus->setText(tr("none"));
   m_session.reset();
+  m_gimbalStatus->setText(tr("expected poses: ideal gimbal"));
   m_cache.clear();
   m_tracks.clear();
   QStringList problems;
@@ -544,6 +579,23 @@ void ReplayWorkspace::applyBands(TimeSeriesPlot* plot) {
 void ReplayWorkspace::rebuildSessionPanel() {
   m_steps->setRowCount(0);
   m_log->clear();
+  {
+    const QSignalBlocker block(m_logKind);
+    const QVariant was = m_logKind->currentData();
+    m_logKind->clear();
+    m_logKind->addItem(tr("every entry"), QVariant());
+    if (m_session) {
+      std::map<cr::LogKind, int> count;
+      for (const auto& e : m_session->log) ++count[e.kind];
+      for (const cr::LogKind k : cr::kLogKinds)
+        if (count[k] > 0)
+          m_logKind->addItem(
+              QStringLiteral("%1 (%2)").arg(QLatin1String(cr::logKindName(k))).arg(count[k]),
+              static_cast<int>(k));
+    }
+    const int keep = was.isValid() ? m_logKind->findData(was) : 0;
+    m_logKind->setCurrentIndex(std::max(0, keep));
+  }
   if (!m_session) return;
   m_steps->setRowCount(static_cast<int>(m_session->rows.size()));
   for (std::size_t i = 0; i < m_session->rows.size(); ++i) {
@@ -570,6 +622,7 @@ void ReplayWorkspace::rebuildSessionPanel() {
             .arg(when, QLatin1String(cr::logKindName(e.kind)), QString::fromStdString(e.text)),
         m_log);
     item->setData(Qt::UserRole, e.t_s);
+    item->setData(Qt::UserRole + 1, static_cast<int>(e.kind));
     switch (e.kind) {
       case cr::LogKind::Redo:
         item->setForeground(QColor(180, 40, 40));
@@ -581,12 +634,34 @@ void ReplayWorkspace::rebuildSessionPanel() {
       case cr::LogKind::Warning:
         item->setForeground(QColor(160, 90, 0));
         break;
+      case cr::LogKind::Hold:
+        item->setForeground(QColor(150, 60, 150));
+        break;
       case cr::LogKind::Event:
         item->setForeground(QColor(60, 60, 140));
         break;
+      case cr::LogKind::Marker:
+        item->setForeground(QColor(20, 120, 130));
+        break;
       case cr::LogKind::Step:
+      case cr::LogKind::Note:
         break;
     }
+  }
+  applyLogFilter();
+}
+
+void ReplayWorkspace::setLogFilter(std::optional<cr::LogKind> kind) {
+  const int i = kind ? m_logKind->findData(static_cast<int>(*kind)) : 0;
+  if (i >= 0) m_logKind->setCurrentIndex(i);
+  applyLogFilter();
+}
+
+void ReplayWorkspace::applyLogFilter() {
+  const QVariant want = m_logKind->currentData();
+  for (int i = 0; i < m_log->count(); ++i) {
+    QListWidgetItem* item = m_log->item(i);
+    item->setHidden(want.isValid() && item->data(Qt::UserRole + 1).toInt() != want.toInt());
   }
 }
 
@@ -703,6 +778,7 @@ void ReplayWorkspace::rebuildTrackPlots() {
     p->setMinimumHeight(130);
     m_plotLayout->insertWidget(m_plotLayout->indexOf(m_error), p, 1);
     connect(p, &TimeSeriesPlot::clickedAt, this, [this](double t) { setCursor(t); });
+    attachRangeDrag(p);
     m_acc->linkTimeAxis(p);
     applyBands(p);
     m_oriPlots.push_back(p);
@@ -758,7 +834,23 @@ void ReplayWorkspace::rebuildTrackPlots() {
       es.push_back({QString::fromStdString(t->choice.name),
                     ReplayFilterPanel::colour(t->choice.name),
                     std::make_shared<Env>(rec->t_s, Env::Channel{t->error_deg.data(), 1, 1.0}, t)});
-  m_error->setTitle(tr("Error · %1").arg(QString::fromLatin1(cr::referenceLabel(m_reference))));
+  // Beside the truth or BROAD's reference: the error against the expected pose of each static
+  // step, dashed in the filter's colour.
+  bool anyPose = false;
+  for (const auto& t : m_tracks)
+    if (t->pose_error_deg.size() == rec->n() && t->pose_n_scored > 0) {
+      anyPose = true;
+      es.push_back(
+          {tr("%1 · pose").arg(QString::fromStdString(t->choice.name)),
+           ReplayFilterPanel::colour(t->choice.name).darker(130),
+           std::make_shared<Env>(rec->t_s, Env::Channel{t->pose_error_deg.data(), 1, 1.0}, t),
+           Qt::DashLine});
+    }
+  QString errTitle = tr("Error · %1").arg(QString::fromLatin1(cr::referenceLabel(m_reference)));
+  if (anyPose)
+    errTitle += tr(" · dashed: %1")
+                    .arg(QString::fromLatin1(cr::referenceLabel(cr::ReferenceKind::ExpectedPose)));
+  m_error->setTitle(errTitle);
   m_error->setSeries(es, true);
   m_error->setVisible(m_reference != cr::ReferenceKind::None && !es.empty());
   if (keep) {
@@ -793,7 +885,9 @@ void ReplayWorkspace::updateMetrics() {
   m_metrics->setRowCount(static_cast<int>(m_tracks.size()));
   const QString refTip = QString::fromLatin1(cr::referenceLabel(m_reference));
   m_metrics->horizontalHeaderItem(1)->setToolTip(refTip);
-  bool anyThesis = false;
+  bool anyThesis = false, anyPose = false;
+  const auto sel = selectionSamples();
+  const bool haveSel = sel.second > sel.first;
   for (std::size_t k = 0; k < m_tracks.size(); ++k) {
     const auto& t = *m_tracks[k];
     const int row = static_cast<int>(k);
@@ -806,17 +900,36 @@ void ReplayWorkspace::updateMetrics() {
                                                        : QStringLiteral("–")));
     m_metrics->item(row, 1)->setToolTip(refTip);
     m_metrics->setItem(row, 2, new QTableWidgetItem(QString::number(t.n_scored)));
+    const bool pose = std::isfinite(t.pose_rmse_deg);
+    anyPose = anyPose || pose;
+    m_metrics->setItem(row, 3,
+                       new QTableWidgetItem(pose ? QString::number(t.pose_rmse_deg, 'f', 3)
+                                                 : QStringLiteral("–")));
+    m_metrics->item(row, 3)->setToolTip(
+        tr("%1: %n samples", nullptr, static_cast<int>(t.pose_n_scored))
+            .arg(QString::fromLatin1(cr::referenceLabel(cr::ReferenceKind::ExpectedPose))));
     m_metrics->setItem(
-        row, 3,
+        row, 4,
         new QTableWidgetItem(t.thesis_rmse_deg ? QString::number(*t.thesis_rmse_deg, 'f', 3)
                                                : QStringLiteral("–")));
     if (t.thesis_rmse_deg) {
       anyThesis = true;
-      m_metrics->item(row, 3)->setToolTip(tr("RMSE over the steps of the %1 method's error angle")
+      m_metrics->item(row, 4)->setToolTip(tr("RMSE over the steps of the %1 method's error angle")
                                               .arg(QString::fromStdString(t.thesis_method)));
     }
+    if (haveSel) {
+      const auto [r, m] = cr::rmseOver(t.error_deg, sel.first, sel.second);
+      m_metrics->setItem(row, 5,
+                         new QTableWidgetItem(std::isfinite(r) ? QString::number(r, 'f', 3)
+                                                               : QStringLiteral("–")));
+      m_metrics->item(row, 5)->setToolTip(
+          tr("%1 in %2–%3 s: %n samples scored", nullptr, static_cast<int>(m))
+              .arg(refTip, fmtTime(std::min(m_selA, m_selB)), fmtTime(std::max(m_selA, m_selB))));
+    }
   }
-  m_metrics->setColumnHidden(3, !anyThesis);
+  m_metrics->setColumnHidden(3, !anyPose);
+  m_metrics->setColumnHidden(4, !anyThesis);
+  m_metrics->setColumnHidden(5, !haveSel);
 }
 
 // ---- Cursor, play, selection ----------------------------------------------------------------
@@ -917,6 +1030,51 @@ void ReplayWorkspace::setSelection(double t0, double t1) {
   m_selB = t1;
   for (auto* p : plots()) p->setSelection(t0, t1);
   if (m_loopButton->isChecked()) setLoop(true);
+  const auto [first, last] = selectionSamples();
+  m_tuning->setSelection(first, last);
+  updateMetrics();
+}
+
+std::pair<std::size_t, std::size_t> ReplayWorkspace::selectionSamples() const {
+  if (!m_work || !std::isfinite(m_selA) || !std::isfinite(m_selB) || m_selA == m_selB)
+    return {0, 0};
+  const double a = std::min(m_selA, m_selB), b = std::max(m_selA, m_selB);
+  const auto& t = m_work->t_s;
+  const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), a) - t.begin());
+  const auto last = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), b) - t.begin());
+  return last > first ? std::make_pair(first, last) : std::make_pair(std::size_t{0}, std::size_t{0});
+}
+
+void ReplayWorkspace::attachRangeDrag(TimeSeriesPlot* plot) {
+  QCustomPlot* cp = plot->plot();
+  // The press comes to these slots before QCustomPlot hands it to the axis rect, so the drag
+  // interaction can be chosen per press: Shift+drag pans the time axis, a plain drag selects.
+  connect(cp, &QCustomPlot::mousePress, this, [this, plot, cp](QMouseEvent* e) {
+    const bool pan = e->modifiers().testFlag(Qt::ShiftModifier);
+    cp->setInteraction(QCP::iRangeDrag, pan);
+    m_drag = {};
+    if (!m_work || pan || e->button() != Qt::LeftButton) return;
+    if (!cp->axisRect()->rect().contains(e->position().toPoint())) return;
+    m_drag.plot = plot;
+    m_drag.x0 = e->position().x();
+    m_drag.t0 = std::clamp(cp->xAxis->pixelToCoord(m_drag.x0), m_clock.begin(), m_clock.end());
+  });
+  connect(cp, &QCustomPlot::mouseMove, this, [this, plot, cp](QMouseEvent* e) {
+    if (m_drag.plot != plot || !e->buttons().testFlag(Qt::LeftButton)) return;
+    // A few pixels of slack: a click that shakes a little is still a click.
+    if (!m_drag.selecting && std::abs(e->position().x() - m_drag.x0) < 4.0) return;
+    m_drag.selecting = true;
+    const double t =
+        std::clamp(cp->xAxis->pixelToCoord(e->position().x()), m_clock.begin(), m_clock.end());
+    setSelection(m_drag.t0, t);
+    if (m_clock.loop()) updateCursorViews();
+  });
+  connect(cp, &QCustomPlot::mouseRelease, this, [this, plot, cp](QMouseEvent*) {
+    if (m_drag.plot == plot && m_drag.selecting && std::isfinite(m_selA) && std::isfinite(m_selB))
+      setSelection(std::min(m_selA, m_selB), std::max(m_selA, m_selB));
+    m_drag = {};
+    cp->setInteraction(QCP::iRangeDrag, true);
+  });
 }
 
 void ReplayWorkspace::setLoop(bool on) {
@@ -1092,6 +1250,37 @@ void ReplayWorkspace::setCalibrationApplied(bool on) {
   rebuildTrackPlots();
   recompute();
   updateCursorViews();
+}
+
+core::Result<void> ReplayWorkspace::setGimbalModel(
+    std::optional<core::gimbal::GimbalErrors> gimbal, const QString& label) {
+  if (!m_session) return core::fail(core::ErrorKind::State, "no session open (no steps)");
+  if (gimbal)
+    if (const auto bad = gimbal->validate(); !bad.empty())
+      return core::fail(core::ErrorKind::Format, "gimbal model: " + bad.front());
+  auto s = std::make_shared<cr::SessionTimeline>(*m_session);
+  s->gimbal = std::move(gimbal);
+  m_session = std::move(s);
+  m_gimbalStatus->setText(m_session->gimbal ? tr("expected poses: %1").arg(label)
+                                            : tr("expected poses: ideal gimbal"));
+  m_cache.clear();
+  m_tracks.clear();
+  rebuildTrackPlots();
+  recompute();
+  return {};
+}
+
+void ReplayWorkspace::chooseGimbalFile() {
+  const QString path = settings::openFileName(this, QStringLiteral("replay-workspace-gimbal"),
+                                              tr("Gimbal model"), tr("Gimbal model (*.json)"));
+  if (path.isEmpty()) return;
+  auto read = core::gimbal::readGimbalFile(path.toStdString());
+  if (!read) {
+    QMessageBox::warning(this, tr("Gimbal model"), QString::fromStdString(read.error().message));
+    return;
+  }
+  if (auto r = setGimbalModel(*read, QFileInfo(path).fileName()); !r)
+    QMessageBox::warning(this, tr("Gimbal model"), QString::fromStdString(r.error().message));
 }
 
 void ReplayWorkspace::chooseCalibrationFile() {

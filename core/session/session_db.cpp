@@ -75,8 +75,13 @@ CREATE TABLE note (
 );
 )sql";
 
+// Version 2: each note has a kind (notes of version 1 files are generic notes).
+constexpr std::string_view kNoteKindV2 =
+    "ALTER TABLE note ADD COLUMN kind TEXT NOT NULL DEFAULT 'note';";
+
 constexpr std::array kMigrations = {
     Migration{1, "create the session schema", kSchemaV1},
+    Migration{2, "add the kind of each note", kNoteKindV2},
 };
 
 /// What a failed SQLite call means for the user: the kind of error and a hint. Storage faults

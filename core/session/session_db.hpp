@@ -19,7 +19,7 @@ namespace gimballab::core::session::detail {
 /// PRAGMA application_id of every session file: the ASCII bytes "GMBL".
 inline constexpr std::int32_t kApplicationId = 0x474D424C;
 /// Schema version (PRAGMA user_version) this build writes.
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
 /// Closes a connection (sqlite3_close_v2).
 struct DbCloser {

@@ -111,7 +111,7 @@ struct SessionWriter::Impl {
          "?9, ?10)"},
         {&insert_result, "add result",
          "INSERT INTO result (kind, name, json, created_utc) VALUES (?1, ?2, ?3, ?4)"},
-        {&insert_note, "add note", "INSERT INTO note (text, t_s, created_utc) VALUES (?1, ?2, ?3)"},
+        {&insert_note, "add note", "INSERT INTO note (text, t_s, created_utc, kind) VALUES (?1, ?2, ?3, ?4)"},
         {&set_value, "set metadata value",
          "INSERT INTO meta (key, value) VALUES (?1, ?2) "
          "ON CONFLICT (key) DO UPDATE SET value = excluded.value"},
@@ -543,7 +543,8 @@ Result<void> SessionWriter::addResult(ResultRecord result) {
   });
 }
 
-Result<void> SessionWriter::addNote(const std::string& text, std::optional<double> t_s) {
+Result<void> SessionWriter::addNote(const std::string& text, std::optional<double> t_s,
+                                    NoteKind kind) {
   if (!m_impl) return fail("session writer: used after it was moved from");
   Impl& w = *m_impl;
   const std::string op = "add note";
@@ -557,6 +558,7 @@ Result<void> SessionWriter::addNote(const std::string& text, std::optional<doubl
     else
       w.insert_note.bindNull(2);
     w.insert_note.bind(3, created);
+    w.insert_note.bind(4, toString(kind));
     return w.insert_note.run();
   });
 }

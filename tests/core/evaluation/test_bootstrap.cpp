@@ -303,6 +303,59 @@ TEST(Bootstrap, PairedComparisonCancelsWhatTheFiltersShare) {
   EXPECT_LT(d.hi_deg - d.lo_deg, 0.5 * (ia.hi_deg - ia.lo_deg));
 }
 
+namespace {
+
+/// Two filters on the same repetitions: a's errors from model20(), b's the same plus 0.15 deg of
+/// its own step noise.
+void drawPair(std::size_t reps, std::mt19937_64& rng, Matrix& a, Matrix& b) {
+  a = model20().draw(reps, rng);
+  b = a;
+  std::normal_distribution<double> z(0.0, 0.15);
+  for (auto& row : b)
+    for (auto& x : row) x += z(rng);
+}
+
+}  // namespace
+
+// Coverage of the paired comparison's 95 % interval of RMSE(a) - RMSE(b) over 400 seeds; the
+// long-run difference is exact for the steps aggregation (mean_s of sqrt(mu_s^2 + var_a) -
+// sqrt(mu_s^2 + var_a + 0.15^2)) and from 100000 repetitions for the repetitions aggregation.
+// Measured: repetitions 0.932 (5 repetitions) and 0.955 (20); steps 0.935 and 0.938.
+TEST(Bootstrap, PairedDifferenceCoverage) {
+  const ErrorModel m = model20();
+  ev::BootstrapParams p;
+  p.n_resamples = 1000;
+  for (const auto mode : {ev::Aggregation::Repetitions, ev::Aggregation::Steps}) {
+    double truth = 0.0;
+    if (mode == ev::Aggregation::Steps) {
+      const double va = m.sd_rep * m.sd_rep + m.sd_step * m.sd_step;
+      for (const double mu : m.mu)
+        truth += std::sqrt(mu * mu + va) - std::sqrt(mu * mu + va + 0.15 * 0.15);
+      truth /= static_cast<double>(m.mu.size());
+    } else {
+      std::mt19937_64 rng(424242);
+      Matrix a, b;
+      drawPair(100000, rng, a, b);
+      truth = ev::tableRmse(a, mode) - ev::tableRmse(b, mode);
+    }
+    for (const std::size_t reps : {std::size_t{5}, std::size_t{20}}) {
+      int hit = 0;
+      for (int k = 0; k < 400; ++k) {
+        std::mt19937_64 rng(3000 + static_cast<uint64_t>(k));
+        Matrix a, b;
+        drawPair(reps, rng, a, b);
+        const auto ci = ev::bootstrapRmseDifference(a, b, mode, p, 55 + static_cast<uint64_t>(k));
+        if (ci.lo_deg <= truth && truth <= ci.hi_deg) ++hit;
+      }
+      const double c = hit / 400.0;
+      std::printf("paired coverage (%s): %zu repetitions %.3f, long-run difference %.4f deg\n",
+                  ev::aggregationName(mode), reps, c, truth);
+      EXPECT_GT(c, 0.92) << ev::aggregationName(mode) << " " << reps;
+      EXPECT_LT(c, 0.98) << ev::aggregationName(mode) << " " << reps;
+    }
+  }
+}
+
 TEST(Bootstrap, EvaluationResultRowsAndComparisons) {
   // A result of 2 sensors x 2 filters x 6 repetitions x 4 steps.
   ev::EvaluationResult r;

@@ -47,6 +47,18 @@ std::string fileStamp() {
   return buf;
 }
 
+/// Room for `more` samples in the session's in-memory copy, grown by an eighth instead of
+/// doubled: a long live session holds little more than its samples (about 60 bytes each).
+/// Large vectors live in their own mappings, returned to the system when they move.
+void reserveFor(Recording& r, std::size_t more) {
+  const std::size_t n = r.t_s.size(), need = n + more;
+  if (need <= r.t_s.capacity() && need <= r.acc_m_s2.capacity() && need <= r.gyr_rad_s.capacity()) return;
+  const std::size_t cap = std::max(need, n + std::max<std::size_t>(n / 8, std::size_t{1} << 16));
+  r.t_s.reserve(cap);
+  r.acc_m_s2.reserve(cap);
+  r.gyr_rad_s.reserve(cap);
+}
+
 /// Longest run of missing samples filled in before the calibration (0.1 s at 100 Hz).
 constexpr std::size_t kFillMaxSamples = 10;
 
@@ -441,6 +453,7 @@ Result<void> GuidedSession::push(const Recording& chunkIn) {
     m->timing->add(m->rec);
   }
   m->timing->add(chunk);
+  if (m->rec.n() > 0) reserveFor(m->rec, chunk.n());
   m->rec.append(chunk);
   // The file stores the data as it came; the engine sees it calibrated.
   if (auto r = m->engine->push(calibrated(chunk)); !r) m->say(r.error().message, true);

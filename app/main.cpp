@@ -219,6 +219,8 @@ int main(int argc, char** argv) {
     if (opts.quit_when_done) {
       k.loops = 1;
       k.pause_ms = 0;
+      k.results_ms = 3000;  // one look at the results and at each two pages of the report
+      k.page_ms = 2000;
     }
     gimballab::ui::KioskDemo kiosk(k);
     QObject::connect(&kiosk, &gimballab::ui::KioskDemo::allDone, &app, [&kiosk] { QCoreApplication::exit(kiosk.lastReport().isEmpty() ? 1 : 0); });

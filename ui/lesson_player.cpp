@@ -1,5 +1,6 @@
 #include "ui/lesson_player.hpp"
 
+#include <qcustomplot.h>
 #include <QApplication>
 #include <QGroupBox>
 #include <QHBoxLayout>
@@ -17,13 +18,14 @@
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
-#include <qcustomplot.h>
 
 #include "core/lessons/lesson_experiments.hpp"
 #include "core/result_table.hpp"
 #include "ui/result_table_view.hpp"
 #include "widgets/dial_control.hpp"
+#include "widgets/gimbal_view_3d.hpp"
 
 namespace gimballab::ui {
 
@@ -36,13 +38,30 @@ QString fmt(double v, int d) { return QString::fromStdString(core::formatFixed(v
 
 QString paragraphs(const std::string& text) {
   QString html;
-  for (const auto& p : QString::fromStdString(text).split(QStringLiteral("\n\n"), Qt::SkipEmptyParts))
-    html += QStringLiteral("<p>%1</p>").arg(p.toHtmlEscaped().replace(QLatin1Char('\n'), QStringLiteral("<br>")));
+  for (const auto& p :
+       QString::fromStdString(text).split(QStringLiteral("\n\n"), Qt::SkipEmptyParts))
+    html += QStringLiteral("<p>%1</p>")
+                .arg(p.toHtmlEscaped().replace(QLatin1Char('\n'), QStringLiteral("<br>")));
   return html;
 }
 
-const QColor kFilterColours[] = {QColor(214, 39, 40), QColor(31, 119, 180), QColor(44, 160, 44), QColor(148, 103, 189),
-                                 QColor(255, 127, 14)};
+const QColor kFilterColours[] = {QColor(214, 39, 40), QColor(31, 119, 180), QColor(44, 160, 44),
+                                 QColor(148, 103, 189), QColor(255, 127, 14)};
+
+/// The drift replay: 10 Hz error samples shown every 50 ms (twice real time).
+constexpr int kDriftFrameMs = 50;
+/// The Ferraris tour: each pose or turn stays this long.
+constexpr int kPoseFrameMs = 1600;
+
+/// `q_est` with its heading error against `q_true` taken out (the rotation about the vertical),
+/// so that a ghost shows the inclination error the plot shows.
+core::math::Quat withoutHeadingError(const core::math::Quat& q_est,
+                                     const core::math::Quat& q_true) {
+  const core::math::Quat err = q_est * q_true.conjugate();
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  const core::math::Quat tilt = core::math::Quat::FromTwoVectors(z, err * z);
+  return (tilt * q_true).normalized();
+}
 
 }  // namespace
 
@@ -50,6 +69,8 @@ LessonPlayer::LessonPlayer(QWidget* parent) : QWidget(parent) {
   setFocusPolicy(Qt::StrongFocus);
   m_list = new QListWidget(this);
   m_list->setMaximumWidth(260);
+  m_list->setWordWrap(true);
+  m_list->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
   connect(m_list, &QListWidget::currentRowChanged, this, [this](int row) {
     if (row >= 0 && row != m_lesson) openLesson(row);
   });
@@ -86,6 +107,13 @@ LessonPlayer::LessonPlayer(QWidget* parent) : QWidget(parent) {
     connect(d, &widgets::DialControl::valueChanged, this, [this] { updatePose(); });
   }
 
+  m_view = new widgets::GimbalView3D(this);
+  m_view->setMinimumHeight(240);
+  m_viewText = new QLabel(this);
+  m_viewText->setWordWrap(true);
+  m_motionTimer = new QTimer(this);
+  connect(m_motionTimer, &QTimer::timeout, this, [this] { advanceMotion(); });
+
   // Experiment panels: 0 none, 1 pose readouts, 2 drift plot, 3 tables.
   m_stack = new QStackedWidget(this);
   m_stack->addWidget(new QWidget(this));
@@ -103,6 +131,9 @@ LessonPlayer::LessonPlayer(QWidget* parent) : QWidget(parent) {
   m_plot->yAxis->setLabel(tr("inclination error (°)"));
   m_plot->legend->setVisible(true);
   m_plot->axisRect()->insetLayout()->setInsetAlignment(0, Qt::AlignTop | Qt::AlignLeft);
+  m_cursor = new QCPItemStraightLine(m_plot);
+  m_cursor->setPen(QPen(QColor(120, 120, 120), 1.0, Qt::DashLine));
+  m_cursor->setVisible(false);
   m_plotText = new QLabel(driftPage);
   m_plotText->setWordWrap(true);
   dpl->addWidget(m_plot, 1);
@@ -118,6 +149,13 @@ LessonPlayer::LessonPlayer(QWidget* parent) : QWidget(parent) {
   tpl->addWidget(m_table1, 3);
   tpl->addWidget(m_table2, 2);
   tpl->addWidget(m_tableText);
+  m_table1->setSelectionBehavior(QAbstractItemView::SelectRows);
+  m_table1->setSelectionMode(QAbstractItemView::SingleSelection);
+  connect(m_table1, &QTableWidget::cellClicked, this, [this](int row, int) {
+    if (m_poses.empty()) return;
+    m_motionTimer->stop();  // the pupil picked a step: the tour stops there
+    showStepPose(row);
+  });
   m_stack->addWidget(tablePage);
 
   m_sliderBox = new QGroupBox(tr("Experiment settings"), this);
@@ -132,7 +170,9 @@ LessonPlayer::LessonPlayer(QWidget* parent) : QWidget(parent) {
   auto* tl = new QVBoxLayout(textSide);
   tl->addWidget(m_lessonTitle);
   tl->addWidget(m_slideTitle);
-  tl->addWidget(m_text, 1);
+  tl->addWidget(m_text);
+  tl->addWidget(m_view, 1);
+  tl->addWidget(m_viewText);
   auto* expSide = new QWidget(this);
   auto* el = new QVBoxLayout(expSide);
   el->addWidget(m_dialBox);
@@ -182,7 +222,9 @@ void LessonPlayer::openLesson(int index) {
 }
 
 int LessonPlayer::slideCount() const {
-  return m_lesson >= 0 ? static_cast<int>(m_lessons[static_cast<std::size_t>(m_lesson)].slides.size()) : 0;
+  return m_lesson >= 0
+             ? static_cast<int>(m_lessons[static_cast<std::size_t>(m_lesson)].slides.size())
+             : 0;
 }
 
 const ls::Slide* LessonPlayer::currentSlide() const {
@@ -214,18 +256,25 @@ void LessonPlayer::keyPressEvent(QKeyEvent* e) {
   switch (e->key()) {
     case Qt::Key_Right:
     case Qt::Key_PageDown:
-    case Qt::Key_Space: next(); return;
+    case Qt::Key_Space:
+      next();
+      return;
     case Qt::Key_Left:
     case Qt::Key_PageUp:
-    case Qt::Key_Backspace: previous(); return;
-    case Qt::Key_F5: setPresenterMode(!m_presenter); return;
+    case Qt::Key_Backspace:
+      previous();
+      return;
+    case Qt::Key_F5:
+      setPresenterMode(!m_presenter);
+      return;
     case Qt::Key_Escape:
       if (m_presenter) {
         setPresenterMode(false);
         return;
       }
       break;
-    default: break;
+    default:
+      break;
   }
   QWidget::keyPressEvent(e);
 }
@@ -241,13 +290,25 @@ void LessonPlayer::showSlide() {
   m_prev->setEnabled(m_slide > 0 || m_lesson > 0);
   m_next->setEnabled(m_slide + 1 < slideCount() || m_lesson + 1 < lessonCount());
   if (s->gimbal) {
-    for (auto [d, v] : {std::pair{m_bearing, s->gimbal->bearing_deg}, std::pair{m_outer, s->gimbal->outer_deg},
-                        std::pair{m_inner, s->gimbal->inner_deg}}) {
+    for (auto [d, v] :
+         {std::pair{m_bearing, s->gimbal->bearing_deg}, std::pair{m_outer, s->gimbal->outer_deg},
+          std::pair{m_inner, s->gimbal->inner_deg}}) {
       d->blockSignals(true);
       d->setValue(v);
       d->blockSignals(false);
     }
   }
+  stopMotion();
+  const auto kind = s->experiment ? std::optional(s->experiment->kind) : std::nullopt;
+  m_view->setModel(gb::GimbalModel());
+  m_view->setGhost(std::nullopt);
+  m_view->setShowJointAxes(kind == ls::ExperimentKind::GimbalLock ||
+                           kind == ls::ExperimentKind::SensorView);
+  m_view->setDials(dials());
+  m_viewText->setText(kind == ls::ExperimentKind::GimbalLock
+                          ? tr("The joint axes are drawn as lines: red when two of them are "
+                               "parallel (gimbal lock).")
+                          : QString());
   const bool pose = s->experiment && (s->experiment->kind == ls::ExperimentKind::Representations ||
                                       s->experiment->kind == ls::ExperimentKind::GimbalLock ||
                                       s->experiment->kind == ls::ExperimentKind::SensorView);
@@ -260,14 +321,18 @@ void LessonPlayer::showSlide() {
     buildSliders(*s->experiment);
     m_sliderBox->setVisible(!m_sliders.empty());
     m_stack->setCurrentIndex(pose ? 1 : (s->experiment->kind == ls::ExperimentKind::Drift ? 2 : 3));
-    if (pose) updatePose();
-    else m_runTimer->start();
+    if (pose)
+      updatePose();
+    else
+      m_runTimer->start();
   }
+  fitLabels();
   emit slideChanged(m_lesson, m_slide);
 }
 
 void LessonPlayer::buildSliders(const ls::Experiment& x) {
-  for (auto* w : m_sliderBox->findChildren<QWidget*>(QString(), Qt::FindDirectChildrenOnly)) delete w;
+  for (auto* w : m_sliderBox->findChildren<QWidget*>(QString(), Qt::FindDirectChildrenOnly))
+    delete w;
   m_sliders.clear();
   m_sliderLabels.clear();
   for (const auto& spec : ls::experimentParams(x.kind)) {
@@ -276,11 +341,13 @@ void LessonPlayer::buildSliders(const ls::Experiment& x) {
     slider->setRange(0, 1000);
     slider->setFocusPolicy(Qt::NoFocus);
     const double v = x.params.count(spec.name) ? x.params.at(spec.name) : spec.def;
-    slider->setValue(static_cast<int>(std::lround(1000.0 * (v - spec.min) / (spec.max - spec.min))));
+    slider->setValue(
+        static_cast<int>(std::lround(1000.0 * (v - spec.min) / (spec.max - spec.min))));
     auto update = [label, slider, spec] {
       const double val = spec.min + (spec.max - spec.min) * slider->value() / 1000.0;
       label->setText(QStringLiteral("%1: %2 %3")
-                         .arg(QString::fromStdString(spec.title), fmt(val, spec.max - spec.min >= 50 ? 0 : 2),
+                         .arg(QString::fromStdString(spec.title),
+                              fmt(val, spec.max - spec.min >= 50 ? 0 : 2),
                               QString::fromStdString(spec.unit)));
     };
     update();
@@ -290,6 +357,9 @@ void LessonPlayer::buildSliders(const ls::Experiment& x) {
     });
     m_sliderLayout->addWidget(label);
     m_sliderLayout->addWidget(slider);
+    // Children made while the box is up stay hidden unless shown (the next slide's sliders).
+    label->show();
+    slider->show();
     m_sliders.emplace_back(spec.name, slider);
     m_sliderLabels.push_back(label);
   }
@@ -307,12 +377,15 @@ std::map<std::string, double> LessonPlayer::sliderParams() const {
   return p;
 }
 
-gb::DialAngles LessonPlayer::dials() const { return {m_bearing->value(), m_outer->value(), m_inner->value()}; }
+gb::DialAngles LessonPlayer::dials() const {
+  return {m_bearing->value(), m_outer->value(), m_inner->value()};
+}
 
 void LessonPlayer::updatePose() {
+  const auto d = dials();
+  m_view->setDials(d);
   const ls::Slide* s = currentSlide();
   if (!s || !s->experiment) return;
-  const auto d = dials();
   const auto r = ls::poseReadout(d);
   const auto kind = s->experiment->kind;
   QString h;
@@ -321,40 +394,51 @@ void LessonPlayer::updatePose() {
     return QStringLiteral("<h3>%1</h3>%2").arg(head, body);
   };
   if (kind == ls::ExperimentKind::Representations) {
-    h += table(tr("Quaternion q_ES"), QStringLiteral("<p><tt>w %1 &nbsp; x %2 &nbsp; y %3 &nbsp; z %4</tt></p>")
-                                           .arg(fmt(q.w(), 4), fmt(q.x(), 4), fmt(q.y(), 4), fmt(q.z(), 4)));
+    h += table(tr("Quaternion q_ES"),
+               QStringLiteral("<p><tt>w %1 &nbsp; x %2 &nbsp; y %3 &nbsp; z %4</tt></p>")
+                   .arg(fmt(q.w(), 4), fmt(q.x(), 4), fmt(q.y(), 4), fmt(q.z(), 4)));
     QString m = QStringLiteral("<table cellspacing='6'>");
     for (int i = 0; i < 3; ++i) {
       m += QStringLiteral("<tr>");
-      for (int k = 0; k < 3; ++k) m += QStringLiteral("<td align='right'><tt>%1</tt></td>").arg(fmt(r.R_ES(i, k), 3));
+      for (int k = 0; k < 3; ++k)
+        m += QStringLiteral("<td align='right'><tt>%1</tt></td>").arg(fmt(r.R_ES(i, k), 3));
       m += QStringLiteral("</tr>");
     }
-    h += table(tr("Rotation matrix R_ES (columns: X_S, Y_S, Z_S in E)"), m + QStringLiteral("</table>"));
-    h += table(tr("Euler ZYX"), QStringLiteral("<p><tt>yaw %1° &nbsp; pitch %2° &nbsp; roll %3°</tt></p>")
-                                    .arg(fmt(r.euler.yaw_deg, 1), fmt(r.euler.pitch_deg, 1), fmt(r.euler.roll_deg, 1)));
+    h += table(tr("Rotation matrix R_ES (columns: X_S, Y_S, Z_S in E)"),
+               m + QStringLiteral("</table>"));
+    h += table(
+        tr("Euler ZYX"),
+        QStringLiteral("<p><tt>yaw %1° &nbsp; pitch %2° &nbsp; roll %3°</tt></p>")
+            .arg(fmt(r.euler.yaw_deg, 1), fmt(r.euler.pitch_deg, 1), fmt(r.euler.roll_deg, 1)));
   } else if (kind == ls::ExperimentKind::GimbalLock) {
     const bool locked = r.lock_margin_deg < 1.0, singular = r.euler_margin_deg < 1.0;
     h += table(tr("Gimbal (mechanism)"),
                tr("<p>Angle between the inner and the bearing axes: <b>%1°</b>%2</p>")
                    .arg(fmt(r.lock_margin_deg, 1),
-                        locked ? tr(" — <span style='color:#c62828'>gimbal lock: bearing and inner turn about the same axis</span>")
+                        locked ? tr(" — <span style='color:#c62828'>gimbal lock: bearing and inner "
+                                    "turn about the same axis</span>")
                                : QString()));
     h += table(tr("Euler angles (numbers)"),
-               tr("<p>pitch %1°, distance from the singularity: <b>%2°</b>%3</p><p><tt>yaw %4° &nbsp; roll %5°</tt></p>")
+               tr("<p>pitch %1°, distance from the singularity: <b>%2°</b>%3</p><p><tt>yaw %4° "
+                  "&nbsp; roll %5°</tt></p>")
                    .arg(fmt(r.euler.pitch_deg, 1), fmt(r.euler_margin_deg, 1),
-                        singular ? tr(" — <span style='color:#c62828'>Euler singularity: only yaw - roll is defined</span>")
+                        singular ? tr(" — <span style='color:#c62828'>Euler singularity: only yaw "
+                                      "- roll is defined</span>")
                                  : QString(),
                         fmt(r.euler.yaw_deg, 1), fmt(r.euler.roll_deg, 1)));
   } else {
-    h += table(tr("Accelerometer at rest (m/s²)"),
-               QStringLiteral("<p><tt>x %1 &nbsp; y %2 &nbsp; z %3</tt></p>")
-                       .arg(fmt(r.acc_m_s2.x(), 2), fmt(r.acc_m_s2.y(), 2), fmt(r.acc_m_s2.z(), 2)) +
-                   tr("<p>tilt of Z_S from the vertical: %1°, axis up: %2. The heading (bearing) does not change "
-                      "these numbers.</p>")
-                       .arg(fmt(r.tilt_deg, 1), QString::fromStdString(r.up)));
+    h +=
+        table(tr("Accelerometer at rest (m/s²)"),
+              QStringLiteral("<p><tt>x %1 &nbsp; y %2 &nbsp; z %3</tt></p>")
+                      .arg(fmt(r.acc_m_s2.x(), 2), fmt(r.acc_m_s2.y(), 2), fmt(r.acc_m_s2.z(), 2)) +
+                  tr("<p>tilt of Z_S from the vertical: %1°, axis up: %2. The heading (bearing) "
+                     "does not change "
+                     "these numbers.</p>")
+                      .arg(fmt(r.tilt_deg, 1), QString::fromStdString(r.up)));
     QString g;
-    for (auto [joint, name] : {std::pair{gb::Joint::Bearing, tr("bearing")}, std::pair{gb::Joint::Outer, tr("outer")},
-                               std::pair{gb::Joint::Inner, tr("inner")}}) {
+    for (auto [joint, name] :
+         {std::pair{gb::Joint::Bearing, tr("bearing")}, std::pair{gb::Joint::Outer, tr("outer")},
+          std::pair{gb::Joint::Inner, tr("inner")}}) {
       const auto w = ls::gyroReading(d, joint, 30.0);
       g += tr("<p>%1 turning at 30°/s: <tt>x %2 &nbsp; y %3 &nbsp; z %4</tt> °/s</p>")
                .arg(name, fmt(w.x(), 1), fmt(w.y(), 1), fmt(w.z(), 1));
@@ -366,6 +450,12 @@ void LessonPlayer::updatePose() {
 }
 
 core::Result<void> LessonPlayer::runExperiment() {
+  auto r = runExperimentNow();
+  fitLabels();
+  return r;
+}
+
+core::Result<void> LessonPlayer::runExperimentNow() {
   m_runTimer->stop();
   const ls::Slide* s = currentSlide();
   if (!s || !s->experiment) return {};
@@ -373,7 +463,9 @@ core::Result<void> LessonPlayer::runExperiment() {
   switch (s->experiment->kind) {
     case ls::ExperimentKind::Representations:
     case ls::ExperimentKind::GimbalLock:
-    case ls::ExperimentKind::SensorView: updatePose(); return {};
+    case ls::ExperimentKind::SensorView:
+      updatePose();
+      return {};
     case ls::ExperimentKind::Drift: {
       QApplication::setOverrideCursor(Qt::WaitCursor);
       auto run = ls::runDrift(params);
@@ -396,13 +488,22 @@ core::Result<void> LessonPlayer::runExperiment() {
         g->setName(QString::fromStdString(name));
         g->setData(t, QVector<double>(e.begin(), e.end()), true);
         for (double v : e) ymax = std::max(ymax, v);
-        finals << QStringLiteral("%1 %2°").arg(QString::fromStdString(name), fmt(run->final_deg.at(name), 2));
+        finals << QStringLiteral("%1 %2°").arg(QString::fromStdString(name),
+                                               fmt(run->final_deg.at(name), 2));
       }
       m_plot->xAxis->setRange(0, t.isEmpty() ? 1.0 : t.back());
       m_plot->yAxis->setRange(0, ymax * 1.1);
-      m_plot->replot();
-      m_experimentText = tr("Inclination error at the end: %1").arg(finals.join(QStringLiteral(", ")));
+      m_experimentText =
+          tr("Inclination error at the end: %1").arg(finals.join(QStringLiteral(", ")));
       m_plotText->setText(m_experimentText);
+      m_drift = std::move(*run);
+      m_viewText->setText(tr(
+          "Replayed at twice real time (the dashed line in the plot); the ghosts are the filters' "
+          "estimates in their plot colours, heading error left out as in the plot."));
+      m_motionFrame = -1;
+      advanceMotion();
+      m_plot->replot();
+      m_motionTimer->start(kDriftFrameMs);
       return {};
     }
     case ls::ExperimentKind::Ferraris: {
@@ -416,8 +517,17 @@ core::Result<void> LessonPlayer::runExperiment() {
       showResultTable(m_table1, run->readings);
       showResultTable(m_table2, run->recovered);
       m_table2->setVisible(true);
-      m_experimentText = QString::fromStdString(core::plainText(run->readings) + core::plainText(run->recovered));
-      m_tableText->setText(QString::fromStdString(run->readings.notesText() + run->recovered.notesText()).trimmed());
+      m_poses = run->poses;
+      m_viewText->setText(
+          tr("The gimbal tours the session's poses and turns with the table; click a row to stop "
+             "there."));
+      m_motionFrame = -1;
+      advanceMotion();
+      m_motionTimer->start(kPoseFrameMs);
+      m_experimentText =
+          QString::fromStdString(core::plainText(run->readings) + core::plainText(run->recovered));
+      m_tableText->setText(
+          QString::fromStdString(run->readings.notesText() + run->recovered.notesText()).trimmed());
       return {};
     }
     case ls::ExperimentKind::Steps: {
@@ -430,6 +540,19 @@ core::Result<void> LessonPlayer::runExperiment() {
       }
       showResultTable(m_table1, run->table);
       m_table2->setVisible(false);
+      {
+        // The gimbal with the run's construction errors, enlarged to be seen, and a ghost where
+        // the ideal gimbal would hold the sensor.
+        const gb::GimbalModel drawn(ls::scaledErrors(run->gimbal, kDrawnErrorScale));
+        m_view->setModel(drawn);
+        const bool errors = params.count("gimbal_error") && params.at("gimbal_error") > 0.0;
+        m_view->setGhost(errors ? std::optional(gb::GimbalModel().q_ES(dials())) : std::nullopt);
+        m_viewText->setText(
+            errors ? tr("The gimbal with its construction errors drawn %1x enlarged; the ghost is "
+                        "where an ideal gimbal holds the sensor at the same dials.")
+                         .arg(kDrawnErrorScale)
+                   : tr("An ideal gimbal: the sensor is where the dials say."));
+      }
       m_experimentText = QString::fromStdString(core::plainText(run->table));
       m_tableText->setText(QString::fromStdString(run->table.notesText()).trimmed());
       return {};
@@ -440,6 +563,86 @@ core::Result<void> LessonPlayer::runExperiment() {
 
 QString LessonPlayer::experimentText() const { return m_experimentText; }
 
+void LessonPlayer::resizeEvent(QResizeEvent* e) {
+  QWidget::resizeEvent(e);
+  fitLabels();
+}
+
+void LessonPlayer::fitLabels() {
+  // Word-wrapped labels under a stretching view or table get squeezed below their text's height
+  // by the layout: each keeps the height its text needs at its width (none when empty).
+  for (QLabel* l : {m_viewText, m_plotText, m_tableText}) {
+    l->setVisible(!l->text().isEmpty());
+    l->setMinimumHeight(l->text().isEmpty() ? 0 : l->heightForWidth(std::max(200, l->width())));
+  }
+}
+
+void LessonPlayer::stopMotion() {
+  m_motionTimer->stop();
+  m_motionFrame = -1;
+  m_drift = {};
+  m_poses.clear();
+  m_cursor->setVisible(false);
+  m_view->setGhosts({});
+  m_view->setRotationArrow(std::nullopt);
+  m_view->setHighlight(std::nullopt);
+}
+
+bool LessonPlayer::advanceMotion() {
+  if (!m_drift.dials.empty()) {
+    const std::size_t n = m_drift.dials.size();
+    m_motionFrame = m_motionFrame + 1 >= static_cast<int>(n) ? 0 : m_motionFrame + 1;
+    showDriftFrame(static_cast<std::size_t>(m_motionFrame));
+    return true;
+  }
+  if (!m_poses.empty()) {
+    m_motionFrame = m_motionFrame + 1 >= static_cast<int>(m_poses.size()) ? 0 : m_motionFrame + 1;
+    showStepPose(m_motionFrame);
+    return true;
+  }
+  return false;
+}
+
+void LessonPlayer::showDriftFrame(std::size_t i) {
+  if (i >= m_drift.dials.size()) return;
+  m_view->setDials(m_drift.dials[i]);
+  std::vector<widgets::GhostPose> ghosts;
+  for (std::size_t k = 0; k < m_drift.filters.size(); ++k) {
+    const auto it = m_drift.q_ES.find(m_drift.filters[k]);
+    if (it == m_drift.q_ES.end() || i >= it->second.size() || i >= m_drift.true_q_ES.size())
+      continue;
+    const QColor c = kFilterColours[k % 5];
+    ghosts.push_back({withoutHeadingError(it->second[i], m_drift.true_q_ES[i]), c.redF(),
+                      c.greenF(), c.blueF()});
+  }
+  m_view->setGhosts(ghosts);
+  if (i < m_drift.t_s.size()) {
+    m_cursor->point1->setCoords(m_drift.t_s[i], 0.0);
+    m_cursor->point2->setCoords(m_drift.t_s[i], 1.0);
+    m_cursor->setVisible(true);
+  }
+  m_plot->replot(QCustomPlot::rpQueuedReplot);
+}
+
+void LessonPlayer::showStepPose(int row) {
+  if (row < 0 || row >= static_cast<int>(m_poses.size())) return;
+  m_motionFrame = row;
+  const auto& p = m_poses[static_cast<std::size_t>(row)];
+  for (auto [d, v] :
+       {std::pair{m_bearing, p.dials.bearing_deg}, std::pair{m_outer, p.dials.outer_deg},
+        std::pair{m_inner, p.dials.inner_deg}}) {
+    d->blockSignals(true);
+    d->setValue(v);
+    d->blockSignals(false);
+  }
+  m_view->setDials(p.dials);
+  m_view->setHighlight(p.joint);
+  m_view->setRotationArrow(p.joint, p.angle_deg);
+  m_table1->blockSignals(true);
+  m_table1->selectRow(row);
+  m_table1->blockSignals(false);
+}
+
 void LessonPlayer::setPresenterMode(bool on) {
   m_presenter = on;
   m_presenterButton->blockSignals(true);
@@ -447,8 +650,10 @@ void LessonPlayer::setPresenterMode(bool on) {
   m_presenterButton->blockSignals(false);
   m_list->setVisible(!on);
   if (QWidget* w = window()) {
-    if (on) w->showFullScreen();
-    else if (w->isFullScreen()) w->showNormal();
+    if (on)
+      w->showFullScreen();
+    else if (w->isFullScreen())
+      w->showNormal();
   }
   if (on && m_fontScale < 1.6) m_fontScale = 1.6;
   if (!on) m_fontScale = 1.0;
@@ -461,7 +666,8 @@ void LessonPlayer::setFontScale(double scale) {
 }
 
 void LessonPlayer::applyFonts() {
-  const double base = QApplication::font().pointSizeF() > 0 ? QApplication::font().pointSizeF() : 10.0;
+  const double base =
+      QApplication::font().pointSizeF() > 0 ? QApplication::font().pointSizeF() : 10.0;
   auto set = [&](QWidget* w, double factor, bool bold = false) {
     QFont f = w->font();
     f.setPointSizeF(base * factor * m_fontScale);
@@ -476,7 +682,8 @@ void LessonPlayer::applyFonts() {
   set(m_tableText, 1.0);
   set(m_counter, 1.1);
   for (auto* l : m_sliderLabels) set(l, 1.0);
-  const int dial = static_cast<int>(120 * (m_presenter ? 1.8 : 1.0) * std::max(1.0, m_fontScale / 1.6));
+  const int dial =
+      static_cast<int>(120 * (m_presenter ? 1.8 : 1.0) * std::max(1.0, m_fontScale / 1.6));
   for (auto* d : {m_bearing, m_outer, m_inner}) d->setMinimumSize(dial, dial + 40);
   QFont pf = m_plot->font();
   pf.setPointSizeF(base * m_fontScale);
@@ -485,6 +692,7 @@ void LessonPlayer::applyFonts() {
   m_plot->xAxis->setTickLabelFont(pf);
   m_plot->yAxis->setTickLabelFont(pf);
   m_plot->legend->setFont(pf);
+  fitLabels();
 }
 
 }  // namespace gimballab::ui

@@ -7,6 +7,11 @@
 /// gyroscope read, the drift of the filters on a simulated sensor with bias and noise sliders,
 /// a Ferraris calibration with injected errors, and the 18 deg method against defined steps on
 /// a gimbal with construction errors (core/lessons/lesson_experiments.hpp).
+/// Under the slide's text the app's 3D gimbal stands at the slide's setting and follows the
+/// dials; the experiments move it: the drift run replays its hand motion with each filter's
+/// estimate as a ghost in its plot colour, the Ferraris run tours its poses and turns (the row
+/// of the readings table beside it), the steps run draws the gimbal with its construction
+/// errors (enlarged) beside the ideal sensor pose.
 /// Presenter mode: full screen, larger text (font scale) and larger dials; F5 toggles it,
 /// Ctrl+plus / Ctrl+minus scale the text.
 #include <QWidget>
@@ -14,8 +19,10 @@
 #include <vector>
 
 #include "core/lessons/lesson.hpp"
+#include "core/lessons/lesson_experiments.hpp"
 #include "core/result.hpp"
 
+class QCPItemStraightLine;
 class QCustomPlot;
 class QLabel;
 class QListWidget;
@@ -28,7 +35,8 @@ class QVBoxLayout;
 
 namespace gimballab::widgets {
 class DialControl;
-}
+class GimbalView3D;
+}  // namespace gimballab::widgets
 
 namespace gimballab::ui {
 
@@ -61,12 +69,23 @@ class LessonPlayer : public QWidget {
   double fontScale() const { return m_fontScale; }
   /// The current dials.
   core::gimbal::DialAngles dials() const;
+  /// The 3D gimbal beside the slide.
+  widgets::GimbalView3D* gimbalView() const { return m_view; }
+  /// How the construction errors of the steps experiment are enlarged in the 3D view.
+  static constexpr double kDrawnErrorScale = 10.0;
+  /// Shows the next frame of the running experiment's motion (what its timer does): the drift
+  /// run's next sample (looping), or the Ferraris run's next pose or turn. False when the slide
+  /// has no motion.
+  bool advanceMotion();
+  /// The frame shown (drift: error sample; Ferraris: row of the readings table); -1 for none.
+  int motionFrame() const { return m_motionFrame; }
 
  signals:
   void slideChanged(int lesson, int slide);
 
  protected:
   void keyPressEvent(QKeyEvent* e) override;
+  void resizeEvent(QResizeEvent* e) override;
 
  private:
   void showSlide();
@@ -74,6 +93,11 @@ class LessonPlayer : public QWidget {
   void applyFonts();
   std::map<std::string, double> sliderParams() const;
   void buildSliders(const core::lessons::Experiment& x);
+  core::Result<void> runExperimentNow();
+  void fitLabels();
+  void stopMotion();
+  void showDriftFrame(std::size_t i);
+  void showStepPose(int row);
 
   std::vector<core::lessons::Lesson> m_lessons;
   int m_lesson = -1;
@@ -94,17 +118,24 @@ class LessonPlayer : public QWidget {
   widgets::DialControl* m_inner;
   QWidget* m_dialBox;
   QStackedWidget* m_stack;
-  QLabel* m_poseText;        // representations / lock / sensor view
+  QLabel* m_poseText;  // representations / lock / sensor view
   QWidget* m_sliderBox;
   QVBoxLayout* m_sliderLayout;
   std::vector<std::pair<std::string, QSlider*>> m_sliders;
   std::vector<QLabel*> m_sliderLabels;
-  QCustomPlot* m_plot;       // drift
+  QCustomPlot* m_plot;  // drift
   QLabel* m_plotText;
-  QTableWidget* m_table1;    // ferraris readings / steps table
-  QTableWidget* m_table2;    // ferraris recovered
+  QTableWidget* m_table1;  // ferraris readings / steps table
+  QTableWidget* m_table2;  // ferraris recovered
   QLabel* m_tableText;
   QTimer* m_runTimer;
+  widgets::GimbalView3D* m_view;
+  QLabel* m_viewText;
+  QTimer* m_motionTimer;
+  int m_motionFrame = -1;
+  core::lessons::DriftRun m_drift;               // the drift run replayed in 3D
+  std::vector<core::lessons::StepPose> m_poses;  // the Ferraris run's steps
+  QCPItemStraightLine* m_cursor;
   QString m_experimentText;
 };
 

@@ -119,6 +119,7 @@ LessonPlayer::LessonPlayer(QWidget* parent) : QWidget(parent) {
   m_stack->addWidget(new QWidget(this));
   m_poseText = new QLabel(this);
   m_poseText->setTextFormat(Qt::RichText);
+  m_poseText->setWordWrap(true);
   m_poseText->setAlignment(Qt::AlignTop | Qt::AlignLeft);
   m_poseText->setTextInteractionFlags(Qt::TextSelectableByMouse);
   m_stack->addWidget(m_poseText);

@@ -6,6 +6,8 @@
 #include <QFile>
 #include <QSignalSpy>
 #include <QTableWidget>
+#include <QSettings>
+#include <QStandardPaths>
 #include <QTemporaryDir>
 #include <QtTest>
 #include <qcustomplot.h>
@@ -44,6 +46,12 @@ gimballab::core::Recording staticHold() {
 class TestNoiseCiPages : public QObject {
   Q_OBJECT
  private slots:
+  void initTestCase() {
+    // The evaluation page remembers its choices: in Qt's test folder (not the user's settings),
+    // emptied before the tests.
+    QStandardPaths::setTestModeEnabled(true);
+    QSettings().clear();
+  }
   void noisePageShowsCoresFigures() {
     NoisePage page;
     page.resize(1400, 900);

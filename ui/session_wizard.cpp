@@ -48,6 +48,10 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
   m_tick = new QTimer(this);
   m_tick->setInterval(100);
   connect(m_tick, &QTimer::timeout, this, [this] { pollClock(); });
+  m_frame = new QTimer(this);
+  m_frame->setSingleShot(true);
+  m_frame->setInterval(1000 / kMaxFps);
+  connect(m_frame, &QTimer::timeout, this, [this] { drawFrame(); });
 
   connect(m_setup, &WizardSetupPage::startRequested, this, [this] { start(); });
   connect(m_setup, &WizardSetupPage::resumeRequested, this, [this] {
@@ -137,11 +141,16 @@ void SessionWizard::updateRateLine() {
   if (t.samples() < 2) return;
   const auto w = t.rateWarning();
   m_rateWarning = w.has_value();
+  m_rateClock.restart();
   QString text = tr("Sampling rate: %1").arg(q(t.summary()));
   if (w) text += QStringLiteral("<br>") + tr("Warning: %1").arg(q(w->message).toHtmlEscaped());
-  m_rate->setText(text);
-  m_rate->setStyleSheet(m_rateWarning ? QStringLiteral("QLabel { font-size:12pt; padding:4px; background:#fff3e0; color:#b71c1c; }")
-                                      : QStringLiteral("QLabel { font-size:12pt; padding:4px; }"));
+  if (m_rate->text() != text) m_rate->setText(text);
+  // A style sheet is costly to apply: only when the warning comes or goes.
+  if (m_rateStyle != static_cast<int>(m_rateWarning)) {
+    m_rateStyle = static_cast<int>(m_rateWarning);
+    m_rate->setStyleSheet(m_rateWarning ? QStringLiteral("QLabel { font-size:12pt; padding:4px; background:#fff3e0; color:#b71c1c; }")
+                                        : QStringLiteral("QLabel { font-size:12pt; padding:4px; }"));
+  }
   m_rate->setVisible(true);
 }
 
@@ -171,6 +180,9 @@ bool SessionWizard::begin(gd::GuidedSession session) {
   m_rate->clear();
   m_rate->setVisible(false);
   m_rateWarning = false;
+  m_rateClock.invalidate();
+  m_pendingLive = {};
+  m_frame->stop();
   m_steps->begin(*m_session, m_session->setup().source.kind == gd::SourceKind::SimulatorManual);
   m_stack->setCurrentWidget(m_steps);
   setFocus();
@@ -215,10 +227,27 @@ void SessionWizard::stopSource() {
 
 void SessionWizard::onSamples(const core::Recording& chunk) {
   if (!m_session || m_session->finished() || chunk.n() == 0) return;
+  // Every sample is stored and seen by the engine now; the views catch up once per frame.
   if (auto r = m_session->push(chunk); !r) m_lastError = q(r.error().message);
   if (m_source) m_session->setCounterDrops(m_source->stream().counterDrops());
-  updateRateLine();
-  m_steps->appendLive(m_session->calibrated(chunk), m_session->protocol());
+  if (m_pendingLive.n() == 0)
+    m_pendingLive = m_session->calibrated(chunk);
+  else
+    m_pendingLive.append(m_session->calibrated(chunk));
+  if (m_session->readyToFinish())
+    drawFrame();
+  else if (!m_frame->isActive())
+    m_frame->start();
+}
+
+void SessionWizard::drawFrame() {
+  m_frame->stop();
+  if (!m_session || m_session->finished()) return;
+  if (m_pendingLive.n() > 0) {
+    m_steps->appendLive(m_pendingLive, m_session->protocol());
+    m_pendingLive = {};
+  }
+  if (!m_rateClock.isValid() || m_rateClock.elapsed() >= 500) updateRateLine();
   refreshFromSession();
 }
 
@@ -239,6 +268,9 @@ void SessionWizard::refreshFromSession() {
 
 void SessionWizard::finish() {
   stopSource();
+  m_frame->stop();
+  m_pendingLive = {};
+  updateRateLine();
   m_steps->showImport(false);
   m_result = m_session->finish();
   m_steps->rebuildStepList(*m_session);

@@ -6,6 +6,7 @@
 /// source with core::guided::makeSource (the same factory as `gimballab-cli session run`),
 /// feeds its samples to the session, turns keys and buttons into operator actions
 /// (Space / Enter = next, R = redo, Esc = pause) and renders what the session reports.
+#include <QElapsedTimer>
 #include <QPointer>
 #include <QString>
 #include <QWidget>
@@ -139,10 +140,18 @@ class SessionWizard : public QWidget {
   void fail(const QString& msg);
   double now() const { return m_clock(); }
 
+  /// Draws what arrived since the last frame (plots, live estimate, rate line, step view):
+  /// at most kMaxFps times a second, however often samples come.
+  void drawFrame();
   void updateRateLine();
+  static constexpr int kMaxFps = 30;
   QStackedWidget* m_stack;
   QLabel* m_rate = nullptr;
   bool m_rateWarning = false;
+  int m_rateStyle = -1;            // the style sheet the rate line has (-1 none, 0 normal, 1 warning)
+  QElapsedTimer m_rateClock;       // the rate line is rewritten twice a second
+  core::Recording m_pendingLive;   // calibrated samples not drawn yet
+  QTimer* m_frame = nullptr;
   WizardSetupPage* m_setup;
   WizardStepPage* m_steps;
   WizardResultPage* m_results;

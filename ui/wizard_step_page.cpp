@@ -415,18 +415,22 @@ void WizardStepPage::rebuildStepList(const core::guided::GuidedSession& s) {
 
 void WizardStepPage::appendLive(const core::Recording& live, const proto::Protocol& protocol) {
   if (live.n() == 0) return;
-  std::vector<Eigen::Vector3d> gyrDeg(live.gyr_rad_s.size());
-  for (std::size_t i = 0; i < gyrDeg.size(); ++i) gyrDeg[i] = live.gyr_rad_s[i] * core::math::kDegPerRad;
-  m_accPlot->appendData(live.t_s, live.acc_m_s2, 1.0, 15.0);
-  m_gyrPlot->appendData(live.t_s, gyrDeg, 1.0, 15.0);
-
+  // The plots get at most kPlotHz points a second (a 15 s window is about a thousand pixels
+  // wide); the estimate sees every sample.
+  constexpr double kPlotHz = 200.0;
   std::vector<double> t;
-  std::vector<Eigen::Vector3d> euler;
-  t.reserve(live.n() / 4 + 1);
-  euler.reserve(live.n() / 4 + 1);
+  std::vector<Eigen::Vector3d> euler, acc, gyrDeg;
+  const double span_s = live.t_s.back() - live.t_s.front();
+  const std::size_t room =
+      std::min(live.n(), std::isfinite(span_s) && span_s > 0.0 ? static_cast<std::size_t>(span_s * kPlotHz) + 2 : std::size_t{2});
+  t.reserve(room);
+  euler.reserve(room);
+  acc.reserve(room);
+  gyrDeg.reserve(room);
   const double dt0 = live.rate_hz > 0 ? 1.0 / live.rate_hz : 0.01;
   for (std::size_t i = 0; i < live.n(); ++i) {
     const double dt = m_liveT >= 0.0 ? live.t_s[i] - m_liveT : dt0;
+    const bool plotted = m_liveT < 0.0 || std::floor(live.t_s[i] * kPlotHz) != std::floor(m_liveT * kPlotHz);
     m_liveT = live.t_s[i];
     if (!m_live) {
       // Heading is not observable without a magnetometer: the estimate starts at the first
@@ -437,13 +441,17 @@ void WizardStepPage::appendLive(const core::Recording& live, const proto::Protoc
       m_live = std::make_unique<core::filters::Vqf>(core::filters::VqfParams{}, dt0, q0.normalized());
     }
     m_live->update(live.gyr_rad_s[i], live.acc_m_s2[i], dt > 0 ? dt : dt0);
-    if (i % 4 == 0 || i + 1 == live.n()) {
+    if (plotted) {
       const auto e = core::math::toEulerZyxDeg(m_live->q_ES());
       t.push_back(live.t_s[i]);
       euler.emplace_back(e.roll_deg, e.pitch_deg, e.yaw_deg);
+      acc.push_back(live.acc_m_s2[i]);
+      gyrDeg.push_back(live.gyr_rad_s[i] * core::math::kDegPerRad);
     }
   }
   m_liveQ = m_live->q_ES();
+  m_accPlot->appendData(t, acc, 1.0, 15.0);
+  m_gyrPlot->appendData(t, gyrDeg, 1.0, 15.0);
   m_oriPlot->appendData(t, euler, 1.0, 15.0);
   if (!m_ghostClock.isValid() || m_ghostClock.elapsed() > 200) {  // the 3D view at 5 Hz at most
     m_ghostClock.restart();

@@ -17,3 +17,4 @@ gimballab_add_bench(bench_evaluation SOURCES bench_evaluation.cpp LINK gimballab
 gimballab_add_bench(bench_calibration SOURCES bench_calibration.cpp LINK gimballab_core_calibration)
 gimballab_add_bench(bench_session_engine SOURCES bench_session_engine.cpp LINK gimballab_core_protocols)
 gimballab_add_bench(bench_replay SOURCES bench_replay.cpp LINK gimballab_ui)
+gimballab_add_bench(bench_soak SOURCES bench_soak.cpp LINK gimballab_ui)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <vector>
 
 namespace gimballab::core::io {
@@ -51,6 +52,16 @@ Result<std::vector<double>> readMatrix(hid_t file, const char* name, std::size_t
     return fail(path + ": dataset '" + std::string(name) + "' has " + std::to_string(c) +
                 " columns, expected " + std::to_string(cols));
   rows = static_cast<std::size_t>(dims[0]);
+  // A corrupt dataspace can claim any size: allocate no more than the file could hold (its
+  // size, allowing for compression up to 64 : 1).
+  std::error_code ec;
+  const auto file_bytes = std::filesystem::file_size(path, ec);
+  const double bound = 64.0 * static_cast<double>(ec ? 0 : file_bytes) + 1048576.0;
+  if (static_cast<double>(dims[0]) * static_cast<double>(c) * 8.0 > bound)
+    return fail(ErrorKind::Format,
+                path + ": dataset '" + std::string(name) + "' claims " + std::to_string(dims[0]) +
+                    " rows, more than the file can hold",
+                {path, std::nullopt, name});
   std::vector<double> v(rows * cols);
   if (!v.empty() &&
       H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
@@ -85,6 +96,14 @@ Result<std::vector<std::uint8_t>> readMask(hid_t file, const char* name, std::si
   const std::size_t size = H5Tget_size(native.get());
   if (size == 0 || size > 8)
     return fail(path + ": dataset '" + std::string(name) + "' has an unsupported element size");
+  std::error_code ec;
+  const auto file_bytes = std::filesystem::file_size(path, ec);
+  if (static_cast<double>(rows) * static_cast<double>(size) >
+      64.0 * static_cast<double>(ec ? 0 : file_bytes) + 1048576.0)
+    return fail(ErrorKind::Format,
+                path + ": dataset '" + std::string(name) + "' claims " + std::to_string(rows) +
+                    " entries, more than the file can hold",
+                {path, std::nullopt, name});
   std::vector<unsigned char> raw(rows * size);
   if (rows > 0 && H5Dread(ds.get(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
     return fail(path + ": cannot read dataset '" + std::string(name) + "'");

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (address sanitizer, ccache) in their own build
 # directory and runs each one for a bounded time on a seed corpus: the real recordings when
-# present, the seeds committed in tests/fuzz/corpus/<target>/, the bundled device profiles, a
-# few inline seeds and a session file written by fuzz_session itself.
-#   tests/fuzz/run_fuzz.sh [SECONDS_PER_TARGET]   (default 20)
+# present, the seeds committed in tests/fuzz/corpus/<target>/, the bundled device profiles,
+# protocols and lessons, imucal's example calibration, a few inline seeds, and a session file
+# and a BROAD trial written by fuzz_session and fuzz_broad themselves.
+#   tests/fuzz/run_fuzz.sh [SECONDS_PER_TARGET]   (default 12)
 # Environment: GIMBALLAB_FUZZ_BUILD (build directory, default <repo>/build-fuzz),
 # GIMBALLAB_SHARED_DATA (real recordings, default <repo>/tests/data; optional: without it the
 # other seeds are used), GIMBALLAB_JOBS (build jobs, default 2).
@@ -14,9 +15,10 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 build="${GIMBALLAB_FUZZ_BUILD:-$root/build-fuzz}"
 data="${GIMBALLAB_SHARED_DATA:-$root/tests/data}"
-seconds="${1:-20}"
+seconds="${1:-12}"
 jobs="${GIMBALLAB_JOBS:-2}"
-targets=(fuzz_nilspod fuzz_csv fuzz_session fuzz_device_lines fuzz_device_profile)
+targets=(fuzz_nilspod fuzz_csv fuzz_session fuzz_device_lines fuzz_device_profile fuzz_calibration
+  fuzz_protocol fuzz_lessons fuzz_sections fuzz_broad fuzz_nilspod_ble)
 
 # std::expected (core/result.hpp) needs clang >= 16 with libstdc++ 12 (conditionally trivial
 # destructors); Debian 12 ships clang-16 / libclang-rt-16-dev next to its default clang 14.
@@ -62,9 +64,12 @@ printf '\000t_s,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n0,0,0,9.81,0,0,0\n0.01,0.1,
 printf '\001acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n0;0;1;0;0;0\n1,2,3,4,5,6\n' >"$corpus/fuzz_csv/inline_1.csv"
 # Seeds kept in the repository (one folder per target) and the bundled device profiles.
 for t in "${targets[@]}"; do
-  if [ -d "$here/corpus/$t" ]; then cp -f "$here/corpus/$t"/* "$corpus/$t/"; fi
+  if compgen -G "$here/corpus/$t/*" >/dev/null; then cp -f "$here/corpus/$t"/* "$corpus/$t/"; fi
 done
 cp -f "$root"/resources/devices/*.json "$corpus/fuzz_device_profile/" 2>/dev/null || true
+cp -f "$root"/resources/protocols/*.json "$corpus/fuzz_protocol/" 2>/dev/null || true
+cp -f "$root"/resources/lessons/*.json "$corpus/fuzz_lessons/" 2>/dev/null || true
+cp -f "$root"/tests/data/imucal/example_cal.json "$corpus/fuzz_calibration/" 2>/dev/null || true
 if [ -d "$data" ]; then
   find "$data" -name '*.bin' -size -2M -exec cp -f {} "$corpus/fuzz_nilspod/" \;
   # Short CSV seeds: the first 4 KiB of every CSV (libFuzzer mutates small inputs best).
@@ -97,6 +102,8 @@ else
 fi
 GIMBALLAB_FUZZ_WRITE_SEED="$corpus/fuzz_session/seed.gimbal" "$build/tests/fuzz/fuzz_session" \
   >/dev/null 2>&1 || echo "fuzz: could not write the session seed; fuzz_session starts empty"
+GIMBALLAB_FUZZ_WRITE_SEED="$corpus/fuzz_broad/seed.hdf5" "$build/tests/fuzz/fuzz_broad" \
+  >/dev/null 2>&1 || echo "fuzz: could not write the BROAD seed; fuzz_broad starts from the committed seeds"
 
 failed=()
 total_runs=0

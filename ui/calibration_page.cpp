@@ -506,7 +506,8 @@ void CalibrationPage::invalidateResult() {
   if (!m_result) return;
   m_result.reset();
   m_verdict->setText(tr("Sections changed since the last computation: <b>Compute</b> again."));
-  m_verdict->setStyleSheet(QStringLiteral("background:#eef1f5; color:#333; border-radius:4px"));
+  m_verdict->setStyleSheet(
+      QStringLiteral("background:palette(alternate-base); color:palette(text); border-radius:4px"));
   if (m_calibrated) {
     m_calibrated.reset();
     const QSignalBlocker block(m_showCal);

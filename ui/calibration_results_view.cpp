@@ -1,9 +1,12 @@
 #include "ui/calibration_results_view.hpp"
 
+#include <QGuiApplication>
+#include <QPalette>
 #include <QStringList>
 #include <cmath>
 
 #include "ui/calibration_display.hpp"
+#include "ui/theme.hpp"
 
 namespace gimballab::ui {
 
@@ -25,11 +28,20 @@ QString graded(const QString& text, Grade g, const QString& tip = {}) {
       .arg(s.bg.name(), s.fg.name(), text, tip.toHtmlEscaped());
 }
 
+/// `html` with its colour names filled in from the theme in force: {muted} for secondary
+/// text, {tablebg} for the background of number tables (readable in light and dark).
+QString themed(QString html) {
+  html.replace(QStringLiteral("{muted}"), Theme::instance()->mutedTextColour().name());
+  html.replace(QStringLiteral("{tablebg}"),
+               QGuiApplication::palette().color(QPalette::AlternateBase).name());
+  return html;
+}
+
 /// The header row of a figures table: the first column left, the others right-aligned with
 /// the padding of the graded cells below them (so that neighbouring headers do not run together).
 QString headerRow(const QStringList& names) {
   QString h = QStringLiteral(
-                  "<table cellspacing='1' cellpadding='0'><tr style='color:#555'>"
+                  "<table cellspacing='1' cellpadding='0'><tr style='color:{muted}'>"
                   "<td style='padding-right:8px'>") +
               names.front() + QStringLiteral("</td>");
   for (qsizetype i = 1; i < names.size(); ++i)
@@ -48,7 +60,7 @@ QString numberCell(const QString& v, const QString& style = {}) {
 
 QString vectorTable(const Eigen::Vector3d& v, int decimals) {
   QString h = QStringLiteral(
-      "<table cellspacing='0' style='font-family:monospace; background:#f4f6f9'><tr>");
+      "<table cellspacing='0' style='font-family:monospace; background:{tablebg}'><tr>");
   for (int k = 0; k < 3; ++k) h += numberCell(fixedText(v(k), decimals));
   return h + QStringLiteral("</tr></table>");
 }
@@ -56,7 +68,7 @@ QString vectorTable(const Eigen::Vector3d& v, int decimals) {
 /// A 3 x 3 matrix, the diagonal in bold.
 QString matrixTable(const Eigen::Matrix3d& m, int decimals) {
   QString h =
-      QStringLiteral("<table cellspacing='0' style='font-family:monospace; background:#f4f6f9'>");
+      QStringLiteral("<table cellspacing='0' style='font-family:monospace; background:{tablebg}'>");
   for (int r = 0; r < 3; ++r) {
     h += QStringLiteral("<tr>");
     for (int k = 0; k < 3; ++k)
@@ -70,7 +82,7 @@ QString matrixTable(const Eigen::Matrix3d& m, int decimals) {
 QString quantityRow(const QString& name, const QString& unit, const QString& value) {
   return QStringLiteral(
              "<tr><td valign='middle' style='padding-right:8px'><b>%1</b><br/><span "
-             "style='color:#666'>%2</span></td>"
+             "style='color:{muted}'>%2</span></td>"
              "<td>%3</td></tr>")
       .arg(name, unit, value);
 }
@@ -79,7 +91,7 @@ QString quantityRow(const QString& name, const QString& unit, const QString& val
 QString modelHtml(const cal::FerrarisResult& res, const QString& ua, const QString& ug) {
   const auto& c = res.info;
   QString h =
-      QStringLiteral("<p style='color:#444'>") +
+      QStringLiteral("<p style='color:{muted}'>") +
       QObject::tr(
           "%1 · %2 Hz · expected turn %3° · g = %4 m/s² · raw units acc %5, gyr %6 → m/s², °/s")
           .arg(QString::fromStdString(std::string(cal::calTypeName(c.cal_type))))
@@ -87,7 +99,7 @@ QString modelHtml(const cal::FerrarisResult& res, const QString& ua, const QStri
           .arg(fixedText(res.expected_angle_deg, 0), fixedText(res.gravity_m_s2, 4), ua, ug) +
       QStringLiteral("</p>");
   h += heading(QObject::tr("Accelerometer")) + QStringLiteral(
-                                                   "<p style='color:#666; margin-top:0'>acc_raw = "
+                                                   "<p style='color:{muted}; margin-top:0'>acc_raw = "
                                                    "K_a R_a acc + b_a</p><table cellspacing='4'>");
   h += quantityRow(QObject::tr("K_a (diag)"), QObject::tr("%1 per m/s²").arg(ua),
                    vectorTable(c.K_a.diagonal(), 4));
@@ -95,7 +107,7 @@ QString modelHtml(const cal::FerrarisResult& res, const QString& ua, const QStri
   h += quantityRow(QObject::tr("b_a"), ua, vectorTable(c.b_a, 3));
   h += QStringLiteral("</table>") + heading(QObject::tr("Gyroscope")) +
        QStringLiteral(
-           "<p style='color:#666; margin-top:0'>gyr_raw = K_g R_g gyr + K_ga acc + b_g</p><table "
+           "<p style='color:{muted}; margin-top:0'>gyr_raw = K_g R_g gyr + K_ga acc + b_g</p><table "
            "cellspacing='4'>");
   h += quantityRow(QObject::tr("K_g (diag)"), QObject::tr("%1 per °/s").arg(ug),
                    vectorTable(c.K_g.diagonal(), 4));
@@ -195,7 +207,7 @@ QString checksHtml(const cal::GradedItem& overall, const cal::GradeLimits& lim) 
                n(100.0 * lim.angle_rel_warn))
           .arg(n(100.0 * lim.angle_rel_fail), n(lim.axis_offset_deg_warn),
                n(lim.axis_offset_deg_fail), n(lim.non_orth_deg_warn), n(lim.non_orth_deg_fail));
-  return h + QStringLiteral("<p style='color:#777'>") + limits.toHtmlEscaped() +
+  return h + QStringLiteral("<p style='color:{muted}'>") + limits.toHtmlEscaped() +
          QStringLiteral("</p>");
 }
 
@@ -210,12 +222,12 @@ void CalibrationResultsView::showResult(const cal::FerrarisResult& r,
                                         const cal::GradeLimits& limits) {
   const QString ua = unitText(r.info.from_acc_unit.value_or("?")).toHtmlEscaped();
   const QString ug = unitText(r.info.from_gyr_unit.value_or("?")).toHtmlEscaped();
-  setHtml(modelHtml(r, ua, ug) + staticsHtml(r, limits, ug) + turnsHtml(r, limits, ug) +
-          nonOrthogonalityHtml(r, limits) + checksHtml(grades.overall, limits));
+  setHtml(themed(modelHtml(r, ua, ug) + staticsHtml(r, limits, ug) + turnsHtml(r, limits, ug) +
+          nonOrthogonalityHtml(r, limits) + checksHtml(grades.overall, limits)));
 }
 
 void CalibrationResultsView::showHint(const QString& html) {
-  setHtml(QStringLiteral("<p style='color:#666'>") + html + QStringLiteral("</p>"));
+  setHtml(themed(QStringLiteral("<p style='color:{muted}'>") + html + QStringLiteral("</p>")));
 }
 
 QString calibrationVerdictHtml(const cal::GradedItem& overall) {

@@ -236,7 +236,11 @@ EvaluationPage::EvaluationPage(QWidget* parent) : QWidget(parent) {
       QMessageBox::information(this, tr("Export report"), tr("Run an evaluation first."));
       return;
     }
-    exportReportDialog(this, evaluationReportInputs(*m_result, "evaluation " + m_result->protocol));
+    // The report shows the intervals chosen on the page, as the CLI's report of `evaluate --ci`.
+    ReportInputs inputs = evaluationReportInputs(*m_result, "evaluation " + m_result->protocol);
+    if (const auto ci = intervalsFor(this, *m_result); ci && !inputs.evaluations.empty())
+      ev::addIntervalsToSummary(inputs.evaluations.front().summary, *ci);
+    exportReportDialog(this, inputs);
   });
   tableButtons->addWidget(reportButton);
   tl->addLayout(tableButtons);

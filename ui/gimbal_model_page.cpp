@@ -1,6 +1,7 @@
 /// \file gimbal_model_page.cpp
 /// The Gimbal page (gimbal_model_page.hpp).
 #include "ui/gimbal_model_page.hpp"
+#include "ui/theme.hpp"
 #include "ui/app_settings.hpp"
 
 #include <QDoubleSpinBox>
@@ -176,7 +177,8 @@ GimbalModelPage::GimbalModelPage(QWidget* parent) : QWidget(parent) {
 
 void GimbalModelPage::setStatus(const QString& text, bool error) {
   m_status->setText(text);
-  m_status->setStyleSheet(error ? QStringLiteral("color: #b00020;") : QString());
+  m_status->setStyleSheet(
+      error ? QStringLiteral("color: %1;").arg(Theme::instance()->statusColour(Theme::Status::Error).name()) : QString());
   if (error) m_error = text;
 }
 

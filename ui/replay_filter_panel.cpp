@@ -16,6 +16,7 @@
 #include <cmath>
 #include <iterator>
 
+#include "ui/theme.hpp"
 #include "core/filters/filter_registry.hpp"
 
 namespace gimballab::ui {
@@ -104,7 +105,7 @@ ReplayFilterPanel::ReplayFilterPanel(QWidget* parent) : QWidget(parent) {
   auto* pl = new QVBoxLayout(m_paramBox);
   m_description = new QLabel(this);
   m_description->setWordWrap(true);
-  m_description->setStyleSheet(QStringLiteral("color:#555"));
+  Theme::instance()->setMuted(m_description);
   pl->addWidget(m_description);
   m_form = new QFormLayout;
   m_form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);

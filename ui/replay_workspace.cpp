@@ -42,6 +42,7 @@
 #include "core/filters/filter_registry.hpp"
 #include "core/gimbal/gimbal_identification.hpp"
 #include "core/io/recording_csv.hpp"
+#include "ui/theme.hpp"
 #include "ui/app_settings.hpp"
 #include "ui/replay_filter_panel.hpp"
 #include "ui/report_export.hpp"
@@ -109,17 +110,19 @@ std::vector<std::pair<double, double>> unscoredRuns(const core::Recording& r) {
   return out;
 }
 
+/// A step's status in the theme's colours (readable in light and dark).
 QColor statusColour(core::session::StepStatus s) {
   using core::session::StepStatus;
+  const Theme* theme = Theme::instance();
   switch (s) {
     case StepStatus::kDone:
-      return QColor(30, 130, 60);
+      return theme->statusColour(Theme::Status::Ok);
     case StepStatus::kSkipped:
-      return QColor(190, 110, 0);
+      return theme->statusColour(Theme::Status::Warning);
     case StepStatus::kRedo:
-      return QColor(180, 40, 40);
+      return theme->statusColour(Theme::Status::Error);
     default:
-      return QColor(90, 90, 90);
+      return theme->mutedTextColour();
   }
 }
 }  // namespace
@@ -305,7 +308,7 @@ void ReplayWorkspace::buildUi() {
   connect(fromFile, &QPushButton::clicked, this, &ReplayWorkspace::chooseCalibrationFile);
   m_calStatus = new QLabel(tr("none"), calBox);
   m_calStatus->setWordWrap(true);
-  m_calStatus->setStyleSheet(QStringLiteral("color:#555"));
+  Theme::instance()->setMuted(m_calStatus);
   cl->addWidget(m_calApply, 0, 0);
   cl->addWidget(fromStore, 0, 1);
   cl->addWidget(fromFile, 0, 2);
@@ -338,7 +341,7 @@ void ReplayWorkspace::buildUi() {
          "those of this gimbal instead of the ideal one"));
   connect(gimbalButton, &QPushButton::clicked, this, &ReplayWorkspace::chooseGimbalFile);
   m_gimbalStatus = new QLabel(tr("expected poses: ideal gimbal"), m_sessionTab);
-  m_gimbalStatus->setStyleSheet(QStringLiteral("color:#555"));
+  Theme::instance()->setMuted(m_gimbalStatus);
   gimbalRow->addWidget(gimbalButton);
   gimbalRow->addWidget(m_gimbalStatus, 1);
   sl->addLayout(gimbalRow);
@@ -490,10 +493,10 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
   m_tuning->setRecording(m_original, m_session ? m_session->protocol_name : std::string());
   // The summary.
   const core::Recording& r = *m_work;
-  auto row = [](const QString& k, const QString& v) {
-    return QStringLiteral(
-               "<tr><td style='color:#555; padding-right:10px'>%1</td><td><b>%2</b></td></tr>")
-        .arg(k, v.toHtmlEscaped());
+  const QString muted = Theme::instance()->mutedTextColour().name();
+  auto row = [&muted](const QString& k, const QString& v) {
+    return QStringLiteral("<tr><td style='color:%1; padding-right:10px'>%2</td><td><b>%3</b></td></tr>")
+        .arg(muted, k, v.toHtmlEscaped());
   };
   QString html = QStringLiteral("<table>");
   html += row(tr("File"), QFileInfo(QString::fromStdString(r.source_path)).fileName());
@@ -511,10 +514,12 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
   }
   html += QStringLiteral("</table>");
   for (const QString& p : problems)
-    html += QStringLiteral("<p style='color:#a33'>%1</p>").arg(p.toHtmlEscaped());
+    html += QStringLiteral("<p style='color:%1'>%2</p>")
+                .arg(Theme::instance()->statusColour(Theme::Status::Error).name(), p.toHtmlEscaped());
   for (const auto& w : r.warnings)
-    html += QStringLiteral("<p style='color:#a60'>%1</p>")
-                .arg(QString::fromStdString(w.message).toHtmlEscaped());
+    html += QStringLiteral("<p style='color:%1'>%2</p>")
+                .arg(Theme::instance()->statusColour(Theme::Status::Warning).name(),
+                     QString::fromStdString(w.message).toHtmlEscaped());
   m_info->setText(html);
   m_side->setTabEnabled(m_side->indexOf(m_sessionTab), m_session != nullptr);
   m_status = problems.join(QLatin1Char('\n'));
@@ -603,7 +608,7 @@ void ReplayWorkspace::rebuildSessionPanel() {
     const int row = static_cast<int>(i);
     const auto put = [&](int col, const QString& text) {
       auto* item = new QTableWidgetItem(text);
-      item->setForeground(col == 2 ? statusColour(r.status) : QColor(Qt::black));
+      if (col == 2) item->setForeground(statusColour(r.status));  // others: the palette's text
       m_steps->setItem(row, col, item);
     };
     put(0, QString::fromStdString(r.id));
@@ -974,7 +979,8 @@ void ReplayWorkspace::updateCursorViews() {
   const double t = m_work ? m_clock.cursor() : kNaN;
   for (auto* p : plots()) p->setCursor(t);
   if (!m_work) {
-    m_timeLabel->setText(tr("<span style='color:#777'>no recording</span>"));
+    m_timeLabel->setText(tr("<span style='color:%1'>no recording</span>")
+                             .arg(Theme::instance()->mutedTextColour().name()));
     return;
   }
   QString step;

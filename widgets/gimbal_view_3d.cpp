@@ -443,9 +443,12 @@ void GimbalView3D::updatePoses() {
   auto place = vtkSmartPointer<vtkTransform>::New();
   place->Translate(corner.x(), corner.y(), corner.z());
   p.earth->SetUserTransform(place);
-  p.legend->SetInput(gimbal ? "sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes"
+  // The legend names the joint axes only while they are drawn (setShowJointAxes).
+  p.legend->SetInput(gimbal ? (m_showAxes ? "sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes"
+                                          : "sensor axes:  X_S red   Y_S green   Z_S blue")
                      : turntable
-                         ? "sensor axes:  X_S red   Y_S green   Z_S blue   (faces +X, +Y, +Z)    line: turntable axis"
+                         ? (m_showAxes ? "sensor axes:  X_S red   Y_S green   Z_S blue   (faces +X, +Y, +Z)    line: turntable axis"
+                                       : "sensor axes:  X_S red   Y_S green   Z_S blue   (faces +X, +Y, +Z)")
                          : "sensor axes:  X_S red   Y_S green   Z_S blue   (coloured faces of the cube: +X, +Y, +Z)");
   for (auto& a : p.bearingRing) setPose(a, poses.yoke_E);
   for (auto& a : p.yoke) setPose(a, poses.yoke_E);

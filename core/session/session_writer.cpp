@@ -45,12 +45,15 @@ std::string joined(const std::vector<std::string>& items) {
   return s;
 }
 
-Result<void> checkMeta(const SessionMeta& meta) {
+/// Metadata a session file cannot hold: Usage errors (the caller's mistake) naming the field.
+Result<void> checkMeta(const std::string& path, const SessionMeta& meta) {
   if (!std::isfinite(meta.rate_hz) || meta.rate_hz < 0.0)
-    return fail("rate_hz must be finite and >= 0, got " + std::to_string(meta.rate_hz));
-  if (meta.units.acc.empty() || meta.units.gyr.empty()) return fail("units must not be empty");
+    return fail(ErrorKind::Usage, "rate_hz must be finite and >= 0, got " + std::to_string(meta.rate_hz),
+                {path, std::nullopt, "rate_hz"});
+  if (meta.units.acc.empty() || meta.units.gyr.empty())
+    return fail(ErrorKind::Usage, "units must not be empty", {path, std::nullopt, "units"});
   for (const auto& [key, value] : meta.values)
-    if (key.empty()) return fail("a metadata key is empty");
+    if (key.empty()) return fail(ErrorKind::Usage, "a metadata key is empty", {path, std::nullopt, "values"});
   return {};
 }
 
@@ -291,7 +294,8 @@ Result<SessionWriter> SessionWriter::create(const std::string& path, SessionMeta
   const std::string op = path + ": create session";
   if (auto problems = params.validate(); !problems.empty())
     return fail(op + ": invalid writer parameters: " + joined(problems));
-  if (auto ok = checkMeta(meta); !ok) return fail(op + ": " + ok.error().message);
+  if (auto ok = checkMeta(path, meta); !ok)
+    return fail(ok.error().kind, op + ": " + ok.error().message, ok.error().where);
   if (meta.created_utc.empty()) meta.created_utc = utcNowIso();
 
   // Exclusive creation: never overwrite an existing session.

@@ -43,7 +43,8 @@ export CCACHE_BASEDIR="$root"
 start=$(date +%s)
 mkdir -p "$build"
 if ! cmake -S "$root" -B "$build" -G Ninja -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIMBALLAB_GUI=OFF -DGIMBALLAB_BENCH=OFF -DGIMBALLAB_FUZZ=ON \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" -DGIMBALLAB_GUI=OFF -DGIMBALLAB_BENCH=OFF -DGIMBALLAB_FUZZ=ON \
     -DGIMBALLAB_WERROR=OFF -DCMAKE_CXX_FLAGS="$flags" >"$build/configure.log" 2>&1; then
   cat "$build/configure.log"
   echo "fuzz: FAILED: configure (see $build/configure.log)"

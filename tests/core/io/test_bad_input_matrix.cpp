@@ -85,6 +85,40 @@ void* operator new(std::size_t n) { return countedAlloc(n); }
 void* operator new[](std::size_t n) { return countedAlloc(n); }
 void* operator new(std::size_t n, std::align_val_t a) { return countedAlignedAlloc(n, static_cast<std::size_t>(a)); }
 void* operator new[](std::size_t n, std::align_val_t a) { return countedAlignedAlloc(n, static_cast<std::size_t>(a)); }
+// The nothrow forms too (std::get_temporary_buffer, used by std::stable_sort, takes one): every
+// allocation that the replaced deletes free must come from the counting allocator.
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return countedAlloc(n);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return countedAlloc(n);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  try {
+    return countedAlignedAlloc(n, static_cast<std::size_t>(a));
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  try {
+    return countedAlignedAlloc(n, static_cast<std::size_t>(a));
+  } catch (...) {
+    return nullptr;
+  }
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept { countedFree(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { countedFree(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { countedFree(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { countedFree(p); }
 void operator delete(void* p) noexcept { countedFree(p); }
 void operator delete[](void* p) noexcept { countedFree(p); }
 void operator delete(void* p, std::size_t) noexcept { countedFree(p); }
@@ -846,6 +880,9 @@ TEST(BadInputMatrix, SessionFiles) {
     auto ok = writeSession(path, 600, rate);
     if (!ok) {  // refused by the writer (a negative rate): no such file can exist
       EXPECT_NE(ok.error().message.find("rate_hz"), std::string::npos) << ok.error().message;
+      EXPECT_EQ(ok.error().kind, ErrorKind::Usage) << ok.error().message;
+      EXPECT_EQ(ok.error().where.field, "rate_hz");
+      EXPECT_EQ(ok.error().where.file, path);
       tallies()["session"].cases++;
       continue;
     }

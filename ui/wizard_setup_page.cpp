@@ -253,8 +253,21 @@ void WizardSetupPage::updateSourceFields() {
   m_form->setRowVisible(m_profile, device);
   m_form->setRowVisible(m_udpPort, k == gd::SourceKind::Udp);
   m_form->setRowVisible(m_replayFile, k == gd::SourceKind::Replay);
-  m_form->setRowVisible(m_bleRow, k == gd::SourceKind::Ble);
-  m_form->setRowVisible(m_bleStatus, k == gd::SourceKind::Ble);
+  // A sensor that records internally can have its logging started and stopped over Bluetooth LE too.
+  const bool ble = k == gd::SourceKind::Ble || k == gd::SourceKind::Internal;
+  m_form->setRowVisible(m_bleRow, ble);
+  m_form->setRowVisible(m_bleStatus, ble);
+  const QString bleTip =
+      k == gd::SourceKind::Internal
+          ? tr("The session starts and stops the sensor's logging over Bluetooth LE. Leave the address empty "
+               "to start and stop the recording on the sensor by hand.")
+          : tr("The sensor's Bluetooth LE address; its samples are streamed live.");
+  if (auto* label = m_form->labelForField(m_bleRow)) label->setToolTip(bleTip);
+  m_bleAddress->lineEdit()->setPlaceholderText(
+      k == gd::SourceKind::Internal ? tr("empty: the recording is started on the sensor by hand")
+                                    : tr("the sensor's address, e.g. C4:9E:8A:12:6F:13"));
+  m_bleRow->setToolTip(bleTip);
+  m_bleAddress->setToolTip(bleTip);
 }
 
 void WizardSetupPage::reloadCalibrations() {
@@ -284,8 +297,9 @@ gd::GuidedSessionSetup WizardSetupPage::setup() const {
   s.source.baud = m_baud->value();
   s.source.udp_port = m_udpPort->value();
   s.source.replay_file = m_replayFile->text().trimmed().toStdString();
-  {
-    // A listed sensor carries its address as data; a typed one is the text.
+  if (s.source.kind == gd::SourceKind::Ble || s.source.kind == gd::SourceKind::Internal) {
+    // Only the kinds that show the address get it. A listed sensor carries its address as data; a
+    // typed one is the text.
     const int i = m_bleAddress->currentIndex();
     const QString listed = i >= 0 && m_bleAddress->itemText(i) == m_bleAddress->currentText() ? m_bleAddress->itemData(i).toString() : QString();
     s.source.ble_address = (listed.isEmpty() ? m_bleAddress->currentText() : listed).trimmed().toStdString();

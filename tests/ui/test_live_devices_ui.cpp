@@ -10,6 +10,7 @@
 #include <QComboBox>
 #include <QDir>
 #include <QFile>
+#include <QLineEdit>
 #include <QStandardPaths>
 #include <QTemporaryDir>
 #include <QUdpSocket>
@@ -138,6 +139,42 @@ class TestLiveDevicesUi : public QObject {
     page.setSource(s);
     QVERIFY2(page.serialPortHint().contains(QStringLiteral("\"dialout\" group")), qPrintable(page.serialPortHint()));
     QVERIFY2(page.serialPortHint().contains(QStringLiteral("sudo usermod -aG dialout $USER")), qPrintable(page.serialPortHint()));
+  }
+
+  void setupPagePassesTheBluetoothAddressOnlyWhereItIsShown() {
+    WizardSetupPage page;
+    page.resize(1200, 900);
+    page.show();
+    QComboBox* address = nullptr;
+    for (auto* cb : page.findChildren<QComboBox*>())
+      if (cb->isEditable() && cb->lineEdit()->placeholderText().contains(QStringLiteral("C4:9E"))) address = cb;
+    QVERIFY(address != nullptr);
+    core::guided::SourceSettings s;
+    s.kind = core::guided::SourceKind::Ble;
+    s.ble_address = "C4:9E:8A:12:6F:13";
+    page.setSource(s);
+    QVERIFY(address->isVisible());
+    QCOMPARE(QString::fromStdString(page.setup().source.ble_address), QStringLiteral("C4:9E:8A:12:6F:13"));
+    // "Sensor records internally" shows the address too: the session starts the sensor's logging.
+    s.kind = core::guided::SourceKind::Internal;
+    page.setSource(s);
+    QVERIFY(address->isVisible());
+    QVERIFY2(address->toolTip().contains(QStringLiteral("empty")), qPrintable(address->toolTip()));
+    QCOMPARE(QString::fromStdString(page.setup().source.ble_address), QStringLiteral("C4:9E:8A:12:6F:13"));
+    maybeScreenshot(page, QStringLiteral("wizard_setup_internal_ble.png"));
+    // Cleared, the operator starts the recording by hand.
+    address->setEditText(QString());
+    QVERIFY(page.setup().source.ble_address.empty());
+    QVERIFY2(address->lineEdit()->placeholderText().contains(QStringLiteral("by hand")),
+             qPrintable(address->lineEdit()->placeholderText()));
+    maybeScreenshot(page, QStringLiteral("wizard_setup_internal_by_hand.png"));
+    // A source that hides the field never gets the address typed earlier.
+    address->setEditText(QStringLiteral("C4:9E:8A:12:6F:13"));
+    s.kind = core::guided::SourceKind::Simulator;
+    s.ble_address.clear();
+    page.setSource(s);
+    QVERIFY(!address->isVisible());
+    QVERIFY(page.setup().source.ble_address.empty());
   }
 };
 

@@ -120,7 +120,9 @@ struct GuidedSession::Impl {
 void GuidedSession::Impl::noteLogging(const std::string& state, const std::string& text) {
   if (!writer) return;
   if (auto r = writer->setValue("sensor_logging", state); !r) say("Session value not stored: " + r.error().message, true);
-  (void)writer->addNote(text);
+  // Started and stopped as planned are events; a lost link, a refusal or a failed stop warn.
+  const bool planned = state == "started" || state == "stopped" || state == "cancelled";
+  (void)writer->addNote(text, std::nullopt, planned ? ses::NoteKind::kEvent : ses::NoteKind::kWarning);
 }
 
 void GuidedSession::Impl::pollLogging() {
@@ -330,7 +332,7 @@ Result<GuidedSession> GuidedSession::resume(const std::string& path, double now_
     impl->timed = std::make_unique<proto::TimedStepLog>(
         proto::rebuildTimedStepLog(*p, impl->repetitions(), *started, logged));
     if (!impl->timed->finished()) impl->timed->redo(now_s);  // the interrupted step starts over
-    (void)impl->writer->addNote("session resumed");
+    (void)impl->writer->addNote("session resumed", std::nullopt, ses::NoteKind::kEvent);
     if (!impl->timed->finished() && !setup->source.ble_address.empty()) {
       // The sensor may still record (the app was closed or crashed): keep its recording, or
       // start a new one. A sensor out of reach does not stop the resume.
@@ -371,7 +373,8 @@ Result<GuidedSession> GuidedSession::resume(const std::string& path, double now_
   if (s.m->rec.rate_hz <= 0.0) s.m->rec.rate_hz = meta.rate_hz;
   s.m->resumed = s.m->rec.n();
   (void)s.m->writer->addNote("session resumed",
-                             s.m->rec.n() > 0 ? std::optional<double>(s.m->rec.t_s.back()) : std::nullopt);
+                             s.m->rec.n() > 0 ? std::optional<double>(s.m->rec.t_s.back()) : std::nullopt,
+                             ses::NoteKind::kEvent);
   s.m->say("Session resumed at " + s.m->engine->progress().text, false);
   return s;
 }
@@ -596,7 +599,7 @@ Result<void> GuidedSession::importRecording(const Recording& rec, const std::str
       r.note = "aligned to the imported recording" + (mk.note.empty() ? std::string() : ": " + mk.note);
       if (auto w = m->writer->logStep(r); !w) m->say(w.error().message, true);
     }
-    (void)m->writer->addNote(m->alignmentText);
+    (void)m->writer->addNote(m->alignmentText, std::nullopt, ses::NoteKind::kEvent);
   }
   m->imported = true;
   m->stepsChanged = true;
@@ -619,7 +622,8 @@ void GuidedSession::cancel(const std::string& reason) {
   if (m->done) return;
   m->stopLogging("session cancelled");
   if (m->writer) {
-    (void)m->writer->addNote("session cancelled" + (reason.empty() ? std::string() : ": " + reason));
+    (void)m->writer->addNote("session cancelled" + (reason.empty() ? std::string() : ": " + reason), std::nullopt,
+                             ses::NoteKind::kEvent);
     m->writer.reset();
   }
   m->say("Session cancelled; it can be resumed from its file.", false);
@@ -846,7 +850,9 @@ GuidedResult GuidedSession::finish() {
       (void)m->writer->setValue("timing_jitter_s", numberText(t.jitter_s()));
       for (const auto& w : out.warnings) {
         (void)m->writer->setValue(w.kind == WarningKind::Timing ? "rate_warning" : "drop_warning", w.message);
-        (void)m->writer->addNote("warning (" + std::string(toString(w.kind)) + "): " + w.message);
+        // The rate and the lost samples of the whole session: warnings, not a single gap.
+        (void)m->writer->addNote("warning (" + std::string(toString(w.kind)) + "): " + w.message, std::nullopt,
+                                 ses::NoteKind::kWarning);
       }
     }
     for (const auto& w : out.warnings) m->say(w.message, true);

@@ -43,7 +43,8 @@ Result<void> logEngineEvents(session::SessionWriter& writer, const SessionEngine
       continue;
     }
     const std::string text = "[" + std::string(toString(e.kind)) + "] " + e.message;
-    if (auto ok = writer.addNote(text, e.t_s); !ok)
+    const auto kind = e.kind == EngineEventKind::HoldRestarted ? session::NoteKind::kHold : session::NoteKind::kEvent;
+    if (auto ok = writer.addNote(text, e.t_s, kind); !ok)
       return fail("step log, step '" + e.step_id + "': " + ok.error().message);
   }
   return {};

@@ -152,7 +152,17 @@ TEST(GuidedSession, KilledHalfWayAndResumedFinishesWithTheSameResult) {
   EXPECT_EQ(rec->n(), stream.produced());
   for (std::size_t i = 1; i < rec->n(); ++i) ASSERT_GT(rec->t_s[i], rec->t_s[i - 1]) << i;
   bool noted = false;
-  for (const auto& n : reader->notes()) noted |= n.text == "session resumed";
+  for (const auto& n : reader->notes()) {
+    if (n.text == "session resumed") {
+      noted = true;
+      EXPECT_EQ(n.kind, session::NoteKind::kEvent);
+    }
+    // The engine's events ("[rotation_started] ...") are events; nothing here is an operator's note.
+    EXPECT_NE(n.kind, session::NoteKind::kNote) << n.text;
+    if (n.text.starts_with("[") && !n.text.starts_with("[hold_restarted]")) {
+      EXPECT_EQ(n.kind, session::NoteKind::kEvent) << n.text;
+    }
+  }
   EXPECT_TRUE(noted);
   // A closed session cannot be resumed again.
   auto closed = GuidedSession::resume(path, kClock0);

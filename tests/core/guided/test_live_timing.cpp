@@ -327,6 +327,14 @@ TEST(LiveTiming, RateWarningAndRealRateAreStoredInTheSession) {
   EXPECT_EQ(values.at("dropped_samples"), "0");
   ASSERT_TRUE(values.count("rate_warning"));
   EXPECT_EQ(values.at("rate_warning"), run.result.warnings[0].message);
+  // Also a note of kind "warning".
+  std::size_t warned = 0;
+  for (const auto& n : reader->notes())
+    if (n.text.starts_with("warning (timing)")) {
+      ++warned;
+      EXPECT_EQ(n.kind, session::NoteKind::kWarning) << n.text;
+    }
+  EXPECT_EQ(warned, 1u);
 
   // `gimballab-cli info` on the session reports the real rate and the typed warning.
   const char* cli = std::getenv("GIMBALLAB_CLI");

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "core/guided/guided_session.hpp"
 #include "core/guided/sensor_logging.hpp"
@@ -124,6 +125,14 @@ std::string storedValue(const std::string& path, const std::string& key) {
   return it == r->meta().values.end() ? std::string() : it->second;
 }
 
+/// The kind of the session's newest note (the recording's last change), or nullopt.
+std::optional<session::NoteKind> lastNoteKind(const std::string& path) {
+  auto r = session::SessionReader::open(path);
+  EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().message);
+  if (!r || r->notes().empty()) return std::nullopt;
+  return r->notes().back().kind;
+}
+
 std::size_t sessionFiles(const TempDir& dir) {
   std::size_t n = 0;
   std::error_code ec;
@@ -230,6 +239,7 @@ TEST(SensorLogging, LinkLostForAWhileAlarmsOnceAndTheRecordingIsStoppedAfterReco
       << alarm;
   EXPECT_EQ(s->sensorLogging()->state(), SensorLogging::State::Lost);
   EXPECT_EQ(storedValue(s->path(), "sensor_logging"), "lost");
+  EXPECT_EQ(lastNoteKind(s->path()), session::NoteKind::kWarning);
   (void)s->tick(f.log[3].shown_s + 0.1);
   EXPECT_TRUE(allMessages(*s, true).empty()) << "the loss is told once";
   EXPECT_EQ(peer->state(), ble::OperationState::Logging);  // the sensor itself carries on
@@ -256,6 +266,7 @@ TEST(SensorLogging, SensorGoneForGoodAsksToStopItByHand) {
   EXPECT_EQ(peer->commands(), std::vector<ble::Bytes>{kStart});
   EXPECT_EQ(peer->state(), ble::OperationState::Logging);
   EXPECT_EQ(storedValue(s->path(), "sensor_logging"), "stop_failed");
+  EXPECT_EQ(lastNoteKind(s->path()), session::NoteKind::kWarning);
   // The import still works: the steps are in the file the operator copies.
   Recording rec = f.truth.recording;
   rec.first_sample_unix_s = kClock0;
@@ -277,6 +288,7 @@ TEST(SensorLogging, FlashFullDuringTheSessionIsAnAlarmAndNoStopIsSent) {
             std::string::npos)
       << alarm;
   EXPECT_EQ(storedValue(s->path(), "sensor_logging"), "failed");
+  EXPECT_EQ(lastNoteKind(s->path()), session::NoteKind::kWarning);
   confirm(*s, 2, f.log.size());
   EXPECT_EQ(peer->commands(), std::vector<ble::Bytes>{kStart});
 }
@@ -295,6 +307,7 @@ TEST(SensorLogging, CancelStopsTheRecordingAndAResumeStartsANewOne) {
   EXPECT_EQ(peer->state(), ble::OperationState::Idle);
   EXPECT_NE(allMessages(*s).find("stopped over Bluetooth (session cancelled)"), std::string::npos);
   EXPECT_EQ(storedValue(path, "sensor_logging"), "cancelled");
+  EXPECT_EQ(lastNoteKind(path), session::NoteKind::kEvent);  // "session cancelled", after the stop (an event too)
 
   auto again = GuidedSession::resume(path, f.log[4].shown_s);
   ASSERT_TRUE(again.has_value()) << again.error().message;

@@ -319,6 +319,30 @@ TEST(SessionEngine, MovementDuringAHoldRestartsTheCountdown) {
   ASSERT_EQ(engine.marker(0)->status, EngineStepStatus::Done) << allMessages(engine);
   EXPECT_GE(*engine.marker(0)->start, bumpEnd - 30);  // the new hold starts after the bump
   EXPECT_EQ(engine.progress().step, 1u);
+  // In the session file the restart is a note of kind "hold" (other events are "event": see
+  // EventsGoIntoTheSessionStepLog).
+  const std::string path = (std::filesystem::temp_directory_path() / ("engine_hold_" + std::to_string(::getpid()) + ".gimbal")).string();
+  std::filesystem::remove(path);
+  session::SessionMeta meta;
+  meta.protocol = p.name;
+  meta.rate_hz = 204.8;
+  {
+    auto writer = session::SessionWriter::create(path, meta);
+    ASSERT_TRUE(writer.has_value()) << writer.error().message;
+    ASSERT_TRUE(logEngineEvents(*writer, engine, engine.events()).has_value());
+    ASSERT_TRUE(writer->close());
+  }
+  auto reader = session::SessionReader::open(path);
+  ASSERT_TRUE(reader.has_value()) << reader.error().message;
+  std::size_t holds = 0;
+  for (const auto& n : reader->notes()) {
+    const bool hold = n.text.starts_with("[hold_restarted]");
+    EXPECT_EQ(n.kind, hold ? session::NoteKind::kHold : session::NoteKind::kEvent) << n.text;
+    holds += hold;
+  }
+  EXPECT_EQ(holds, countEvents(engine, EngineEventKind::HoldRestarted));
+  EXPECT_GE(holds, 1u);
+  std::filesystem::remove(path);
 }
 
 TEST(SessionEngine, WrongPoseNamesTheAxisUpAndTheDial) {
@@ -601,6 +625,7 @@ TEST(SessionEngine, EventsGoIntoTheSessionStepLog) {
     EXPECT_EQ(*last->end_sample, *engine.marker(i)->end) << p.steps[i].id;
   }
   EXPECT_FALSE(reader->notes().empty());  // rotation_started, span_final, finished
+  for (const auto& n : reader->notes()) EXPECT_EQ(n.kind, session::NoteKind::kEvent) << n.text;
   std::filesystem::remove(path);
 }
 

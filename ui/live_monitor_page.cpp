@@ -303,7 +303,7 @@ bool LiveMonitorPage::addMarker(const QString& text) {
   // At the device time of the last sample recorded (0 before any).
   std::optional<double> at;
   if (m_lastT) at = *m_lastT;
-  if (auto r = m_writer->addNote(t.toStdString(), at); !r) {
+  if (auto r = m_writer->addNote(t.toStdString(), at, core::session::NoteKind::kMarker); !r) {
     fail(tr("Marker not stored: %1").arg(q(r.error().message)));
     return false;
   }

@@ -74,7 +74,10 @@ class TestLiveMonitor : public QObject {
     QCOMPARE(reader->sampleCount().value(), page.samplesRecorded());
     std::vector<std::pair<std::string, double>> marks;
     for (const auto& n : reader->notes())
-      if (n.t_s) marks.emplace_back(n.text, *n.t_s);
+      if (n.t_s) {
+        marks.emplace_back(n.text, *n.t_s);
+        QVERIFY(n.kind == core::session::NoteKind::kMarker);  // the operator's markers
+      }
     QCOMPARE(static_cast<int>(marks.size()), 2);
     QCOMPARE(QString::fromStdString(marks[0].first), QStringLiteral("first hold"));
     QVERIFY(marks[1].second > marks[0].second);

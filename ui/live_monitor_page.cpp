@@ -3,6 +3,7 @@
 #include <QComboBox>
 #include <QDateTime>
 #include <QDir>
+#include <QFileInfo>
 #include <QFormLayout>
 #include <QHBoxLayout>
 #include <QLabel>
@@ -19,6 +20,7 @@
 #include "core/guided/source_factory.hpp"
 #include "core/protocols/protocol.hpp"
 #include "core/session/session_writer.hpp"
+#include "ui/app_settings.hpp"
 #include "ui/stream_source.hpp"
 #include "widgets/time_series_plot.hpp"
 
@@ -29,6 +31,8 @@ namespace gd = core::guided;
 QString q(const std::string& s) { return QString::fromStdString(s); }
 constexpr double kWindow_s = 10.0;     // plots show the last 10 s
 constexpr double kDegPerRad = 57.29577951308232;
+/// The page's remembered choices (settings::pageValue): the last source and device profile.
+const QString kPage = QStringLiteral("monitor");
 }  // namespace
 
 LiveMonitorPage::LiveMonitorPage(QWidget* parent) : QWidget(parent) {
@@ -101,7 +105,10 @@ LiveMonitorPage::LiveMonitorPage(QWidget* parent) : QWidget(parent) {
     else
       connectSource(m_spec->currentText());
   });
-  connect(m_profile, &QComboBox::currentIndexChanged, this, [this] { m_profilePath = m_profile->currentData().toString(); });
+  connect(m_profile, &QComboBox::currentIndexChanged, this, [this] {
+    m_profilePath = m_profile->currentData().toString();
+    settings::setPageValue(kPage, QStringLiteral("profile"), m_profilePath);
+  });
   connect(m_record, &QPushButton::clicked, this, [this] {
     if (recording())
       stopRecording();
@@ -113,6 +120,13 @@ LiveMonitorPage::LiveMonitorPage(QWidget* parent) : QWidget(parent) {
   connect(m_openReplay, &QPushButton::clicked, this, [this] {
     if (!m_lastPath.isEmpty()) emit openInReplay(m_lastPath);
   });
+  // The last source and profile of an earlier page; a profile file that is gone (or no longer
+  // listed) leaves the generic one.
+  if (const QString spec = settings::pageValue(kPage, QStringLiteral("source")).toString(); !spec.isEmpty())
+    m_spec->setEditText(spec);
+  if (const QString profile = settings::pageValue(kPage, QStringLiteral("profile")).toString();
+      !profile.isEmpty() && QFileInfo::exists(profile) && m_profile->findData(profile) >= 0)
+    setDeviceProfile(profile);
   updateButtons();
 }
 
@@ -178,6 +192,7 @@ bool LiveMonitorPage::connectSource(const QString& specText) {
   }
   m_specText = specText.trimmed();
   m_spec->setEditText(m_specText);
+  settings::setPageValue(kPage, QStringLiteral("source"), m_specText);
   m_stats = core::io::StreamStatistics();
   m_filter.reset();
   m_lastT.reset();

@@ -1,10 +1,14 @@
 // The live monitor page: a simulated source and a UDP device, the plots and the 3D view
 // redrawn at most 30 times a second, the device clock's statistics (a 102.4 Hz device behind a
 // 100 Hz profile warns), the VQF orientation, and a recording with markers that a session
-// reader reads back and that the page offers to open in the replay workspace.
+// reader reads back and that the page offers to open in the replay workspace; a new page
+// restores the last source and device profile.
 #include <QDir>
 #include <QElapsedTimer>
+#include <QComboBox>
+#include <QFile>
 #include <QPushButton>
+#include <QSettings>
 #include <QSignalSpy>
 #include <QStandardPaths>
 #include <QTemporaryDir>
@@ -12,8 +16,10 @@
 #include <QtTest>
 #include <cmath>
 
+#include "core/guided/source_factory.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/session/session_reader.hpp"
+#include "ui/app_settings.hpp"
 #include "ui/live_monitor_page.hpp"
 
 using gimballab::ui::LiveMonitorPage;
@@ -29,7 +35,9 @@ void maybeScreenshot(QWidget& w, const QString& name) {
 class TestLiveMonitor : public QObject {
   Q_OBJECT
  private slots:
+  // The page remembers its source and profile: in Qt's test folder, emptied before each test.
   void initTestCase() { QStandardPaths::setTestModeEnabled(true); }
+  void init() { QSettings().clear(); }
 
   void simulatorRecordsASessionWithMarkersThatReplays() {
     QTemporaryDir dir;
@@ -127,6 +135,50 @@ class TestLiveMonitor : public QObject {
     QVERIFY(st.rateWarning().has_value());
     QTest::qWait(80);
     maybeScreenshot(page, QStringLiteral("live_monitor_udp_warning.png"));
+  }
+
+  void aNewPageRestoresTheLastSourceAndProfileButNotAGoneProfile() {
+    const auto profiles = core::guided::listDeviceProfiles();
+    QString profile;
+    for (const auto& e : profiles)
+      if (e.problem.empty()) profile = QString::fromStdString(e.path);
+    QVERIFY2(!profile.isEmpty(), "no bundled device profile (GIMBALLAB_RESOURCES)");
+    const auto combos = [](LiveMonitorPage& p) {
+      QComboBox *spec = nullptr, *prof = nullptr;
+      for (auto* cb : p.findChildren<QComboBox*>()) (cb->isEditable() ? spec : prof) = cb;
+      return std::pair{spec, prof};
+    };
+    QUdpSocket probe;
+    QVERIFY(probe.bind(QHostAddress::LocalHost, 0));
+    const QString spec = QStringLiteral("udp:%1").arg(probe.localPort());
+    probe.close();
+    {
+      LiveMonitorPage fresh;
+      auto [s, p] = combos(fresh);
+      QVERIFY(s && p);
+      QCOMPARE(s->currentText(), QStringLiteral("simulator"));  // nothing remembered yet
+      QCOMPARE(p->currentData().toString(), QString());
+      const int i = p->findData(profile);
+      QVERIFY(i > 0);
+      p->setCurrentIndex(i);
+      QVERIFY2(fresh.connectSource(spec), qPrintable(fresh.lastError()));
+      fresh.disconnectSource();
+    }
+    {
+      LiveMonitorPage again;
+      auto [s, p] = combos(again);
+      QCOMPARE(s->currentText(), spec);
+      QCOMPARE(p->currentData().toString(), profile);
+    }
+    // A remembered profile whose file is gone leaves the generic one.
+    QTemporaryDir dir;
+    const QString gone = dir.filePath(QStringLiteral("gone.json"));
+    QVERIFY(!QFile::exists(gone));
+    gimballab::ui::settings::setPageValue(QStringLiteral("monitor"), QStringLiteral("profile"), gone);
+    LiveMonitorPage third;
+    auto [s, p] = combos(third);
+    QCOMPARE(s->currentText(), spec);
+    QCOMPARE(p->currentData().toString(), QString());
   }
 };
 

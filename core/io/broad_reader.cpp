@@ -34,6 +34,43 @@ void silenceHdf5() {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
 
+/// A corrupt file can also claim an element type or a chunk far larger than its data; HDF5
+/// then allocates that much while reading. Refuses a stored element over 16 bytes and a chunk
+/// over `bound` bytes.
+Result<void> checkStorage(hid_t ds, const char* name, double bound, const std::string& path,
+                          double points) {
+  Handle type(H5Dget_type(ds), H5Tclose);
+  const std::size_t element = type.ok() ? H5Tget_size(type.get()) : 0;
+  if (element == 0 || element > 16)
+    return fail(ErrorKind::Format,
+                path + ": dataset '" + std::string(name) + "' has an element size of " + std::to_string(element) +
+                    " bytes",
+                {path, std::nullopt, name});
+  Handle plist(H5Dget_create_plist(ds), H5Pclose);
+  const H5D_layout_t layout = plist.ok() ? H5Pget_layout(plist.get()) : H5D_LAYOUT_ERROR;
+  // Contiguous and compact data are stored whole: less than the extent needs is a damaged
+  // dataset (HDF5 would read past what it holds).
+  if ((layout == H5D_CONTIGUOUS || layout == H5D_COMPACT) &&
+      static_cast<double>(H5Dget_storage_size(ds)) < points * static_cast<double>(element))
+    return fail(ErrorKind::Format,
+                path + ": dataset '" + std::string(name) + "' stores less data than its size claims",
+                {path, std::nullopt, name});
+  if (layout == H5D_LAYOUT_ERROR)
+    return fail(ErrorKind::Format, path + ": dataset '" + std::string(name) + "' has no readable layout",
+                {path, std::nullopt, name});
+  if (layout == H5D_CHUNKED) {
+    hsize_t chunk[H5S_MAX_RANK] = {};
+    const int n = H5Pget_chunk(plist.get(), H5S_MAX_RANK, chunk);
+    double bytes = static_cast<double>(element);
+    for (int k = 0; k < n; ++k) bytes *= static_cast<double>(chunk[k]);
+    if (n < 0 || bytes > bound)
+      return fail(ErrorKind::Format,
+                  path + ": dataset '" + std::string(name) + "' has chunks larger than the file can hold",
+                  {path, std::nullopt, name});
+  }
+  return {};
+}
+
 /// Reads a 2D (rows, cols) or 1D dataset as doubles, row-major.
 Result<std::vector<double>> readMatrix(hid_t file, const char* name, std::size_t cols,
                                        std::size_t& rows, const std::string& path) {
@@ -62,6 +99,8 @@ Result<std::vector<double>> readMatrix(hid_t file, const char* name, std::size_t
                 path + ": dataset '" + std::string(name) + "' claims " + std::to_string(dims[0]) +
                     " rows, more than the file can hold",
                 {path, std::nullopt, name});
+  if (auto ok = checkStorage(ds.get(), name, bound, path, static_cast<double>(dims[0]) * static_cast<double>(c)); !ok)
+    return std::unexpected(ok.error());
   std::vector<double> v(rows * cols);
   if (!v.empty() &&
       H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
@@ -104,6 +143,10 @@ Result<std::vector<std::uint8_t>> readMask(hid_t file, const char* name, std::si
                 path + ": dataset '" + std::string(name) + "' claims " + std::to_string(rows) +
                     " entries, more than the file can hold",
                 {path, std::nullopt, name});
+  if (auto ok = checkStorage(ds.get(), name, 64.0 * static_cast<double>(ec ? 0 : file_bytes) + 1048576.0, path,
+                             static_cast<double>(rows));
+      !ok)
+    return std::unexpected(ok.error());
   std::vector<unsigned char> raw(rows * size);
   if (rows > 0 && H5Dread(ds.get(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
     return fail(path + ": cannot read dataset '" + std::string(name) + "'");

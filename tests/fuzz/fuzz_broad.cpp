@@ -18,7 +18,11 @@
 
 #include "core/io/broad_reader.hpp"
 
-extern "C" const char* __asan_default_options() { return "detect_leaks=0"; }
+// HDF5 is not instrumented, and its metadata cache tries to allocate whatever size a corrupt
+// object header claims (hundreds of GB), then handles the failed allocation as an error: in the
+// product malloc returns null for such sizes and the reader reports the file. Here too, instead
+// of the sanitizer's abort; memory really used stays bounded by libFuzzer's -rss_limit_mb.
+extern "C" const char* __asan_default_options() { return "detect_leaks=0:allocator_may_return_null=1"; }
 
 namespace {
 

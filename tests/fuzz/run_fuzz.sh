@@ -113,7 +113,11 @@ for t in "${targets[@]}"; do
   log="$build/$t.log"
   # -timeout: one input taking longer than 10 s is a hang; `timeout` bounds the whole run.
   rc=0
-  timeout --kill-after=10 $((seconds + 60)) "$build/tests/fuzz/$t" "$corpus/$t" \
+  # HDF5 (not instrumented) asks for the sizes a corrupt header claims and handles the refusal
+  # (see fuzz_broad.cpp): only memory really used counts there (-rss_limit_mb).
+  extra=()
+  [ "$t" = fuzz_broad ] && extra=(-malloc_limit_mb=1048576)
+  timeout --kill-after=10 $((seconds + 60)) "$build/tests/fuzz/$t" "$corpus/$t" "${extra[@]}" \
     -max_total_time="$seconds" -timeout=10 -max_len=65536 -rss_limit_mb=2048 \
     -artifact_prefix="$build/artifacts/$t/" -print_final_stats=1 >"$log" 2>&1 || rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

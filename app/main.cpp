@@ -29,7 +29,7 @@ struct CommandLine {
   QCommandLineParser parser;
   QCommandLineOption mode{QStringLiteral("mode"), QStringLiteral("guided, replay, teach or demo (kiosk loop)"), QStringLiteral("mode"), QStringLiteral("teach")};
   QCommandLineOption protocol{QStringLiteral("protocol"), QStringLiteral("Protocol for guided mode"), QStringLiteral("name")};
-  QCommandLineOption source{QStringLiteral("source"), QStringLiteral("simulator, simulator-manual, serial:PORT, udp:PORT, replay:FILE or internal (the sensor records to its own memory)"), QStringLiteral("source"), QStringLiteral("simulator")};
+  QCommandLineOption source{QStringLiteral("source"), QStringLiteral("simulator, simulator-manual, serial:PORT, udp:PORT, replay:FILE, ble:ADDRESS, internal or internal:ble:ADDRESS (the sensor records to its own memory; with an address the session starts and stops its logging over Bluetooth LE)"), QStringLiteral("source"), QStringLiteral("simulator")};
   QCommandLineOption deviceProfile{QStringLiteral("device-profile"), QStringLiteral("Device profile JSON (units, scale, rate) of a serial or UDP device"), QStringLiteral("file")};
   QCommandLineOption shot{QStringLiteral("screenshot"), QStringLiteral("Render the window to a PNG after start-up and exit"), QStringLiteral("out.png")};
   QCommandLineOption after{QStringLiteral("after-ms"), QStringLiteral("Delay before the screenshot, ms"), QStringLiteral("ms"), QStringLiteral("1500")};

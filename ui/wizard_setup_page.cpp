@@ -18,6 +18,7 @@
 #include "core/guided/source_factory.hpp"
 #include "core/io/live_stream.hpp"
 #include "core/io/nilspod_ble_transport.hpp"
+#include "ui/theme.hpp"
 #include "core/protocols/protocol.hpp"
 
 namespace gimballab::ui {
@@ -37,7 +38,8 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_sensor = new QLineEdit(settings.value(QStringLiteral("session/sensor")).toString(), this);
   m_sensor->setPlaceholderText(tr("e.g. NilsPodX-6F13"));
   m_sensorProblem = new QLabel(this);
-  m_sensorProblem->setStyleSheet(QStringLiteral("color:#b71c1c;"));
+  m_sensorProblem->setStyleSheet(
+      QStringLiteral("color:%1;").arg(Theme::instance()->statusColour(Theme::Status::Error).name()));
   m_sensorProblem->setVisible(false);
   m_operator = new QLineEdit(settings.value(QStringLiteral("session/operator")).toString(), this);
   m_protocol = new QComboBox(this);
@@ -93,7 +95,8 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_portHint = new QLabel(this);
   m_portHint->setWordWrap(true);
   m_portHint->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  m_portHint->setStyleSheet(QStringLiteral("color:#b71c1c;"));
+  m_portHint->setStyleSheet(
+      QStringLiteral("color:%1;").arg(Theme::instance()->statusColour(Theme::Status::Error).name()));
   m_portHint->setVisible(false);
   m_baud = new QSpinBox(this);
   m_baud->setRange(0, 4000000);

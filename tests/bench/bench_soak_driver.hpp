@@ -12,6 +12,7 @@
 #include <QFile>
 #include <QStandardPaths>
 #include <QTemporaryDir>
+#include <QEventLoop>
 #include <QTimer>
 #include <QUdpSocket>
 #include <algorithm>
@@ -194,18 +195,25 @@ inline SoakResult runSoak(const SoakOptions& o) {
     }
   });
   probe.start();
+  // The app's own event loop runs (no busy polling that would count as the app's CPU); a
+  // check every 50 ms ends it when the sender is done and the samples are in.
   QElapsedTimer drain;
-  while (true) {
-    QApplication::processEvents(QEventLoop::AllEvents, 20);
+  QEventLoop loop;
+  QTimer check;
+  check.setInterval(50);
+  QObject::connect(&check, &QTimer::timeout, [&] {
     if (w.result().has_value()) {
       res.finishedEarly = true;
       stop = true;
     }
     if (done) {
       if (!drain.isValid()) drain.start();
-      if (w.samplesWritten() >= sent || drain.elapsed() > 3000 || res.finishedEarly) break;
+      if (w.samplesWritten() >= sent || drain.elapsed() > 3000 || res.finishedEarly) loop.quit();
     }
-  }
+  });
+  check.start();
+  loop.exec();
+  check.stop();
   probe.stop();
   res.wall_s = static_cast<double>(wall.nsecsElapsed()) * 1e-9;
   sender.join();

@@ -4,6 +4,8 @@
 #include <QProgressDialog>
 #include <QThread>
 #include <QTimer>
+#include <limits>
+#include <QPointer>
 #include <QWidget>
 #include <atomic>
 #include <utility>
@@ -115,8 +117,13 @@ void RecordingLoaderService::startRead(std::shared_ptr<Request> request) {
   m_progress->setWindowModality(Qt::WindowModal);
   m_progress->setAutoClose(false);
   m_progress->setAutoReset(false);
-  m_progress->setMinimumDuration(m_delayMs);
-  m_progress->setValue(0);  // starts the delay: the dialog shows only if the read lasts longer
+  // Shown by a timer after the delay, not by QProgressDialog's own guess: that shows the dialog
+  // as soon as the first percent predicts a long read, which flashes it for reads that end early.
+  m_progress->setMinimumDuration(std::numeric_limits<int>::max());
+  m_progress->setValue(0);
+  QTimer::singleShot(m_delayMs, m_progress, [this, dialog = QPointer<QProgressDialog>(m_progress)] {
+    if (dialog && dialog == m_progress && m_job && !dialog->wasCanceled()) dialog->show();
+  });
   connect(m_progress, &QProgressDialog::canceled, this, [this] {
     if (!m_job) return;
     m_job->cancelled.store(true);

@@ -240,13 +240,16 @@ void SessionWizard::onSamples(const core::Recording& chunk) {
     m_frame->start();
 }
 
+void SessionWizard::flushLiveViews() {
+  if (!m_session || m_pendingLive.n() == 0) return;
+  m_steps->appendLive(m_pendingLive, m_session->protocol());
+  m_pendingLive = {};
+}
+
 void SessionWizard::drawFrame() {
   m_frame->stop();
   if (!m_session || m_session->finished()) return;
-  if (m_pendingLive.n() > 0) {
-    m_steps->appendLive(m_pendingLive, m_session->protocol());
-    m_pendingLive = {};
-  }
+  flushLiveViews();
   if (!m_rateClock.isValid() || m_rateClock.elapsed() >= 500) updateRateLine();
   refreshFromSession();
 }

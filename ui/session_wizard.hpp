@@ -106,8 +106,11 @@ class SessionWizard : public QWidget {
   std::size_t samplesWritten() const;
   /// The result table of the results page.
   QTableWidget* resultTable() const;
-  /// The live orientation estimate q_ES (VQF on the live, calibrated data), if samples came.
+  /// The live orientation estimate q_ES (VQF on the live, calibrated data), if samples came, as
+  /// drawn: the views take the samples once per frame (flushLiveViews() draws them now).
   std::optional<core::math::Quat> liveEstimate() const;
+  /// Gives the live views (plots, estimate) the samples received since the last frame now.
+  void flushLiveViews();
   /// The hand-driven simulator's dials (bearing, outer, inner).
   widgets::DialControl* manualDial(int i) const;
   /// The step view (for screenshots).

@@ -194,6 +194,7 @@ class TestSessionWizard : public QObject {
     // The live estimate beside the target: during a hold its up axis is the step's (read
     // before any further samples arrive).
     {
+      w.flushLiveViews();  // the views take the samples once per frame
       const auto pr = w.engine()->progress();
       const auto& st = w.engine()->protocol().steps[pr.step];
       QVERIFY(w.liveEstimate().has_value());

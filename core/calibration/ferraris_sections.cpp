@@ -117,18 +117,10 @@ Result<FerrarisSections> sectionsFromJson(const nlohmann::json& j, const std::st
 }
 
 Result<FerrarisSections> readSectionsFile(const std::string& path) {
-  auto text = io::readSmallFile(path, std::uint64_t{16} << 20, "a section list");
-  if (!text) return std::unexpected(text.error());
-  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
-  if (j.is_discarded()) return fail(ErrorKind::Format, path + ": not valid JSON", {path});
-  auto r = sectionsFromJson(j, path);
-  if (!r) {
-    // Whatever is wrong with the content is a Format error of this file.
-    Error e = r.error();
-    if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Format;
-    if (e.where.file.empty()) e.where.file = path;
-    return std::unexpected(std::move(e));
-  }
+  auto j = io::readJsonFile(path, std::uint64_t{16} << 20, "a section list");
+  if (!j) return std::unexpected(j.error());
+  auto r = sectionsFromJson(*j, path);
+  if (!r) return std::unexpected(io::contentErrorOf(r.error(), path));
   return r;
 }
 

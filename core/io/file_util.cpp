@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include <sys/stat.h>
 
@@ -92,6 +93,22 @@ Result<std::string> readSmallFile(const std::string& path, std::uint64_t max_byt
                     " (at most " + std::to_string(max_bytes) + ")",
                 {path});
   return readFilePrefix(path, static_cast<std::size_t>(max_bytes));
+}
+
+Result<nlohmann::json> readJsonFile(const std::string& path, std::uint64_t max_bytes, std::string_view what) {
+  auto text = readSmallFile(path, max_bytes, what);
+  if (!text) return std::unexpected(text.error());
+  try {
+    return nlohmann::json::parse(*text);
+  } catch (const nlohmann::json::exception& e) {  // syntax, and numbers beyond double range
+    return fail(ErrorKind::Format, path + ": not valid JSON (" + e.what() + ")", {path});
+  }
+}
+
+Error contentErrorOf(Error e, const std::string& path) {
+  if (e.kind == ErrorKind::Other) e.kind = ErrorKind::Format;
+  if (e.where.file.empty()) e.where.file = path;
+  return e;
 }
 
 Result<void> writeFileText(const std::string& path, const std::string& text) {

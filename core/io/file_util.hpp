@@ -6,6 +6,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "core/atomic_file.hpp"
 #include "core/result.hpp"
 
@@ -26,6 +28,12 @@ Result<void> checkNotSparse(const std::string& path, std::uint64_t size);
 /// the message ("a calibration file"). Io errors as readFilePrefix.
 Result<std::string> readSmallFile(const std::string& path, std::uint64_t max_bytes,
                                   std::string_view what);
+/// The JSON document of a small file (readSmallFile): a syntax error, or a number beyond
+/// double range, is a Format error naming the file.
+Result<nlohmann::json> readJsonFile(const std::string& path, std::uint64_t max_bytes, std::string_view what);
+/// `e`, found in the content of the file `path`, as an error of that file: an untyped error
+/// becomes a Format error, and an error without a file names `path`.
+Error contentErrorOf(Error e, const std::string& path);
 /// Writes text to a file (replacing it) atomically: writeFileAtomic (core/atomic_file.hpp), so an
 /// error or a kill leaves the old file or nothing; the error names the file.
 Result<void> writeFileText(const std::string& path, const std::string& text);

@@ -179,15 +179,9 @@ Result<Lesson> lessonFromJson(const json& j, const std::string& file) {
 }
 
 Result<Lesson> loadLesson(const std::string& path) {
-  auto text = io::readSmallFile(path, std::uint64_t{16} << 20, "a lesson file");
-  if (!text) return std::unexpected(text.error());
-  json j;
-  try {
-    j = json::parse(*text);
-  } catch (const json::exception& e) {  // syntax, and numbers beyond double range
-    return fail(ErrorKind::Format, path + ": not valid JSON (" + e.what() + ")", Where{path});
-  }
-  return lessonFromJson(j, path);
+  auto j = io::readJsonFile(path, std::uint64_t{16} << 20, "a lesson file");
+  if (!j) return std::unexpected(j.error());
+  return lessonFromJson(*j, path);
 }
 
 namespace {

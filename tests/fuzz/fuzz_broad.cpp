@@ -1,22 +1,20 @@
 // libFuzzer target: the BROAD HDF5 reader must return a Result for any bytes, never crash, and
 // hand out recordings whose tracks have the same length.
 //
-// The bytes are written to a scratch file (the reader opens files). With the environment
-// variable GIMBALLAB_FUZZ_WRITE_SEED=<path> set, the target instead writes a small valid trial
-// (64 samples of every dataset, the sampling_rate attribute) to <path> and exits; run_fuzz.sh
-// seeds its corpus that way. The HDF5 library itself is not instrumented, and its caches are
-// reported as leaks at exit, so leak detection is off for this target.
+// The bytes are written to a scratch file (fuzz_scratch.hpp; the reader opens files). With the
+// environment variable GIMBALLAB_FUZZ_WRITE_SEED=<path> set, the target instead writes a small
+// valid trial (64 samples of every dataset, the sampling_rate attribute) to <path> and exits;
+// run_fuzz.sh seeds its corpus that way. The HDF5 library itself is not instrumented, and its
+// caches are reported as leaks at exit, so leak detection is off for this target.
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "core/io/broad_reader.hpp"
+#include "fuzz_scratch.hpp"
 
 // HDF5 is not instrumented, and its metadata cache tries to allocate whatever size a corrupt
 // object header claims (hundreds of GB), then handles the failed allocation as an error: in the
@@ -56,24 +54,19 @@ int writeSeed(const std::string& path) {
   return H5Fclose(f) < 0 ? 1 : 0;
 }
 
-std::string g_scratch;
+gimballab::fuzz::ScratchFile g_scratch;
 
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  if (const char* seed = std::getenv("GIMBALLAB_FUZZ_WRITE_SEED")) std::exit(writeSeed(seed));
-  const char* tmp = std::getenv("TMPDIR");
-  g_scratch = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/gimballab_fuzz_" +
-              std::to_string(::getpid()) + ".hdf5";
+  gimballab::fuzz::exitIfSeedRequested(writeSeed);
+  g_scratch = gimballab::fuzz::ScratchFile(".hdf5");
   return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  {
-    std::ofstream out(g_scratch, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  }
-  auto rec = gimballab::core::io::readBroadHdf5(g_scratch);
+  g_scratch.write(data, size);
+  auto rec = gimballab::core::io::readBroadHdf5(g_scratch.path());
   if (rec && !rec->checkConsistent().empty()) std::abort();
   return 0;
 }

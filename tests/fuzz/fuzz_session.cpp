@@ -1,23 +1,20 @@
 // libFuzzer target: the session file reader must return a Result for any bytes, never crash,
 // and hand out recordings whose tracks have the same length.
 //
-// The bytes are written to a scratch file (SQLite reads files, not buffers). With the
-// environment variable GIMBALLAB_FUZZ_WRITE_SEED=<path> set, the target instead writes a small
-// valid session (SessionWriter: 50 samples at 100 Hz with counter and magnetometer, one step,
-// one result, one note) to <path> and exits; run_fuzz.sh seeds its corpus that way.
-#include <unistd.h>
-
+// The bytes are written to a scratch file (fuzz_scratch.hpp; SQLite reads files, not buffers).
+// With the environment variable GIMBALLAB_FUZZ_WRITE_SEED=<path> set, the target instead writes
+// a small valid session (SessionWriter: 50 samples at 100 Hz with counter and magnetometer, one
+// step, one result, one note) to <path> and exits; run_fuzz.sh seeds its corpus that way.
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <span>
 #include <string>
 
 #include "core/recording.hpp"
 #include "core/session/session_reader.hpp"
 #include "core/session/session_writer.hpp"
+#include "fuzz_scratch.hpp"
 
 namespace {
 
@@ -73,33 +70,26 @@ int writeSeed(const std::string& path) {
   return 0;
 }
 
-std::string g_scratch;
+gimballab::fuzz::ScratchFile g_scratch;
 
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  if (const char* seed = std::getenv("GIMBALLAB_FUZZ_WRITE_SEED")) std::exit(writeSeed(seed));
-  const char* tmp = std::getenv("TMPDIR");
-  g_scratch = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/gimballab_fuzz_" +
-              std::to_string(::getpid()) + ".gimbal";
+  gimballab::fuzz::exitIfSeedRequested(writeSeed);
+  g_scratch = gimballab::fuzz::ScratchFile(".gimbal");
   return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  {
-    std::ofstream out(g_scratch, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  }
-  if (auto reader = session::SessionReader::open(g_scratch)) {
+  g_scratch.write(data, size);
+  if (auto reader = session::SessionReader::open(g_scratch.path())) {
     (void)reader->lastStep();
     (void)reader->sampleCount();
     auto rec = reader->recording();
     if (rec && !rec->checkConsistent().empty()) std::abort();
   }
-  auto rec = session::loadSessionRecording(g_scratch);
+  auto rec = session::loadSessionRecording(g_scratch.path());
   if (rec && !rec->checkConsistent().empty()) std::abort();
-  std::error_code ec;
-  std::filesystem::remove(g_scratch + "-wal", ec);
-  std::filesystem::remove(g_scratch + "-shm", ec);
+  g_scratch.removeSidecars({"-wal", "-shm"});
   return 0;
 }

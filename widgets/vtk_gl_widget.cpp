@@ -1,11 +1,16 @@
 #include "widgets/vtk_gl_widget.hpp"
 
 #include <QMouseEvent>
+#include <QOffscreenSurface>
 #include <QOpenGLContext>
 #include <QOpenGLExtraFunctions>
+#include <QOpenGLFramebufferObject>
 #include <QOpenGLFunctions>
+#include <QPainter>
 #include <QSurfaceFormat>
 #include <QWheelEvent>
+#include <algorithm>
+#include <cmath>
 #include <vtkCallbackCommand.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkGenericRenderWindowInteractor.h>
@@ -31,7 +36,7 @@ void VtkGlWidget::setDefaultSurfaceFormat() {
   QSurfaceFormat::setDefaultFormat(fmt);
 }
 
-VtkGlWidget::VtkGlWidget(QWidget* parent) : QOpenGLWidget(parent) {
+VtkGlWidget::VtkGlWidget(QWidget* parent) : QWidget(parent) {
   m_window = vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New();
   m_window->SetOwnContext(false);
   m_window->SetFrameBlitModeToNoBlit();
@@ -54,16 +59,21 @@ VtkGlWidget::VtkGlWidget(QWidget* parent) : QOpenGLWidget(parent) {
   m_interactor->AddObserver(vtkCommand::DestroyTimerEvent, m_callback);
   m_timer.setSingleShot(true);
   connect(&m_timer, &QTimer::timeout, this, [this] { m_interactor->TimerEvent(); });
+  // The picture covers the whole widget: nothing below it needs painting first.
+  setAttribute(Qt::WA_OpaquePaintEvent);
   setFocusPolicy(Qt::StrongFocus);
   setMouseTracking(false);
   setMinimumSize(200, 200);
 }
 
 VtkGlWidget::~VtkGlWidget() {
-  makeCurrent();
-  m_window->Finalize();
+  if (m_context && m_context->makeCurrent(m_surface.get())) {
+    m_fbo.reset();
+    m_window->Finalize();
+    m_context->doneCurrent();
+  }
   m_window->RemoveObserver(m_callback);
-  doneCurrent();
+  m_interactor->RemoveObserver(m_callback);
 }
 
 vtkRenderer* VtkGlWidget::renderer() const { return m_renderer; }
@@ -73,16 +83,17 @@ void VtkGlWidget::onVtkEvent(vtkObject*, unsigned long event, void* clientData, 
   auto* self = static_cast<VtkGlWidget*>(clientData);
   switch (event) {
     case vtkCommand::WindowMakeCurrentEvent:
-      // Make the context current, not the widget: the widget's makeCurrent() rebinds Qt's FBO.
-      if (QOpenGLContext* ctx = self->context()) ctx->makeCurrent(ctx->surface());
+      if (self->m_context) self->m_context->makeCurrent(self->m_surface.get());
       break;
     case vtkCommand::WindowIsCurrentEvent: {
       bool* isCurrent = static_cast<bool*>(callData);
-      *isCurrent = QOpenGLContext::currentContext() == self->context() && self->context() != nullptr;
+      *isCurrent = self->m_context && QOpenGLContext::currentContext() == self->m_context.get();
       break;
     }
     case vtkCommand::WindowFrameEvent:
-      self->update();
+      // VTK finished a frame: ours are finished in renderFrame (asking for another paint
+      // there would render again and again).
+      if (!self->m_rendering) self->update();
       break;
     case vtkCommand::CreateTimerEvent:
       self->m_timer.start(10);
@@ -95,7 +106,20 @@ void VtkGlWidget::onVtkEvent(vtkObject*, unsigned long event, void* clientData, 
   }
 }
 
-void VtkGlWidget::initializeGL() {
+bool VtkGlWidget::ensureContext() {
+  if (m_context) return true;
+  if (m_contextFailed) return false;
+  auto surface = std::make_unique<QOffscreenSurface>();
+  surface->setFormat(QSurfaceFormat::defaultFormat());
+  surface->create();
+  auto context = std::make_unique<QOpenGLContext>();
+  context->setFormat(QSurfaceFormat::defaultFormat());
+  if (!surface->isValid() || !context->create() || !context->makeCurrent(surface.get())) {
+    m_contextFailed = true;
+    return false;
+  }
+  m_surface = std::move(surface);
+  m_context = std::move(context);
   m_window->SetReadyForRendering(true);
   m_window->OpenGLInitContext();
   if (auto* state = m_window->GetState()) {
@@ -103,34 +127,63 @@ void VtkGlWidget::initializeGL() {
     state->vtkglDepthFunc(GL_LEQUAL);
   }
   m_interactor->Initialize();
+  return true;
 }
 
-void VtkGlWidget::resizeGL(int w, int h) {
+bool VtkGlWidget::renderFrame() {
+  if (!ensureContext()) return false;
+  if (!m_context->makeCurrent(m_surface.get())) return false;
   const double dpr = devicePixelRatioF();
-  const int pw = static_cast<int>(w * dpr), ph = static_cast<int>(h * dpr);
-  m_window->SetSize(pw, ph);
-  m_interactor->UpdateSize(pw, ph);
-}
-
-void VtkGlWidget::paintGL() {
-  const double dpr = devicePixelRatioF();
-  const int pw = static_cast<int>(width() * dpr), ph = static_cast<int>(height() * dpr);
-  m_window->SetSize(pw, ph);
+  const QSize px(std::max(1, static_cast<int>(std::lround(width() * dpr))),
+                 std::max(1, static_cast<int>(std::lround(height() * dpr))));
+  if (!m_fbo || m_fbo->size() != px) {
+    m_fbo.reset();
+    m_fbo = std::make_unique<QOpenGLFramebufferObject>(px);
+  }
+  const int* size = m_window->GetSize();
+  if (size[0] != px.width() || size[1] != px.height()) {
+    m_window->SetSize(px.width(), px.height());
+    m_interactor->UpdateSize(px.width(), px.height());
+  }
+  m_rendering = true;
   if (auto* state = m_window->GetState()) state->Reset();
   m_window->Render();
-  QOpenGLFunctions* f = context()->functions();
-  // Blit VTK's framebuffer into Qt's (never FBO 0: Qt renders the widget into its own FBO).
-  auto* extra = context()->extraFunctions();
-  extra->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, defaultFramebufferObject());
+  QOpenGLFunctions* f = m_context->functions();
+  // VTK renders into framebuffers of its own: copy its picture into ours.
+  m_context->extraFunctions()->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_fbo->handle());
   f->glDisable(GL_SCISSOR_TEST);
   m_window->BlitDisplayFramebuffer();
-  // Force opaque alpha, or grabs come out transparent with Mesa.
-  f->glBindFramebuffer(GL_FRAMEBUFFER, defaultFramebufferObject());
+  // Opaque alpha, or the picture comes out transparent with Mesa.
+  f->glBindFramebuffer(GL_FRAMEBUFFER, m_fbo->handle());
   f->glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
   f->glClearColor(0, 0, 0, 1);
   f->glClear(GL_COLOR_BUFFER_BIT);
   f->glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  m_image = m_fbo->toImage(true);
+  f->glBindFramebuffer(GL_FRAMEBUFFER, 0);
   if (auto* state = m_window->GetState()) state->Reset();
+  m_rendering = false;
+  m_image.setDevicePixelRatio(dpr);
+  ++m_frames;
+  return true;
+}
+
+QImage VtkGlWidget::grabFramebuffer() {
+  if (!renderFrame()) return {};
+  QImage out = m_image;
+  out.setDevicePixelRatio(1.0);
+  return out;
+}
+
+void VtkGlWidget::paintEvent(QPaintEvent*) {
+  QPainter painter(this);
+  if (!renderFrame()) {
+    painter.fillRect(rect(), palette().window());
+    painter.setPen(palette().color(QPalette::WindowText));
+    painter.drawText(rect(), Qt::AlignCenter | Qt::TextWordWrap, tr("The 3D view needs OpenGL."));
+    return;
+  }
+  painter.drawImage(QPointF(0, 0), m_image);
 }
 
 void VtkGlWidget::forwardMouse(QMouseEvent* e, unsigned long event) {

@@ -249,8 +249,12 @@ void WizardStepPage::showMessage(const QString& text, bool alarm) {
 }
 
 void WizardStepPage::setStatus(int status, const QString& word) {
-  m_statusFrame->setStyleSheet(
-      QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(static_cast<Status>(status))));
+  // Applying a style sheet repolishes the frame and its labels: only when the status changes.
+  if (status != m_statusShown) {
+    m_statusShown = status;
+    m_statusFrame->setStyleSheet(
+        QStringLiteral("QFrame { %1 border-radius:8px; }").arg(statusStyle(static_cast<Status>(status))));
+  }
   m_statusLabel->setText(word);
 }
 

@@ -102,6 +102,7 @@ class WizardStepPage : public QWidget {
   QWidget* m_importBox;
   QLineEdit* m_importPath;
   std::optional<std::size_t> m_viewStep;  // step the 3D view shows
+  int m_statusShown = -1;  // status whose style sheet the status frame has (-1: none yet)
 
   // Live orientation estimate (VQF on the live data) shown as a plot and as the ghost sensor.
   std::unique_ptr<core::filters::Vqf> m_live;

@@ -91,8 +91,12 @@ void TimeSeriesPlot::appendData(const std::vector<double>& t_s, const std::vecto
                                 double scale, double window_s) {
   const std::size_t n = std::min(t_s.size(), values.size());
   if (n == 0) return;
+  // The legend lists the named graphs that have data: it changes only when an empty one gets
+  // its first points (rebuilding it deletes and makes its items and lays the plot out again).
+  bool legendChanges = false;
   for (int k = 0; k < 3; ++k) {
     QVector<double> keys(static_cast<int>(n)), v(static_cast<int>(n));
+    if (m_plot->graph(k)->data()->isEmpty()) legendChanges = true;
     for (std::size_t i = 0; i < n; ++i) {
       keys[static_cast<int>(i)] = t_s[i];
       v[static_cast<int>(i)] = values[i](k) * scale;
@@ -100,7 +104,7 @@ void TimeSeriesPlot::appendData(const std::vector<double>& t_s, const std::vecto
     m_plot->graph(k)->addData(keys, v, true);
     if (window_s > 0) m_plot->graph(k)->data()->removeBefore(t_s.back() - 2.0 * window_s);
   }
-  updateLegend();
+  if (legendChanges) updateLegend();
   const double end = t_s.back();
   m_syncing = true;
   m_plot->xAxis->setRange(window_s > 0 ? end - window_s : m_plot->xAxis->range().lower, end);

@@ -25,9 +25,8 @@
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_csv.hpp"
 #include "core/io/recording_loader.hpp"
-#include "core/protocols/protocol_simulator.hpp"
 #include "core/session/session_reader.hpp"
-#include "core/session/session_writer.hpp"
+#include "replay_session.hpp"
 #include "test_paths.hpp"
 #include "ui/main_window.hpp"
 #include "ui/recording_page.hpp"
@@ -69,57 +68,19 @@ bool waitForTracks(ReplayWorkspace& w, std::size_t n) {
   return false;
 }
 
-/// A small session of the defined-steps protocol on the ideal simulated gimbal: every step
-/// done, one redo (with its reason) before the first turn, the last step skipped, notes of
-/// several kinds. Without `truth` the simulator's truth columns are left out (as a recorded
-/// session has none).
+/// The replay tests' session (replay_session.hpp) written to `name` in `dir`.
 std::string writeSession(const QString& dir, bool truth = true,
                          const QString& name = QStringLiteral("replay.gimbal")) {
-  auto protocol =
-      core::protocols::loadProtocolFile(test::resources("protocols/defined-steps-pitch.json"));
-  if (!protocol) qFatal("%s", protocol.error().message.c_str());
-  core::protocols::OperatorTiming timing;
-  timing.jitter = false;
-  auto sim =
-      core::protocols::simulateProtocol(*protocol, core::gimbal::SimulationParams{}, timing);
-  if (!truth) sim.recording.true_q_ES.clear();
   const std::string path = QDir(dir).filePath(name).toStdString();
-  core::session::SessionMeta meta;
-  meta.sensor_id = "sim0";
-  meta.protocol = protocol->name;
-  meta.rate_hz = sim.recording.rate_hz;
-  auto w = core::session::SessionWriter::create(path, meta);
-  if (!w) qFatal("%s", w.error().message.c_str());
-  if (auto r = w->appendSamples(sim.recording); !r) qFatal("%s", r.error().message.c_str());
-  using core::session::StepStatus;
-  for (std::size_t k = 0; k < sim.spans.size(); ++k) {
-    const auto& s = sim.spans[k];
-    core::session::StepRecord rec;
-    rec.step_index = static_cast<int>(s.step);
-    rec.step_id = s.id;
-    if (k == 1) {
-      rec.status = StepStatus::kRedo;
-      rec.start_t_s = s.t0_s;
-      rec.note = "turned past the detent";
-      if (auto r = w->logStep(rec); !r) qFatal("%s", r.error().message.c_str());
-    }
-    rec.status = k + 1 == sim.spans.size() ? StepStatus::kSkipped : StepStatus::kDone;
-    rec.note = rec.status == StepStatus::kSkipped ? "clamp loose" : "";
-    if (rec.status == StepStatus::kDone) {
-      rec.start_sample = s.start;
-      rec.end_sample = s.end;
-      rec.start_t_s = s.t0_s;
-      rec.end_t_s = s.t1_s;
-    }
-    if (auto r = w->logStep(rec); !r) qFatal("%s", r.error().message.c_str());
-  }
-  using core::session::NoteKind;
-  (void)w->addNote("hold restarted: the frame swung", sim.spans[2].t0_s + 1.0, NoteKind::kHold);
-  (void)w->addNote("bubble level checked", sim.spans[0].t0_s + 0.5);
-  (void)w->addNote("tapped the frame", sim.spans[3].t0_s + 0.2, NoteKind::kMarker);
-  (void)w->addNote("0.3 s of samples missing", sim.spans[4].t0_s + 0.1, NoteKind::kGap);
-  if (auto r = w->close(); !r) qFatal("%s", r.error().message.c_str());
+  if (auto r = test::writeReplaySession(path, truth); !r) qFatal("%s", r.error().message.c_str());
   return path;
+}
+
+/// The session at `path` opened as the replay opens it; its recording.
+std::shared_ptr<const core::Recording> openSession(const std::string& path) {
+  auto s = test::openReplaySession(path);
+  if (!s) qFatal("%s", s.error().message.c_str());
+  return s->recording;
 }
 }  // namespace
 
@@ -304,9 +265,7 @@ class TestReplayWorkspace : public QObject {
   void sessionStepsLogAndKeys() {
     QTemporaryDir dir;
     const std::string path = writeSession(dir.path());
-    auto loaded = core::io::loadRecording(path);
-    QVERIFY2(loaded.has_value(), loaded ? "" : loaded.error().message.c_str());
-    const auto rec = std::make_shared<const core::Recording>(std::move(*loaded));
+    const auto rec = openSession(path);
     ReplayWorkspace w;
     w.resize(1500, 950);
     w.show();
@@ -409,9 +368,7 @@ class TestReplayWorkspace : public QObject {
   void dragOnAPlotSelectsARange() {
     QTemporaryDir dir;
     const std::string path = writeSession(dir.path());
-    auto loaded = core::io::loadRecording(path);
-    QVERIFY(loaded.has_value());
-    const auto rec = std::make_shared<const core::Recording>(std::move(*loaded));
+    const auto rec = openSession(path);
     ReplayWorkspace w;
     w.resize(1500, 950);
     w.show();
@@ -506,12 +463,7 @@ class TestReplayWorkspace : public QObject {
     QTemporaryDir dir;
     const std::string withTruth = writeSession(dir.path(), true, QStringLiteral("truth.gimbal"));
     const std::string noTruth = writeSession(dir.path(), false, QStringLiteral("plain.gimbal"));
-    const auto open = [](const std::string& p) {
-      auto r = core::io::loadRecording(p);
-      if (!r) qFatal("%s", r.error().message.c_str());
-      return std::make_shared<const core::Recording>(std::move(*r));
-    };
-    const auto recT = open(withTruth), recP = open(noTruth);
+    const auto recT = openSession(withTruth), recP = openSession(noTruth);
     QCOMPARE(recT->true_q_ES.size(), recT->n());
     QVERIFY(recP->true_q_ES.empty());
     ReplayWorkspace plain;
@@ -612,9 +564,7 @@ class TestReplayWorkspace : public QObject {
   void stepLogShowsNoteKindsAndFiltersByKind() {
     QTemporaryDir dir;
     const std::string path = writeSession(dir.path());
-    auto loaded = core::io::loadRecording(path);
-    QVERIFY(loaded.has_value());
-    const auto rec = std::make_shared<const core::Recording>(std::move(*loaded));
+    const auto rec = openSession(path);
     ReplayWorkspace w;
     w.resize(1500, 950);
     w.show();

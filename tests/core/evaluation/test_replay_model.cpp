@@ -14,6 +14,7 @@
 #include "core/filters/filter_registry.hpp"
 #include "core/io/recording_csv.hpp"
 #include "core/protocols/protocol.hpp"
+#include "replay_session.hpp"
 #include "test_paths.hpp"
 
 using namespace gimballab;
@@ -188,6 +189,40 @@ TEST(SessionTimeline, StepsRedoSkipNotesAndWarnings) {
   ASSERT_TRUE(d.has_value());
   EXPECT_NEAR(d->outer_deg, 0.5 * (rot.dials.outer_deg + rot.end_dials.outer_deg), 1e-9);
   EXPECT_EQ(tl.dialsAt(2.0)->outer_deg, protocol->steps[0].dials.outer_deg);
+}
+
+// The replay tests' session file, opened as the replay opens it: the protocol found by its
+// name, the redo and the skip in the rows, each note with its kind in the log.
+TEST(SessionTimeline, ReadFromASessionFile) {
+  using C = test::ReplaySessionContent;
+  const std::string path = test::tempPath("replay_model", "timeline.gimbal");
+  std::filesystem::remove(path);
+  ASSERT_TRUE(test::writeReplaySession(path, false).has_value());
+  auto opened = test::openReplaySession(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(opened.has_value()) << opened.error().message;
+  const SessionTimeline& tl = opened->timeline;
+  EXPECT_TRUE(tl.problems.empty()) << tl.problems.front();
+  ASSERT_TRUE(tl.protocol.has_value());
+  EXPECT_EQ(tl.protocol->name, C::kProtocol);
+  EXPECT_TRUE(opened->recording->true_q_ES.empty());
+  ASSERT_EQ(tl.rows.size(), tl.protocol->steps.size() + 1) << "one step redone";
+  EXPECT_EQ(tl.rows[1].status, core::session::StepStatus::kRedo);
+  EXPECT_EQ(tl.rows[1].note, C::kRedoReason);
+  EXPECT_EQ(tl.rows.back().status, core::session::StepStatus::kSkipped);
+  EXPECT_EQ(tl.rows.back().note, C::kSkipReason);
+  const auto kindOf = [&](const std::string& text) -> std::optional<LogKind> {
+    for (const LogEntry& e : tl.log)
+      if (e.text.find(text) != std::string::npos) return e.kind;
+    return std::nullopt;
+  };
+  EXPECT_EQ(kindOf(C::kHoldNote), LogKind::Hold);
+  EXPECT_EQ(kindOf(C::kPlainNote), LogKind::Note);
+  EXPECT_EQ(kindOf(C::kMarkerNote), LogKind::Marker);
+  EXPECT_EQ(kindOf(C::kGapNote), LogKind::Gap);
+  EXPECT_EQ(kindOf(C::kRedoReason), LogKind::Redo);
+  EXPECT_EQ(kindOf(C::kSkipReason), LogKind::Skip);
+  EXPECT_EQ(referenceOf(*opened->recording, &tl), ReferenceKind::ExpectedPose);
 }
 
 TEST(ReplayErrors, BroadErrorSeriesGivesTheBroadMetric) {

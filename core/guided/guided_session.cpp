@@ -47,16 +47,25 @@ std::string fileStamp() {
   return buf;
 }
 
-/// Room for `more` samples in the session's in-memory copy, grown by an eighth instead of
-/// doubled: a long live session holds little more than its samples (about 60 bytes each).
-/// Large vectors live in their own mappings, returned to the system when they move.
-void reserveFor(Recording& r, std::size_t more) {
-  const std::size_t n = r.t_s.size(), need = n + more;
-  if (need <= r.t_s.capacity() && need <= r.acc_m_s2.capacity() && need <= r.gyr_rad_s.capacity()) return;
-  const std::size_t cap = std::max(need, n + std::max<std::size_t>(n / 8, std::size_t{1} << 16));
-  r.t_s.reserve(cap);
-  r.acc_m_s2.reserve(cap);
-  r.gyr_rad_s.reserve(cap);
+/// Keeps only the last sample of every track of `r` (its units, rate and metadata stay): what a
+/// live run needs of the samples it has stored (the time of the last one). A track that held
+/// many samples (those of a resumed session, a copy read back) gives its memory back.
+void keepLastSample(Recording& r) {
+  const auto last = [](auto& v) {
+    if (v.size() <= 1) return;
+    v.erase(v.begin(), v.end() - 1);
+    if (v.capacity() > 4096) v.shrink_to_fit();
+  };
+  last(r.t_s);
+  last(r.acc_m_s2);
+  last(r.gyr_rad_s);
+  last(r.mag_uT);
+  last(r.counter);
+  last(r.true_q_ES);
+  last(r.ref_q_ES);
+  last(r.movement);
+  for (auto& e : r.extra) last(e.second);
+  r.sections.clear();
 }
 
 /// Longest run of missing samples filled in before the calibration (0.1 s at 100 Hz).
@@ -84,7 +93,14 @@ struct GuidedSession::Impl {
   bool timedPaused = false;
   std::optional<cal::CalibrationInfo> applyCal;
   bool calWarned = false;
-  Recording rec;                 // every sample, as stored
+  // The samples in memory. A live run keeps none: the session file holds them, and
+  // loadSamples() reads them back (finish(), recording()); between its chunks `rec` has the
+  // first chunk's units, rate and metadata and the last sample stored. Holds every sample as
+  // stored after a resume (until the first chunk), an import and loadSamples().
+  Recording rec;
+  bool allHeld = true;           // rec holds every sample of the session
+  std::size_t liveCount = 0;     // samples of the session (stored before and pushed since)
+  std::string loadError;         // why loadSamples() failed, empty if it did not
   double timeOffset_s = 0.0;     // added to a restarted source's times
   std::size_t resumed = 0;
   bool imported = false, done = false;
@@ -109,6 +125,10 @@ struct GuidedSession::Impl {
   bool computeGimbal(GuidedResult& out);
   /// The session's recording in SI units with the applied calibration (noise, gimbal model).
   Result<Recording> calibratedRecording() const;
+  /// Makes `rec` hold every sample of a live session: commits what the writer buffers and
+  /// reads the samples back from the file (stored bit-exactly, so the same values the source
+  /// delivered). On failure `rec` has no samples and loadError says why.
+  void loadSamples();
   bool storeResult(const std::string& kind, const nlohmann::json& j, std::string& summary);
   /// Notes the state of the sensor's recording in the session (value sensor_logging).
   void noteLogging(const std::string& state, const std::string& text);
@@ -372,6 +392,7 @@ Result<GuidedSession> GuidedSession::resume(const std::string& path, double now_
   s.m->rec = std::move(replay);
   if (s.m->rec.rate_hz <= 0.0) s.m->rec.rate_hz = meta.rate_hz;
   s.m->resumed = s.m->rec.n();
+  s.m->liveCount = s.m->rec.n();
   (void)s.m->writer->addNote("session resumed",
                              s.m->rec.n() > 0 ? std::optional<double>(s.m->rec.t_s.back()) : std::nullopt,
                              ses::NoteKind::kEvent);
@@ -386,9 +407,12 @@ bool GuidedSession::internal() const { return m->timed != nullptr; }
 std::size_t GuidedSession::resumedSamples() const { return m->resumed; }
 const proto::SessionEngine* GuidedSession::engine() const { return m->engine.get(); }
 const proto::TimedStepLog* GuidedSession::timedLog() const { return m->timed.get(); }
-const Recording& GuidedSession::recording() const { return m->rec; }
+const Recording& GuidedSession::recording() const {
+  if (!m->allHeld) m->loadSamples();
+  return m->rec;
+}
 std::size_t GuidedSession::samplesWritten() const {
-  return m->writer ? m->writer->appendedSamples() : m->rec.n();
+  return m->writer ? m->writer->appendedSamples() : m->allHeld ? m->rec.n() : m->liveCount;
 }
 const std::optional<cal::CalibrationInfo>& GuidedSession::appliedCalibration() const { return m->applyCal; }
 const io::StreamStatistics& GuidedSession::timing() const {
@@ -456,8 +480,11 @@ Result<void> GuidedSession::push(const Recording& chunkIn) {
     m->timing->add(m->rec);
   }
   m->timing->add(chunk);
-  if (m->rec.n() > 0) reserveFor(m->rec, chunk.n());
+  // The file keeps the samples; memory keeps the first chunk's header and the last sample.
   m->rec.append(chunk);
+  keepLastSample(m->rec);
+  m->allHeld = false;
+  m->liveCount += chunk.n();
   // The file stores the data as it came; the engine sees it calibrated.
   if (auto r = m->engine->push(calibrated(chunk)); !r) m->say(r.error().message, true);
   m->handleEvents();
@@ -769,6 +796,40 @@ Result<Recording> GuidedSession::Impl::calibratedRecording() const {
   return cal::applyCalibration(rec, *applyCal);
 }
 
+void GuidedSession::Impl::loadSamples() {
+  auto loaded = [this]() -> Result<Recording> {
+    if (writer)
+      if (auto f = writer->flush(); !f) return std::unexpected(f.error());
+    return ses::loadSessionRecording(path);
+  }();
+  // Only the sample tracks come from the file; the header stays the one the source gave.
+  Recording& r = rec;
+  if (!loaded) {
+    loadError = "The session's samples cannot be read back from " + path + ": " + loaded.error().message;
+    say(loadError, true);
+    r.t_s.clear();
+    r.acc_m_s2.clear();
+    r.gyr_rad_s.clear();
+    r.mag_uT.clear();
+    r.counter.clear();
+    r.true_q_ES.clear();
+  } else {
+    loadError.clear();
+    Recording& f = *loaded;
+    r.t_s = std::move(f.t_s);
+    r.acc_m_s2 = std::move(f.acc_m_s2);
+    r.gyr_rad_s = std::move(f.gyr_rad_s);
+    r.mag_uT = std::move(f.mag_uT);
+    r.counter = std::move(f.counter);
+    r.true_q_ES = std::move(f.true_q_ES);
+  }
+  r.ref_q_ES.clear();  // a session file stores neither reference, movement nor extra tracks
+  r.movement.clear();
+  r.extra.clear();
+  r.sections.clear();
+  allHeld = true;
+}
+
 bool GuidedSession::Impl::storeResult(const std::string& kind, const nlohmann::json& j, std::string& summary) {
   if (!writer) return true;
   if (auto a = writer->addResult({kind, protocol.name, jsonText(j), {}}); !a) {
@@ -832,6 +893,9 @@ GuidedResult GuidedSession::finish() {
     m->engine->endOfData();
     m->handleEvents();
   }
+  // The results are computed on the samples as the file holds them.
+  if (!m->allHeld) m->loadSamples();
+  if (!m->loadError.empty()) out.problems.push_back(m->loadError);
   out.measured_rate_hz = measuredRate_hz(m->rec, m->rec.rate_hz);
   m->rec.rate_hz = out.measured_rate_hz;
   if (m->writer && out.measured_rate_hz > 0.0)

@@ -163,7 +163,11 @@ class GuidedSession {
   const protocols::TimedStepLog* timedLog() const;
   /// Where each step lies in recording(): the engine's markers, or the aligned log's.
   const std::vector<protocols::StepMarker>& markers() const;
-  /// Every sample of the session as stored (uncalibrated).
+  /// Every sample of the session as stored (uncalibrated). A live session keeps its samples in
+  /// the session file only (memory does not grow with the session's length): the first call
+  /// after new samples commits what is buffered and reads them all back from the file, and
+  /// the copy is held until the next push(). A file that cannot be read gives no samples and
+  /// an alarm message naming it.
   const Recording& recording() const;
   /// Samples stored so far (including those of earlier runs).
   std::size_t samplesWritten() const;

@@ -416,6 +416,53 @@ TEST(GuidedSession, InvalidSetupsAreRefusedNamingTheField) {
   EXPECT_NE(missing.error().message.find("none.gimbal"), std::string::npos);
 }
 
+/// Every sample track of `got` equals that of `want`, bit for bit (no NaN in these).
+void expectSameSamples(const Recording& got, const Recording& want) {
+  ASSERT_EQ(got.n(), want.n());
+  ASSERT_EQ(got.true_q_ES.size(), want.true_q_ES.size());
+  for (std::size_t i = 0; i < want.n(); ++i) {
+    ASSERT_EQ(got.t_s[i], want.t_s[i]) << i;
+    ASSERT_EQ(got.acc_m_s2[i], want.acc_m_s2[i]) << i;
+    ASSERT_EQ(got.gyr_rad_s[i], want.gyr_rad_s[i]) << i;
+    if (!want.true_q_ES.empty()) {
+      ASSERT_EQ(got.true_q_ES[i].coeffs(), want.true_q_ES[i].coeffs()) << i;
+    }
+  }
+}
+
+TEST(GuidedSession, LiveSamplesAreKeptInTheFileAndReadBackBitExact) {
+  TempDir dir("readback");
+  const auto sim = gimballab::test::realisticSimulation(9);
+  auto session = GuidedSession::create(setupFor("ferraris-gimbal", dir, sim), kClock0);
+  ASSERT_TRUE(session.has_value()) << session.error().message;
+  auto stream = protocols::SimulatedStream::autoOperator(session->protocol(), sim);
+  ASSERT_TRUE(stream.has_value());
+  Recording delivered;  // what the source gave, as the session must give it back
+  const std::size_t third = stream->totalSamples() / 3;
+  bool checked = false;
+  while (!session->readyToFinish() && !stream->finished()) {
+    Recording r = stream->nextSamples(37);
+    delivered.append(r);
+    ASSERT_TRUE(session->push(r).has_value());
+    if (!checked && delivered.n() >= third) {
+      // Mid-session: the samples come back from the file, those still buffered included.
+      checked = true;
+      expectSameSamples(session->recording(), delivered);
+      EXPECT_EQ(session->samplesWritten(), delivered.n());
+    }
+  }
+  ASSERT_TRUE(checked);
+  ASSERT_TRUE(session->readyToFinish()) << session->engine()->progress().text;
+  ASSERT_FALSE(delivered.true_q_ES.empty());
+  const GuidedResult r = session->finish();
+  expectCalibrationNearTruth(r, sim.imu);
+  EXPECT_NEAR(r.measured_rate_hz, 204.8, 1e-6);
+  // The result page's samples: every one, as delivered, also after the file was closed.
+  expectSameSamples(session->recording(), delivered);
+  EXPECT_EQ(session->recording().rate_hz, r.measured_rate_hz);
+  EXPECT_EQ(session->samplesWritten(), delivered.n());
+}
+
 TEST(GuidedSession, MeasuredRateIgnoresGaps) {
   Recording r;
   for (int i = 0; i < 1000; ++i) r.t_s.push_back((i < 500 ? i : i + 37) / 102.4);

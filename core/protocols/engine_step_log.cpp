@@ -1,6 +1,22 @@
 #include "core/protocols/engine_step_log.hpp"
 
+#include <cstdio>
+#include <string>
+
 namespace gimballab::core::protocols {
+
+namespace {
+std::string seconds3(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
+}  // namespace
+
+std::string gapSpanText(const EngineGap& gap) {
+  if (!gap.to_s) return "no samples after t = " + seconds3(gap.from_s) + " s yet";
+  return "samples missing between t = " + seconds3(gap.from_s) + " s and t = " + seconds3(*gap.to_s) + " s";
+}
 
 session::StepStatus toSessionStatus(EngineStepStatus s) {
   switch (s) {
@@ -42,9 +58,15 @@ Result<void> logEngineEvents(session::SessionWriter& writer, const SessionEngine
         return fail("step log, step '" + e.step_id + "': " + ok.error().message);
       continue;
     }
-    const std::string text = "[" + std::string(toString(e.kind)) + "] " + e.message;
-    const auto kind = e.kind == EngineEventKind::HoldRestarted ? session::NoteKind::kHold : session::NoteKind::kEvent;
-    if (auto ok = writer.addNote(text, e.t_s, kind); !ok)
+    std::string text = "[" + std::string(toString(e.kind)) + "] " + e.message;
+    auto kind = e.kind == EngineEventKind::HoldRestarted ? session::NoteKind::kHold : session::NoteKind::kEvent;
+    double t_s = e.t_s;
+    if (e.gap) {
+      kind = session::NoteKind::kGap;
+      text += " (" + gapSpanText(*e.gap) + ")";
+      t_s = e.gap->from_s;
+    }
+    if (auto ok = writer.addNote(text, t_s, kind); !ok)
       return fail("step log, step '" + e.step_id + "': " + ok.error().message);
   }
   return {};

@@ -146,12 +146,16 @@ Result<void> SessionEngine::push(double t, const Eigen::Vector3d& acc, const Eig
     if (dt < 0.0 || dt > m_params.gap_s) {
       // A jump in time: whatever happened in between is unknown. Pause and resume at once,
       // with this sample as the first one after the gap.
+      // A gap that dataTimeout() paused learns its end only now: the Resumed event carries it.
+      std::optional<EngineGap> open;
       if (!m_gapPaused)
-        enterPause(k, *m_lastT,
-                   "data gap: timestamp jumps by " + fmt1(dt) + " s at sample " + std::to_string(k));
+        enterPause(k, *m_lastT, "data gap: timestamp jumps by " + fmt1(dt) + " s at sample " + std::to_string(k),
+                   EngineGap{*m_lastT, t});
+      else
+        open = EngineGap{m_gapFrom_s, t};
       m_gapPaused = true;
       m_lastT = t;
-      leavePause(k, t);
+      leavePause(k, t, open);
       dt = 0.0;
     } else if (m_gapPaused) {
       // dataTimeout() paused, but the timestamps show nothing was lost.
@@ -172,8 +176,10 @@ Result<void> SessionEngine::push(double t, const Eigen::Vector3d& acc, const Eig
 void SessionEngine::dataTimeout(double silent_s) {
   if (!(silent_s > m_params.gap_s) || m_gapPaused || m_finished) return;
   m_gapPaused = true;
+  m_gapFrom_s = m_lastT.value_or(0.0);
   const std::size_t k = m_n == 0 ? 0 : m_n - 1;
-  enterPause(k, m_lastT.value_or(0.0), "no data for " + fmt1(silent_s) + " s: paused until data returns");
+  enterPause(k, m_gapFrom_s, "no data for " + fmt1(silent_s) + " s: paused until data returns",
+             EngineGap{m_gapFrom_s, std::nullopt});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -273,7 +279,7 @@ void SessionEngine::resume() {
 // ---------------------------------------------------------------------------------------------
 // Pause and gap handling
 
-void SessionEngine::enterPause(std::size_t k, double t, const std::string& why) {
+void SessionEngine::enterPause(std::size_t k, double t, const std::string& why, std::optional<EngineGap> gap) {
   const bool wasPaused = m_paused;
   m_paused = true;
   if (!wasPaused && !m_finished) {
@@ -291,10 +297,10 @@ void SessionEngine::enterPause(std::size_t k, double t, const std::string& why) 
       m_trailingMarker.reset();
     }
   }
-  emitEvent(EngineEventKind::Paused, k, t, why);
+  emitEvent(EngineEventKind::Paused, k, t, why, nullptr, gap);
 }
 
-void SessionEngine::leavePause(std::size_t k, double t) {
+void SessionEngine::leavePause(std::size_t k, double t, std::optional<EngineGap> gap) {
   if (m_userPaused) return;  // a gap ended, but the operator still pauses
   m_paused = false;
   m_gapPaused = false;
@@ -306,7 +312,7 @@ void SessionEngine::leavePause(std::size_t k, double t) {
   m_inMotionRun = false;
   m_floorStart = k;
   if (m_finished) {
-    emitEvent(EngineEventKind::Resumed, k, t, "running again");
+    emitEvent(EngineEventKind::Resumed, k, t, "running again", nullptr, gap);
     return;
   }
   const ProtocolStep& s = m_protocol.steps[m_step];
@@ -314,7 +320,7 @@ void SessionEngine::leavePause(std::size_t k, double t) {
   if (s.kind == StepKind::Rotation && m_rotStarted) {
     current().span_final = true;
     current().note = "interrupted by a pause or data gap during the rotation";
-    emitEvent(EngineEventKind::Resumed, k, t, msg);
+    emitEvent(EngineEventKind::Resumed, k, t, msg, nullptr, gap);
     setStatus(EngineStepStatus::Redo, k, t,
               "step '" + s.id + "': the rotation was interrupted and cannot be verified; redo the turn from the start pose");
     activate(m_step, k, t);
@@ -322,7 +328,7 @@ void SessionEngine::leavePause(std::size_t k, double t) {
   }
   if (s.kind == StepKind::Static && m_heldBefore_s > 0.0)
     msg += ": " + fmt1(m_heldBefore_s) + " s of the hold kept if the pose is unchanged";
-  emitEvent(EngineEventKind::Resumed, k, t, msg);
+  emitEvent(EngineEventKind::Resumed, k, t, msg, nullptr, gap);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -871,14 +877,15 @@ void SessionEngine::setStatus(EngineStepStatus s, std::size_t k, double t, const
   m_events.push_back(std::move(e));
 }
 
-void SessionEngine::emitEvent(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about) {
+void SessionEngine::emitEvent(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about,
+                              std::optional<EngineGap> gap) {
   if (about) {
-    m_events.push_back({kind, about->step, about->step_id, about->repetition, k, t, about->status, msg});
+    m_events.push_back({kind, about->step, about->step_id, about->repetition, k, t, about->status, msg, gap});
     return;
   }
   const std::size_t step = std::min(m_step, m_protocol.steps.empty() ? 0 : m_protocol.steps.size() - 1);
   EngineEvent e{kind, step, m_protocol.steps.empty() ? std::string() : m_protocol.steps[step].id, m_rep, k, t,
-                m_markers.empty() ? EngineStepStatus::Pending : m_markers[m_markerIndex].status, msg};
+                m_markers.empty() ? EngineStepStatus::Pending : m_markers[m_markerIndex].status, msg, gap};
   m_events.push_back(std::move(e));
 }
 

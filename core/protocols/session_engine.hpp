@@ -150,6 +150,12 @@ enum class EngineEventKind {
 /// "step_status", "hold_restarted", "wrong_pose", ... (snake_case of the enumerator).
 std::string_view toString(EngineEventKind k);
 
+/// The span of a data gap, carried by the Paused and Resumed events it caused.
+struct EngineGap {
+  double from_s = 0.0;         ///< time of the last sample before the gap, s
+  std::optional<double> to_s;  ///< time of the first sample after it; nullopt while it lasts
+};
+
 /// One transition, for the UI and the step log.
 struct EngineEvent {
   EngineEventKind kind = EngineEventKind::StepStatus;
@@ -160,6 +166,10 @@ struct EngineEvent {
   double t_s = 0.0;            ///< time of that sample, s
   EngineStepStatus status = EngineStepStatus::Pending;  ///< status of the step after the event
   std::string message;         ///< human-readable text naming the step and what happened
+  /// Set when a data gap caused the event: the Paused event of a gap (a timestamp jump, with
+  /// its end; a silent live source, without) and the Resumed event that ends a gap whose
+  /// Paused event could not know its end.
+  std::optional<EngineGap> gap = std::nullopt;
 };
 
 /// Where one attempt of a step lies in the sample stream (sample indices count every sample
@@ -272,9 +282,10 @@ class SessionEngine {
   void complete(std::size_t k, double t);
   void advance(std::size_t k, double t);
   void setStatus(EngineStepStatus s, std::size_t k, double t, const std::string& msg);
-  void emitEvent(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about = nullptr);
-  void enterPause(std::size_t k, double t, const std::string& why);
-  void leavePause(std::size_t k, double t);
+  void emitEvent(EngineEventKind kind, std::size_t k, double t, const std::string& msg, const StepMarker* about = nullptr,
+                 std::optional<EngineGap> gap = std::nullopt);
+  void enterPause(std::size_t k, double t, const std::string& why, std::optional<EngineGap> gap = std::nullopt);
+  void leavePause(std::size_t k, double t, std::optional<EngineGap> gap = std::nullopt);
   void restartRotation();
   struct HistorySample {
     std::size_t index = 0;
@@ -321,6 +332,7 @@ class SessionEngine {
   int m_rep = 0;
   bool m_finished = false;
   bool m_paused = false, m_userPaused = false, m_gapPaused = false;
+  double m_gapFrom_s = 0.0;  // last sample time before the gap that pauses (m_gapPaused)
   std::size_t m_markerIndex = 0;   // index into m_markers of the current attempt
   std::optional<std::size_t> m_trailingMarker;  // done static step whose span still grows
   Phase m_phase = Phase::Waiting;

@@ -467,6 +467,17 @@ TEST(SessionEngine, DataGapPausesAndResumes) {
   EXPECT_EQ(resumed->sample, cut0);
   EXPECT_NE(paused->message.find("timestamp jumps by 2.0 s"), std::string::npos) << paused->message;
   EXPECT_EQ(paused->step_id, "pos_05");
+  // The pause carries the gap's span: the last sample before it and the first after it.
+  ASSERT_TRUE(paused->gap.has_value());
+  EXPECT_DOUBLE_EQ(paused->gap->from_s, gapped.t_s[cut0 - 1]);
+  ASSERT_TRUE(paused->gap->to_s.has_value());
+  EXPECT_DOUBLE_EQ(*paused->gap->to_s, gapped.t_s[cut0]);
+  EXPECT_FALSE(resumed->gap.has_value()) << "the pause already told the whole gap";
+  for (const auto& e : engine.events()) {
+    if (e.kind != EngineEventKind::Paused && e.kind != EngineEventKind::Resumed) {
+      EXPECT_FALSE(e.gap) << e.message;
+    }
+  }
   // What was recorded before the gap is kept: the hold's span starts before the gap.
   const StepMarker* m = engine.marker(10);
   ASSERT_EQ(m->status, EngineStepStatus::Done);
@@ -482,9 +493,85 @@ TEST(SessionEngine, DataGapPausesAndResumes) {
   EXPECT_TRUE(live.progress().paused);
   EXPECT_EQ(live.events().back().kind, EngineEventKind::Paused);
   EXPECT_NE(live.events().back().message.find("no data for 1.5 s"), std::string::npos);
+  ASSERT_TRUE(live.events().back().gap.has_value());
+  EXPECT_DOUBLE_EQ(live.events().back().gap->from_s, sim.recording.t_s[999]);
+  EXPECT_FALSE(live.events().back().gap->to_s.has_value()) << "the end is not known yet";
+  const std::size_t silentAt = live.events().size();
   ASSERT_TRUE(live.push(sim.recording.slice(1000, sim.recording.n())));
   EXPECT_FALSE(live.progress().paused);
   EXPECT_TRUE(live.finished()) << allMessages(live);
+  ASSERT_EQ(live.events()[silentAt].kind, EngineEventKind::Resumed);
+  EXPECT_FALSE(live.events()[silentAt].gap.has_value()) << "no samples were lost";
+}
+
+// A silent source whose data come back with a jump in time: the pause opens the gap, the
+// resume closes it. In the session file both are notes of kind 'gap' at the gap's start that
+// name its span; the other engine events stay 'event'.
+TEST(SessionEngine, GapsGoIntoTheSessionFileAsGapNotes) {
+  const Protocol p = load("steps18-pitch");
+  ProtocolSimulation sim = simulateProtocol(p, realistic(31));
+  EngineParams ep;
+  ep.repetitions = 1;
+  SessionEngine engine(p, ep);
+  // Two gaps of 1 s in the middle of two holds: a silence, then a jump in time.
+  ASSERT_EQ(sim.spans[4].id, "pos_02");
+  ASSERT_EQ(sim.spans[10].id, "pos_05");
+  const std::size_t silent0 = (sim.spans[4].start + sim.spans[4].end) / 2 - 102, silent1 = silent0 + 205;
+  const std::size_t cut0 = (sim.spans[10].start + sim.spans[10].end) / 2 - 102, cut1 = cut0 + 205;
+  ASSERT_TRUE(engine.push(sim.recording.slice(0, silent0)));
+  engine.dataTimeout(1.0);
+  ASSERT_TRUE(engine.push(sim.recording.slice(silent1, cut0)));
+  ASSERT_TRUE(engine.push(sim.recording.slice(cut1, sim.recording.n())));
+  ASSERT_TRUE(engine.finished()) << allMessages(engine);
+  const double tSilent = sim.recording.t_s[silent0 - 1], tBack = sim.recording.t_s[silent1];
+  const double tCut = sim.recording.t_s[cut0 - 1], tAfter = sim.recording.t_s[cut1];
+  std::vector<const EngineEvent*> gapEvents;
+  for (const auto& e : engine.events())
+    if (e.gap) gapEvents.push_back(&e);
+  ASSERT_EQ(gapEvents.size(), 3u) << allMessages(engine);
+  EXPECT_EQ(gapEvents[0]->kind, EngineEventKind::Paused);
+  EXPECT_FALSE(gapEvents[0]->gap->to_s.has_value());
+  EXPECT_EQ(gapEvents[1]->kind, EngineEventKind::Resumed);
+  EXPECT_DOUBLE_EQ(gapEvents[1]->gap->from_s, tSilent);
+  EXPECT_DOUBLE_EQ(*gapEvents[1]->gap->to_s, tBack);
+  EXPECT_EQ(gapEvents[2]->kind, EngineEventKind::Paused);
+  EXPECT_DOUBLE_EQ(gapEvents[2]->gap->from_s, tCut);
+  EXPECT_DOUBLE_EQ(*gapEvents[2]->gap->to_s, tAfter);
+
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("engine_gap_" + std::to_string(::getpid()) + ".gimbal")).string();
+  std::filesystem::remove(path);
+  session::SessionMeta meta;
+  meta.protocol = p.name;
+  meta.rate_hz = sim.recording.rate_hz;
+  {
+    auto writer = session::SessionWriter::create(path, meta);
+    ASSERT_TRUE(writer.has_value()) << writer.error().message;
+    ASSERT_TRUE(logEngineEvents(*writer, engine, engine.events()).has_value());
+    ASSERT_TRUE(writer->close());
+  }
+  auto reader = session::SessionReader::open(path);
+  ASSERT_TRUE(reader.has_value()) << reader.error().message;
+  std::vector<session::NoteRecord> gaps;
+  for (const auto& n : reader->notes()) {
+    if (n.kind == session::NoteKind::kGap)
+      gaps.push_back(n);
+    else
+      EXPECT_EQ(n.kind, session::NoteKind::kEvent) << n.text;
+  }
+  std::filesystem::remove(path);
+  ASSERT_EQ(gaps.size(), 3u);
+  EXPECT_EQ(gaps[0].t_s, std::optional<double>(tSilent));
+  EXPECT_NE(gaps[0].text.find("[paused] no data for 1.0 s"), std::string::npos) << gaps[0].text;
+  EXPECT_NE(gaps[0].text.find(gapSpanText({tSilent, std::nullopt})), std::string::npos) << gaps[0].text;
+  EXPECT_EQ(gaps[1].t_s, std::optional<double>(tSilent));
+  EXPECT_NE(gaps[1].text.find("[resumed]"), std::string::npos) << gaps[1].text;
+  EXPECT_NE(gaps[1].text.find(gapSpanText({tSilent, tBack})), std::string::npos) << gaps[1].text;
+  EXPECT_EQ(gaps[2].t_s, std::optional<double>(tCut));
+  EXPECT_NE(gaps[2].text.find("[paused] data gap: timestamp jumps by"), std::string::npos) << gaps[2].text;
+  EXPECT_NE(gaps[2].text.find(gapSpanText({tCut, tAfter})), std::string::npos) << gaps[2].text;
+  EXPECT_EQ(gapSpanText({1.25, 3.25}), "samples missing between t = 1.250 s and t = 3.250 s");
+  EXPECT_EQ(gapSpanText({1.25, std::nullopt}), "no samples after t = 1.250 s yet");
 }
 
 TEST(SessionEngine, GapDuringARotationMeansRedo) {

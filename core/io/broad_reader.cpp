@@ -1,4 +1,5 @@
 #include "core/io/broad_reader.hpp"
+#include "core/io/file_util.hpp"
 
 #include <hdf5.h>
 
@@ -208,7 +209,8 @@ bool hasHdf5Signature(const std::string& b) {
   return b.size() >= 8 && std::memcmp(b.data(), kSig, 8) == 0;
 }
 
-Result<Recording> readBroadHdf5(const std::string& path) {
+namespace {
+Result<Recording> readUntyped(const std::string& path) {
   silenceHdf5();
   if (H5Fis_hdf5(path.c_str()) <= 0) return fail(path + ": not an HDF5 file (or not readable)");
   Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
@@ -237,8 +239,9 @@ Result<Recording> readBroadHdf5(const std::string& path) {
   auto rate = readScalarAttr(file.get(), "sampling_rate", path);
   if (!rate) return std::unexpected(rate.error());
   if (!(*rate > 0) || !std::isfinite(*rate))
-    return fail(path + ": attribute 'sampling_rate' is " + std::to_string(*rate) +
-                ", need a positive rate");
+    return fail(ErrorKind::Rate,
+                path + ": attribute 'sampling_rate' is " + std::to_string(*rate) + ", need a positive rate",
+                {path, {}, "sampling_rate"});
 
   Recording rec;
   rec.format = "hdf5-broad";
@@ -284,6 +287,15 @@ Result<Recording> readBroadHdf5(const std::string& path) {
   rec.metadata["attribution"] =
       "BROAD: D. Laidig, M. Caruso, A. Cereatti, T. Seel, Data 6(7):72, 2021, "
       "doi:10.3390/data6070072 (CC BY 4.0)";
+  return rec;
+}
+}  // namespace
+
+// Errors carry their kind (Rate for the sampling rate; what else is wrong with the content is
+// Format) and name the file, as loadRecording's do.
+Result<Recording> readBroadHdf5(const std::string& path) {
+  auto rec = readUntyped(path);
+  if (!rec) return std::unexpected(contentErrorOf(rec.error(), path));
   return rec;
 }
 

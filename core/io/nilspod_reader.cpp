@@ -281,6 +281,11 @@ Result<NilsPodHeader> decodeHeader(std::span<const std::uint8_t> b, const std::s
   return h;
 }
 
+std::string rateProblem(const NilsPodHeader& h, const std::string& path) {
+  return path + ": rate code " + std::to_string(h.rate_code) +
+         " is not a NilsPod rate (1, 2, 4, 5, 10, 20, 40, 80, 160 -> 1024 / code Hz)";
+}
+
 /// Consistency checks shared by reading and recognition (empty = fine).
 std::string headerProblem(const NilsPodHeader& h, const std::string& path, bool strict) {
   int need = 4;
@@ -290,9 +295,7 @@ std::string headerProblem(const NilsPodHeader& h, const std::string& path, bool 
     return path + ": sample size byte is " + std::to_string(h.sample_size) +
            " but the enabled sensors (" + sensorList(h) + ") and the counter need " +
            std::to_string(need) + " bytes";
-  if (!validRateCode(h.rate_code))
-    return path + ": rate code " + std::to_string(h.rate_code) +
-           " is not a NilsPod rate (1, 2, 4, 5, 10, 20, 40, 80, 160 -> 1024 / code Hz)";
+  if (!validRateCode(h.rate_code)) return rateProblem(h, path);
   if ((h.enabled_sensor_bits & 0x01) && !(h.acc_range_g > 0)) return path + ": acc range byte is 0";
   if ((h.enabled_sensor_bits & 0x02) && !(h.gyro_range_dps > 0))
     return path + ": gyro range byte is 0";
@@ -648,7 +651,9 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
 Result<NilsPodHeader> checkedHeader(std::span<const std::uint8_t> bytes, const std::string& path) {
   auto h = decodeHeader(bytes, path);
   if (!h) return h;
-  if (std::string p = headerProblem(*h, path, false); !p.empty()) return fail(p);
+  // A rate code that is no NilsPod rate is a Rate error, any other inconsistency Format.
+  if (!validRateCode(h->rate_code)) return fail(ErrorKind::Rate, rateProblem(*h, path), {path, {}, "rate_code"});
+  if (std::string p = headerProblem(*h, path, false); !p.empty()) return fail(ErrorKind::Format, p, {path});
   return h;
 }
 
@@ -669,7 +674,9 @@ Result<void> needSamples(const NilsPodHeader& h, std::size_t n, std::uint64_t bo
 
 Result<NilsPodHeader> readNilsPodHeader(std::span<const std::uint8_t> bytes,
                                         const std::string& path) {
-  return checkedHeader(bytes, path);
+  auto h = checkedHeader(bytes, path);
+  if (!h) return std::unexpected(contentErrorOf(h.error(), path));
+  return h;
 }
 
 std::string nilsPodImplausibility(std::span<const std::uint8_t> first_bytes) {
@@ -679,7 +686,8 @@ std::string nilsPodImplausibility(std::span<const std::uint8_t> first_bytes) {
   return p.empty() ? p : p.substr(8);
 }
 
-Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes, const std::string& path) {
+namespace {
+Result<Recording> readBufferUntyped(std::span<const std::uint8_t> bytes, const std::string& path) {
   auto h = checkedHeader(bytes, path);
   if (!h) return std::unexpected(h.error());
   const std::size_t body = bytes.size() - h->header_size;
@@ -692,7 +700,7 @@ Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes, const s
   return rec;
 }
 
-Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progress) {
+Result<Recording> readFileUntyped(const std::string& path, const ProgressFn& progress) {
   auto size = fileSize(path);
   if (!size) return std::unexpected(size.error());
   if (auto dense = checkNotSparse(path, *size); !dense) return std::unexpected(dense.error());
@@ -722,8 +730,10 @@ Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progres
     const std::size_t want = std::min(per_block, n - done);
     const std::size_t read = std::fread(block.data(), 1, want * ss, f.get());
     if (read != want * ss)
-      return fail(path + ": read error at sample " + std::to_string(done + read / ss) +
-                  " (file changed while reading?)");
+      return fail(ErrorKind::Io,
+                  path + ": read error at sample " + std::to_string(done + read / ss) +
+                      " (file changed while reading?)",
+                  {path, done + read / ss});
     dec.decode(block.data(), want, done);
     done += want;
     // The last block's 1.0 comes after finish().
@@ -733,6 +743,21 @@ Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progres
   }
   finish(*h, rec, n, trailing, path);
   if (progress && !progress(1.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
+  return rec;
+}
+}  // namespace
+
+// The readers' errors carry their kind (Io, Rate, Cancelled; what else is wrong with the
+// content is Format) and name the file, as loadRecording's do.
+Result<Recording> readNilsPodBuffer(std::span<const std::uint8_t> bytes, const std::string& path) {
+  auto rec = readBufferUntyped(bytes, path);
+  if (!rec) return std::unexpected(contentErrorOf(rec.error(), path));
+  return rec;
+}
+
+Result<Recording> readNilsPod(const std::string& path, const ProgressFn& progress) {
+  auto rec = readFileUntyped(path, progress);
+  if (!rec) return std::unexpected(contentErrorOf(rec.error(), path));
   return rec;
 }
 

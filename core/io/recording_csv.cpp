@@ -857,8 +857,8 @@ Result<void> writeRecordingCsv(const Recording& rec, const std::string& path,
   return writeFileText(path + ".json", jsonText(j, 2) + "\n");
 }
 
-Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOptions& opt,
-                                         const std::string& name) {
+namespace {
+Result<Recording> readBufferUntyped(std::string_view text, const CsvReadOptions& opt, const std::string& name) {
   const char delim = opt.mapping ? opt.mapping->delimiter : ',';
   if (opt.mapping) {
     const auto problems = opt.mapping->validate();
@@ -1049,6 +1049,16 @@ Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOpt
   applyUnits(rec, plan->acc_unit, plan->gyr_unit);
   if (const std::string bad = rec.checkConsistent(); !bad.empty()) return fail(name + ": " + bad);
   if (opt.progress && !opt.progress(1.0)) return fail(ErrorKind::Cancelled, std::string(kCancelledMessage));
+  return rec;
+}
+}  // namespace
+
+// Errors carry their kind (Units, Rate, Cancelled; what else is wrong with the content is
+// Format) and name the file, as loadRecording's do.
+Result<Recording> readRecordingCsvBuffer(std::string_view text, const CsvReadOptions& opt,
+                                         const std::string& name) {
+  auto rec = readBufferUntyped(text, opt, name);
+  if (!rec) return std::unexpected(contentErrorOf(rec.error(), name));
   return rec;
 }
 

@@ -5,7 +5,9 @@
 #include <QFileInfo>
 #include <QKeyEvent>
 #include <QLabel>
+#include <QHBoxLayout>
 #include <QMessageBox>
+#include <QPushButton>
 #include <QStackedWidget>
 #include <QTimer>
 #include <QVBoxLayout>
@@ -37,6 +39,22 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
   m_rate->setVisible(false);
   lay->addWidget(m_rate);
   lay->addWidget(m_stack);
+  // Below the steps while a session runs: whether a sensor that records internally is logging,
+  // and Cancel (the file so far is kept and can be resumed).
+  m_sessionBar = new QWidget(this);
+  auto* bar = new QHBoxLayout(m_sessionBar);
+  bar->setContentsMargins(8, 2, 8, 4);
+  m_sensorLine = new QLabel(m_sessionBar);
+  m_sensorLine->setObjectName(QStringLiteral("sensorLoggingLine"));
+  m_sensorLine->setWordWrap(true);
+  bar->addWidget(m_sensorLine, 1);
+  m_cancel = new QPushButton(tr("Cancel session…"), m_sessionBar);
+  m_cancel->setObjectName(QStringLiteral("cancelSession"));
+  m_cancel->setFocusPolicy(Qt::NoFocus);
+  bar->addWidget(m_cancel);
+  connect(m_cancel, &QPushButton::clicked, this, [this] { cancelSession(true); });
+  m_sessionBar->setVisible(false);
+  lay->addWidget(m_sessionBar);
   m_setup = new WizardSetupPage(this);
   m_steps = new WizardStepPage(this);
   m_results = new WizardResultPage(this);
@@ -185,6 +203,7 @@ bool SessionWizard::begin(gd::GuidedSession session) {
   m_frame->stop();
   m_steps->begin(*m_session, m_session->setup().source.kind == gd::SourceKind::SimulatorManual);
   m_stack->setCurrentWidget(m_steps);
+  m_sessionBar->setVisible(true);
   setFocus();
   if (m_session->internal()) {
     if (!m_session->timedLog()->finished()) m_tick->start();
@@ -214,6 +233,46 @@ bool SessionWizard::startSource() {
     fail(tr("The data source did not start: %1").arg(src->status()));
     return false;
   }
+  return true;
+}
+
+QString SessionWizard::sensorLoggingText() const {
+  if (!m_session || !m_session->internal()) return {};
+  const gd::SensorLogging* l = m_session->sensorLogging();
+  if (!l)
+    return tr("Sensor logging: started and stopped by hand (no Bluetooth address): make sure the sensor records.");
+  return (l->logging() ? tr("Sensor logging: on — %1") : tr("Sensor logging: off — %1")).arg(q(l->describe()));
+}
+
+void SessionWizard::updateSensorLine() {
+  const QString text = sensorLoggingText();
+  if (m_sensorLine->text() != text) m_sensorLine->setText(text);
+  m_sensorLine->setVisible(!text.isEmpty());
+}
+
+QString SessionWizard::cancelConfirmationText() const {
+  if (!m_session) return {};
+  QString text = tr("Cancel the session without results?\n\nKept: the session file %1 with everything recorded so "
+                    "far (%2 samples and the steps logged); it can be resumed later with \"Resume\" on the setup page.")
+                     .arg(QDir::toNativeSeparators(sessionPath()))
+                     .arg(samplesWritten());
+  if (const gd::SensorLogging* l = m_session->sensorLogging(); l && l->state() != gd::SensorLogging::State::Stopped)
+    text += tr("\nThe sensor's recording to its flash is stopped.");
+  return text;
+}
+
+bool SessionWizard::cancelSession(bool ask) {
+  if (!m_session || m_session->finished()) return false;
+  if (ask && QMessageBox::question(this, tr("Cancel session"), cancelConfirmationText(),
+                                   QMessageBox::Yes | QMessageBox::No, QMessageBox::No) != QMessageBox::Yes)
+    return false;
+  stopSource();
+  m_frame->stop();
+  m_pendingLive = {};
+  m_session->cancel("by the operator");
+  refreshFromSession();
+  m_sessionBar->setVisible(false);
+  m_stack->setCurrentWidget(m_setup);
   return true;
 }
 
@@ -261,6 +320,7 @@ void SessionWizard::refreshFromSession() {
     emit message(q(m.text));
   }
   if (m_session->takeStepsChanged()) m_steps->rebuildStepList(*m_session);
+  updateSensorLine();
   m_steps->refresh(*m_session, now());
   if (m_session->internal() && m_session->timedLog()->finished() && !m_session->finished()) {
     m_tick->stop();
@@ -278,6 +338,7 @@ void SessionWizard::finish() {
   m_result = m_session->finish();
   m_steps->rebuildStepList(*m_session);
   if (!m_result->ok) m_lastError = q(m_result->problems.empty() ? m_result->summary : m_result->problems.front());
+  m_sessionBar->setVisible(false);
   m_results->show(*m_session, *m_result);
   m_stack->setCurrentWidget(m_results);
   emit finished(m_result->ok);

@@ -19,6 +19,7 @@
 #include "core/guided/guided_session.hpp"
 
 class QLabel;
+class QPushButton;
 class QStackedWidget;
 class QTableWidget;
 class QTimer;
@@ -120,6 +121,16 @@ class SessionWizard : public QWidget {
   QString rateText() const;
   /// The rate line is showing the rate warning.
   bool rateWarningShown() const { return m_rateWarning; }
+  /// Ends the running session without results (the "Cancel session…" button): with `ask`, asks
+  /// first, saying what is kept (cancelConfirmationText()). The session file keeps what was
+  /// recorded and stays resumable; a sensor's recording over Bluetooth is stopped
+  /// (GuidedSession::cancel). Back on the setup page; true when the session was cancelled.
+  bool cancelSession(bool ask = true);
+  /// The question cancelSession() asks: the session file so far is kept and can be resumed.
+  QString cancelConfirmationText() const;
+  /// The status line of a sensor that records internally: whether it is logging to its flash
+  /// (GuidedSession::sensorLogging()), or that it is started by hand; empty for live sources.
+  QString sensorLoggingText() const;
 
  signals:
   /// The session ended: ok = results computed and the session file closed.
@@ -147,9 +158,13 @@ class SessionWizard : public QWidget {
   /// at most kMaxFps times a second, however often samples come.
   void drawFrame();
   void updateRateLine();
+  void updateSensorLine();
   static constexpr int kMaxFps = 30;
   QStackedWidget* m_stack;
   QLabel* m_rate = nullptr;
+  QWidget* m_sessionBar = nullptr;    // sensor logging line and Cancel, while a session runs
+  QLabel* m_sensorLine = nullptr;     // whether the sensor records internally
+  QPushButton* m_cancel = nullptr;
   bool m_rateWarning = false;
   int m_rateStyle = -1;            // the style sheet the rate line has (-1 none, 0 normal, 1 warning)
   QElapsedTimer m_rateClock;       // the rate line is rewritten twice a second

@@ -9,16 +9,21 @@
 
 #include <QDir>
 #include <QFileInfo>
+#include <QLabel>
+#include <QMessageBox>
+#include <QPushButton>
 #include <QStandardPaths>
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QUdpSocket>
 #include <QtTest>
 
+#include "core/io/nilspod_ble_transport.hpp"
 #include "core/io/recording_csv.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/protocols/simulated_stream.hpp"
 #include "core/session/session_reader.hpp"
+#include "core/session/session_scan.hpp"
 #include "widgets/dial_control.hpp"
 #include "pty_pair.hpp"
 
@@ -88,6 +93,36 @@ QByteArray deviceLines(const core::Recording& rec, std::size_t b, std::size_t e)
 }
 
 using Pty = gimballab::test::PtyPair;
+
+/// A transport that forwards to a simulated NilsPod the test keeps (the session owns the
+/// transport it gets from the factory).
+class SharedFake final : public gimballab::core::io::nilspod_ble::Transport {
+ public:
+  using Fake = gimballab::core::io::nilspod_ble::FakePeripheral;
+  explicit SharedFake(std::shared_ptr<Fake> p) : m_p(std::move(p)) {}
+  core::Result<std::vector<gimballab::core::io::nilspod_ble::Advertisement>> scan(double t) override {
+    return m_p->scan(t);
+  }
+  core::Result<void> connect(const std::string& a, double t) override { return m_p->connect(a, t); }
+  std::vector<std::string> services() const override { return m_p->services(); }
+  core::Result<gimballab::core::io::nilspod_ble::Bytes> read(std::string_view s, std::string_view c,
+                                                              double t) override {
+    return m_p->read(s, c, t);
+  }
+  core::Result<void> write(std::string_view s, std::string_view c,
+                           const gimballab::core::io::nilspod_ble::Bytes& v) override {
+    return m_p->write(s, c, v);
+  }
+  core::Result<void> subscribe(std::string_view s, std::string_view c) override { return m_p->subscribe(s, c); }
+  core::Result<std::vector<gimballab::core::io::nilspod_ble::Notification>> wait(double t) override {
+    return m_p->wait(t);
+  }
+  void disconnect() override { m_p->disconnect(); }
+  bool connected() const override { return m_p->connected(); }
+
+ private:
+  std::shared_ptr<Fake> m_p;
+};
 
 void prepare(SessionWizard& w, const QTemporaryDir& dir) {
   w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
@@ -515,6 +550,88 @@ class TestSessionWizard : public QObject {
     bool hasCal = false;
     for (const auto& r : reader->results()) hasCal = hasCal || r.kind == "calibration";
     QVERIFY(hasCal);
+  }
+
+  // "Sensor records internally" over Bluetooth (the simulated NilsPod): the status line says
+  // whether the sensor logs, also once its link is lost; Cancel asks first, saying what is kept,
+  // then stops the sensor's recording and leaves the session file resumable.
+  void internalBluetoothLoggingLineAndCancel() {
+    namespace ble = core::io::nilspod_ble;
+    ble::FakePeripheral::Options o;
+    o.samples.t_s = {0.0};
+    o.samples.acc_m_s2 = {{0.0, 0.0, 9.81}};
+    o.samples.gyr_rad_s = {{0.0, 0.0, 0.0}};
+    const QString address = QString::fromStdString(o.address);
+    auto fake = std::make_shared<ble::FakePeripheral>(o);
+    ble::setTransportFactory([fake] { return std::make_unique<SharedFake>(fake); });
+    struct Unregister {
+      ~Unregister() { ble::setTransportFactory({}); }
+    } unregister;
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    double clock = 1.9e9;
+    SessionWizard w;
+    prepare(w, dir);
+    w.setClock([&clock] { return clock; });
+    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
+    w.setRepetitions(1);
+    QVERIFY(w.setSourceSpec(QStringLiteral("internal:ble:") + address));
+    QVERIFY2(w.start(), qPrintable(w.lastError()));
+    QVERIFY(fake->state() == ble::OperationState::Logging);
+    auto* line = w.findChild<QLabel*>(QStringLiteral("sensorLoggingLine"));
+    auto* cancel = w.findChild<QPushButton*>(QStringLiteral("cancelSession"));
+    QVERIFY(line && cancel);
+    QVERIFY(line->isVisible() && cancel->isVisible());
+    QCOMPARE(line->text(), w.sensorLoggingText());
+    QVERIFY2(line->text().startsWith(QStringLiteral("Sensor logging: on")), qPrintable(line->text()));
+    QVERIFY(line->text().contains(address + QStringLiteral(" records to its flash")));
+    QTest::keyClick(&w, Qt::Key_Space);  // the first hold begins
+    clock += 2.0;
+    w.pollClock();
+    maybeScreenshot(w, QStringLiteral("session_wizard_sensor_logging.png"));
+
+    // The link drops: the line says so at the next tick.
+    fake->loseLink(true);
+    clock += 0.1;
+    w.pollClock();
+    QVERIFY2(line->text().startsWith(QStringLiteral("Sensor logging: off")), qPrintable(line->text()));
+    QVERIFY(line->text().contains(QStringLiteral("link lost")));
+
+    // What the question says is kept: the file so far, resumable; and that the sensor stops.
+    const QString question = w.cancelConfirmationText();
+    QVERIFY2(question.contains(QFileInfo(w.sessionPath()).fileName()), qPrintable(question));
+    QVERIFY(question.contains(QStringLiteral("can be resumed")));
+    QVERIFY(question.contains(QStringLiteral("recording to its flash is stopped")));
+    // Cancel asks; "No" keeps the session running.
+    const auto answer = [](QMessageBox::StandardButton b) {
+      QTimer::singleShot(100, [b] {
+        if (auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget())) box->button(b)->click();
+      });
+    };
+    QString shown;
+    QTimer::singleShot(50, [&shown] {
+      if (auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget())) shown = box->text();
+    });
+    answer(QMessageBox::No);
+    cancel->click();
+    QCOMPARE(shown, question);
+    QVERIFY(!w.session()->finished());
+    QVERIFY(fake->state() == ble::OperationState::Logging);
+    answer(QMessageBox::Yes);
+    cancel->click();
+    QVERIFY(w.session()->finished());
+    QVERIFY2(fake->state() == ble::OperationState::Idle, "the sensor's recording is stopped");
+    QVERIFY(!cancel->isVisible());
+    const QString path = w.sessionPath();
+    QVERIFY(QFileInfo::exists(path));
+    auto reader = ses::SessionReader::open(path.toStdString());
+    QVERIFY(reader.has_value());
+    QVERIFY(reader->status() == ses::SessionStatus::kOpen);
+    QVERIFY(!reader->notes().empty());
+    QCOMPARE(QString::fromStdString(reader->notes().back().text), QStringLiteral("session cancelled: by the operator"));
+    const auto last = ses::findLastIncompleteSession(w.sessionDir().toStdString());
+    QVERIFY(last.has_value() && last->has_value());
+    QCOMPARE(QString::fromStdString((*last)->path), path);
   }
 };
 

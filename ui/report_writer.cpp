@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "core/atomic_file.hpp"
 #include <map>
@@ -123,6 +124,52 @@ std::string compactJson(const nlohmann::ordered_json& j, int indent) {
   return j.dump();
 }
 
+/// A session value that holds a JSON object (the simulated sensor's and gimbal's errors), or
+/// nullopt for a plain value.
+std::optional<nlohmann::ordered_json> objectValue(const std::string& v) {
+  if (v.empty() || v.front() != '{') return std::nullopt;
+  auto j = nlohmann::ordered_json::parse(v, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return std::nullopt;
+  return j;
+}
+
+/// One JSON value for a table cell: "0.21, -0.14, 0.09" for a vector, "[1.01 0 0; 0 0.99 0;
+/// 0 0 1]" for a matrix, yes / no, text without quotes.
+std::string readableValue(const nlohmann::ordered_json& j) {
+  if (j.is_string()) return j.get<std::string>();
+  if (j.is_boolean()) return j.get<bool>() ? "yes" : "no";
+  if (!j.is_array()) return j.dump();
+  const bool matrix = !j.empty() && std::all_of(j.begin(), j.end(), [](const auto& e) { return e.is_array(); });
+  std::string out;
+  for (std::size_t k = 0; k < j.size(); ++k) {
+    if (!matrix) {
+      out += (k ? ", " : "") + readableValue(j[k]);
+      continue;
+    }
+    if (k) out += "; ";
+    for (std::size_t c = 0; c < j[k].size(); ++c) out += (c ? " " : "") + readableValue(j[k][c]);
+  }
+  return matrix ? "[" + out + "]" : out;
+}
+
+/// The session values that hold JSON objects, each as a key / value table.
+std::vector<core::ResultTable> sessionObjectTables(const ReportInputs::Session& s) {
+  std::vector<core::ResultTable> out;
+  for (const auto& [key, value] : s.meta.values) {
+    const auto j = objectValue(value);
+    if (!j) continue;
+    core::ResultTable t;
+    t.title = key == "sim_imu"      ? "Simulated sensor errors (sim_imu)"
+              : key == "sim_gimbal" ? "Simulated gimbal errors (sim_gimbal)"
+                                    : "Session value " + key;
+    t.headers = t.keys = {"field", "value"};
+    for (auto it = j->begin(); it != j->end(); ++it)
+      t.addRow({core::Cell::label(it.key()), core::Cell::label(readableValue(it.value()))});
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
 core::ResultTable sessionTable(const ReportInputs::Session& s) {
   core::ResultTable t;
   t.title = "Session " + fs::path(s.file).filename().string();
@@ -139,7 +186,8 @@ core::ResultTable sessionTable(const ReportInputs::Session& s) {
   row("nominal rate (Hz)", s.meta.rate_hz > 0 ? fixed(s.meta.rate_hz, 3) : "");
   row("units", s.meta.units.acc + ", " + s.meta.units.gyr);
   row("written by", "GimbalLab " + s.meta.app_version);
-  for (const auto& [k, v] : s.meta.values) row(k, v);
+  // Values that are JSON objects get tables of their own (sessionObjectTables).
+  for (const auto& [k, v] : s.meta.values) row(k, objectValue(v) ? "see the table '" + k + "' below" : v);
   return t;
 }
 
@@ -262,6 +310,7 @@ std::vector<core::ResultTable> reportTables(const ReportInputs& in) {
   std::vector<core::ResultTable> out;
   if (in.session) {
     out.push_back(sessionTable(*in.session));
+    for (auto& t : sessionObjectTables(*in.session)) out.push_back(std::move(t));
     out.push_back(stepLogTable(in.session->steps));
   }
   for (const auto& r : in.raw)
@@ -441,6 +490,7 @@ core::Result<ReportOutput> writeReportPdf(const ReportInputs& in, const std::str
     out.items.push_back({"session", in.session->file});
     doc.heading(1, QObject::tr("Session"));
     doc.table(sessionTable(*in.session));
+    for (const auto& t : sessionObjectTables(*in.session)) doc.table(t);
     doc.table(stepLogTable(in.session->steps));
     if (!in.session->notes.empty()) {
       doc.heading(2, QObject::tr("Operator notes"), false);

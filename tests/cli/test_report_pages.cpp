@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
@@ -163,4 +164,36 @@ TEST(ReportPages, GuidedSession) {
   const std::string text = checkReport(session, d.path, {"session", "recording", "calibration"});
   for (const char* s : {"A. Tester", "NilsPodX-6F13", "ferraris-gimbal", "Step log", "Device gaps", "Grades:", "x_rot"})
     EXPECT_NE(text.find(s), std::string::npos) << s;
+  // The simulated sensor and gimbal (session values holding JSON) are key / value tables, not
+  // JSON text: a field per row, vectors as comma-separated numbers, matrices by rows.
+  auto inputs = gimballab::ui::collectReportInputs(session.string());
+  ASSERT_TRUE(inputs.has_value());
+  const auto tables = gimballab::ui::reportTables(*inputs);
+  const auto find = [&](const std::string& title) -> const gimballab::core::ResultTable* {
+    for (const auto& t : tables)
+      if (t.title == title) return &t;
+    return nullptr;
+  };
+  const auto* imu = find("Simulated sensor errors (sim_imu)");
+  const auto* gim = find("Simulated gimbal errors (sim_gimbal)");
+  ASSERT_NE(imu, nullptr);
+  ASSERT_NE(gim, nullptr);
+  EXPECT_GE(imu->rows.size(), 10u);
+  EXPECT_GE(gim->rows.size(), 10u);
+  std::map<std::string, std::string> imuRows;
+  for (const auto& r : imu->rows) imuRows[r[0]] = r[1];
+  ASSERT_EQ(imuRows.count("b_a"), 1u);
+  EXPECT_TRUE(std::regex_match(imuRows["b_a"], std::regex(R"([-0-9.e]+, [-0-9.e]+, [-0-9.e]+)"))) << imuRows["b_a"];
+  EXPECT_TRUE(std::regex_match(imuRows["K_a"], std::regex(R"(\[([-0-9.e]+ ){2}[-0-9.e]+(; ([-0-9.e]+ ){2}[-0-9.e]+){2}\])")))
+      << imuRows["K_a"];
+  EXPECT_EQ(imuRows["acc_unit"], "m/s^2");
+  for (const auto& t : tables)
+    if (t.title.starts_with("Session ")) {
+      for (const auto& r : t.rows) EXPECT_NE(r[1].front(), '{') << r[0] << " = " << r[1];
+    }
+  EXPECT_NE(text.find("Simulated sensor errors (sim_imu)"), std::string::npos);
+  EXPECT_NE(text.find("Simulated gimbal errors (sim_gimbal)"), std::string::npos);
+  EXPECT_NE(text.find("gyr_noise_dps_rtHz"), std::string::npos);
+  EXPECT_EQ(text.find("\"gyr_noise_dps_rtHz\""), std::string::npos) << "the sensor's errors printed as JSON";
+  EXPECT_EQ(text.find("\"bearing_tilt_x_deg\""), std::string::npos) << "the gimbal's errors printed as JSON";
 }

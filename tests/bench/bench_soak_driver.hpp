@@ -112,8 +112,14 @@ inline SoakResult runSoak(const SoakOptions& o) {
   sp.sensor_id = "soak";
   auto one = proto::SimulatedStream::autoOperator(*p, sp, {}, 1);
   if (!one) return failed(one.error().message);
-  const double rep_s = static_cast<double>(one->totalSamples()) / o.rate_hz;
-  const int reps = static_cast<int>(std::ceil(o.data_s / rep_s)) + 1;
+  // Enough repetitions that the session stays live to the end of the data: a further
+  // repetition adds fewer samples than the first (which has the lead-in), so the samples per
+  // repetition are taken from two, with two more than the data needs.
+  auto two = proto::SimulatedStream::autoOperator(*p, sp, {}, 2);
+  if (!two) return failed(two.error().message);
+  const auto n1 = static_cast<double>(one->totalSamples());
+  const double perRep = std::max(1.0, static_cast<double>(two->totalSamples()) - n1);
+  const int reps = 3 + static_cast<int>(std::ceil(std::max(0.0, o.data_s * o.rate_hz - n1) / perRep));
   const auto total = static_cast<std::size_t>(o.data_s * o.rate_hz);
 
   ui::SessionWizard w;

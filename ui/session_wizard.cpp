@@ -38,6 +38,14 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
   m_rate->setWordWrap(true);
   m_rate->setVisible(false);
   lay->addWidget(m_rate);
+  // While the live source is lost: which source, how long it has been silent, what happens.
+  m_linkLine = new QLabel(this);
+  m_linkLine->setObjectName(QStringLiteral("sourceLossLine"));
+  m_linkLine->setWordWrap(true);
+  m_linkLine->setStyleSheet(
+      QStringLiteral("QLabel { font-size:12pt; font-weight:bold; padding:6px; background:#fff3e0; color:#b71c1c; }"));
+  m_linkLine->setVisible(false);
+  lay->addWidget(m_linkLine);
   lay->addWidget(m_stack);
   // Below the steps while a session runs: whether a sensor that records internally is logging,
   // and Cancel (the file so far is kept and can be resumed).
@@ -83,6 +91,7 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
   connect(m_steps, &WizardStepPage::importRequested, this, [this](const QString& path) { importRecording(path); });
   connect(m_steps, &WizardStepPage::dialsChanged, this, [this](const core::gimbal::DialAngles& d) {
     if (!m_source) return;
+    if (!m_source->hasStream()) return;
     if (auto* sim = dynamic_cast<gd::SimulatorStream*>(&m_source->stream())) sim->stream().setTargetDials(d);
   });
   connect(m_results, &WizardResultPage::newSessionRequested, this, [this] { m_stack->setCurrentWidget(m_setup); });
@@ -220,8 +229,11 @@ bool SessionWizard::startSource() {
     fail(tr("The data source did not start: %1").arg(q(stream.error().message)));
     return false;
   }
-  auto* src = new StreamSource(std::move(*stream), this);
+  // A serial port that goes away is reopened until it is back (core/guided/source_link).
+  auto* src = new StreamSource(std::move(*stream), gd::reopenFor(m_session->setup(), m_session->protocol()), this);
   m_source = src;
+  connect(src, &StreamSource::linkEvent, this, [this](const gd::LinkEvent& e) { onLinkEvent(e); });
+  connect(src, &StreamSource::linkStatusChanged, this, [this](const QString& text) { showLinkStatus(text); });
   connect(src, &SampleSource::samplesArrived, this, [this](const SampleChunk& c) { onSamples(c); });
   connect(src, &SampleSource::error, this, [this](const QString& m) { fail(m); });
   connect(src, &SampleSource::stalled, this, [this](double silent_s) {
@@ -234,6 +246,24 @@ bool SessionWizard::startSource() {
     return false;
   }
   return true;
+}
+
+void SessionWizard::onLinkEvent(const gd::LinkEvent& e) {
+  if (!m_session || m_session->finished() || !m_source) return;
+  switch (e.kind) {
+    case gd::LinkEventKind::Lost:
+      m_session->sourceLost(m_source->sourceName().toStdString(), e.message, e.silent_s);
+      break;
+    case gd::LinkEventKind::Returned: m_session->sourceReturned(e.silent_s); break;  // before its samples
+    case gd::LinkEventKind::StillLost:
+    case gd::LinkEventKind::Reopened: emit message(q(e.message)); break;
+  }
+  refreshFromSession();
+}
+
+void SessionWizard::showLinkStatus(const QString& text) {
+  m_linkLine->setText(text);
+  m_linkLine->setVisible(!text.isEmpty());
 }
 
 QString SessionWizard::sensorLoggingText() const {
@@ -276,7 +306,10 @@ bool SessionWizard::cancelSession(bool ask) {
   return true;
 }
 
+QString SessionWizard::sourceLossText() const { return m_linkLine->isVisible() ? m_linkLine->text() : QString(); }
+
 void SessionWizard::stopSource() {
+  showLinkStatus({});
   m_tick->stop();
   if (!m_source) return;
   m_source->stop();
@@ -288,7 +321,7 @@ void SessionWizard::onSamples(const core::Recording& chunk) {
   if (!m_session || m_session->finished() || chunk.n() == 0) return;
   // Every sample is stored and seen by the engine now; the views catch up once per frame.
   if (auto r = m_session->push(chunk); !r) m_lastError = q(r.error().message);
-  if (m_source) m_session->setCounterDrops(m_source->stream().counterDrops());
+  if (m_source) m_session->setCounterDrops(m_source->counterDrops());
   if (m_pendingLive.n() == 0)
     m_pendingLive = m_session->calibrated(chunk);
   else

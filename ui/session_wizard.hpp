@@ -17,6 +17,7 @@
 #include "core/evaluation/evaluation.hpp"
 #include "core/gimbal/imu_simulator.hpp"
 #include "core/guided/guided_session.hpp"
+#include "core/guided/source_link.hpp"
 
 class QLabel;
 class QPushButton;
@@ -131,6 +132,9 @@ class SessionWizard : public QWidget {
   /// The status line of a sensor that records internally: whether it is logging to its flash
   /// (GuidedSession::sensorLogging()), or that it is started by hand; empty for live sources.
   QString sensorLoggingText() const;
+  /// The status line shown while the live source is lost (names it and how long it has been
+  /// silent; "gone ..., reopening it" for a serial port), empty while data comes.
+  QString sourceLossText() const;
 
  signals:
   /// The session ended: ok = results computed and the session file closed.
@@ -158,6 +162,8 @@ class SessionWizard : public QWidget {
   /// at most kMaxFps times a second, however often samples come.
   void drawFrame();
   void updateRateLine();
+  void onLinkEvent(const core::guided::LinkEvent& e);
+  void showLinkStatus(const QString& text);
   void updateSensorLine();
   static constexpr int kMaxFps = 30;
   QStackedWidget* m_stack;
@@ -165,6 +171,7 @@ class SessionWizard : public QWidget {
   QWidget* m_sessionBar = nullptr;    // sensor logging line and Cancel, while a session runs
   QLabel* m_sensorLine = nullptr;     // whether the sensor records internally
   QPushButton* m_cancel = nullptr;
+  QLabel* m_linkLine = nullptr;  // the source is lost
   bool m_rateWarning = false;
   int m_rateStyle = -1;            // the style sheet the rate line has (-1 none, 0 normal, 1 warning)
   QElapsedTimer m_rateClock;       // the rate line is rewritten twice a second

@@ -10,6 +10,7 @@
 #include "core/evaluation/evaluation.hpp"
 #include "core/guided/guided_session.hpp"
 #include "core/guided/source_factory.hpp"
+#include "core/guided/source_link.hpp"
 #include "core/json_text.hpp"
 #include "core/session/session_reader.hpp"
 
@@ -68,13 +69,17 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
                        "--mode guided --resume)");
   auto src = gd::makeSource(session.setup(), session.protocol(), session.resumedSamples());
   if (!src) return reportError(src.error().message);
-  auto& source = **src;
+  // A device that goes silent or away is waited for (a serial port reopened) and the gap
+  // recorded; the steps pause meanwhile (core/guided/source_link.hpp).
+  gd::LinkParams lp;
+  lp.lost_after_s = o.stall_s;
+  gd::SourceLink source(std::move(*src), gd::reopenFor(session.setup(), session.protocol()), lp);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  auto lastData = t0;
-  bool stalled = false, rateWarned = false;
+  const auto wall = [&t0] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  bool rateWarned = false;
   std::string state = "finished", why;
   const auto report = [&] {
     for (const auto& m : session.takeMessages())
@@ -93,7 +98,7 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
       why = "time limit of " + core::guided::numberText(o.timeout_s) + " s reached";
       break;
     }
-    auto chunk = source.read(0.05);
+    auto chunk = source.poll(wall(), 0.05);
     if (!chunk) {
       state = "interrupted";
       why = chunk.error().message;
@@ -103,11 +108,22 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
       if (!o.quiet)
         std::cerr << "warning: " << source.name() << ": line " << bad.line_no << " malformed (" << bad.reason
                   << "): " << bad.text << "\n";
-    const auto now = Clock::now();
+    for (const auto& e : source.takeEvents()) {
+      switch (e.kind) {
+        case gd::LinkEventKind::Lost: session.sourceLost(source.name(), e.message, e.silent_s); break;
+        case gd::LinkEventKind::StillLost:
+          if (!o.quiet) std::cerr << "warning: " << e.message << "\n";
+          break;
+        case gd::LinkEventKind::Reopened:
+          if (!o.quiet) std::cerr << e.message << "\n";
+          break;
+        case gd::LinkEventKind::Returned:
+          if (!o.quiet) std::cerr << e.message << "\n";
+          session.sourceReturned(e.silent_s);
+          break;
+      }
+    }
     if (chunk->n() > 0) {
-      if (stalled && !o.quiet) std::cerr << source.name() << ": receiving again\n";
-      stalled = false;
-      lastData = now;
       if (auto r = session.push(*chunk); !r) {
         // The file cannot take samples (disk full, I/O error): stop now with what is stored,
         // rather than go on recording into memory only.
@@ -126,12 +142,7 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
           if (!o.quiet) std::cerr << "warning: " << w->message << "\n";
         }
     } else {
-      const double silent = std::chrono::duration<double>(now - lastData).count();
-      if (silent > o.stall_s) {
-        if (!stalled && !o.quiet) std::cerr << "warning: " << source.name() << ": no data for " << o.stall_s << " s\n";
-        stalled = true;
-        session.dataTimeout(silent);
-      }
+      if (source.lost()) session.dataTimeout(source.silentFor(wall()));
       if (source.finished() && !session.readyToFinish()) {
         state = "interrupted";
         why = source.name() + " has delivered all its samples but the session is not done: " +
@@ -150,7 +161,7 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
                         {"nominal_rate_hz", session.timing().nominalRate_hz()},
                         {"dropped_samples", session.timing().droppedSamples()},
                         {"timing_jitter_s", session.timing().jitter_s()},
-                        {"malformed_lines", source.decoder() ? source.decoder()->malformedCount() : 0}};
+                        {"malformed_lines", source.malformedCount()}};
   if (session.setup().source.simulated()) {
     out["simulated_imu"] = session.setup().simulation.imu.toJson();
     out["simulated_gimbal"] = session.setup().simulation.gimbal.toJson();

@@ -111,6 +111,13 @@ struct GuidedSession::Impl {
   std::optional<io::StreamStatistics> timing;  // from the first chunk of this run
   std::int64_t counterDrops = 0;
   std::optional<SensorLogging> logging;  // internal:ble:ADDRESS, the sensor's own recording
+  // A lost live source (sourceLost / sourceReturned).
+  bool liveSeen = false;                  // push() had samples in this run
+  bool sourceIsLost = false;
+  std::string lostSource;                 // its name
+  std::optional<double> returnedAfter_s;  // wall time without data, applied by the next push
+  double timingShift_s = 0.0;             // session time minus the time the statistics see
+  std::vector<GuidedSession::SourceGap> gaps;
 
   void say(std::string text, bool alarm) { messages.push_back({std::move(text), alarm}); }
   int repetitions() const {
@@ -454,16 +461,53 @@ Result<void> GuidedSession::push(const Recording& chunkIn) {
   if (m->done || !m->engine)
     return fail(ErrorKind::State, m->path + ": this session takes no live data now", {m->path, {}, {}, {}});
   if (chunkIn.n() == 0) return {};
+  m->liveSeen = true;
   Recording chunk = storable(chunkIn);
-  // A restarted source (after a resume) counts its time from zero again: shift it after the
-  // samples already stored.
-  if (m->rec.n() > 0 && chunk.t_s.front() + m->timeOffset_s <= m->rec.t_s.back()) {
-    const double rate = m->rec.rate_hz > 0.0 ? m->rec.rate_hz : chunk.rate_hz;
-    const double dt = rate > 0.0 ? 1.0 / rate : 0.01;
+  const double rate = m->rec.rate_hz > 0.0 ? m->rec.rate_hz : chunk.rate_hz;
+  const double dt = m->timing && m->timing->interval_s() > 0.0 ? m->timing->interval_s() : rate > 0.0 ? 1.0 / rate : 0.01;
+  std::optional<SourceGap> gap;
+  if (m->returnedAfter_s && m->rec.n() > 0) {
+    // The first samples after a lost source: the device's clock is kept when it ran on with
+    // the wall clock during the loss; a clock that restarted (a line decoder continues it one
+    // interval on, a reopened port starts it at zero), stood still or jumped far is replaced
+    // by the wall clock, so the gap shows in the session's time and time never goes back.
+    const double last = m->rec.t_s.back(), silent = *m->returnedAfter_s;
+    const double first = chunk.t_s.front() + m->timeOffset_s;
+    const double jump = first - last;
+    const bool ranOn = jump >= 0.5 * silent && jump <= 2.0 * silent + 1.0;
+    SourceGap g{last, first, silent, !ranOn};
+    if (!ranOn) {
+      const double placed = std::max(silent, dt);
+      m->timeOffset_s += last + placed - first;
+      // The timing statistics see the device's samples continue: no drops for the loss.
+      m->timingShift_s += placed - dt;
+      g.to_s = last + placed;
+    }
+    gap = g;
+  } else if (m->rec.n() > 0 && chunk.t_s.front() + m->timeOffset_s <= m->rec.t_s.back()) {
+    // A restarted source (after a resume) counts its time from zero again: shift it after the
+    // samples already stored.
     m->timeOffset_s = m->rec.t_s.back() + dt - chunk.t_s.front();
   }
+  m->returnedAfter_s.reset();
   if (m->timeOffset_s != 0.0)
     for (double& t : chunk.t_s) t += m->timeOffset_s;
+  if (gap) {
+    m->gaps.push_back(*gap);
+    const std::string text =
+        "gap of " + fixed(gap->to_s - gap->from_s, 3) + " s: no data from " + m->lostSource + " for " +
+        fixed(gap->silent_s, 2) + " s, samples missing between t = " + fixed(gap->from_s, 3) + " s and t = " +
+        fixed(gap->to_s, 3) + " s (" +
+        (gap->clock_restarted ? "the device's clock started again: the samples after the gap are placed by the computer's clock"
+                              : "the device's time stamps kept") +
+        ")";
+    if (m->writer)
+      if (auto r = m->writer->addNote(text, gap->from_s, ses::NoteKind::kGap); !r)
+        m->say("Gap not noted in the session: " + r.error().message, true);
+    m->say(m->lostSource + ": data again after " + fixed(gap->silent_s, 1) + " s; the gap from t = " +
+               fixed(gap->from_s, 2) + " s to " + fixed(gap->to_s, 2) + " s is recorded in the session.",
+           false);
+  }
   Result<void> stored;
   if (m->writer)
     if (auto r = m->writer->appendSamples(chunk); !r) {
@@ -479,7 +523,10 @@ Result<void> GuidedSession::push(const Recording& chunkIn) {
     m->timing.emplace(chunkIn.rate_hz > 0.0 ? chunkIn.rate_hz : m->rec.rate_hz);
     m->timing->add(m->rec);
   }
-  m->timing->add(chunk);
+  if (m->timingShift_s != 0.0)
+    for (double t : chunk.t_s) m->timing->add(t - m->timingShift_s);
+  else
+    m->timing->add(chunk);
   // The file keeps the samples; memory keeps the first chunk's header and the last sample.
   m->rec.append(chunk);
   keepLastSample(m->rec);
@@ -497,6 +544,40 @@ void GuidedSession::dataTimeout(double silent_s) {
   if (m->writer) (void)m->writer->flush();
   m->handleEvents();
 }
+
+void GuidedSession::sourceLost(const std::string& source, const std::string& message, double silent_s) {
+  if (!m->engine || m->done) return;
+  // The steps pause once the silence is longer than a data gap (at once, or by the driver's
+  // dataTimeout() calls while the source stays lost).
+  m->engine->dataTimeout(silent_s);
+  if (!m->sourceIsLost) {
+    m->sourceIsLost = true;
+    m->lostSource = source;
+    if (!m->liveSeen) {
+      // Nothing came in this run yet: nothing to keep, and no gap (a resumed session places
+      // the first new samples after the stored ones).
+      m->say(message + ".", true);
+    } else {
+      if (m->writer) {
+        if (auto r = m->writer->flush(); !r) m->say("Samples not stored: " + r.error().message, true);
+        (void)m->writer->addNote("source lost: " + message, m->rec.t_s.back(), ses::NoteKind::kWarning);
+      }
+      m->say(message + ". The " + std::to_string(samplesWritten()) +
+                 " samples received are stored; the steps wait until the device delivers again.",
+             true);
+    }
+  }
+  m->handleEvents();
+}
+
+void GuidedSession::sourceReturned(double silent_s) {
+  if (m->done || !m->sourceIsLost) return;
+  m->sourceIsLost = false;
+  if (!m->liveSeen) return;
+  m->returnedAfter_s = std::isfinite(silent_s) ? std::max(silent_s, 0.0) : 0.0;
+}
+
+const std::vector<GuidedSession::SourceGap>& GuidedSession::sourceGaps() const { return m->gaps; }
 
 Result<void> GuidedSession::next(double now_s) {
   if (m->done) return fail(ErrorKind::State, "the session has ended");

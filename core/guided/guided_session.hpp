@@ -121,6 +121,28 @@ class GuidedSession {
   void setCounterDrops(std::int64_t total);
   /// A live source has been silent for `silent_s`: pauses the engine when longer than a gap.
   void dataTimeout(double silent_s);
+  /// The live source `source` (its name) is lost (core/guided/source_link.hpp: silent too
+  /// long, or gone): `message` names it and says how long it has been silent. The first call of a loss pauses
+  /// the steps (as dataTimeout), commits every sample received, notes the loss in the file (a
+  /// note of kind warning at the last sample's time) and tells the operator (an alarm); later
+  /// calls of the same loss keep the steps paused.
+  void sourceLost(const std::string& source, const std::string& message, double silent_s);
+  /// The lost source delivers again after `silent_s` of wall time without data. The next
+  /// push() places its first sample `silent_s` after the last stored one when the source's own
+  /// clock restarted, stood still or jumped implausibly during the loss (its time stamps are
+  /// kept when they ran on with the wall clock), so that the session's time shows the gap and
+  /// never goes back; the gap is stored as a note of kind gap with its span. The steps go on
+  /// as after any data gap: a hold continues in the same pose, an interrupted turn is redone.
+  void sourceReturned(double silent_s);
+  /// A gap left by a lost source in this run.
+  struct SourceGap {
+    double from_s = 0.0;  ///< time of the last sample before it (session time)
+    double to_s = 0.0;    ///< time of the first sample after it
+    double silent_s = 0.0;       ///< wall time without data
+    bool clock_restarted = false;  ///< placed by the wall clock (the device's clock restarted)
+  };
+  /// The gaps of lost sources so far (this run).
+  const std::vector<SourceGap>& sourceGaps() const;
   /// Operator actions; `now_s` is the caller's clock (used by internal recordings only).
   Result<void> next(double now_s);
   void redo(double now_s);

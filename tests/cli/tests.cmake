@@ -40,6 +40,13 @@ add_dependencies(test_cli_faults gimballab-cli)
 set_property(TEST test_cli_faults APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 set_tests_properties(test_cli_faults PROPERTIES LABELS cli TIMEOUT 300)
 
+# The device vanishing and coming back during a live session: a UDP sender silent for 3 s
+# (restarted, or its clock running on), a serial port (pseudo-terminal) closed and back at its path.
+gimballab_add_gtest(test_cli_device_loss SOURCES cli/test_cli_device_loss.cpp LINK gimballab_core_protocols gimballab_core_session SQLite::SQLite3)
+add_dependencies(test_cli_device_loss gimballab-cli)
+set_property(TEST test_cli_device_loss APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
+set_tests_properties(test_cli_device_loss PROPERTIES LABELS cli TIMEOUT 300)
+
 # `noise`, `simulate --protocol static-hold --hold-s` and `evaluate --ci`.
 gimballab_add_gtest(test_cli_noise_ci SOURCES cli/test_cli_noise_ci.cpp LINK gimballab_core_base)
 add_dependencies(test_cli_noise_ci gimballab-cli)

@@ -45,6 +45,9 @@ gimballab_add_qtest(test_app_habits SOURCES ui/test_app_habits.cpp LINK gimballa
 
 # Live devices in the GUI: the wizard's rate line on the device clock, the serial port list.
 gimballab_add_qtest(test_live_devices_ui SOURCES ui/test_live_devices_ui.cpp LINK gimballab_ui GL)
+# The device vanishing and coming back in the wizard: the status line while a serial port is
+# gone and reopened, the gap stored, the session finished.
+gimballab_add_qtest(test_wizard_device_loss SOURCES ui/test_wizard_device_loss.cpp LINK gimballab_ui GL)
 # The live monitor page (any source, statistics, VQF view, recording with markers).
 gimballab_add_qtest(test_live_monitor SOURCES ui/test_live_monitor.cpp LINK gimballab_ui)
 # Light and dark theme: the texts, plots and 3D views of the gimbal, recording, evaluation and

@@ -1,3 +1,4 @@
 gimballab_add_gtest(test_guided_session SOURCES core/guided/test_guided_session.cpp LINK gimballab_core_guided)
 gimballab_add_gtest(test_live_timing SOURCES core/guided/test_live_timing.cpp LINK gimballab_core_guided)
 gimballab_add_gtest(test_sensor_logging SOURCES core/guided/test_sensor_logging.cpp LINK gimballab_core_guided)
+gimballab_add_gtest(test_source_link SOURCES core/guided/test_source_link.cpp LINK gimballab_core_guided)

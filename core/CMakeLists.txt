@@ -1,6 +1,15 @@
 # gimballab_core: the Qt-free library. Each module is its own static library
 # (gimballab_core_<module>, sources listed in <module>/sources.cmake) so that its tests link
 # only what they use; gimballab_core is the umbrella that links them all.
+# In a fuzzing build the readers' own code carries libFuzzer's coverage instrumentation (the
+# targets in tests/fuzz link libFuzzer itself); the tests and the CLI of that build do not.
+if(GIMBALLAB_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+# Extra compile options of the core library alone (the `asan` preset keeps core at -O1, where
+# the tests spend their time, and builds the code that only drives it at -O0).
+set(GIMBALLAB_CORE_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the core library")
+add_compile_options(${GIMBALLAB_CORE_COMPILE_OPTIONS})
 set(GIMBALLAB_CORE_MODULES math io session calibration filters gimbal protocols evaluation guided lessons)
 
 add_library(gimballab_core_base STATIC recording.cpp result_table.cpp resource_paths.cpp atomic_file.cpp)

@@ -3,6 +3,7 @@
 #include "core/io/file_util.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -60,9 +61,12 @@ std::vector<std::string> FerrarisSections::validate(std::size_t n) const {
 namespace {
 
 Result<std::size_t> index(const nlohmann::json& v, const std::string& where) {
-  if (!v.is_number_integer() &&
-      !(v.is_number_float() &&
-        v.get<double>() == static_cast<double>(static_cast<long long>(v.get<double>()))))
+  // A float is an index only when it is integral and within long long (casting one outside
+  // that range is undefined).
+  const auto integralFloat = [](double d) {
+    return std::isfinite(d) && std::trunc(d) == d && d >= -0x1p63 && d < 0x1p63;
+  };
+  if (!v.is_number_integer() && !(v.is_number_float() && integralFloat(v.get<double>())))
     return fail(where + ": expected a sample index (integer)");
   const long long i =
       v.is_number_integer() ? v.get<long long>() : static_cast<long long>(v.get<double>());

@@ -1,7 +1,7 @@
 # libFuzzer targets for the file readers and the live-device decoders (GIMBALLAB_FUZZ=ON,
-# clang only). The readers' own code must be instrumented too: configure with
-#   CMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address
-# as tests/fuzz/run_fuzz.sh does in its own build directory.
+# clang only), built by the `asan` preset next to the sanitized tests and run by
+# tests/fuzz/run_fuzz.sh. The readers' own code carries the coverage instrumentation
+# (core/CMakeLists.txt).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(WARNING "GIMBALLAB_FUZZ=ON needs clang (libFuzzer); fuzz targets are not built")
   return()

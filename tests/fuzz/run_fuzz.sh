@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang (address sanitizer, ccache) in their own build
-# directory and runs each one for a bounded time on a seed corpus: the real recordings when
-# present, the seeds committed in tests/fuzz/corpus/<target>/, the bundled device profiles,
-# protocols and lessons, imucal's example calibration, a few inline seeds, and a session file
-# and a BROAD trial written by fuzz_session and fuzz_broad themselves.
+# Builds the libFuzzer targets of the `asan` preset (clang 16, address and undefined-behaviour
+# sanitizers; the same build whose tests ./test.sh runs) and runs each one for a bounded time on
+# a seed corpus: the real recordings when present, the seeds committed in
+# tests/fuzz/corpus/<target>/, the bundled device profiles, protocols and lessons, imucal's
+# example calibration, a few inline seeds, and a session file and a BROAD trial written by
+# fuzz_session and fuzz_broad themselves.
 #   tests/fuzz/run_fuzz.sh [SECONDS_PER_TARGET]   (default 12)
-# Environment: GIMBALLAB_FUZZ_BUILD (build directory, default <repo>/build-fuzz),
+# Environment: GIMBALLAB_FUZZ_BUILD (build directory, default <repo>/build/asan),
 # GIMBALLAB_SHARED_DATA (real recordings, default <repo>/tests/data; optional: without it the
 # other seeds are used), GIMBALLAB_JOBS (build jobs, default 2).
 # Prints one summary line "fuzz: ..." and exits non-zero when a target crashed, leaked, hung
@@ -13,39 +14,25 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
-build="${GIMBALLAB_FUZZ_BUILD:-$root/build-fuzz}"
+build="${GIMBALLAB_FUZZ_BUILD:-$root/build/asan}"
 data="${GIMBALLAB_SHARED_DATA:-$root/tests/data}"
 seconds="${1:-12}"
 jobs="${GIMBALLAB_JOBS:-2}"
 targets=(fuzz_nilspod fuzz_csv fuzz_session fuzz_device_lines fuzz_device_profile fuzz_calibration
   fuzz_protocol fuzz_lessons fuzz_sections fuzz_broad fuzz_nilspod_ble)
 
-# std::expected (core/result.hpp) needs clang >= 16 with libstdc++ 12 (conditionally trivial
-# destructors); Debian 12 ships clang-16 / libclang-rt-16-dev next to its default clang 14.
-cxx=""
-for c in clang++-19 clang++-18 clang++-17 clang++-16 clang++; do
-  if command -v "$c" >/dev/null && [ "$("$c" -dumpversion | cut -d. -f1)" -ge 16 ]; then cxx="$c"; break; fi
-done
-if [ -z "$cxx" ]; then
-  echo "fuzz: FAILED: needs clang >= 16 (apt-get install clang-16 libclang-rt-16-dev)" >&2
+# std::expected (core/result.hpp) needs clang >= 16 with libstdc++ 12; Debian 12 ships clang-16
+# and libclang-rt-16-dev next to its default clang 14 (install-deps.sh installs them).
+if ! command -v clang++-16 >/dev/null; then
+  echo "fuzz: FAILED: needs clang 16 (apt-get install clang-16 libclang-rt-16-dev)" >&2
   exit 1
-fi
-cc="${cxx/clang++/clang}"
-flags="-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer"
-# libstdc++ 12 only offers std::expected when __cpp_concepts >= 202002L, which clang 16 does
-# not announce although it implements what <expected> uses.
-if "$cxx" -std=c++2b -dM -E -x c++ /dev/null | grep -q "__cpp_concepts 2019"; then
-  flags="$flags -Wno-macro-redefined -D__cpp_concepts=202002L"
 fi
 
 # ccache (picked up by the top-level CMakeLists.txt) shares objects between clones.
 export CCACHE_BASEDIR="$root"
 start=$(date +%s)
 mkdir -p "$build"
-if ! cmake -S "$root" -B "$build" -G Ninja -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
-    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" -DGIMBALLAB_GUI=OFF -DGIMBALLAB_BENCH=OFF -DGIMBALLAB_FUZZ=ON \
-    -DGIMBALLAB_WERROR=OFF -DCMAKE_CXX_FLAGS="$flags" >"$build/configure.log" 2>&1; then
+if ! (cd "$root" && cmake --preset asan -B "$build") >"$build/configure.log" 2>&1; then
   cat "$build/configure.log"
   echo "fuzz: FAILED: configure (see $build/configure.log)"
   exit 1

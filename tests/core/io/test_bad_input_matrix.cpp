@@ -835,7 +835,8 @@ TEST(BadInputMatrix, BroadGeneratedTrial) {
   for (double rate : {0.0, -286.0, std::nan("")}) {
     const std::string path = (scratch() / "broad_rate.hdf5").string();
     writeBroad(path, 300, rate);
-    check("broad hdf5", "sampling_rate " + std::to_string(rate), path, read(path), kCut, good.size());
+    check("broad hdf5", "sampling_rate " + std::to_string(rate), path, read(path), Expect{{ErrorKind::Rate}},
+          good.size());
   }
   tallies()["broad hdf5"].skipped.insert("time backwards / duplicate: BROAD has no time stamps (t = i / rate)");
   commonFileCases("broad hdf5", ".hdf5", good, 4096, read, kCut);

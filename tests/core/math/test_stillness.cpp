@@ -163,7 +163,9 @@ TEST(Stillness, NonFiniteSampleMakesItsWindowsNeverStill) {
   // The samples after a bad one are measured as if it had never been there.
   const Samples clean = rest(60, 0.01, 0.001, 5);
   const auto wc = slidingStillness(clean.acc, gyroNorms(clean.gyr), 3, 3);
-  EXPECT_NEAR(ws[50].acc_std, wc[50].acc_std, 1e-12);
+  // The prefix sums of a^2 (about 96 per sample) differ by the left-out sample, so the two
+  // variances differ by rounding of order 1e-13 and the deviations (0.015) by some 1e-12.
+  EXPECT_NEAR(ws[50].acc_std, wc[50].acc_std, 1e-10);
   EXPECT_NEAR(ws[50].gyr_norm_mean, wc[50].gyr_norm_mean, 1e-15);
 }
 

@@ -48,7 +48,7 @@ WizardSetupPage::WizardSetupPage(QWidget* parent) : QWidget(parent) {
   m_protocolInfo = new QLabel(this);
   m_protocolInfo->setWordWrap(true);
   m_reps = new QSpinBox(this);
-  m_reps->setRange(1, 50);
+  m_reps->setRange(1, 999);
   m_source = new QComboBox(this);
   m_source->addItem(tr("Simulator, automatic operator"), static_cast<int>(gd::SourceKind::Simulator));
   m_source->addItem(tr("Simulator, driven by hand through dials"), static_cast<int>(gd::SourceKind::SimulatorManual));

@@ -133,9 +133,9 @@ int main(int argc, char** argv) {
   CommandLine cl;
   QCommandLineParser& parser = cl.parser;
   parser.process(app);
-  // Qt's offscreen platform has no OpenGL: the 3D views cannot draw and Qt crashes when it
-  // composes them into a shown window. A screenshot is rendered without them; anything else
-  // needs a display (a virtual one is enough).
+  // Qt's offscreen platform has no OpenGL: the 3D views cannot draw there and only show a
+  // notice. A screenshot is rendered without them; anything else needs a display (a virtual
+  // one is enough).
   if (QGuiApplication::platformName() == QLatin1String("offscreen") && !parser.isSet(cl.shot)) {
     std::fprintf(stderr, "error: the offscreen platform cannot show the 3D views; %s\n", kNoDisplayHint);
     return 1;

@@ -120,6 +120,7 @@ void SourceLink::tryReopen(double now_s) {
 
 Result<Recording> SourceLink::poll(double now_s, double max_wait_s) {
   if (m_closed) return fail(ErrorKind::State, m_name + ": closed", {m_name, {}, {}, {}});
+  if (m_stream) m_name = m_stream->name();  // as opened (a bound port), for the messages
   if (!m_started) {
     m_started = true;
     m_lastData_s = now_s;

@@ -89,8 +89,9 @@ class SourceLink {
   /// The stream now, or nullptr while a device is being reopened.
   io::LiveStream* stream() { return m_stream.get(); }
   const io::LiveStream* stream() const { return m_stream.get(); }
-  /// The source's name (kept while it is gone).
-  const std::string& name() const { return m_name; }
+  /// The source's name: the open stream's (a UDP port bound when it opens shows its number),
+  /// kept while it is gone.
+  std::string name() const { return m_stream ? m_stream->name() : m_name; }
   /// The descriptor of the open stream (-1 while gone or for streams without one).
   int fd() const { return m_stream ? m_stream->fd() : -1; }
   /// Counter drops and malformed lines of every stream the link had, added up.

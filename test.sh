@@ -35,6 +35,6 @@ if [ "$sanitize" != 0 ]; then
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -j "$jobs" --timeout 1800
   stamp "asan tests"
-  tests/fuzz/run_fuzz.sh
+  tests/fuzz/run_fuzz.sh 8
   stamp "fuzz"
 fi

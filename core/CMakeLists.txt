@@ -12,7 +12,7 @@ set(GIMBALLAB_CORE_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the
 add_compile_options(${GIMBALLAB_CORE_COMPILE_OPTIONS})
 set(GIMBALLAB_CORE_MODULES math io session calibration filters gimbal protocols evaluation guided lessons)
 
-add_library(gimballab_core_base STATIC recording.cpp result_table.cpp resource_paths.cpp atomic_file.cpp)
+add_library(gimballab_core_base STATIC recording.cpp sample_timing.cpp result_table.cpp resource_paths.cpp atomic_file.cpp)
 target_include_directories(gimballab_core_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(gimballab_core_base
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json

@@ -31,7 +31,7 @@ function(gimballab_add_gtest name)
 endfunction()
 
 if(GIMBALLAB_QT_FREE_TESTS)
-  foreach(module layers math io session calibration filters gimbal protocols evaluation guided lessons)
+  foreach(module layers math io session calibration filters gimbal protocols evaluation guided lessons timing)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/${module}/tests.cmake)
       include(core/${module}/tests.cmake)
     endif()

@@ -32,6 +32,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/calibration/auto_sections.hpp"
+#include "core/calibration/calibrate_recording.hpp"
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/section_source.hpp"
 #include "core/json_text.hpp"
@@ -728,18 +729,21 @@ bool CalibrationPage::compute() {
     showMessage(tr("Cannot compute: %1").arg(p.join(QStringLiteral("; "))), true);
     return false;
   }
-  auto r = cal::computeFerraris(*m_rec, m_sections, params());
+  // The one path of every front end (core/calibration/calibrate_recording.hpp): the page adds
+  // no rule of its own, so it grades a file exactly as `gimballab-cli calibrate` does.
+  cal::CalibrationRequest request;
+  request.sections.given = m_sections;
+  request.sections.given_description = "sections reviewed on the Calibration page";
+  request.sections.use_annotated = false;
+  request.sections.allow_automatic = false;
+  request.params = params();
+  auto r = cal::calibrateRecording(*m_rec, request);
   if (!r.has_value()) {
     showMessage(tr("Compute failed: %1").arg(QString::fromStdString(r.error().message)), true);
     return false;
   }
-  m_result = std::move(*r);
-  // Raw gyro units have no known scale, but the calibration just computed gives one: the rest
-  // noise is then judged in deg/s as well (mean |K_g| diagonal, from-unit per deg/s).
-  const double kg = m_result->info.K_g.diagonal().cwiseAbs().mean();
-  for (auto& st : m_result->quality.statics)
-    if (!st.gyr_std_dps && kg > 0 && std::isfinite(kg)) st.gyr_std_dps = st.gyr_std / kg;
-  m_grades = cal::gradeCalibration(*m_result);  // the section list, verdict and panel all show these
+  m_result = std::move(r->outcome.result);
+  m_grades = std::move(r->outcome.grades);  // the section list, verdict and panel all show these
   m_calibrated.reset();
   showResult();
   refreshTable();

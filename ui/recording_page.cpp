@@ -1,5 +1,7 @@
 #include "ui/recording_page.hpp"
 
+#include "core/sample_timing.hpp"
+
 #include <QCoreApplication>
 #include <QFileInfo>
 #include <QGroupBox>
@@ -155,6 +157,7 @@ void RecordingPage::showSummary() {
   html += row(tr("Rate"), tr("%1 Hz").arg(r.rate_hz, 0, 'g', 6));
   html += row(tr("Samples"), QString::number(r.n()));
   html += row(tr("Duration"), tr("%1 s").arg(r.duration_s(), 0, 'f', 2));
+  html += row(tr("Time stamps"), QString::fromStdString(core::timingSummary(core::analyseTiming(r))));
   QStringList sensors{QStringLiteral("acc"), QStringLiteral("gyr")};
   if (!r.mag_uT.empty()) sensors << QStringLiteral("mag");
   for (const auto& [name, values] : r.extra) sensors << QString::fromStdString(name);

@@ -1,5 +1,7 @@
 #include "ui/replay_workspace.hpp"
 
+#include "core/sample_timing.hpp"
+
 #include <QCheckBox>
 #include <QComboBox>
 #include <QCoreApplication>
@@ -505,6 +507,7 @@ void ReplayWorkspace::openRecording(std::shared_ptr<const core::Recording> rec) 
   html += row(tr("Rate"), tr("%1 Hz").arg(r.rate_hz, 0, 'g', 6));
   html += row(tr("Samples"), QString::number(r.n()));
   html += row(tr("Duration"), tr("%1 s").arg(r.duration_s(), 0, 'f', 2));
+  html += row(tr("Time stamps"), QString::fromStdString(core::timingSummary(core::analyseTiming(r))));
   html += row(tr("Units"),
               QStringLiteral("acc %1 · gyr %2").arg(pretty(r.units.acc), pretty(r.units.gyr)));
   html += row(tr("Reference"), QString::fromLatin1(cr::referenceLabel(m_reference)));

@@ -7,6 +7,7 @@
 #include "core/json_text.hpp"
 
 #include "cli/command.hpp"
+#include "core/calibration/calibrate_recording.hpp"
 #include "core/calibration/calibration_quality.hpp"
 #include "core/calibration/calibration_report.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
@@ -72,15 +73,12 @@ int runCalibrate(const CalibrateOptions& o) {
   if (!rec) return failed;
   if (o.rate_hz > 0.0) rec->rate_hz = o.rate_hz;
 
-  cal::SectionRequest request;
-  request.file = o.sections;
-  request.use_annotated = !o.auto_sections;
-  request.expected_turn_deg = std::abs(params.expectedAngleDeg());
-  auto chosen = cal::chooseSections(*rec, request);
-  if (!chosen) return reportError(chosen.error().message);
-  const cal::FerrarisSections& sections = chosen->sections;
-  const std::string source = cal::toString(chosen->origin);
-  const std::vector<std::string>& notes = chosen->notes;
+  cal::CalibrationRequest request;
+  request.sections.file = o.sections;
+  request.sections.use_annotated = !o.auto_sections;
+  request.sections.expected_turn_deg = std::abs(params.expectedAngleDeg());
+  request.params = params;
+  request.name = o.file;
 
   std::optional<cal::CalibrationInfo> previous;
   if (!o.previous.empty()) {
@@ -88,10 +86,12 @@ int runCalibrate(const CalibrateOptions& o) {
     if (!p) return reportError(p.error().message);
     previous = p->info;
   }
-  auto computed = cal::computeFerraris(*rec, sections, params);
-  if (!computed) return reportError(o.file + ": " + computed.error().message);
-  const cal::CalibrationOutcome outcome =
-      cal::makeCalibrationOutcome(std::move(*computed), chosen->origin, chosen->description);
+  auto run = cal::calibrateRecording(*rec, request);
+  if (!run) return reportError(run.error().message);
+  const cal::FerrarisSections& sections = run->sections.sections;
+  const std::string source = cal::toString(run->sections.origin);
+  const std::vector<std::string>& notes = run->sections.notes;
+  const cal::CalibrationOutcome& outcome = run->outcome;
   const cal::FerrarisResult* r = &outcome.result;
   nlohmann::json change = nullptr;
   if (previous) {
@@ -124,6 +124,11 @@ int runCalibrate(const CalibrateOptions& o) {
         {"warnings", r->warnings},
         {"notes", notes},
         {"load_warnings", core::warningTexts(*rec)},
+        {"timing",
+         {{"gaps", run->timing.gaps},
+          {"missing_samples", run->timing.missing_samples},
+          {"longest_gap_s", run->timing.longest_gap_s},
+          {"uniform", run->timing.uniform}}},
         {"change_vs_previous", change},
         {"calibration", nlohmann::json::parse(core::jsonText(cal::calibrationToJson(r->info)))}};
     printJson(j);

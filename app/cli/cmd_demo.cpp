@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "cli/command.hpp"
+#include "core/calibration/calibrate_recording.hpp"
 #include "core/calibration/calibration_report.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/calibration/section_source.hpp"
@@ -73,17 +74,15 @@ int runDemo(const DemoOptions& o) {
     fs::create_directories(dir, ec);
     if (auto w = io::writeRecordingCsv(sim.recording, (dir / "ferraris-gimbal.csv").string()); !w)
       return reportError(w.error().message);
-    cal::SectionRequest request;
-    request.use_annotated = false;
-    request.expected_turn_deg = std::abs(ferraris->expected_angle_deg);
-    auto sections = cal::chooseSections(sim.recording, request);
-    if (!sections) return reportError(label + " ferraris-gimbal: " + sections.error().message);
-    cal::FerrarisParams fp;
-    fp.comment = "GimbalLab demo, simulated " + label;
-    auto result = cal::computeFerraris(sim.recording, sections->sections, fp);
-    if (!result) return reportError(label + " ferraris-gimbal: " + result.error().message);
-    const auto outcome =
-        cal::makeCalibrationOutcome(std::move(*result), sections->origin, sections->description);
+    cal::CalibrationRequest request;
+    request.sections.use_annotated = false;
+    request.sections.expected_turn_deg = std::abs(ferraris->expected_angle_deg);
+    request.params.comment = "GimbalLab demo, simulated " + label;
+    request.name = label + " ferraris-gimbal";
+    auto run = cal::calibrateRecording(sim.recording, request);
+    if (!run) return reportError(run.error().kind == core::ErrorKind::Sections ? label + " ferraris-gimbal: " + run.error().message
+                                                                             : run.error().message);
+    const cal::CalibrationOutcome& outcome = run->outcome;
     const auto& info = outcome.result.info;
     if (auto w = cal::writeCalibrationFile(info, (dir / (label + "_ferraris.json")).string()); !w)
       return reportError(w.error().message);

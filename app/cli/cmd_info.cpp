@@ -5,6 +5,7 @@
 
 #include "cli/command.hpp"
 #include "core/io/recording_loader.hpp"
+#include "core/sample_timing.hpp"
 
 namespace gimballab::cli {
 
@@ -91,6 +92,26 @@ int runInfo(const InfoOptions& o) {
     for (const auto& s : r.sections) sec[s.label] = {{"start", s.start}, {"end", s.end}};
     j["imucal_sections"] = std::move(sec);
   }
+  const core::SampleTiming tm = core::analyseTiming(r);
+  {
+    nlohmann::ordered_json t;
+    t["nominal_rate_hz"] = tm.nominal_rate_hz;
+    t["measured_rate_hz"] = tm.measured_rate_hz;
+    t["gaps"] = tm.gaps;
+    t["missing_samples"] = tm.missing_samples;
+    t["longest_gap_s"] = tm.longest_gap_s;
+    t["longest_gap_sample"] = tm.gaps > 0 ? nlohmann::ordered_json(tm.longest_gap_index) : nlohmann::ordered_json(nullptr);
+    t["irregular_steps"] = tm.irregular_steps;
+    t["non_increasing_steps"] = tm.non_increasing;
+    t["uniform"] = tm.uniform;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (std::size_t k = 0; k < tm.gap_list.size() && k < 100; ++k) {
+      const auto& g = tm.gap_list[k];
+      list.push_back({{"sample", g.index}, {"t_s", g.start_s}, {"span_s", g.span_s}, {"missing", g.missing}});
+    }
+    t["gap_list"] = std::move(list);
+    j["timing"] = std::move(t);
+  }
   j["warnings"] = core::warningTexts(r);
   nlohmann::ordered_json details = nlohmann::ordered_json::array();
   for (const auto& w : r.warnings) {
@@ -133,6 +154,7 @@ int runInfo(const InfoOptions& o) {
   }
   if (r.format == "hdf5-broad")
     std::cout << "  reference NaN rows: " << meta(r, "reference_nan_rows") << "\n";
+  std::cout << "  timing:         " << core::timingSummary(tm) << "\n";
   if (r.warnings.empty()) std::cout << "  warnings:       none\n";
   for (const auto& w : r.warnings) std::cout << "  warning: " << w.message << "\n";
   return kExitOk;

@@ -148,7 +148,10 @@ json qualityToJson(const FerrarisResult& r, const CalibrationGrades& grades) {
               {"integral_cal_deg", vec(q.integral_cal_deg)},
               {"angle_cal_deg", q.angle_cal_deg},
               {"sense_matches", q.sense_matches},
-              {"confidence", q.confidence}};
+              {"confidence", q.confidence},
+              {"gaps", q.gaps},
+              {"gap_time_s", q.gap_time_s},
+              {"longest_gap_s", q.longest_gap_s}};
     putGrade(e, k < grades.rotations.size() ? grades.rotations[k] : GradedItem{});
     rotations.push_back(std::move(e));
   }
@@ -206,6 +209,9 @@ Result<void> qualityFromJson(const json& j, const std::string& where, FerrarisRe
     s.integral_cal_deg = getVec(e, "integral_cal_deg", where, error);
     s.angle_cal_deg = get(e, "angle_cal_deg", 0.0, where, error);
     s.sense_matches = get(e, "sense_matches", true, where, error);
+    s.gaps = get(e, "gaps", std::size_t{0}, where, error);
+    s.gap_time_s = get(e, "gap_time_s", 0.0, where, error);
+    s.longest_gap_s = get(e, "longest_gap_s", 0.0, where, error);
     s.confidence = get(e, "confidence", 0.0, where, error);
     q.rotations.push_back(std::move(s));
   }

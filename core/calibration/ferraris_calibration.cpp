@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/math/rotation.hpp"
+#include "core/sample_timing.hpp"
 
 namespace gimballab::core::calibration {
 
@@ -114,6 +115,20 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   const auto gyr = [&](std::size_t i) -> Eigen::Vector3d {
     return rec.gyr_rad_s[i] * out.gyr_factor;
   };
+  // Rotation integrals over time: sum / fs for evenly stamped samples (imucal's rectangle
+  // rule, bit for bit), else each sample weighted by the half steps on both sides of it, so
+  // that lost samples do not shorten the turn (docs/ALGORITHMS.md, "Time stamps").
+  const std::vector<double> steps = sampleSteps(rec, fs);
+  const auto integrate = [&](const SampleRange& r, auto&& value) -> Eigen::Vector3d {
+    const std::vector<double> w = integrationWeights(steps, 1.0 / fs, r.start, r.end);
+    VecSum sum;
+    if (w.empty()) {
+      for (std::size_t i = r.start; i < r.end; ++i) sum.add(value(i));
+      return sum.value() / fs;
+    }
+    for (std::size_t i = r.start; i < r.end; ++i) sum.add(value(i) * w[i - r.start]);
+    return sum.value();
+  };
 
   // Static means.
   std::array<Eigen::Vector3d, kStaticSections> acc_mean, gyr_mean;
@@ -163,12 +178,10 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   Eigen::Matrix3d W;
   for (std::size_t j = 0; j < 3; ++j) {
     const SampleRange r = *sections.ranges[kStaticSections + j];
-    VecSum w;
-    for (std::size_t i = r.start; i < r.end; ++i) {
+    W.col(static_cast<Eigen::Index>(j)) = integrate(r, [&](std::size_t i) -> Eigen::Vector3d {
       const Eigen::Vector3d acc_cal = acc_mat * (rec.acc_m_s2[i] - cal.b_a);
-      w.add(gyr(i) - (cal.K_ga * acc_cal + cal.b_g));
-    }
-    W.col(static_cast<Eigen::Index>(j)) = w.value() / fs;
+      return gyr(i) - (cal.K_ga * acc_cal + cal.b_g);
+    });
   }
   const Eigen::Matrix3d M = W * (1.0 / expected);
   const Eigen::Vector3d m_sq(M.row(0).squaredNorm(), M.row(1).squaredNorm(),
@@ -186,6 +199,7 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
   FerrarisQuality& q = out.quality;
   auto& warn = out.warnings;
   std::vector<double> gyr_stds;
+  const double kg_mean = cal.K_g.diagonal().cwiseAbs().mean();
   for (std::size_t s = 0; s < kStaticSections; ++s) {
     StaticSectionQuality sq;
     sq.label = std::string(kFerrarisLabels[s]);
@@ -206,7 +220,10 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     const double acc_var = std::max(0.0, static_cast<double>(nsq / n - (nsum / n) * (nsum / n)));
     sq.acc_norm_std_rel = sq.acc_norm_mean > 0.0 ? std::sqrt(acc_var) / sq.acc_norm_mean : 0.0;
     sq.gyr_std = std::sqrt(var.mean(sq.range.size()).sum());
-    if (gyr_known) sq.gyr_std_dps = sq.gyr_std;  // gyr is in deg/s after the factor
+    // gyr is in deg/s after the factor; raw units are judged in deg/s through the K_g just
+    // computed (mean |K_g| diagonal, from-unit per deg/s).
+    if (gyr_known) sq.gyr_std_dps = sq.gyr_std;
+    else if (kg_mean > 0.0 && std::isfinite(kg_mean)) sq.gyr_std_dps = sq.gyr_std / kg_mean;
     const double sign = s % 2 == 0 ? 1.0 : -1.0;
     // A zero mean acc (a sensor that was not enabled) points along no axis: 180 deg, so the
     // tilt check questions the section, where angleBetween_deg's 0 for a zero vector would
@@ -251,12 +268,10 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
     rq.axis_dominance = std::abs(rq.axis(static_cast<Eigen::Index>(j)));
     rq.axis_offset_deg = std::acos(std::clamp(rq.axis_dominance, 0.0, 1.0)) * math::kDegPerRad;
     if (gyr_known) rq.angle_raw_deg = rq.integral_raw(static_cast<Eigen::Index>(j));
-    VecSum wc;
-    for (std::size_t i = rq.range.start; i < rq.range.end; ++i) {
+    rq.integral_cal_deg = integrate(rq.range, [&](std::size_t i) -> Eigen::Vector3d {
       const Eigen::Vector3d acc_cal = acc_mat * (rec.acc_m_s2[i] - cal.b_a);
-      wc.add(gyr_mat * (gyr(i) - cal.K_ga * acc_cal - cal.b_g));
-    }
-    rq.integral_cal_deg = wc.value() / fs;
+      return gyr_mat * (gyr(i) - cal.K_ga * acc_cal - cal.b_g);
+    });
     rq.angle_cal_deg = rq.integral_cal_deg(static_cast<Eigen::Index>(j));
     rq.sense_matches = (rq.integral_raw(static_cast<Eigen::Index>(j)) > 0.0) == (expected > 0.0);
     double angle_ratio = 0.0;
@@ -282,6 +297,19 @@ Result<FerrarisResult> computeFerraris(const Recording& rec, const FerrarisSecti
                      fmt(100.0 * (std::abs(*rq.angle_raw_deg) / std::abs(expected) - 1.0), 1) +
                      " %): wrong sampling rate (" + fmt(fs, 3) +
                      " Hz used), incomplete turn or wrong expected angle?");
+    if (!steps.empty()) {
+      for (std::size_t i = rq.range.start + 1; i < rq.range.end; ++i)
+        if (steps[i] > kRegularIntervalFactor / fs) {
+          ++rq.gaps;
+          rq.gap_time_s += steps[i] - 1.0 / fs;
+          rq.longest_gap_s = std::max(rq.longest_gap_s, steps[i]);
+        }
+      if (rq.longest_gap_s > kRotationGapWarn_s)
+        warn.push_back("section " + rq.label + ": " + std::to_string(rq.gaps) +
+                       (rq.gaps == 1 ? " gap" : " gaps") + " in the time stamps, the longest " +
+                       fmt(rq.longest_gap_s, 3) + " s (" + fmt(rq.gap_time_s, 3) +
+                       " s without samples in all): the rate during a gap is not measured");
+    }
     if (rq.axis_offset_deg > 10.0)
       warn.push_back("section " + rq.label + ": the rotation axis is " +
                      fmt(rq.axis_offset_deg, 1) + " deg off the sensor " +

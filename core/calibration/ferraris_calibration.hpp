@@ -70,7 +70,9 @@ struct StaticSectionQuality {
   double acc_norm_std_rel = 0.0;  ///< STD of |acc_raw| / mean |acc_raw| (0.01 = 1 % of g)
   Eigen::Vector3d gyr_mean = Eigen::Vector3d::Zero();  ///< mean raw gyr, from-unit
   double gyr_std = 0.0;               ///< sqrt of the summed per-axis gyr variances, from-unit
-  std::optional<double> gyr_std_dps;  ///< the same in deg/s when the unit is known
+  /// The same in deg/s: the STD itself for a known unit, else through the calibration's own
+  /// mean |K_g| diagonal (raw units); unset when K_g is unusable.
+  std::optional<double> gyr_std_dps;
   double position_tilt_deg = 0.0;     ///< angle between acc_mean and the labelled axis, deg
   double acc_cal_norm_m_s2 = 0.0;     ///< mean |acc| after calibration, m/s^2 (target g)
   double acc_cal_error_m_s2 = 0.0;    ///< acc_cal_norm_m_s2 - g, m/s^2
@@ -82,7 +84,8 @@ struct StaticSectionQuality {
 struct RotationSectionQuality {
   std::string label;  ///< x_rot, y_rot, z_rot
   SampleRange range;  ///< samples used
-  /// sum(gyr - K_ga acc_cal - b_g) / fs: the column of W, from-unit * s (deg for deg/s data).
+  /// sum(gyr - K_ga acc_cal - b_g) / fs: the column of W, from-unit * s (deg for deg/s data);
+  /// over the time stamps (each sample weighted by its half steps) when the turn has gaps.
   Eigen::Vector3d integral_raw = Eigen::Vector3d::Zero();
   std::optional<double> angle_raw_deg;  ///< signed component of integral_raw along the axis, deg,
                                         ///< when the unit is known
@@ -95,6 +98,9 @@ struct RotationSectionQuality {
   double angle_cal_deg = 0.0;   ///< signed component of integral_cal_deg along the axis, deg
   bool sense_matches = true;    ///< turned in the sense of the expected angle
   double confidence = 0.0;      ///< 0..1
+  std::size_t gaps = 0;         ///< gaps in the time stamps inside the turn (lost samples)
+  double gap_time_s = 0.0;      ///< time those gaps leave without samples, s
+  double longest_gap_s = 0.0;   ///< longest step between two samples of the turn that is a gap, s
 };
 
 /// All quality figures of a Ferraris calibration.
@@ -118,6 +124,10 @@ struct FerrarisResult {
   double gravity_m_s2 = 0.0;          ///< gravity used, m/s^2
   double gyr_factor = 1.0;  ///< factor applied to the recording's gyr to get from_gyr_unit
 };
+
+/// A turn whose longest gap in the time stamps exceeds this is warned about (the rate during a
+/// longer gap is not measured); shorter gaps are integrated over the time stamps silently.
+inline constexpr double kRotationGapWarn_s = 0.1;
 
 /// Ferraris calibration of `rec` from its nine sections. The from-units are the recording's
 /// units, except that gyr in rad/s (the Recording's SI unit) is converted to deg/s first and

@@ -1,5 +1,7 @@
 #include "core/evaluation/static_sections.hpp"
 
+#include "core/sample_timing.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -170,6 +172,9 @@ std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSect
 
   const auto min_len = static_cast<std::size_t>(std::llround(params.min_duration_s * fs));
   const auto trim = static_cast<std::size_t>(std::llround(params.trim_s * fs));
+  // With gaps or irregular steps in the time stamps, the minimum duration and the trims are
+  // measured on them (a still run of n samples at 1 / fs each otherwise).
+  const std::vector<double> steps = rec.t_s.size() == n ? sampleSteps(rec) : std::vector<double>{};
   std::size_t k = 0;
   while (k < n) {
     if (!still[k]) {
@@ -178,7 +183,17 @@ std::vector<SampleRange> detectRestSections(const Recording& rec, const RestSect
     }
     std::size_t e = k;
     while (e < n && still[e]) ++e;
-    if (e - k >= min_len && e - k > 2 * trim) out.push_back({k + trim, e - trim});
+    if (steps.empty()) {
+      if (e - k >= min_len && e - k > 2 * trim) out.push_back({k + trim, e - trim});
+    } else {
+      // Time covered by samples [k, e): each sample's own step (the first one nominal).
+      double span = 1.0 / fs;
+      for (std::size_t j = k + 1; j < e; ++j) span += steps[j];
+      std::size_t a = k, b = e;
+      for (double cut = 0.0; a < e && cut + 0.5 / fs < params.trim_s; ++a) cut += a + 1 < e ? steps[a + 1] : 1.0 / fs;
+      for (double cut = 0.0; b > a && cut + 0.5 / fs < params.trim_s; --b) cut += steps[b - 1];
+      if (span + 0.5 / fs >= params.min_duration_s && b > a) out.push_back({a, b});
+    }
     k = e;
   }
   return out;

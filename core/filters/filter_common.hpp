@@ -199,14 +199,23 @@ void requireNonNegative(std::vector<std::string>& problems, double v, const char
 }  // namespace detail
 
 /// Input arrays of a batch run (gyr and acc of equal length). The sample time is dt_const_s
-/// for every sample unless dt_s holds one entry per sample.
+/// for every sample unless dt_s holds one entry per sample (the time since the previous
+/// sample, from the time stamps: core/sample_timing.hpp, sampleSteps); dt_const_s is then the
+/// nominal sample time (VQF's coefficients), and when it is 0 the first positive dt_s is.
 struct BatchInput {
   std::span<const Vec3> gyr_rad_s;    ///< angular rate in S, rad/s
   std::span<const Vec3> acc;          ///< specific force in S, any unit (VQF: m/s^2)
-  double dt_const_s = 0.0;            ///< constant sample time, s (used when dt_s is empty)
+  double dt_const_s = 0.0;            ///< constant (or nominal) sample time, s
   std::span<const double> dt_s = {};  ///< optional per-sample sample times, s
   /// dt of sample i.
   double dt(std::size_t i) const { return dt_s.empty() ? dt_const_s : dt_s[i]; }
+  /// The nominal sample time (0.01 s when nothing gives one).
+  double nominalDt() const {
+    if (dt_const_s > 0.0 && std::isfinite(dt_const_s)) return dt_const_s;
+    for (const double d : dt_s)
+      if (d > 0.0 && std::isfinite(d)) return d;
+    return 0.01;
+  }
 };
 
 /// Per-sample cancel / progress callback of long batch runs: called with (samples done,

@@ -1,5 +1,7 @@
 #include "core/filters/filter_registry.hpp"
 
+#include "core/sample_timing.hpp"
+
 #include <cmath>
 #include <functional>
 
@@ -264,19 +266,15 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
                 rec.units.acc + "', gyr '" + rec.units.gyr + "': apply a calibration or convert first");
   if (const std::string c = rec.checkConsistent(); !c.empty()) return fail(where + ": " + c);
   if (rec.n() == 0) return fail(where + ": recording has no samples");
-  std::vector<double> dt;
-  double dt_const = 0.0;
-  if (rec.rate_hz > 0.0 && std::isfinite(rec.rate_hz)) {
-    dt_const = 1.0 / rec.rate_hz;
-  } else {
+  // Time stamps are the truth: uniform recordings step by 1 / rate (bit for bit what they gave
+  // before), others by each sample's own step (core/sample_timing.hpp).
+  const SampleTiming timing = analyseTiming(rec);
+  if (!(timing.nominal_rate_hz > 0.0)) {
     if (rec.n() < 2) return fail(where + ": sampling rate unknown and fewer than 2 samples");
-    dt.resize(rec.n());
-    for (std::size_t i = 1; i < rec.n(); ++i) dt[i] = rec.t_s[i] - rec.t_s[i - 1];
-    dt[0] = dt[1];
-    for (std::size_t i = 0; i < dt.size(); ++i)
-      if (!(dt[i] > 0.0) || !std::isfinite(dt[i]))
-        return fail(where + ": sampling rate unknown and t_s not increasing at sample " + std::to_string(i));
+    return fail(where + ": sampling rate unknown and t_s never increases");
   }
+  const double dt_const = 1.0 / timing.nominal_rate_hz;
+  const std::vector<double> dt = sampleSteps(rec, timing.nominal_rate_hz);
   const Quat q0 = initialOrientation(rec.acc_m_s2, rec.mag_uT, init);
   BatchInput in{rec.gyr_rad_s, rec.acc_m_s2, dt_const, dt};
   return runFilter(name, params, in, q0, progress);

@@ -77,8 +77,10 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
                                     const BatchInput& in, const Quat& q0_ES, const ProgressFn& progress = {});
 
 /// Batch run on a recording, which must be in SI units (acc m/s^2, gyr rad/s: calibrate or
-/// convert raw recordings first) and non-empty. The sample time is 1 / rate_hz when the rate is
-/// known, else the per-sample differences of t_s. The initial orientation follows `init`.
+/// convert raw recordings first) and non-empty. Each sample steps by its own time step from the
+/// time stamps (core/sample_timing.hpp, sampleSteps: 1 / rate_hz for a uniform recording, the
+/// median step being the nominal one when the rate is unknown). The initial orientation
+/// follows `init`.
 Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std::string, double>& params,
                                     const Recording& rec, InitMode init, const ProgressFn& progress = {});
 

@@ -136,22 +136,21 @@ void Vqf::update(const Vec3& gyr_rad_s, const Vec3& acc_m_s2, double dt_s) {
     ++m_state.n_invalid_samples;
     return;
   }
-  if (std::abs(dt_s - m_coeffs.ts_s) > 1e-9 * m_coeffs.ts_s) m_coeffs = VqfCoefficients::compute(m_params, dt_s);
   bool invalid = false;
   if (detail::allFinite(gyr_rad_s)) {
-    updateGyr(gyr_rad_s);
+    updateGyr(gyr_rad_s, dt_s);
   } else {
     invalid = true;
   }
   if (detail::usableAcc(acc_m_s2)) {
-    updateAcc(acc_m_s2);
+    updateAcc(acc_m_s2, dt_s);
   } else {
     invalid = true;
   }
   if (invalid) ++m_state.n_invalid_samples;
 }
 
-void Vqf::updateGyr(const Vec3& gyr) {
+void Vqf::updateGyr(const Vec3& gyr, double dt_s) {
   VqfState& s = m_state;
   const double ts = m_coeffs.ts_s;
   if (m_params.rest_bias_est) {
@@ -168,12 +167,12 @@ void Vqf::updateGyr(const Vec3& gyr) {
   // Strapdown integration of the bias-corrected rate (paper eq. 4).
   const Vec3 w = gyr - s.bias_rad_s;
   if (w.squaredNorm() > kEps * kEps) {
-    const Quat q = s.gyr_quat * detail::gyroStep(w, ts);
+    const Quat q = s.gyr_quat * detail::gyroStep(w, dt_s);
     s.gyr_quat = detail::normalisedOr(q, s.gyr_quat);
   }
 }
 
-void Vqf::updateAcc(const Vec3& acc) {
+void Vqf::updateAcc(const Vec3& acc, double dt_s) {
   VqfState& s = m_state;
   const double ts = m_coeffs.ts_s;
   s.last_acc_raw = acc;
@@ -185,7 +184,7 @@ void Vqf::updateAcc(const Vec3& acc) {
       s.rest_t_s = 0.0;
       s.rest_detected = false;
     } else {
-      s.rest_t_s += ts;
+      s.rest_t_s += dt_s;
       if (s.rest_t_s >= m_params.rest_min_t_s) s.rest_detected = true;
     }
   }
@@ -303,7 +302,7 @@ FilterDiagnostics Vqf::diagnostics() const {
 
 std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                            const ProgressFn& progress) {
-  Vqf f(params, in.gyr_rad_s.empty() ? 0.01 : in.dt(0), q0_ES);
+  Vqf f(params, in.nominalDt(), q0_ES);
   std::vector<Quat> out;
   if (!runBatchLoop(f, in, out, progress)) out.clear();
   return out;
@@ -312,7 +311,7 @@ std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const 
 std::vector<Quat> vqfOfflineBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                                   const ProgressFn& progress) {
   const std::size_t n = std::min(in.gyr_rad_s.size(), in.acc.size());
-  const double ts0 = n == 0 ? 0.01 : in.dt(0);
+  const double ts0 = in.nominalDt();
   // Pass 1 (forward) and pass 2 (reversed time: reversed order, negated rate) record the bias
   // estimate and its variance after each sample.
   std::vector<Vec3> bias_f(n), bias_b(n);
@@ -331,8 +330,8 @@ std::vector<Quat> vqfOfflineBatch(const VqfParams& params, const BatchInput& in,
     Vqf b(params, ts0, q0_ES);
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = n - 1 - k;
-      // dt of the step between sample i and i+1 read backwards.
-      b.update(-in.gyr_rad_s[i], in.acc[i], in.dt(i));
+      // Read backwards, sample i comes dt(i + 1) after sample i + 1.
+      b.update(-in.gyr_rad_s[i], in.acc[i], in.dt(i + 1 < n ? i + 1 : i));
       // Reversed time negates the measured rate, so the bias estimate flips sign too.
       bias_b[i] = -b.state().bias_rad_s;
       var_b[i] = b.state().bias_p.diagonal();

@@ -66,7 +66,8 @@ struct VqfParams {
   std::vector<std::string> validate() const;
 };
 
-/// Coefficients derived from the params and the sample time (recomputed when dt changes).
+/// Coefficients derived from the params and the filter's nominal sample time (fixed for the
+/// filter's life, as in the original VQF).
 struct VqfCoefficients {
   double ts_s = 0.0;                   ///< sample time the coefficients are for, s
   std::array<double, 3> acc_lp_b{};    ///< Butterworth b0..b2 for tau_acc
@@ -123,9 +124,13 @@ class Vqf {
   /// be caught by the caller) starting at q0_ES (all of q0 goes into the inclination part).
   explicit Vqf(const VqfParams& params = {}, double ts_s = 0.01, const Quat& q0_ES = Quat::Identity());
 
-  /// One sample: gyr rad/s (S), acc m/s^2 (S), dt s. When dt differs from the coefficients'
-  /// sample time they are recomputed. Non-finite gyr skips the gyro part, unusable acc (zero,
-  /// NaN, Inf) the acc part, an invalid dt the whole sample; the estimate never becomes NaN.
+  /// One sample: gyr rad/s (S), acc m/s^2 (S), dt s (the time since the previous sample).
+  /// The coefficients stay those of the nominal sample time; a dt that differs (a jittery
+  /// clock, a gap) integrates the gyro over dt (the sample scaled by dt / Ts, as the VQF
+  /// authors recommend for a varying interval) and adds dt to the rest timer, while the
+  /// low-pass and bias filters take one nominal step (docs/ALGORITHMS.md, "Time stamps").
+  /// Non-finite gyr skips the gyro part, unusable acc (zero, NaN, Inf) the acc part, an
+  /// invalid dt the whole sample; the estimate never becomes NaN.
   void update(const Vec3& gyr_rad_s, const Vec3& acc_m_s2, double dt_s);
 
   /// Current estimate q_ES = q_acc * q_gyr.
@@ -142,8 +147,8 @@ class Vqf {
   const VqfCoefficients& coefficients() const { return m_coeffs; }
 
  private:
-  void updateGyr(const Vec3& gyr);
-  void updateAcc(const Vec3& acc);
+  void updateGyr(const Vec3& gyr, double dt_s);
+  void updateAcc(const Vec3& acc, double dt_s);
   void updateBias(const Vec3& acc_earth_unit);
 
   VqfParams m_params;
@@ -151,8 +156,8 @@ class Vqf {
   VqfState m_state;
 };
 
-/// Batch run (sample time of the coefficients from in.dt(0)); identical to Vqf::update on each
-/// sample. Empty when cancelled.
+/// Batch run (coefficients for in.nominalDt()); identical to Vqf::update on each sample.
+/// Empty when cancelled.
 std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                            const ProgressFn& progress = {});
 

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "core/calibration/calibrate_recording.hpp"
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/ferraris_sections.hpp"
 #include "core/evaluation/allan.hpp"
@@ -68,8 +69,6 @@ void keepLastSample(Recording& r) {
   r.sections.clear();
 }
 
-/// Longest run of missing samples filled in before the calibration (0.1 s at 100 Hz).
-constexpr std::size_t kFillMaxSamples = 10;
 
 std::string fixed(double v, int prec) {
   char buf[64];
@@ -757,32 +756,27 @@ bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
   } else {
     out.problems.push_back(j.error().message);
   }
-  auto choice = cal::chooseSections(rec, req);
-  if (!choice) {
-    out.summary = "No calibration: " + choice.error().message;
-    return false;
-  }
-  cal::FerrarisParams fp;
-  fp.expected_angle_deg = protocol.expected_angle_deg;
-  fp.rate_hz = rate;
-  fp.comment = "guided session " + fs::path(path).filename().string();
-  // Samples lost in short gaps are filled in on the device clock, so that the rotation sums
-  // are the integrals over the real time (1 % random drops would otherwise take 1 % off the
-  // gyro scales); longer gaps stay (a turn across one is not measured).
-  std::vector<std::size_t> map;
-  const Recording filled = io::fillShortGaps(rec, rate > 0.0 ? 1.0 / rate : 0.0, kFillMaxSamples, &map);
-  cal::FerrarisSections onFilled = choice->sections;
-  for (auto& range : onFilled.ranges)
-    if (range && range->end > range->start && range->end <= map.size())
-      range = cal::SampleRange{map[range->start], map[range->end - 1] + 1};
-  auto r = cal::computeFerraris(filled, onFilled, fp);
-  if (!r) {
-    out.summary = "Calibration failed: " + r.error().message;
+  cal::CalibrationRequest request;
+  request.sections = req;
+  request.params.expected_angle_deg = protocol.expected_angle_deg;
+  request.params.rate_hz = rate;
+  request.params.comment = "guided session " + fs::path(path).filename().string();
+  // Samples lost in gaps are integrated over the time stamps (core/sample_timing.hpp), so that
+  // 1 % random drops do not take 1 % off the gyro scales.
+  auto run = cal::calibrateRecording(rec, request);
+  if (!run) {
+    out.summary = (run.error().kind == ErrorKind::Sections || run.error().kind == ErrorKind::Io ||
+                           run.error().kind == ErrorKind::Format
+                       ? "No calibration: "
+                       : "Calibration failed: ") +
+                  run.error().message;
     return false;
   }
   GuidedCalibration gc;
-  gc.outcome = cal::makeCalibrationOutcome(*r, choice->origin, choice->description);
-  gc.sections = *choice;
+  gc.outcome = std::move(run->outcome);
+  gc.sections = std::move(run->sections);
+  const cal::SectionChoice* choice = &gc.sections;
+  const cal::FerrarisResult* r = &gc.outcome.result;
   const auto& c = r->info;
   std::string s = cal::calibrationSummaryText(gc.outcome);
   if (choice->origin == cal::SectionOrigin::Automatic && !out.problems.empty())

@@ -450,7 +450,8 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
   std::vector<Jump> jumps;
   std::int64_t lost_total = 0;
   std::size_t corrupted_total = 0, corrupted_runs = 0;
-  std::vector<Warning> corrupt_msgs;
+  std::vector<Warning> corrupt_msgs, repeat_msgs;
+  std::size_t repeated_total = 0;
   std::size_t i = start;
   while (i < n) {
     const std::int64_t expected = ref_val + static_cast<std::int64_t>(i - ref_idx);
@@ -467,6 +468,23 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
       lost_total += ci - expected;
       setT(i, static_cast<double>(ci - c0) / fs);
       ref_val = ci;
+      ref_idx = i;
+      ++i;
+      continue;
+    }
+    // A repeated or out-of-order value followed by the value after the last good one: one
+    // sample that takes no step of the counter (NilsPodLib keeps it; its time_counter repeats
+    // there). It keeps the last good sample's time, and the sequence goes on after it.
+    if (ci < expected && ci <= ref_val && (i + 1 >= n || cv(i + 1) == ref_val + 1)) {
+      setT(i, static_cast<double>(ref_val - c0) / fs);
+      if (repeat_msgs.size() < 10)
+        repeat_msgs.push_back(
+            {WarningKind::Timing,
+             path + ": counter value " + std::to_string(c[i]) + " at sample " + std::to_string(i) +
+                 (ci == ref_val ? " repeats the one before it" : " is out of order (after " + std::to_string(ref_val) + ")") +
+                 ": one sample, kept, with the time of the sample before it (no time passes there); the counter goes on at sample " + std::to_string(i + 1),
+             {path, i, "counter"}});
+      ++repeated_total;
       ref_idx = i;
       ++i;
       continue;
@@ -512,6 +530,12 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
       corrupt_msgs.push_back({WarningKind::SamplesLost, std::move(msg), {path, i, "counter"}});
     i = j + 1;
   }
+  for (auto& m : repeat_msgs) rec.warnings.push_back(std::move(m));
+  if (repeated_total > repeat_msgs.size())
+    rec.warnings.push_back({WarningKind::Timing,
+                            path + ": " + std::to_string(repeated_total - repeat_msgs.size()) +
+                                " more repeated or out-of-order counter values",
+                            {path, std::nullopt, "counter"}});
   for (auto& m : corrupt_msgs) rec.warnings.push_back(std::move(m));
   if (corrupted_runs > corrupt_msgs.size())
     rec.warnings.push_back({WarningKind::SamplesLost,
@@ -539,6 +563,7 @@ void analyseCounter(const NilsPodHeader& h, Recording& rec, const std::string& p
   rec.metadata["counter_jumps"] = jsonText(jj);
   rec.metadata["lost_samples"] = std::to_string(lost_total);
   rec.metadata["corrupted_counter_samples"] = std::to_string(corrupted_total);
+  rec.metadata["repeated_counter_samples"] = std::to_string(repeated_total);
 }
 
 /// Shortest round-trip text, '.' decimal whatever the C locale.
@@ -609,27 +634,36 @@ void finish(const NilsPodHeader& h, Recording& rec, std::size_t n_complete, std:
                                 " complete samples (" + std::to_string(h.n_samples - n) +
                                 " missing)",
                             {path, n, "n_samples"}});
+  } else if (const std::uint64_t body = static_cast<std::uint64_t>(n) * h.sample_size + trailing,
+                                  announced = static_cast<std::uint64_t>(h.n_samples) * h.sample_size;
+             (body > announced ? body - announced : announced - body) > 2048u / h.sample_size) {
+    // NilsPodLib reads every complete sample when the data differ from the header's count by
+    // more than 2048 // sample_size bytes (nilspodlib/utils.py, read_binary_uint8: a
+    // CorruptedPackageWarning), so does this reader.
+    rec.warnings.push_back({WarningKind::Metadata,
+                            path + ": header says " + std::to_string(h.n_samples) +
+                                " samples, the file holds " + std::to_string(n) +
+                                " complete samples; too far apart for unsent flash pages, so all " +
+                                std::to_string(n) + " are kept (as NilsPodLib reads them)",
+                            {path, std::min<std::size_t>(n, h.n_samples), "n_samples"}});
   } else if (n > h.n_samples) {
+    // Within that margin NilsPodLib keeps the header's count (the rest of the last flash page
+    // is not part of the recording); the samples left out are named.
     const std::size_t k = h.n_samples;
-    const bool continues = rec.counter[k] == rec.counter[k - 1] + 1;
-    if (continues) {
-      rec.warnings.push_back({WarningKind::Metadata,
-                              path + ": header says " + std::to_string(k) +
-                                  " samples, the file holds " + std::to_string(n) +
-                                  "; the extra samples continue the counter and are kept",
-                              {path, k, "n_samples"}});
-    } else {
-      rec.warnings.push_back({WarningKind::Metadata,
-                              path + ": header says " + std::to_string(k) +
-                                  " samples, the file holds " + std::to_string(n) + "; the " +
-                                  std::to_string(n - k) + " samples after sample " +
-                                  std::to_string(k - 1) + " do not continue the counter (" +
-                                  std::to_string(rec.counter[k - 1]) + " -> " +
-                                  std::to_string(rec.counter[k]) + "): stale flash data, dropped",
-                              {path, k, "n_samples"}});
-      n = k;
-      truncateTracks(rec, n);
-    }
+    std::size_t continuing = 0;
+    while (k + continuing < n && rec.counter[k + continuing] == rec.counter[k + continuing - 1] + 1) ++continuing;
+    std::string what = continuing == n - k ? "they continue the counter"
+                       : continuing == 0   ? "they do not continue the counter (" +
+                                                 std::to_string(rec.counter[k - 1]) + " -> " +
+                                                 std::to_string(rec.counter[k]) + ")"
+                                           : "the first " + std::to_string(continuing) + " continue the counter";
+    rec.warnings.push_back({WarningKind::Metadata,
+                            path + ": header says " + std::to_string(k) + " samples, the file holds " +
+                                std::to_string(n) + "; the " + std::to_string(n - k) + " samples after sample " +
+                                std::to_string(k - 1) + " are left out, as NilsPodLib leaves them (" + what + ")",
+                            {path, k, "n_samples"}});
+    n = k;
+    truncateTracks(rec, n);
   }
   if (h.offsets[kGyro] < 0)
     rec.warnings.push_back({WarningKind::NonFinite,

@@ -1,5 +1,7 @@
 #include "core/io/recording_loader.hpp"
 
+#include "core/sample_timing.hpp"
+
 #include <algorithm>
 #include <cstring>
 #include <mutex>
@@ -108,21 +110,9 @@ Result<Recording> loadRecording(const std::string& path, const LoadOptions& opti
   // One check for every reader: NaN / Inf samples are read, never silently.
   if (rec)
     for (auto& w : nonFiniteSampleWarnings(*rec)) rec->warnings.push_back(std::move(w));
-  // And time that does not increase (duplicate stamps, a step back), once per recording, where
-  // the reader did not say so itself.
-  if (rec && std::none_of(rec->warnings.begin(), rec->warnings.end(),
-                          [](const Warning& w) { return w.kind == WarningKind::Timing; })) {
-    const auto& t = rec->t_s;
-    for (std::size_t i = 1; i < t.size(); ++i)
-      if (!(t[i] > t[i - 1])) {
-        rec->warnings.push_back({WarningKind::Timing,
-                                 path + ": time does not increase at sample " + std::to_string(i) +
-                                     " (" + std::to_string(t[i - 1]) + " s -> " +
-                                     std::to_string(t[i]) + " s)",
-                                 {path, i, "t_s"}});
-        break;
-      }
-  }
+  // And what the time stamps show (gaps, steps that do not increase, irregular steps), once
+  // per recording, where the reader did not say so itself (core/sample_timing.hpp).
+  if (rec) addTimingWarnings(*rec, path);
   return rec;
 }
 

@@ -143,40 +143,5 @@ StreamStatistics streamStatistics(const Recording& rec, double nominal_rate_hz) 
   return s;
 }
 
-Recording fillShortGaps(const Recording& rec, double interval_s, std::size_t max_missing,
-                        std::vector<std::size_t>* index_map) {
-  Recording out;
-  out.rate_hz = rec.rate_hz;
-  out.units = rec.units;
-  out.format = rec.format;
-  out.source_path = rec.source_path;
-  out.sensor_id = rec.sensor_id;
-  const bool mag = rec.mag_uT.size() == rec.n();
-  if (index_map) index_map->assign(rec.n(), 0);
-  const auto push = [&](double t, const Eigen::Vector3d& a, const Eigen::Vector3d& g, const Eigen::Vector3d* m) {
-    out.t_s.push_back(t);
-    out.acc_m_s2.push_back(a);
-    out.gyr_rad_s.push_back(g);
-    if (m) out.mag_uT.push_back(*m);
-  };
-  for (std::size_t i = 0; i < rec.n(); ++i) {
-    if (i > 0 && interval_s > 0.0) {
-      const double dt = rec.t_s[i] - rec.t_s[i - 1];
-      const double steps = std::round(dt / interval_s);
-      if (dt > StreamStatistics::kGapIntervals * interval_s && steps - 1.0 <= static_cast<double>(max_missing)) {
-        const auto k = static_cast<std::size_t>(steps);
-        for (std::size_t j = 1; j < k; ++j) {
-          const double f = static_cast<double>(j) / static_cast<double>(k);
-          const Eigen::Vector3d mm = mag ? Eigen::Vector3d((1 - f) * rec.mag_uT[i - 1] + f * rec.mag_uT[i]) : Eigen::Vector3d();
-          push(rec.t_s[i - 1] + f * dt, (1 - f) * rec.acc_m_s2[i - 1] + f * rec.acc_m_s2[i],
-               (1 - f) * rec.gyr_rad_s[i - 1] + f * rec.gyr_rad_s[i], mag ? &mm : nullptr);
-        }
-      }
-    }
-    if (index_map) (*index_map)[i] = out.n();
-    push(rec.t_s[i], rec.acc_m_s2[i], rec.gyr_rad_s[i], mag ? &rec.mag_uT[i] : nullptr);
-  }
-  return out;
-}
 
 }  // namespace gimballab::core::io

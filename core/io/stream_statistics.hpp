@@ -91,12 +91,4 @@ class StreamStatistics {
 /// Time statistics of a whole recording (its t_s) against `nominal_rate_hz`.
 StreamStatistics streamStatistics(const Recording& rec, double nominal_rate_hz);
 
-/// A copy of `rec` with the samples missing in short gaps (at most `max_missing` samples in a
-/// row by the time stamps) filled in by linear interpolation on the measured interval, so that
-/// sums over samples (the Ferraris rotation integrals) match the integrals over time. Longer
-/// gaps are left as they are. `index_map`, if given, receives for every sample of `rec` its
-/// index in the copy. Only t_s, acc and gyr (and mag if present) are carried.
-Recording fillShortGaps(const Recording& rec, double interval_s, std::size_t max_missing,
-                        std::vector<std::size_t>* index_map = nullptr);
-
 }  // namespace gimballab::core::io

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/calibration/calibrate_recording.hpp"
 #include "core/calibration/calibration_report.hpp"
 #include "core/calibration/ferraris_calibration.hpp"
 #include "core/calibration/section_source.hpp"
@@ -182,15 +183,12 @@ Result<FerrarisRun> runFerraris(const std::map<std::string, double>& params, uin
       "A turn integrates the gyro: its scale and misalignment change the angle and axis, a gyro "
       "bias adds bias x time.");
 
-  cal::SectionRequest request;
-  request.use_annotated = false;
-  request.expected_turn_deg = std::abs(protocol->expected_angle_deg);
-  auto sections = cal::chooseSections(sim.recording, request);
-  if (!sections) return std::unexpected(sections.error());
-  auto result = cal::computeFerraris(sim.recording, sections->sections, {});
-  if (!result) return std::unexpected(result.error());
-  const auto outcome =
-      cal::makeCalibrationOutcome(*result, sections->origin, sections->description);
+  cal::CalibrationRequest request;
+  request.sections.use_annotated = false;
+  request.sections.expected_turn_deg = std::abs(protocol->expected_angle_deg);
+  auto calibrated = cal::calibrateRecording(sim.recording, request);
+  if (!calibrated) return std::unexpected(calibrated.error());
+  const cal::CalibrationOutcome& outcome = calibrated->outcome;
   run.grade = cal::gradeName(outcome.grades.overall.grade);
   const auto& c = outcome.result.info;
   run.recovered.title = "Injected errors against what the calibration found";

@@ -172,15 +172,30 @@ TEST(Ferraris, TurntableDefaultsToTwoTurnsAndGravityIsConfigurable) {
 }
 
 TEST(Ferraris, WarnsAboutWrongSamplingRate) {
-  const Synthetic s = makeSynthetic(-360.0, 100.0);
-  FerrarisParams p;
-  p.rate_hz = 50.0;  // the true rate is 100 Hz: the turns integrate to 720 deg
-  const auto r = computeFerraris(s.rec, s.sections, p);
+  // A file without time stamps declared at 50 Hz whose sensor sampled at 100 Hz: its time
+  // comes from the wrong rate, so the turns integrate to 720 deg.
+  Synthetic s = makeSynthetic(-360.0, 100.0);
+  s.rec.rate_hz = 50.0;
+  for (std::size_t i = 0; i < s.rec.n(); ++i) s.rec.t_s[i] = static_cast<double>(i) / 50.0;
+  const auto r = computeFerraris(s.rec, s.sections, {});
   ASSERT_TRUE(r.has_value());
   EXPECT_TRUE(hasWarning(*r, "section x_rot: integrates to 7"));
   EXPECT_TRUE(hasWarning(*r, "wrong sampling rate"));
   EXPECT_NEAR(*r->quality.rotations[1].angle_raw_deg,
               -720.0 * s.truth.K_g(1, 1) * s.truth.R_g(1, 1), 1e-6);
+}
+
+TEST(Ferraris, TimeStampsWinOverAGivenRate) {
+  // The same 100 Hz recording with its time stamps and a rate of 50 Hz given: the turns are
+  // integrated over the stamps (docs/ALGORITHMS.md, "Time stamps") and come out right.
+  const Synthetic s = makeSynthetic(-360.0, 100.0);
+  FerrarisParams p;
+  p.rate_hz = 50.0;
+  const auto r = computeFerraris(s.rec, s.sections, p);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_FALSE(hasWarning(*r, "wrong sampling rate"));
+  EXPECT_NEAR(*r->quality.rotations[1].angle_raw_deg, -360.0 * s.truth.K_g(1, 1) * s.truth.R_g(1, 1), 1e-6);
+  EXPECT_LT((r->info.K_g - s.truth.K_g).norm(), 1e-9);
 }
 
 TEST(Ferraris, WarnsAboutOppositeSenseAndMotionAtRest) {

@@ -205,11 +205,12 @@ TEST(LiveTiming, RealNilsPodRecordingOverUdpGivesTheGyroScalesOfItsGivenSections
       EXPECT_LT(rel(s.K_g(i, i), o.K_g(i, i)), 1e-3) << "K_g " << i;
       EXPECT_LT(rel(s.K_a(i, i), o.K_a(i, i)), 1e-3) << "K_a " << i;
     }
-    // The same data integrated with the profile's nominal rate is the field test's 2.4 % off.
+    // With the profile's nominal rate (the field test's 2.4 % off when sums over samples were
+    // divided by it) the turns are still integrated over the device's time stamps.
     lp.rate_hz = 100.0;
     const auto nominal = cal::computeFerraris(live, choice->sections, lp);
     ASSERT_TRUE(nominal.has_value());
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(nominal->info.K_g(i, i) / o.K_g(i, i), kDeviceHz / 100.0, 2e-3);
+    for (int i = 0; i < 3; ++i) EXPECT_LT(rel(nominal->info.K_g(i, i), o.K_g(i, i)), 1e-3) << "K_g " << i;
   }
 }
 
@@ -444,26 +445,6 @@ TEST(StreamStatistics, RateJitterDropsAndTheWarning) {
   ASSERT_TRUE(g.dropWarning().has_value());
   EXPECT_EQ(g.dropWarning()->kind, WarningKind::SamplesLost);
   EXPECT_NE(g.summary().find("203 dropped"), std::string::npos) << g.summary();
-}
-
-TEST(StreamStatistics, ShortGapsAreFilledOnTheDeviceClock) {
-  Recording r;
-  for (int k = 0; k < 20; ++k) {
-    if (k == 5 || k == 6 || (k >= 10 && k < 16)) continue;  // 2 and 6 missing
-    r.t_s.push_back(k * 0.01);
-    r.acc_m_s2.emplace_back(k, 0, 0);
-    r.gyr_rad_s.emplace_back(0, 0, 2.0 * k);
-  }
-  std::vector<std::size_t> map;
-  const Recording f = io::fillShortGaps(r, 0.01, 3, &map);
-  // The two-sample gap is filled, the six-sample one is not.
-  EXPECT_EQ(f.n(), r.n() + 2);
-  ASSERT_EQ(map.size(), r.n());
-  EXPECT_EQ(map[5], 7u);  // sample k=7 of the original follows the filled 5 and 6
-  EXPECT_NEAR(f.t_s[5], 0.05, 1e-12);
-  EXPECT_NEAR(f.gyr_rad_s[6].z(), 12.0, 1e-12);
-  EXPECT_NEAR(f.acc_m_s2[6].x(), 6.0, 1e-12);
-  for (std::size_t i = 0; i < r.n(); ++i) EXPECT_EQ(f.t_s[map[i]], r.t_s[i]);
 }
 
 TEST(DeviceLineDecoder, ASampleCounterCountsTheDropsAcrossItsWrap) {

@@ -112,9 +112,11 @@ class CalibrationPage : public QWidget {
   void setExpectedAngleDeg(double deg);
   /// Computes the calibration from the current sections and shows the results.
   bool compute();
-  /// The last computed result (nullopt before compute or after a section edit). For raw gyro
-  /// units the static sections' gyr_std_dps is filled in with the computed K_g.
+  /// The last computed result (nullopt before compute or after a section edit), computed by
+  /// core::calibration::calibrateRecording as every front end computes it.
   const std::optional<core::calibration::FerrarisResult>& result() const { return m_result; }
+  /// The grades of result() (meaningless without one).
+  const core::calibration::CalibrationGrades& grades() const { return m_grades; }
 
   /// Root folder of the calibration store. Default: the setting "calibration/storeRoot", else
   /// ~/GimbalLab/calibrations.

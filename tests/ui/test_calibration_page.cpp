@@ -5,6 +5,7 @@
 #include <QDir>
 #include <QFile>
 #include <QMouseEvent>
+#include <QProcess>
 #include <QProgressDialog>
 #include <QPushButton>
 #include <QSignalSpy>
@@ -24,6 +25,7 @@
 #include "core/protocols/protocol_simulator.hpp"
 #include "test_paths.hpp"
 #include "core/calibration/calibration_grades.hpp"
+#include "core/calibration/calibration_report.hpp"
 #include "ui/calibration_page.hpp"
 #include "ui/main_window.hpp"
 #include "ui/recording_loader_service.hpp"
@@ -169,6 +171,38 @@ class TestCalibrationPage : public QObject {
     QVERIFY(page.compute());
     QVERIFY(!page.result()->quality.reversed_rotation);
     QVERIFY(page.result()->info.R_g(0, 0) > 0.99);
+  }
+
+  void pageAndCliGiveByteIdenticalCalibrationAndGrades() {
+    // One file, the Calibration page and `gimballab-cli calibrate`: the same calibration JSON
+    // byte for byte and the same quality figures and grades (the page once converted a raw
+    // gyro's rest noise with K_g itself, so the two graded the same file differently).
+    const QString cli = qEnvironmentVariable("GIMBALLAB_CLI");
+    QVERIFY2(!cli.isEmpty(), "GIMBALLAB_CLI names the command-line program (ctest sets it)");
+    CalibrationPage page;
+    QVERIFY(openAndWait(page, annotatedPath(), rawOptions()));
+    QVERIFY2(page.compute(), qPrintable(page.lastMessage()));
+    QTemporaryDir dir;
+    const std::string pageJson = dir.filePath(QStringLiteral("page.json")).toStdString();
+    QVERIFY(cal::writeCalibrationFile(page.result()->info, pageJson).has_value());
+    QProcess p;
+    p.start(cli, {QStringLiteral("calibrate"), annotatedPath(), QStringLiteral("--from-units"), QStringLiteral("a.u.,a.u."),
+                  QStringLiteral("--rate-hz"), QStringLiteral("204.8"), QStringLiteral("--out"),
+                  dir.filePath(QStringLiteral("cli.json")), QStringLiteral("--json")});
+    QVERIFY(p.waitForFinished(60000));
+    QCOMPARE(p.exitCode(), 0);
+    const auto out = nlohmann::json::parse(p.readAllStandardOutput().toStdString());
+    QFile a(QString::fromStdString(pageJson)), b(dir.filePath(QStringLiteral("cli.json")));
+    QVERIFY(a.open(QIODevice::ReadOnly) && b.open(QIODevice::ReadOnly));
+    const QByteArray pageBytes = a.readAll(), cliBytes = b.readAll();
+    QVERIFY(!pageBytes.isEmpty());
+    QCOMPARE(pageBytes, cliBytes);
+    const nlohmann::json pageQuality = cal::qualityToJson(*page.result(), page.grades());
+    QCOMPARE(QString::fromStdString(pageQuality.dump()), QString::fromStdString(out.at("quality").dump()));
+    // Raw units: the rest noise is graded in deg/s in both.
+    for (const auto& s : out.at("quality").at("static")) QVERIFY(s.at("gyr_std_dps").is_number());
+    QCOMPARE(QString::fromStdString(out.at("quality").at("grade").get<std::string>()),
+             QString::fromLatin1(cal::gradeName(page.grades().overall.grade)));
   }
 
   void cancelledUnitsDialogLoadsNothing() {

@@ -25,6 +25,7 @@ gimballab_add_qtest(test_time_series_plot SOURCES widgets/test_time_series_plot.
 gimballab_add_qtest(test_recording_page SOURCES ui/test_recording_page.cpp LINK gimballab_ui GL)
 gimballab_add_qtest(test_recording_page_units SOURCES ui/test_recording_page_units.cpp LINK gimballab_ui)
 gimballab_add_qtest(test_calibration_page SOURCES ui/test_calibration_page.cpp LINK gimballab_ui GL)
+set_property(TEST test_calibration_page APPEND PROPERTY ENVIRONMENT "GIMBALLAB_CLI=$<TARGET_FILE:gimballab-cli>")
 gimballab_add_qtest(test_evaluation_page SOURCES ui/test_evaluation_page.cpp LINK gimballab_ui)
 gimballab_add_qtest(test_session_wizard SOURCES ui/test_session_wizard.cpp LINK gimballab_ui GL)
 gimballab_add_qtest(test_session_wizard_soak SOURCES ui/test_session_wizard_soak.cpp LINK gimballab_ui GL)

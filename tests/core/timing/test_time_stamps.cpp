@@ -21,6 +21,8 @@
 #include "core/math/rotation.hpp"
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/sample_timing.hpp"
+#include "core/session/session_reader.hpp"
+#include "core/session/session_writer.hpp"
 #include "test_paths.hpp"
 
 namespace gimballab::test {
@@ -232,6 +234,35 @@ TEST(ReaderGaps, NilsPodCounterJumpIsReportedOnceByTheCounter) {
   const SampleTiming tm = core::analyseTiming(*r);
   EXPECT_EQ(tm.gaps, 1u);
   EXPECT_EQ(tm.missing_samples, 20u);
+  std::filesystem::remove(path);
+}
+
+TEST(ReaderGaps, SessionFileGapsAreTypedWarnings) {
+  // A live session stores the device's time stamps; a stretch the link lost shows as a gap.
+  core::io::setSessionRecordingLoader(core::session::loadSessionRecording);
+  const std::string path = tempPath("timing", "gap.gimbal");
+  std::filesystem::remove(path);
+  core::session::SessionMeta meta;
+  meta.sensor_id = "sim1";
+  meta.protocol = "ferraris-gimbal";
+  meta.created_utc = "2026-12-25T08:00:00.000Z";
+  meta.rate_hz = 100.0;
+  {
+    auto w = core::session::SessionWriter::create(path, meta);
+    ASSERT_TRUE(w) << w.error().message;
+    std::vector<double> t;
+    for (int i = 0; i < 500; ++i)
+      if (i < 200 || i >= 250) t.push_back(i * 0.01);
+    ASSERT_TRUE(w->appendSamples(withTimes(t, 100.0)));
+    ASSERT_TRUE(w->close());
+  }
+  auto r = core::io::loadRecording(path);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->n(), 450u);
+  EXPECT_TRUE(hasWarning(*r, WarningKind::SamplesLost, "1 gap in the time stamps, 50 samples missing"))
+      << (r->warnings.empty() ? std::string("no warnings") : r->warnings.front().message);
+  EXPECT_TRUE(hasWarning(*r, WarningKind::SamplesLost, "between samples 199 and 200"));
+  core::io::setSessionRecordingLoader({});
   std::filesystem::remove(path);
 }
 

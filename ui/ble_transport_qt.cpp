@@ -12,6 +12,7 @@
 #include <QLowEnergyService>
 #include <QPointer>
 #include <QTimer>
+#include <algorithm>
 #include <map>
 #include <memory>
 #endif
@@ -102,8 +103,9 @@ class QtBleTransport final : public ble::Transport {
       return core::fail(ErrorKind::Device, "ble " + address + ": cannot connect (" + why + ")", {address, {}, {}, {}});
     }
     m_address = address;
-    // The details (characteristics) of the services the NilsPod flow uses.
-    for (const auto uuid : {ble::kStreamingService, ble::kConfigurationService}) {
+    // The details (characteristics) of the services the NilsPod flow uses (Device Information:
+    // the firmware revision).
+    for (const auto uuid : {ble::kStreamingService, ble::kConfigurationService, ble::kDeviceInformationService}) {
       std::unique_ptr<QLowEnergyService> svc(m_ctl->createServiceObject(QBluetoothUuid(q(uuid))));
       if (!svc) continue;
       QLowEnergyService* s = svc.get();
@@ -180,6 +182,23 @@ class QtBleTransport final : public ble::Transport {
   }
 
   bool connected() const override { return m_ctl && !m_lost && m_ctl->state() != QLowEnergyController::UnconnectedState; }
+
+  // Qt 6 has QLowEnergyController::mtu() and the signal mtuChanged(), but no way for a central
+  // to ask for an MTU: on Linux BlueZ exchanges the MTU itself when the link comes up.
+  int mtu() const override {
+    const int m = m_ctl ? m_ctl->mtu() : -1;
+    return m > 0 ? m : ble::kDefaultMtu;
+  }
+
+  Result<int> requestMtu(int, double timeout_s) override {
+    if (!m_ctl) return core::fail(ErrorKind::State, "ble: not connected");
+    // The exchange may still be under way right after the connect: give it a moment.
+    if (mtu() <= ble::kDefaultMtu) {
+      const int before = mtu();
+      waitFor([&] { return mtu() != before || m_lost; }, std::min(timeout_s, 0.5));
+    }
+    return mtu();
+  }
 
  private:
   Result<std::pair<QLowEnergyService*, QLowEnergyCharacteristic>> characteristic(std::string_view service, std::string_view ch) {

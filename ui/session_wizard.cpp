@@ -17,6 +17,7 @@
 #include "core/session/session_scan.hpp"
 #include "ui/recording_loader_service.hpp"
 #include "ui/stream_source.hpp"
+#include "ui/theme.hpp"
 #include "ui/wizard_result_page.hpp"
 #include "ui/wizard_setup_page.hpp"
 #include "ui/wizard_step_page.hpp"
@@ -46,6 +47,12 @@ SessionWizard::SessionWizard(QWidget* parent) : QWidget(parent) {
       QStringLiteral("QLabel { font-size:12pt; font-weight:bold; padding:6px; background:#fff3e0; color:#b71c1c; }"));
   m_linkLine->setVisible(false);
   lay->addWidget(m_linkLine);
+  // What the source noticed and goes on doing (a second UDP sender ignored): stays shown.
+  m_noticeLine = new QLabel(this);
+  m_noticeLine->setObjectName(QStringLiteral("sourceNoticeLine"));
+  m_noticeLine->setWordWrap(true);
+  m_noticeLine->setVisible(false);
+  lay->addWidget(m_noticeLine);
   lay->addWidget(m_stack);
   // Below the steps while a session runs: whether a sensor that records internally is logging,
   // and Cancel (the file so far is kept and can be resumed).
@@ -257,9 +264,27 @@ void SessionWizard::onLinkEvent(const gd::LinkEvent& e) {
     case gd::LinkEventKind::Returned: m_session->sourceReturned(e.silent_s); break;  // before its samples
     case gd::LinkEventKind::StillLost:
     case gd::LinkEventKind::Reopened: emit message(q(e.message)); break;
+    case gd::LinkEventKind::Notice:
+      m_session->sourceNotice(e.message);
+      showSourceNotice(q(e.message));
+      emit message(q(e.message));
+      break;
   }
   refreshFromSession();
 }
+
+void SessionWizard::showSourceNotice(const QString& text) {
+  QStringList lines = m_noticeLine->text().isEmpty() ? QStringList{} : m_noticeLine->text().split(QLatin1Char('\n'));
+  if (lines.contains(text)) return;
+  lines << text;
+  while (lines.size() > 3) lines.removeFirst();
+  m_noticeLine->setText(lines.join(QLatin1Char('\n')));
+  m_noticeLine->setStyleSheet(QStringLiteral("QLabel { padding:4px; color:%1; }")
+                                  .arg(Theme::instance()->statusColour(Theme::Status::Warning).name()));
+  m_noticeLine->setVisible(true);
+}
+
+QString SessionWizard::sourceNoticeText() const { return m_noticeLine->isVisible() ? m_noticeLine->text() : QString(); }
 
 void SessionWizard::showLinkStatus(const QString& text) {
   m_linkLine->setText(text);

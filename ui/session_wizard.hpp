@@ -135,6 +135,8 @@ class SessionWizard : public QWidget {
   /// The status line shown while the live source is lost (names it and how long it has been
   /// silent; "gone ..., reopening it" for a serial port), empty while data comes.
   QString sourceLossText() const;
+  /// What the live source noticed (a second UDP sender ignored, ...), empty when nothing.
+  QString sourceNoticeText() const;
 
  signals:
   /// The session ended: ok = results computed and the session file closed.
@@ -164,6 +166,7 @@ class SessionWizard : public QWidget {
   void updateRateLine();
   void onLinkEvent(const core::guided::LinkEvent& e);
   void showLinkStatus(const QString& text);
+  void showSourceNotice(const QString& text);
   void updateSensorLine();
   static constexpr int kMaxFps = 30;
   QStackedWidget* m_stack;
@@ -172,6 +175,7 @@ class SessionWizard : public QWidget {
   QLabel* m_sensorLine = nullptr;     // whether the sensor records internally
   QPushButton* m_cancel = nullptr;
   QLabel* m_linkLine = nullptr;  // the source is lost
+  QLabel* m_noticeLine = nullptr;  // what the source noticed
   bool m_rateWarning = false;
   int m_rateStyle = -1;            // the style sheet the rate line has (-1 none, 0 normal, 1 warning)
   QElapsedTimer m_rateClock;       // the rate line is rewritten twice a second

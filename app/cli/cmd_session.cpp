@@ -121,6 +121,10 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
           if (!o.quiet) std::cerr << e.message << "\n";
           session.sourceReturned(e.silent_s);
           break;
+        case gd::LinkEventKind::Notice:
+          std::cerr << "warning: " << e.message << "\n";
+          session.sourceNotice(e.message);
+          break;
       }
     }
     if (chunk->n() > 0) {
@@ -152,6 +156,9 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
     }
     report();
   }
+  nlohmann::json ignored = nlohmann::json::array();
+  for (const auto& s : source.ignoredSenders())
+    ignored.push_back({{"address", s.address}, {"port", s.port}, {"datagrams", s.datagrams}});
   source.close();
   nlohmann::json out = {{"session", session.path()},
                         {"state", state},
@@ -161,7 +168,8 @@ int drive(gd::GuidedSession& session, const SessionOptions& o) {
                         {"nominal_rate_hz", session.timing().nominalRate_hz()},
                         {"dropped_samples", session.timing().droppedSamples()},
                         {"timing_jitter_s", session.timing().jitter_s()},
-                        {"malformed_lines", source.malformedCount()}};
+                        {"malformed_lines", source.malformedCount()},
+                        {"ignored_senders", ignored}};
   if (session.setup().source.simulated()) {
     out["simulated_imu"] = session.setup().simulation.imu.toJson();
     out["simulated_gimbal"] = session.setup().simulation.gimbal.toJson();

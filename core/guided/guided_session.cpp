@@ -569,6 +569,11 @@ void GuidedSession::sourceLost(const std::string& source, const std::string& mes
   m->handleEvents();
 }
 
+void GuidedSession::sourceNotice(const std::string& message) {
+  if (m->writer) (void)m->writer->addNote(message, m->rec.t_s.empty() ? 0.0 : m->rec.t_s.back(), ses::NoteKind::kWarning);
+  m->say(message + ".", false);
+}
+
 void GuidedSession::sourceReturned(double silent_s) {
   if (m->done || !m->sourceIsLost) return;
   m->sourceIsLost = false;

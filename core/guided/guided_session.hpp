@@ -134,6 +134,9 @@ class GuidedSession {
   /// never goes back; the gap is stored as a note of kind gap with its span. The steps go on
   /// as after any data gap: a hold continues in the same pose, an interrupted turn is redone.
   void sourceReturned(double silent_s);
+  /// What the live source noticed (core/guided/source_link.hpp, a Notice: a second UDP sender
+  /// ignored): noted in the file (kind warning) and told to the operator.
+  void sourceNotice(const std::string& message);
   /// A gap left by a lost source in this run.
   struct SourceGap {
     double from_s = 0.0;  ///< time of the last sample before it (session time)

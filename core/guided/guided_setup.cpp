@@ -1,5 +1,7 @@
 #include "core/guided/guided_setup.hpp"
 
+#include <arpa/inet.h>
+
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -97,7 +99,7 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
   const auto bad = [&](const std::string& why) {
     return fail(ErrorKind::Usage,
                 "source '" + std::string(spec) + "': " + why +
-                    " (expected simulator, simulator-manual, internal, internal:ble:ADDRESS, serial:PORT, udp:PORT, replay:FILE or "
+                    " (expected simulator, simulator-manual, internal, internal:ble:ADDRESS, serial:PORT, udp:PORT[@HOST[:SRCPORT]], replay:FILE or "
                     "ble:ADDRESS)",
                 {{}, {}, "source", {}});
   };
@@ -113,9 +115,24 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
       s.serial_port = std::string(arg);
       break;
     case SourceKind::Udp: {
-      const auto port = parseInteger(arg);
+      // udp:PORT[@HOST[:SRCPORT]]: the local port, and the one sender to listen to.
+      const auto at = arg.find('@');
+      const auto port = parseInteger(arg.substr(0, at));
       if (!port || *port < 1 || *port > 65535) return bad("the UDP port must be a number from 1 to 65535");
       s.udp_port = static_cast<int>(*port);
+      if (at != std::string_view::npos) {
+        const std::string_view sender = arg.substr(at + 1);
+        const auto c = sender.find(':');
+        s.udp_sender_host = std::string(sender.substr(0, c));
+        in_addr probe{};
+        if (s.udp_sender_host.empty() || ::inet_pton(AF_INET, s.udp_sender_host.c_str(), &probe) != 1)
+          return bad("the sender after '@' must be a dotted IPv4 address, optionally with :SRCPORT");
+        if (c != std::string_view::npos) {
+          const auto sp = parseInteger(sender.substr(c + 1));
+          if (!sp || *sp < 1 || *sp > 65535) return bad("the sender's port must be a number from 1 to 65535");
+          s.udp_sender_port = static_cast<int>(*sp);
+        }
+      }
       break;
     }
     case SourceKind::Replay:
@@ -143,7 +160,10 @@ Result<SourceSettings> SourceSettings::fromSpec(std::string_view spec) {
 std::string SourceSettings::spec() const {
   switch (kind) {
     case SourceKind::Serial: return "serial:" + serial_port;
-    case SourceKind::Udp: return "udp:" + std::to_string(udp_port);
+    case SourceKind::Udp:
+      return "udp:" + std::to_string(udp_port) +
+             (udp_sender_host.empty() ? std::string()
+                                      : "@" + udp_sender_host + (udp_sender_port ? ":" + std::to_string(udp_sender_port) : std::string()));
     case SourceKind::Replay: return "replay:" + replay_file;
     case SourceKind::Ble: return "ble:" + ble_address;
     case SourceKind::Internal: return ble_address.empty() ? std::string("internal") : "internal:ble:" + ble_address;
@@ -191,7 +211,13 @@ session::SessionMeta GuidedSessionSetup::toMetadata() const {
     v["serial_port"] = source.serial_port;
     v["baud"] = std::to_string(source.baud);
   }
-  if (source.kind == SourceKind::Udp) v["udp_port"] = std::to_string(source.udp_port);
+  if (source.kind == SourceKind::Udp) {
+    v["udp_port"] = std::to_string(source.udp_port);
+    if (!source.udp_sender_host.empty()) {
+      v["udp_sender_host"] = source.udp_sender_host;
+      v["udp_sender_port"] = std::to_string(source.udp_sender_port);
+    }
+  }
   if (source.kind == SourceKind::Replay) v["replay_file"] = source.replay_file;
   if (source.kind == SourceKind::Ble || (source.kind == SourceKind::Internal && !source.ble_address.empty()))
     v["ble_address"] = source.ble_address;
@@ -251,6 +277,8 @@ Result<GuidedSessionSetup> GuidedSessionSetup::fromMetadata(const session::Sessi
     s.source.ble_address = value(meta, "ble_address");
     if (auto r = integer("baud", 0, 100000000, s.source.baud); !r) return std::unexpected(r.error());
     if (auto r = integer("udp_port", 0, 65535, s.source.udp_port); !r) return std::unexpected(r.error());
+    s.source.udp_sender_host = value(meta, "udp_sender_host");
+    if (auto r = integer("udp_sender_port", 0, 65535, s.source.udp_sender_port); !r) return std::unexpected(r.error());
   } else if (value(meta, "source_kind") == "internal") {
     s.source.kind = SourceKind::Internal;
   } else {

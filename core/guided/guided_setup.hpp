@@ -58,13 +58,17 @@ struct SourceSettings {
   std::string serial_port;     ///< serial: "ttyACM0" or a path ("/dev/pts/3")
   int baud = 0;                ///< serial: baud rate; 0 = the device profile's
   int udp_port = 0;            ///< udp: local port (1..65535)
+  /// udp: the one sender to listen to (dotted IPv4 address); empty = the first sender heard.
+  std::string udp_sender_host;
+  int udp_sender_port = 0;     ///< udp: with udp_sender_host, its source port; 0 = any
   std::string replay_file;     ///< replay: the recording to play back
   std::string ble_address;     ///< ble, internal: the sensor's Bluetooth address ("C4:9E:8A:12:6F:13")
   std::string device_profile;  ///< serial / udp: device profile file; empty = generic (g, deg/s)
 
   /// Parses a command-line spec: "simulator", "simulator-manual", "internal",
   /// "internal:ble:ADDRESS", "serial:PORT",
-  /// "udp:PORT", "replay:FILE", "ble:ADDRESS". Errors (ErrorKind::Usage) name the spec and what is expected.
+  /// "udp:PORT", "udp:PORT@HOST", "udp:PORT@HOST:SRCPORT" (only datagrams from that sender),
+  /// "replay:FILE", "ble:ADDRESS". Errors (ErrorKind::Usage) name the spec and what is expected.
   static Result<SourceSettings> fromSpec(std::string_view spec);
   /// The spec of these settings (inverse of fromSpec).
   std::string spec() const;

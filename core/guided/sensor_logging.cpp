@@ -1,7 +1,9 @@
 #include "core/guided/sensor_logging.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 
 namespace gimballab::core::guided {
 
@@ -38,21 +40,38 @@ SensorLogging::SensorLogging(SensorLogging&&) noexcept = default;
 SensorLogging& SensorLogging::operator=(SensorLogging&&) noexcept = default;
 SensorLogging::~SensorLogging() = default;
 
-Result<SensorLogging> SensorLogging::start(const std::string& address, double timeout_s) {
-  return start(address, ble::makeTransport(), timeout_s);
+double SensorLogging::systemClock() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+Result<SensorLogging> SensorLogging::start(const std::string& address, double timeout_s, Clock clock) {
+  return start(address, ble::makeTransport(), timeout_s, std::move(clock));
+}
+
+void SensorLogging::takeSensorNotes() {
+  for (const auto& w : m_sensor->notes())
+    if (std::find(m_notes.begin(), m_notes.end(), w.message) == m_notes.end()) m_notes.push_back(w.message);
 }
 
 Result<SensorLogging> SensorLogging::start(const std::string& address, std::unique_ptr<ble::Transport> transport,
-                                           double timeout_s) {
+                                           double timeout_s, Clock clock) {
   if (!transport)
     return std::unexpected(deviceError(address,
                                        "Bluetooth LE is not available in this build (Qt Bluetooth missing): start the "
                                        "sensor's recording by hand, or choose the source without an address"));
   SensorLogging s(address, std::make_unique<ble::Sensor>(std::move(transport)));
+  s.m_sensor->setSavingConfigTimeout(timeout_s);
   if (auto c = s.m_sensor->connect(address, timeout_s); !c) {
     Error e = c.error();
     e.message = "Starting the sensor's recording: " + e.message;
     return std::unexpected(std::move(e));
+  }
+  s.takeSensorNotes();
+  // The error code read on connect is not looked at: it answers an earlier command (sensors
+  // report 2, invalid state, on every connect). Saving its configuration is waited out.
+  if (auto r = s.m_sensor->waitWhileSavingConfig(timeout_s); !r) {
+    s.m_sensor->disconnect();
+    return std::unexpected(r.error());
   }
   const auto state = s.m_sensor->state().state;
   if (state == ble::OperationState::Logging) {
@@ -61,7 +80,10 @@ Result<SensorLogging> SensorLogging::start(const std::string& address, std::uniq
     return s;
   }
   if (state == ble::OperationState::Streaming) {
-    if (auto r = s.m_sensor->stopStreaming(); !r) return std::unexpected(r.error());
+    if (auto r = s.m_sensor->stopStreaming(); !r) {
+      s.m_sensor->disconnect();
+      return std::unexpected(r.error());
+    }
     if (auto r = s.awaitState(ble::OperationState::Idle, ble::Command::StopStreaming, timeout_s); !r) {
       s.m_sensor->disconnect();
       return std::unexpected(r.error());
@@ -72,6 +94,17 @@ Result<SensorLogging> SensorLogging::start(const std::string& address, std::uniq
                 "ble " + address + ": the sensor is busy (" + std::string(ble::toString(state)) +
                     "); wait until it is idle, then start the session again",
                 {address, {}, "logging", {}});
+  }
+  // The sensor's clock (UTC) before its recording starts: the file's start time is on it.
+  const double now = clock ? clock() : systemClock();
+  if (auto r = s.m_sensor->setClock(now); !r) {
+    s.m_clockProblem = r.error().message;
+    s.m_notes.push_back("The sensor's clock was not set (" + r.error().message +
+                        "): the start time in its file may not match the step log.");
+  } else {
+    s.m_clockSet = static_cast<std::uint32_t>(std::floor(now));
+    // A sensor that saves after the write says so in its state; the command then waits.
+    (void)s.m_sensor->readState(timeout_s);
   }
   if (auto r = s.m_sensor->startLogging(); !r) {
     s.m_sensor->disconnect();
@@ -88,26 +121,38 @@ Result<SensorLogging> SensorLogging::start(const std::string& address, std::uniq
 Result<void> SensorLogging::awaitState(ble::OperationState want, ble::Command sent, double timeout_s) {
   const int slices = std::max(1, static_cast<int>(std::ceil(timeout_s / kSlice_s)));
   const std::string cmd(ble::toString(sent));
+  // Only a system state received after the command answers it.
+  const std::int64_t before = m_sensor->stateUpdates();
+  bool invalidState = false;
+  const auto noteInvalidState = [&] {
+    if (invalidState) return;
+    invalidState = true;
+    m_notes.push_back("The sensor answered " + cmd + " with error code 2 (" + sensorErrorText(ble::kInvalidState) +
+                      "); not taken as a refusal, its state decides.");
+  };
   for (int i = 0; i < slices; ++i) {
     auto r = m_sensor->read(kSlice_s);
     if (!r) return std::unexpected(deviceError(m_address, prefixed("waiting for the sensor to confirm " + cmd, r.error())));
+    if (m_sensor->stateUpdates() == before) continue;
     const auto& st = m_sensor->state();
-    if (st.error_code != 0)
-      return std::unexpected(deviceError(m_address, "the sensor refused " + cmd + ": " + sensorErrorText(st.error_code)));
+    if (st.error_code == ble::kInvalidState) noteInvalidState();
     if (st.state == want) return {};
+    if (st.error_code != ble::kSuccess && st.error_code != ble::kInvalidState)
+      return std::unexpected(deviceError(m_address, "the sensor refused " + cmd + ": " + sensorErrorText(st.error_code)));
   }
   // No notification said so: read the state itself.
-  auto bytes = m_sensor->transport().read(ble::kConfigurationService, ble::kSystemStateCharacteristic, timeout_s);
-  if (!bytes) return std::unexpected(deviceError(m_address, prefixed("reading its state after " + cmd, bytes.error())));
-  auto st = ble::parseSystemState(*bytes);
+  auto st = m_sensor->readState(timeout_s);
   if (!st) return std::unexpected(deviceError(m_address, prefixed("reading its state after " + cmd, st.error())));
-  if (st->error_code != 0)
-    return std::unexpected(deviceError(m_address, "the sensor refused " + cmd + ": " + sensorErrorText(st->error_code)));
+  if (st->error_code == ble::kInvalidState) noteInvalidState();
   if (st->state == want) return {};
+  if (st->error_code != ble::kSuccess && st->error_code != ble::kInvalidState)
+    return std::unexpected(deviceError(m_address, "the sensor refused " + cmd + ": " + sensorErrorText(st->error_code)));
   char secs[32];
   std::snprintf(secs, sizeof secs, "%.1f", timeout_s);
   return std::unexpected(deviceError(m_address, "the sensor did not confirm " + cmd + " within " + secs + " s (it reports " +
-                                                    std::string(ble::toString(st->state)) + ")"));
+                                                    std::string(ble::toString(st->state)) +
+                                                    (invalidState ? ", error code 2: " + sensorErrorText(ble::kInvalidState) : "") +
+                                                    ")"));
 }
 
 Result<void> SensorLogging::poll() {
@@ -147,6 +192,7 @@ Result<void> SensorLogging::stop(double timeout_s) {
     m_state = State::Lost;
     auto c = m_sensor->connect(m_address, timeout_s);
     if (!c) return byHand(c.error());
+    if (auto r = m_sensor->waitWhileSavingConfig(timeout_s); !r) return byHand(r.error());
     if (m_sensor->state().state != ble::OperationState::Logging) {
       m_sensor->disconnect();
       m_state = State::Stopped;
@@ -164,7 +210,9 @@ Result<void> SensorLogging::stop(double timeout_s) {
 std::string SensorLogging::describe() const {
   const std::string who = "NilsPod " + m_address;
   switch (m_state) {
-    case State::Logging: return who + " records to its flash (" + m_sensor->config().describe() + ")";
+    case State::Logging:
+      return who + " records to its flash (" + m_sensor->config().describe() + ")" +
+             (m_clockSet || m_already ? std::string() : "; its clock was not set (" + m_clockProblem + ")");
     case State::Lost: return who + ": Bluetooth link lost, it keeps recording on its own";
     case State::Stopped: return who + ": recording stopped";
     case State::Failed: return who + ": stopped recording on its own";

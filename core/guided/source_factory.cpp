@@ -152,7 +152,7 @@ Result<std::unique_ptr<io::LiveStream>> makeSource(const GuidedSessionSetup& set
     case SourceKind::Udp: {
       auto profile = deviceProfile(src);
       if (!profile) return std::unexpected(profile.error());
-      return io::openUdpStream(src.udp_port, *profile);
+      return io::openUdpStream(src.udp_port, *profile, "0.0.0.0", io::UdpSender{src.udp_sender_host, src.udp_sender_port});
     }
     case SourceKind::Replay: {
       auto out = std::make_unique<ReplayStream>(src.replay_file, src.speed, skip_samples);

@@ -26,6 +26,7 @@ const char* toString(LinkEventKind kind) {
     case LinkEventKind::StillLost: return "still_lost";
     case LinkEventKind::Reopened: return "reopened";
     case LinkEventKind::Returned: return "returned";
+    case LinkEventKind::Notice: return "notice";
   }
   return "lost";
 }
@@ -136,6 +137,7 @@ Result<Recording> SourceLink::poll(double now_s, double max_wait_s) {
     if (now_s >= m_nextTry_s) tryReopen(now_s);
   } else {
     auto r = m_stream->read(max_wait_s);
+    for (auto& n : m_stream->takeNotices()) event(LinkEventKind::Notice, now_s, std::move(n));
     if (!r) {
       if (r.error().kind != ErrorKind::Device || !m_reopen) return std::unexpected(r.error());
       goneAt(now_s, r.error().message);

@@ -8,7 +8,7 @@
 ///
 ///   SourceLink link(std::move(stream), reopenSerial, params);
 ///   auto chunk = link.poll(now_s, 0.05);           // samples, empty while silent or gone
-///   for (const auto& e : link.takeEvents()) ...    // Lost, StillLost, Reopened, Returned
+///   for (const auto& e : link.takeEvents()) ...    // Lost, StillLost, Reopened, Returned, Notice
 ///
 /// A source counts as lost after `lost_after_s` of silence on the caller's clock, or at once
 /// when its read fails with ErrorKind::Device (a serial port unplugged, its other end closed).
@@ -42,6 +42,7 @@ enum class LinkEventKind {
   StillLost,  ///< still nothing, every remind_every_s
   Reopened,   ///< a device that went away is open again (data may follow)
   Returned,   ///< samples again after a loss; silent_s is the whole time without data
+  Notice,     ///< what the source noticed for the operator (a second UDP sender ignored)
 };
 
 /// What the link noticed; the message names the source and how long it has been silent.
@@ -51,7 +52,7 @@ struct LinkEvent {
   std::string message;
 };
 
-/// "lost", "still_lost", "reopened", "returned".
+/// "lost", "still_lost", "reopened", "returned", "notice".
 const char* toString(LinkEventKind kind);
 
 class SourceLink {
@@ -98,6 +99,10 @@ class SourceLink {
   std::int64_t counterDrops() const;
   std::size_t malformedCount() const;
   std::vector<io::MalformedLine> takeMalformed();
+  /// The senders the stream ignores (UDP: every sender but the device's).
+  std::vector<io::LiveStream::IgnoredSender> ignoredSenders() const {
+    return m_stream ? m_stream->ignoredSenders() : std::vector<io::LiveStream::IgnoredSender>{};
+  }
   /// The stream has delivered everything (simulator, replay).
   bool finished() const { return m_stream && m_stream->finished(); }
   /// Closes the stream (no reopening afterwards).

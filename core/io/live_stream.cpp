@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -128,11 +129,80 @@ LiveStream::~LiveStream() = default;
 // ---------------------------------------------------------------------------------------------
 // UDP
 
-UdpStream::UdpStream(int port, DeviceProfile profile, std::string bind_address)
+UdpStream::UdpStream(int port, DeviceProfile profile, std::string bind_address, UdpSender sender)
     : m_port(port),
       m_boundPort(port),
       m_address(std::move(bind_address)),
+      m_want(std::move(sender)),
       m_decoder(std::move(profile)) {}
+
+namespace {
+std::string ipText(std::uint32_t addr_net) {
+  char buf[INET_ADDRSTRLEN] = {};
+  in_addr a{};
+  a.s_addr = addr_net;
+  ::inet_ntop(AF_INET, &a, buf, sizeof buf);
+  return buf;
+}
+double steadyNow_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+std::string UdpStream::sender() const {
+  return m_locked ? ipText(m_senderAddr) + ":" + std::to_string(ntohs(m_senderPort)) : std::string();
+}
+
+bool UdpStream::accept(std::uint32_t addr, std::uint16_t port) {
+  const double now = steadyNow_s();
+  const std::string from = ipText(addr) + ":" + std::to_string(ntohs(port));
+  bool take = false;
+  if (!m_want.host.empty()) {
+    in_addr want{};
+    take = ::inet_pton(AF_INET, m_want.host.c_str(), &want) == 1 && want.s_addr == addr &&
+           (m_want.port == 0 || ntohs(port) == m_want.port);
+    if (take && !m_locked) {
+      m_locked = true;
+      m_senderAddr = addr;
+      m_senderPort = port;
+    } else if (take && port != m_senderPort) {
+      m_notices.push_back(name() + ": the sender " + m_want.host + " now sends from port " +
+                          std::to_string(ntohs(port)) + " (was " + std::to_string(ntohs(m_senderPort)) + ")");
+      m_senderPort = port;
+    }
+  } else if (!m_locked) {
+    m_locked = true;
+    m_senderAddr = addr;
+    m_senderPort = port;
+    take = true;
+  } else if (addr == m_senderAddr && port == m_senderPort) {
+    take = true;
+  } else if (addr == m_senderAddr && now - m_lastAccepted_s >= kSenderRestart_s) {
+    m_notices.push_back(name() + ": " + sender() + " silent for " + std::to_string(static_cast<int>(now - m_lastAccepted_s)) +
+                        " s; now listening to " + from + " on the same host (the device restarted)");
+    m_senderPort = port;
+    take = true;
+  }
+  if (take) {
+    m_lastAccepted_s = now;
+    return true;
+  }
+  const int p = ntohs(port);
+  const std::string host = ipText(addr);
+  auto it = std::find_if(m_ignored.begin(), m_ignored.end(),
+                         [&](const IgnoredSender& s) { return s.address == host && s.port == p; });
+  if (it == m_ignored.end()) {
+    m_ignored.push_back({host, p, 0});
+    it = m_ignored.end() - 1;
+    const std::string keep = m_want.host.empty() ? "the first sender, " + sender()
+                                                 : "the sender named, " + m_want.host +
+                                                       (m_want.port ? ":" + std::to_string(m_want.port) : std::string());
+    m_notices.push_back(name() + ": datagrams from a second sender, " + from + ", are ignored; the session keeps to " +
+                        keep + " (choose the sender with udp:PORT@HOST[:SRCPORT])");
+  }
+  ++it->datagrams;
+  return false;
+}
 
 UdpStream::~UdpStream() { close(); }
 
@@ -187,13 +257,16 @@ Result<Recording> UdpStream::read(double max_wait_s) {
   // caller.
   std::string buf(65536, '\0');
   for (int i = 0; i < 4096; ++i) {
-    const ssize_t n = ::recv(m_fd, buf.data(), buf.size(), 0);
+    sockaddr_in from{};
+    socklen_t from_len = sizeof from;
+    const ssize_t n = ::recvfrom(m_fd, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno == EAGAIN || errno == EWOULDBLOCK) break;
       return fail(ErrorKind::Io, name() + ": receive failed (" + std::strerror(errno) + ")",
                   Where{name(), {}, {}, {}});
     }
+    if (!accept(from.sin_addr.s_addr, from.sin_port)) continue;
     appendSamples(out, m_decoder.feed(std::string_view(buf.data(), static_cast<std::size_t>(n))));
     appendSamples(out, m_decoder.flushPartial());  // a datagram ends its last line
   }
@@ -300,10 +373,13 @@ Result<Recording> SerialStream::read(double max_wait_s) {
 // Factories
 
 Result<std::unique_ptr<LiveStream>> openUdpStream(int port, DeviceProfile profile,
-                                                  std::string bind_address) {
+                                                  std::string bind_address, UdpSender sender) {
   if (!profile.validate().empty())
     return invalidProfile("udp:" + bind_address + ":" + std::to_string(port), profile);
-  auto s = std::make_unique<UdpStream>(port, std::move(profile), std::move(bind_address));
+  if (in_addr probe{}; !sender.host.empty() && ::inet_pton(AF_INET, sender.host.c_str(), &probe) != 1)
+    return fail(ErrorKind::Usage, "udp:" + std::to_string(port) + ": the sender '" + sender.host + "' is not an IPv4 address",
+                Where{"udp:" + std::to_string(port), {}, "sender", {}});
+  auto s = std::make_unique<UdpStream>(port, std::move(profile), std::move(bind_address), std::move(sender));
   if (auto r = s->open(); !r) return std::unexpected(r.error());
   return std::unique_ptr<LiveStream>(std::move(s));
 }

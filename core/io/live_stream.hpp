@@ -10,6 +10,7 @@
 ///   for (const auto& m : (*s)->takeMalformed()) ...
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/io/device_lines.hpp"
@@ -47,14 +48,40 @@ class LiveStream {
   /// The source has delivered everything it will (a simulated operator done, a recording
   /// played to its end); a device never is.
   virtual bool finished() const { return false; }
+  /// What the source noticed for the operator since the last call, one sentence each naming
+  /// the source (a UDP port: a second sender ignored, the sender restarted).
+  virtual std::vector<std::string> takeNotices() { return {}; }
+  /// A sender whose datagrams a UDP source ignores.
+  struct IgnoredSender {
+    std::string address;         ///< dotted IPv4
+    int port = 0;                ///< its source port
+    std::int64_t datagrams = 0;  ///< datagrams ignored so far
+  };
+  /// Every sender ignored so far (UDP), in the order they were first heard.
+  virtual std::vector<IgnoredSender> ignoredSenders() const { return {}; }
 };
 
-/// The device line protocol in UDP datagrams sent to a local port.
+/// The one sender a UDP source listens to: a dotted IPv4 address and optionally its source
+/// port (0: any port of that host). Empty host: the first sender heard.
+struct UdpSender {
+  std::string host;
+  int port = 0;
+};
+
+/// The device line protocol in UDP datagrams sent to a local port. The socket listens on
+/// `bind_address` (0.0.0.0: every interface; 127.0.0.1: this computer only), and one session
+/// is one device: the stream keeps to one sender, the one `sender` names or else the first it
+/// hears, and ignores the datagrams of every other sender, naming each once in a notice and
+/// counting them (ignoredSenders()). A sender on the same host that starts sending from a new
+/// port after the one listened to has been silent for kSenderRestart_s is the device
+/// restarted (a new socket gets a new port), and is followed.
 class UdpStream final : public LiveStream {
  public:
   /// `port` 0 picks any free port (see boundPort()); `bind_address` is a dotted IPv4
   /// address. Does not open.
-  UdpStream(int port, DeviceProfile profile, std::string bind_address = "0.0.0.0");
+  UdpStream(int port, DeviceProfile profile, std::string bind_address = "0.0.0.0", UdpSender sender = {});
+  /// Silence of the sender listened to after which a new port of the same host is followed, s.
+  static constexpr double kSenderRestart_s = 1.0;
   ~UdpStream() override;
   UdpStream(const UdpStream&) = delete;
   UdpStream& operator=(const UdpStream&) = delete;
@@ -67,13 +94,27 @@ class UdpStream final : public LiveStream {
   std::string name() const override;
   /// The port actually bound once open (the requested one before).
   int boundPort() const { return m_boundPort; }
+  std::vector<std::string> takeNotices() override { return std::exchange(m_notices, {}); }
+  std::vector<IgnoredSender> ignoredSenders() const override { return m_ignored; }
+  /// "127.0.0.1:40000" of the sender listened to; empty before the first datagram.
+  std::string sender() const;
 
  private:
+  /// Whether a datagram from `addr`:`port` (network order) is the device's.
+  bool accept(std::uint32_t addr, std::uint16_t port);
+
   int m_port;
   int m_boundPort;
   std::string m_address;
+  UdpSender m_want;
   DeviceLineDecoder m_decoder;
   int m_fd = -1;
+  bool m_locked = false;
+  std::uint32_t m_senderAddr = 0;  // network order
+  std::uint16_t m_senderPort = 0;  // network order
+  double m_lastAccepted_s = 0.0;   // steady clock
+  std::vector<std::string> m_notices;
+  std::vector<IgnoredSender> m_ignored;
 };
 
 /// The device line protocol on a serial port (USB CDC, FTDI, a pseudo-terminal): raw mode,
@@ -114,9 +155,10 @@ std::string serialPermissionHintForErrno(const std::string& path, int err);
 bool isSupportedBaud(int baud);
 
 /// Creates and opens a UDP stream. Errors: ErrorKind::Usage for a port outside 0..65535 or a
-/// bind address that is not IPv4, ErrorKind::Format for an invalid profile, else as open().
+/// bind address or sender that is not IPv4, ErrorKind::Format for an invalid profile, else as
+/// open().
 Result<std::unique_ptr<LiveStream>> openUdpStream(int port, DeviceProfile profile,
-                                                  std::string bind_address = "0.0.0.0");
+                                                  std::string bind_address = "0.0.0.0", UdpSender sender = {});
 /// Creates and opens a serial stream. Errors: ErrorKind::Usage (field "baud") for a baud rate
 /// without a termios constant, ErrorKind::Format for an invalid profile, else as open().
 Result<std::unique_ptr<LiveStream>> openSerialStream(std::string device_path_or_name,

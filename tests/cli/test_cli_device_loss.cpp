@@ -32,6 +32,7 @@ struct Lines {
   std::vector<std::string> text;  // one per sample, without the time
   std::vector<double> t_s;        // the device's time of each sample
   std::size_t cut = 0;            // the first sample after the loss
+  Eigen::Vector3d true_k_g = Eigen::Vector3d::Zero();  // the simulated gyro scales
 };
 
 Lines simulatedSession() {
@@ -41,6 +42,7 @@ Lines simulatedSession() {
   EXPECT_TRUE(p.has_value());
   const auto sim = proto::simulateProtocol(*p, sp);
   Lines l;
+  l.true_k_g = sim.params.imu.K_g.diagonal();
   const auto& r = sim.recording;
   char buf[200];
   for (std::size_t i = 0; i < r.n(); ++i) {
@@ -233,6 +235,80 @@ TEST(CliDeviceLoss, UdpSenderRestartedAfterThreeSecondsIsRecordedAsAGapAndTheSes
 }
 
 TEST(CliDeviceLoss, UdpSenderWhoseClockRanOnKeepsItsTimeStamps) { udpVanishAndReturn(false); }
+
+// A second device streaming to the same port (a lab accident, or anyone on the network):
+// the session keeps to the first sender, names the other once and ignores its datagrams, and
+// finishes with the calibration of the first device alone.
+TEST(CliDeviceLoss, UdpSecondSenderIsNamedAndIgnoredAndTheSessionCalibrates) {
+  const Lines l = simulatedSession();
+  Dir d("cli_device_loss", "udp_second_sender");
+  const int port = freeUdpPort();
+  const fs::path logs = d.path / "run";
+  const pid_t pid = spawn(runArgs("udp:" + std::to_string(port), d), logs);
+  ASSERT_GT(pid, 0);
+  ASSERT_GE(waitUntil(
+                [port] {
+                  const int probe = socket(AF_INET, SOCK_DGRAM, 0);
+                  sockaddr_in a{};
+                  a.sin_family = AF_INET;
+                  a.sin_port = htons(static_cast<std::uint16_t>(port));
+                  const bool taken = bind(probe, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0;
+                  close(probe);
+                  return taken;
+                },
+                std::chrono::seconds(20)),
+            0.0);
+  const int first = socket(AF_INET, SOCK_DGRAM, 0), second = socket(AF_INET, SOCK_DGRAM, 0);
+  // The second sender's source port, as the CLI will name it.
+  sendUdp(first, port, linesText(l, 0, 20, l.t_s[0]));
+  sockaddr_in b{};
+  b.sin_family = AF_INET;
+  ASSERT_EQ(bind(second, reinterpret_cast<sockaddr*>(&b), sizeof b), 0);
+  socklen_t blen = sizeof b;
+  getsockname(second, reinterpret_cast<sockaddr*>(&b), &blen);
+  const int secondPort = ntohs(b.sin_port);
+  std::thread one([&] { sendUdp(first, port, linesText(l, 20, l.t_s.size(), l.t_s[0])); });
+  // The other device: the same kind of stream, its own clock from zero, from 0.3 s on.
+  std::thread two([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    sendUdp(second, port, linesText(l, 0, l.t_s.size() / 2, l.t_s[0]));
+  });
+  one.join();
+  two.join();
+  close(first);
+  close(second);
+  const int code = waitFor(pid, std::chrono::seconds(60));
+  const std::string out = slurp(logs.string() + ".out"), err = slurp(logs.string() + ".err");
+  ASSERT_EQ(code, 0) << err;
+  const auto j = nlohmann::json::parse(out, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << out;
+  EXPECT_EQ(j.value("state", ""), "finished") << err;
+  const std::string named = "datagrams from a second sender, 127.0.0.1:" + std::to_string(secondPort) + ", are ignored";
+  EXPECT_NE(err.find(named), std::string::npos) << err;
+  ASSERT_EQ(j.at("ignored_senders").size(), 1u) << out;
+  EXPECT_EQ(j["ignored_senders"][0].value("address", ""), "127.0.0.1");
+  EXPECT_EQ(j["ignored_senders"][0].value("port", 0), secondPort);
+  EXPECT_GT(j["ignored_senders"][0].value("datagrams", 0L), 100L);
+  EXPECT_EQ(j.value("dropped_samples", -1L), 0L) << "the other device's samples are not counted as drops";
+  ASSERT_TRUE(j.at("calibration").is_string()) << out;
+  const auto cal = nlohmann::json::parse(slurp(j["calibration"].get<std::string>()), nullptr, false);
+  ASSERT_FALSE(cal.is_discarded());
+  for (int k = 0; k < 3; ++k) {
+    const double kg = cal.at("K_g").at(static_cast<std::size_t>(k)).at(static_cast<std::size_t>(k)).get<double>();
+    EXPECT_NEAR(kg / l.true_k_g(k), 1.0, 1e-3) << "gyro scale " << k;
+  }
+  // Noted in the session file as well.
+  const std::string path = sessionFileIn(d.path / "sessions");
+  auto reader = gimballab::core::session::SessionReader::open(path);
+  ASSERT_TRUE(reader.has_value());
+  bool noted = false;
+  std::string notes;
+  for (const auto& note : reader->notes()) {
+    noted = noted || (note.text.find(named) != std::string::npos && note.kind == gimballab::core::session::NoteKind::kWarning);
+    notes += note.text + "\n";
+  }
+  EXPECT_TRUE(noted) << notes;
+}
 
 /// A pseudo-terminal in raw mode; `link` is re-pointed at its slave.
 struct Pty {

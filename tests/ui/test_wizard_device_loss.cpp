@@ -10,6 +10,7 @@
 #include <QLabel>
 #include <QStandardPaths>
 #include <QTemporaryDir>
+#include <QUdpSocket>
 #include <QtTest>
 #include <memory>
 
@@ -153,6 +154,53 @@ class TestWizardDeviceLoss : public QObject {
     std::printf("[ measured ] wizard, serial port gone: status line after %lld ms, port reopened %lld ms after it "
                 "appeared again, gap recorded %.3f s (port away %.3f s)\n",
                 static_cast<long long>(shown_ms), static_cast<long long>(reopen_ms), span, away_s);
+  }
+
+  void secondUdpSenderIsShownAndIgnored() {
+    // Two devices stream to the session's port: the wizard keeps to the first, shows the
+    // second by address and port, and the session finishes with its calibration.
+    QTemporaryDir dir;
+    QVERIFY(dir.isValid());
+    core::gimbal::SimulationParams sp;
+    sp.rate_hz = 102.4;
+    const auto p = proto::findProtocol("ferraris-gimbal");
+    QVERIFY(p.has_value());
+    const auto sim = proto::simulateProtocol(*p, sp);
+    SessionWizard w;
+    w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
+    w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
+    w.setSensorId(QStringLiteral("NilsPodX-6F13"));
+    w.setResumePrompt(false);
+    w.resize(1500, 950);
+    w.show();
+    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
+    w.setRepetitions(1);
+    // A free port, then the wizard listens on it.
+    QUdpSocket probe;
+    QVERIFY(probe.bind(QHostAddress::LocalHost, 0));
+    const quint16 port = probe.localPort();
+    probe.close();
+    QVERIFY(w.setSourceSpec(QStringLiteral("udp:%1").arg(port)));
+    QSignalSpy done(&w, &SessionWizard::finished);
+    QVERIFY2(w.start(), qPrintable(w.lastError()));
+    QUdpSocket a, b;
+    QVERIFY(a.bind(QHostAddress::LocalHost, 0) && b.bind(QHostAddress::LocalHost, 0));
+    const std::size_t per = 40;
+    for (std::size_t k = 0; k < sim.recording.n() && done.count() == 0; k += per) {
+      a.writeDatagram(deviceLines(sim.recording, k, k + per, 0), QHostAddress::LocalHost, port);
+      if (k >= 4 * per && k < sim.recording.n() / 2)
+        b.writeDatagram(deviceLines(sim.recording, k, k + per, 4 * per), QHostAddress::LocalHost, port);
+      QTest::qWait(3);
+      QCoreApplication::processEvents();
+    }
+    QTRY_COMPARE_WITH_TIMEOUT(done.count(), 1, 20000);
+    QVERIFY2(done.first().first().toBool(), qPrintable(w.lastError()));
+    QVERIFY(w.calibrationResult() != nullptr);
+    const QString shown = w.sourceNoticeText();
+    QVERIFY2(shown.contains(QStringLiteral("second sender, 127.0.0.1:%1, are ignored").arg(b.localPort())), qPrintable(shown));
+    auto* line = w.findChild<QLabel*>(QStringLiteral("sourceNoticeLine"));
+    QVERIFY(line && line->isVisible());
+    maybeScreenshot(w, QStringLiteral("wizard_second_sender.png"));
   }
 };
 

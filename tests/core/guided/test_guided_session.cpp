@@ -305,7 +305,8 @@ TEST(GuidedSessionSetup, MetadataRoundTripIsLocaleIndependent) {
   EXPECT_EQ(back->simulation.imu.toJson(), s.simulation.imu.toJson());
   EXPECT_EQ(back->calibration_path, "/cal/a.json");
   EXPECT_EQ(back->store_root, "/store");
-  for (const char* spec : {"udp:5005", "serial:/dev/pts/3", "internal", "simulator-manual"}) {
+  for (const char* spec : {"udp:5005", "udp:5005@192.168.1.20", "udp:5005@10.0.0.7:40000", "serial:/dev/pts/3", "internal",
+                           "simulator-manual"}) {
     auto src = SourceSettings::fromSpec(spec);
     ASSERT_TRUE(src.has_value()) << spec;
     s.source = *src;
@@ -409,6 +410,12 @@ TEST(GuidedSession, InvalidSetupsAreRefusedNamingTheField) {
   ASSERT_FALSE(spec.has_value());
   EXPECT_EQ(spec.error().kind, ErrorKind::Usage);
   EXPECT_FALSE(SourceSettings::fromSpec("serial:").has_value());
+  for (const char* bad : {"udp:5005@", "udp:5005@lab-pc", "udp:5005@10.0.0.7:0", "udp:5005@10.0.0.7:x"}) {
+    auto u = SourceSettings::fromSpec(bad);
+    ASSERT_FALSE(u.has_value()) << bad;
+    EXPECT_EQ(u.error().kind, ErrorKind::Usage);
+  }
+  EXPECT_EQ(SourceSettings::fromSpec("udp:5005@10.0.0.7:40000")->udp_sender_port, 40000);
   EXPECT_FALSE(SourceSettings::fromSpec("simulator:3").has_value());
   EXPECT_FALSE(SourceSettings::fromSpec("bluetooth").has_value());
   auto missing = GuidedSession::resume(dir.path + "/none.gimbal", kClock0);

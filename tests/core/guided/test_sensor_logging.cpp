@@ -1,9 +1,14 @@
 // "Sensor records internally" with the NilsPod's recording started and stopped over Bluetooth LE
 // by the guided session, against the simulated peripheral: the commands it sees (bytes, order),
 // the session's messages and stored state, and every failure (refused, not found, no
-// Bluetooth, link lost for a while or for good, flash full, cancel, crash and resume).
+// Bluetooth, link lost for a while or for good, flash full, cancel, crash and resume), and the
+// NilsPod's own Android client, SensorLib (mad-lab-fau/SensorLib; "SensorLib
+// AbstractNilsPodSensor.java:495" is sls-portabiles/.../sensors/AbstractNilsPodSensor.java line
+// 495): error code 2 is no refusal, a sensor saving its configuration is waited out, the clock
+// is set before the recording starts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -49,6 +54,8 @@ class SharedFake final : public ble::Transport {
   Result<std::vector<ble::Notification>> wait(double t) override { return m_p->wait(t); }
   void disconnect() override { m_p->disconnect(); }
   bool connected() const override { return m_p->connected(); }
+  int mtu() const override { return m_p->mtu(); }
+  Result<int> requestMtu(int m, double t) override { return m_p->requestMtu(m, t); }
 
  private:
   std::shared_ptr<ble::FakePeripheral> m_p;
@@ -403,6 +410,138 @@ TEST(SensorLogging, AStreamingSensorIsStoppedFirstAndStopIsIdempotent) {
   EXPECT_EQ(p->state(), ble::OperationState::Idle);
   EXPECT_TRUE(lg->stop().has_value());  // twice is harmless
   EXPECT_EQ(p->commands().size(), 4u);
+}
+
+/// The simulated sensor's options for the tests that drive SensorLogging directly.
+ble::FakePeripheral::Options fakeOptions() {
+  ble::FakePeripheral::Options o;
+  o.address = kAddress;
+  o.samples.t_s = {0.0};
+  o.samples.acc_m_s2 = {{0.0, 0.0, 9.81}};
+  o.samples.gyr_rad_s = {{0.0, 0.0, 0.0}};
+  return o;
+}
+
+using EventKind = ble::FakePeripheral::Event::Kind;
+
+/// The index of the first write of `value` to `characteristic`, or events().size().
+std::size_t firstWrite(const ble::FakePeripheral& p, std::string_view characteristic, const ble::Bytes& value = {}) {
+  const auto& ev = p.events();
+  for (std::size_t i = 0; i < ev.size(); ++i)
+    if (ev[i].kind == EventKind::Write && ev[i].characteristic == characteristic && (value.empty() || ev[i].value == value))
+      return i;
+  return ev.size();
+}
+
+constexpr double kSensorClock = 1750000123.7;
+double sensorClock() { return kSensorClock; }
+
+TEST(SensorLogging, ErrorCode2AtConnectOrAfterACommandIsNoRefusal) {
+  // The error codes are byte 0 of the system state: SUCCESS 0, UNKNOWN_COMMAND 1, INVALID_STATE
+  // 2, INVALID_ARGUMENT 3, NO_MEMORY 4, MAX_NUM_SESSIONS 5 (SensorLib AbstractNilsPodSensor.
+  // java:495-502). Real sensors report 2 right after connecting; SensorLib takes no refusal
+  // from it. Here the confirmation of start logging comes three notification waits late, so
+  // the code read on connect is all there is at first.
+  auto o = fakeOptions();
+  o.error_code_at_connect = ble::kInvalidState;
+  o.state_notify_delay_waits = 3;
+  auto p = std::make_shared<ble::FakePeripheral>(o);
+  auto lg = SensorLogging::start(kAddress, std::make_unique<SharedFake>(p), 0.5, sensorClock);
+  ASSERT_TRUE(lg.has_value()) << lg.error().message;
+  EXPECT_EQ(lg->sensor().state().error_code, ble::kSuccess);  // the answer to start logging
+  EXPECT_EQ(p->commands(), std::vector<ble::Bytes>{kStart});
+  EXPECT_EQ(p->state(), ble::OperationState::Logging);
+  EXPECT_TRUE(lg->logging());
+  ASSERT_TRUE(lg->stop().has_value());
+  EXPECT_EQ(p->state(), ble::OperationState::Idle);
+
+  // A sensor whose every state after a command still shows 2: noted, its state decides.
+  o.state_notify_delay_waits = 0;
+  o.error_code_sticks = true;
+  auto q = std::make_shared<ble::FakePeripheral>(o);
+  auto sticky = SensorLogging::start(kAddress, std::make_unique<SharedFake>(q), 0.5, sensorClock);
+  ASSERT_TRUE(sticky.has_value()) << sticky.error().message;
+  EXPECT_EQ(sticky->sensor().state().error_code, ble::kInvalidState);
+  EXPECT_EQ(q->state(), ble::OperationState::Logging);
+  const auto& notes = sticky->notes();
+  EXPECT_TRUE(std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
+    return n.find("answered start logging with error code 2") != std::string::npos;
+  }));
+  ASSERT_TRUE(sticky->stop().has_value());
+  EXPECT_EQ(q->state(), ble::OperationState::Idle);
+  EXPECT_EQ(q->commands(), (std::vector<ble::Bytes>{kStart, kStop}));
+
+  // Another code after the command is still a refusal (4: the flash is full).
+  o.error_code_sticks = false;
+  o.logging_error = ble::kNoMemory;
+  auto full = std::make_shared<ble::FakePeripheral>(o);
+  auto refused = SensorLogging::start(kAddress, std::make_unique<SharedFake>(full), 0.5, sensorClock);
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_NE(refused.error().message.find("refused start logging: no memory"), std::string::npos) << refused.error().message;
+}
+
+TEST(SensorLogging, SavingConfigurationIsWaitedOutNotRefusedAsBusy) {
+  // SensorLib sends a command only once the state is no longer SAVING_CONFIG
+  // (AbstractNilsPodSensor.java:745-751): a state to wait out.
+  auto o = fakeOptions();
+  o.saving_config_waits = 5;
+  auto p = std::make_shared<ble::FakePeripheral>(o);
+  ASSERT_EQ(p->state(), ble::OperationState::SavingConfig);
+  auto lg = SensorLogging::start(kAddress, std::make_unique<SharedFake>(p), 0.5, sensorClock);
+  ASSERT_TRUE(lg.has_value()) << lg.error().message;
+  EXPECT_EQ(p->state(), ble::OperationState::Logging);
+  EXPECT_EQ(p->commands(), std::vector<ble::Bytes>{kStart});
+  const auto& ev = p->events();
+  const std::size_t clock = firstWrite(*p, ble::kDateTimeCharacteristic), start = firstWrite(*p, ble::kCommandCharacteristic);
+  ASSERT_LT(clock, ev.size());
+  ASSERT_LT(start, ev.size());
+  EXPECT_EQ(ev[clock].state, ble::OperationState::Idle);
+  EXPECT_EQ(ev[start].state, ble::OperationState::Idle);
+  // The sensor told it was idle before anything was written.
+  const auto idle = std::find_if(ev.begin(), ev.end(), [](const ble::FakePeripheral::Event& e) {
+    return e.kind == EventKind::StateNotified && e.state == ble::OperationState::Idle;
+  });
+  ASSERT_NE(idle, ev.end());
+  EXPECT_LT(static_cast<std::size_t>(idle - ev.begin()), clock);
+  ASSERT_TRUE(lg->stop().has_value());
+
+  // Saving without end: a State error naming the state after the timeout; nothing written.
+  o.saving_config_waits = -1;
+  auto stuck = std::make_shared<ble::FakePeripheral>(o);
+  auto never = SensorLogging::start(kAddress, std::make_unique<SharedFake>(stuck), 0.3, sensorClock);
+  ASSERT_FALSE(never.has_value());
+  EXPECT_EQ(never.error().kind, ErrorKind::State);
+  EXPECT_NE(never.error().message.find("still reports saving configuration after 0.3 s"), std::string::npos)
+      << never.error().message;
+  EXPECT_TRUE(stuck->commands().empty());
+  EXPECT_TRUE(stuck->clockWrites().empty());
+  EXPECT_FALSE(stuck->connected());
+}
+
+TEST(SensorLogging, ClockIsSetBeforeTheRecordingStarts) {
+  // SensorLib updateRtc (NilsPodSensor.java:755-769): Unix seconds as 4 bytes, big-endian, to
+  // the date time characteristic 98ff0404 of the configuration service.
+  auto o = fakeOptions();
+  auto p = std::make_shared<ble::FakePeripheral>(o);
+  auto lg = SensorLogging::start(kAddress, std::make_unique<SharedFake>(p), 0.5, sensorClock);
+  ASSERT_TRUE(lg.has_value()) << lg.error().message;
+  ASSERT_EQ(p->clockWrites(), std::vector<std::uint32_t>{1750000123u});
+  ASSERT_TRUE(lg->clockSet().has_value());
+  EXPECT_EQ(*lg->clockSet(), 1750000123u);
+  const std::size_t clock = firstWrite(*p, ble::kDateTimeCharacteristic, ble::Bytes{0x68, 0x4E, 0xE1, 0xFB});
+  const std::size_t start = firstWrite(*p, ble::kCommandCharacteristic, kStart);
+  ASSERT_LT(clock, p->events().size()) << "no clock write of 68 4E E1 FB";
+  ASSERT_LT(start, p->events().size());
+  EXPECT_LT(clock, start);
+  EXPECT_EQ(lg->describe().find("clock was not set"), std::string::npos) << lg->describe();
+  // A sensor found recording already (a resume) keeps its clock: the file's start is on it.
+  auto again = SensorLogging::start(kAddress, std::make_unique<SharedFake>(p), 0.5, [] { return kSensorClock + 60.0; });
+  ASSERT_TRUE(again.has_value()) << again.error().message;
+  EXPECT_TRUE(again->wasLoggingAlready());
+  EXPECT_FALSE(again->clockSet().has_value());
+  EXPECT_EQ(p->clockWrites().size(), 1u);
+  ASSERT_TRUE(again->stop().has_value());
+  EXPECT_EQ(p->commands(), (std::vector<ble::Bytes>{kStart, kStop}));
 }
 
 }  // namespace

@@ -159,6 +159,58 @@ TEST(UdpStream, ReceivesLinesOnLoopback) {
   EXPECT_GE(s.fd(), 0);
 }
 
+/// The source port a Sender's datagrams come from (it is bound by its first send).
+int sourcePort(const Sender& tx) {
+  sockaddr_in a{};
+  socklen_t len = sizeof a;
+  ::getsockname(tx.fd, reinterpret_cast<sockaddr*>(&a), &len);
+  return ntohs(a.sin_port);
+}
+
+TEST(UdpStream, KeepsToOneSenderAndNamesEveryOtherOnce) {
+  auto opened = openUdpStream(0, rawProfile(), "127.0.0.1");
+  ASSERT_TRUE(opened.has_value()) << opened.error().message;
+  auto& s = dynamic_cast<UdpStream&>(**opened);
+  Sender a(s.boundPort()), b(s.boundPort());
+  ASSERT_TRUE(a.send(goodLine(0) + goodLine(1)));
+  ASSERT_TRUE(b.send(goodLine(0) + goodLine(1) + goodLine(2)));
+  ASSERT_TRUE(b.send(goodLine(3)));
+  ASSERT_TRUE(a.send(goodLine(2)));
+  const Recording got = readSamples(s, 3);
+  EXPECT_EQ(got.n(), 3u) << "only the first sender's samples";
+  EXPECT_EQ(s.read(0.05)->n(), 0u);
+  EXPECT_EQ(s.sender(), "127.0.0.1:" + std::to_string(sourcePort(a)));
+  const auto notices = s.takeNotices();
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("second sender, 127.0.0.1:" + std::to_string(sourcePort(b)) + ", are ignored"), std::string::npos)
+      << notices[0];
+  ASSERT_EQ(s.ignoredSenders().size(), 1u);
+  EXPECT_EQ(s.ignoredSenders()[0].port, sourcePort(b));
+  EXPECT_EQ(s.ignoredSenders()[0].datagrams, 2);
+  EXPECT_TRUE(s.takeNotices().empty()) << "named once";
+}
+
+TEST(UdpStream, ANamedSenderIsTheOnlyOneListenedTo) {
+  auto probe = openUdpStream(0, rawProfile(), "127.0.0.1");
+  ASSERT_TRUE(probe.has_value());
+  const int port = dynamic_cast<UdpStream&>(**probe).boundPort();
+  (*probe)->close();
+  Sender a(port), b(port);
+  ASSERT_TRUE(b.send(""));  // binds b's source port
+  auto opened = openUdpStream(port, rawProfile(), "127.0.0.1", UdpSender{"127.0.0.1", sourcePort(b)});
+  ASSERT_TRUE(opened.has_value()) << opened.error().message;
+  auto& s = dynamic_cast<UdpStream&>(**opened);
+  ASSERT_TRUE(a.send(goodLine(0) + goodLine(1)));
+  ASSERT_TRUE(b.send(goodLine(0) + goodLine(1) + goodLine(2) + goodLine(3)));
+  const Recording got = readSamples(s, 4);
+  EXPECT_EQ(got.n(), 4u) << "the named sender's samples, not the first one's";
+  ASSERT_EQ(s.ignoredSenders().size(), 1u);
+  EXPECT_EQ(s.ignoredSenders()[0].port, sourcePort(a));
+  auto bad = openUdpStream(0, rawProfile(), "127.0.0.1", UdpSender{"lab-pc", 0});
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.error().kind, ErrorKind::Usage);
+}
+
 TEST(UdpStream, PortInUseAndBadArgumentsAreTypedErrors) {
   auto first = openUdpStream(0, rawProfile(), "127.0.0.1");
   ASSERT_TRUE(first.has_value()) << first.error().message;

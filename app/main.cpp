@@ -245,6 +245,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     window.gimbalPage()->setDials({v[0], v[1], v[2]}, false);
+    window.tabs()->setCurrentWidget(window.gimbalPage());
   }
   window.show();
   if (parser.isSet(cl.shot)) {

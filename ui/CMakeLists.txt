@@ -11,6 +11,7 @@ target_link_libraries(gimballab_report PUBLIC gimballab_core Qt6::Widgets Qt6::S
 # gimballab_ui: main window, pages and workflows. Depends on widgets and core.
 add_library(gimballab_ui STATIC
   main_window.cpp main_window.hpp
+  start_page.cpp start_page.hpp
   app_settings.cpp app_settings.hpp
   log_file.cpp log_file.hpp
   manual_dialog.cpp manual_dialog.hpp

@@ -33,6 +33,7 @@
 #include "core/atomic_file.hpp"
 #include "core/calibration/auto_sections.hpp"
 #include "core/calibration/calibrate_recording.hpp"
+#include "core/calibration/calibration_report.hpp"
 #include "core/calibration/calibration_store.hpp"
 #include "core/calibration/section_source.hpp"
 #include "core/json_text.hpp"
@@ -799,6 +800,12 @@ bool CalibrationPage::saveToStore() {
     return false;
   }
   m_lastSaved = QString::fromStdString(*path);
+  // Its figures and grades beside it (the start page shows the grade).
+  if (auto q = cal::saveQualityBeside(*path, core::jsonText(cal::qualityToJson(*m_result, m_grades), 2) + "\n"); !q) {
+    showMessage(tr("Saved %1, but not its quality figures: %2").arg(m_lastSaved, QString::fromStdString(q.error().message)), true);
+    refreshHistory();
+    return true;
+  }
   showMessage(tr("Saved %1.").arg(m_lastSaved));
   refreshHistory();
   m_sideTabs->setCurrentWidget(m_history);

@@ -134,6 +134,7 @@ GimbalModelPage::GimbalModelPage(QWidget* parent) : QWidget(parent) {
   m_view->setMinimumSize(420, 420);
   m_view->setShowJointAxes(true);
   m_view->setDials(kShowDials);
+  m_view->aimCameraAtSensor();  // the sensor on its platform is seen, not the platform's back
 
   m_drawn = new QLabel(this);
   m_drawn->setWordWrap(true);

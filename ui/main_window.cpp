@@ -42,6 +42,7 @@
 #include "ui/recording_page.hpp"
 #include "ui/replay_workspace.hpp"
 #include "ui/session_wizard.hpp"
+#include "ui/start_page.hpp"
 #include "ui/theme.hpp"
 
 namespace gimballab::ui {
@@ -58,14 +59,16 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_tabs->setDocumentMode(true);
   m_gimbal = new InteractiveGimbalPage(this);
   m_recording = new RecordingPage(this);
+  m_start = new StartPage(this);
+  m_tabs->addTab(m_start, tr("Start"));
   m_tabs->addTab(m_gimbal, tr("Interactive gimbal"));
   {
     // Teach mode's lessons (resources/lessons); a lesson file with an error is named in the log.
     auto course = core::lessons::loadCourse();
     for (const auto& e : course.errors) std::fprintf(stderr, "warning: %s\n", e.message.c_str());
-    auto* lessons = new LessonPlayer(this);
-    lessons->setLessons(std::move(course.lessons));
-    m_tabs->addTab(lessons, tr("Lessons"));
+    m_lessons = new LessonPlayer(this);
+    m_lessons->setLessons(std::move(course.lessons));
+    m_tabs->addTab(m_lessons, tr("Lessons"));
   }
   m_tabs->addTab(m_recording, tr("Recording"));
   m_replay = new ReplayWorkspace(this);
@@ -128,9 +131,10 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
     }
     m_tabs->setCurrentWidget(m_wizard);
   }
+  connectStartPage();
   setCentralWidget(m_tabs);
   buildMenus();
-  statusBar()->showMessage(tr("Source: %1  ·  turn the dials or drag the view (left: orbit, wheel: zoom)").arg(options.source));
+  statusBar()->showMessage(tr("Source: %1").arg(options.source));
   resize(1280, 800);
   // The last error logged stays in the status bar; a click opens the log file.
   m_errorButton = new QToolButton(this);
@@ -159,6 +163,41 @@ MainWindow::MainWindow(const StartOptions& options, QWidget* parent) : QMainWind
   m_replayMode = options.mode == QLatin1String("replay");
   if (m_replayMode) m_tabs->setCurrentWidget(m_replay);
   if (!options.file.isEmpty()) QTimer::singleShot(0, this, [this, f = options.file] { openFile(f); });
+}
+
+void MainWindow::connectStartPage() {
+  connect(m_start, &StartPage::calibrateRequested, this, [this] {
+    m_wizard->setProtocol(QStringLiteral("ferraris-gimbal"));
+    m_tabs->setCurrentWidget(m_wizard);
+  });
+  connect(m_start, &StartPage::evaluateRequested, this, [this] { m_tabs->setCurrentWidget(m_evaluation); });
+  connect(m_start, &StartPage::teachRequested, this, [this] { m_tabs->setCurrentWidget(m_lessons); });
+  connect(m_start, &StartPage::openRequested, this, [this] {
+    const QString path = settings::openFileName(this, QStringLiteral("open-recording"), tr("Open recording"),
+                                                tr("Recordings (*.bin *.csv *.hdf5 *.h5 *.gimbal);;All files (*)"));
+    if (!path.isEmpty()) openFile(path);
+  });
+  connect(m_start, &StartPage::openFileRequested, this, [this](const QString& path) { openFile(path); });
+  connect(m_start, &StartPage::resumeRequested, this, [this](const QString& path) {
+    m_wizard->setResumePrompt(false);
+    m_tabs->setCurrentWidget(m_wizard);
+    if (!m_wizard->resumeSession(path))
+      QMessageBox::warning(this, tr("Resume"), m_wizard->lastError().toHtmlEscaped());
+  });
+  connect(m_start, &StartPage::sensorRequested, this, [this](const QString& id) {
+    m_calibration->setStoreRoot(m_wizard->calibrationStoreRoot());
+    m_calibration->setSensorId(id);
+    m_tabs->setCurrentWidget(m_calibration);
+  });
+  // Up to date whenever it is shown.
+  connect(m_tabs, &QTabWidget::currentChanged, this, [this](int) {
+    if (m_tabs->currentWidget() == m_start) refreshStartPage();
+  });
+  refreshStartPage();
+}
+
+void MainWindow::refreshStartPage() {
+  m_start->refresh(m_wizard->sessionDir(), m_wizard->calibrationStoreRoot(), settings::recentFiles());
 }
 
 void MainWindow::buildMenus() {

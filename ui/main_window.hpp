@@ -20,6 +20,8 @@ class ReplayWorkspace;
 class CalibrationPage;
 class EvaluationPage;
 class SessionWizard;
+class StartPage;
+class LessonPlayer;
 class RecordingLoaderService;
 
 /// Start-up choices from the command line.
@@ -52,6 +54,8 @@ class MainWindow : public QMainWindow {
   /// The replay and inspection workspace (every opened file is shown there too).
   ReplayWorkspace* replayWorkspace() const { return m_replay; }
   CalibrationPage* calibrationPage() const { return m_calibration; }
+  /// The first tab: the four jobs, the interrupted session, recent files, the sensors.
+  StartPage* startPage() const { return m_start; }
   EvaluationPage* evaluationPage() const { return m_evaluation; }
   QTabWidget* tabs() const { return m_tabs; }
   /// Loads a recording through the window's RecordingLoaderService (worker thread, progress
@@ -85,6 +89,8 @@ class MainWindow : public QMainWindow {
 
  private:
   void buildMenus();
+  void connectStartPage();
+  void refreshStartPage();
   void addRecent(const QString& path);
   void rebuildRecentMenu();
   void buildEditViewMenus();
@@ -92,6 +98,8 @@ class MainWindow : public QMainWindow {
   void showLoggedError(const QString& message);
   void rememberSource() const;
   QTabWidget* m_tabs;
+  StartPage* m_start = nullptr;
+  LessonPlayer* m_lessons = nullptr;
   InteractiveGimbalPage* m_gimbal;
   RecordingPage* m_recording;
   ReplayWorkspace* m_replay = nullptr;

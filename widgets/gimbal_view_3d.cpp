@@ -1,5 +1,6 @@
 #include "widgets/gimbal_view_3d.hpp"
 
+#include <cmath>
 #include <vtkActor.h>
 #include <vtkAxesActor.h>
 #include <vtkCamera.h>
@@ -17,6 +18,7 @@
 #include <vtkParametricTorus.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
+#include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkCoordinate.h>
 #include <vtkTextActor.h>
@@ -444,12 +446,14 @@ void GimbalView3D::updatePoses() {
   place->Translate(corner.x(), corner.y(), corner.z());
   p.earth->SetUserTransform(place);
   // The legend names the joint axes only while they are drawn (setShowJointAxes).
-  p.legend->SetInput(gimbal ? (m_showAxes ? "sensor axes:  X_S red   Y_S green   Z_S blue      dashed: joint axes"
-                                          : "sensor axes:  X_S red   Y_S green   Z_S blue")
+  // Short lines: the view is often narrow (the wizard, the replay), and a line longer than the
+  // view is cut at its right edge.
+  p.legend->SetInput(gimbal ? (m_showAxes ? "sensor axes: X_S red, Y_S green, Z_S blue\ndashed: joint axes"
+                                          : "sensor axes: X_S red, Y_S green, Z_S blue")
                      : turntable
-                         ? (m_showAxes ? "sensor axes:  X_S red   Y_S green   Z_S blue   (faces +X, +Y, +Z)    line: turntable axis"
-                                       : "sensor axes:  X_S red   Y_S green   Z_S blue   (faces +X, +Y, +Z)")
-                         : "sensor axes:  X_S red   Y_S green   Z_S blue   (coloured faces of the cube: +X, +Y, +Z)");
+                         ? (m_showAxes ? "sensor axes: X_S red, Y_S green, Z_S blue\nfaces +X, +Y, +Z; line: turntable axis"
+                                       : "sensor axes: X_S red, Y_S green, Z_S blue\nfaces +X, +Y, +Z")
+                         : "sensor axes: X_S red, Y_S green, Z_S blue\ncoloured faces of the cube: +X, +Y, +Z");
   for (auto& a : p.bearingRing) setPose(a, poses.yoke_E);
   for (auto& a : p.yoke) setPose(a, poses.yoke_E);
   for (auto& a : p.inner) setPose(a, poses.innerFrame_E);
@@ -507,5 +511,63 @@ void GimbalView3D::updatePoses() {
   updateRotationArrow(poses);
   render();
 }
+
+QRect GimbalView3D::captionRect() const {
+  if (framesRendered() == 0) return {};
+  // The box is relative to the caption's anchor (its position); VTK counts rows from the
+  // bottom.
+  double b[4] = {0, 0, 0, 0};
+  m_parts->legend->GetBoundingBox(renderer(), b);
+  const int* anchor = m_parts->legend->GetPositionCoordinate()->GetComputedDisplayValue(renderer());
+  const int* size = renderWindow()->GetSize();
+  if (!anchor || !size) return {};
+  const double x0 = anchor[0] + b[0], x1 = anchor[0] + b[1], y0 = anchor[1] + b[2], y1 = anchor[1] + b[3];
+  const int h = size[1];
+  return QRect(QPoint(static_cast<int>(std::floor(x0)), h - static_cast<int>(std::ceil(y1))),
+               QPoint(static_cast<int>(std::ceil(x1)), h - static_cast<int>(std::floor(y0))));
+}
+
+double GimbalView3D::sensorFacingCamera() const {
+  vtkCamera* cam = renderer()->GetActiveCamera();
+  double pos[3], focal[3];
+  cam->GetPosition(pos);
+  cam->GetFocalPoint(focal);
+  const auto poses = m_model.stagePoses(m_dials);
+  const Vec3 up_S = poses.sensor_E * Vec3::UnitZ();
+  const Vec3 to_cam = Vec3(pos[0] - focal[0], pos[1] - focal[1], pos[2] - focal[2]).normalized();
+  return up_S.dot(to_cam);
+}
+
+void GimbalView3D::aimCameraAtSensor() {
+  vtkCamera* cam = renderer()->GetActiveCamera();
+  double pos[3], focal[3];
+  cam->GetPosition(pos);
+  cam->GetFocalPoint(focal);
+  const Vec3 f(focal[0], focal[1], focal[2]);
+  const Vec3 from = Vec3(pos[0], pos[1], pos[2]) - f;
+  const double dist = from.norm();
+  const Vec3 up_S = m_model.stagePoses(m_dials).sensor_E * Vec3::UnitZ();
+  // Halfway between the default oblique direction and the sensor's face, kept above the
+  // ground plane (at least 20 deg elevation), so the stand stays in view.
+  Vec3 d = (from.normalized() + up_S).normalized();
+  if (!d.allFinite() || d.norm() < 0.5) d = from.normalized();
+  const double min_z = std::sin(20.0 * core::math::kRadPerDeg);
+  if (d.z() < min_z) {
+    const Vec3 h(d.x(), d.y(), 0.0);
+    d = h.norm() > 1e-9 ? (h.normalized() * std::cos(20.0 * core::math::kRadPerDeg) + Vec3(0, 0, min_z)).normalized()
+                        : Vec3(0, 0, 1);
+  }
+  const Vec3 p = f + dist * d;
+  cam->SetPosition(p.x(), p.y(), p.z());
+  cam->SetViewUp(0, 0, 1);
+  renderer()->ResetCameraClippingRange();
+  render();
+}
+
+bool GimbalView3D::sensorShown() const {
+  return m_parts->sensor.size() > 1 && m_parts->sensor[1]->GetVisibility() != 0;
+}
+
+QString GimbalView3D::captionText() const { return QString::fromUtf8(m_parts->legend->GetInput()); }
 
 }  // namespace gimballab::widgets

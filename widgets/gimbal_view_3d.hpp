@@ -5,6 +5,8 @@
 /// earth axes. Poses come from core's kinematic chain, so a dial moves exactly the right parts.
 /// Protocols done without the gimbal draw their own device instead (setApparatus): a
 /// calibration cube on a table, or a cube on a turntable.
+#include <QRect>
+#include <QString>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +80,20 @@ class GimbalView3D : public VtkGlWidget {
   void setShowJointAxes(bool on);
   /// Resets the camera to the default oblique view.
   void resetCamera();
+  /// The caption (which colour is which axis) as drawn in the last frame, pixels of the
+  /// rendered picture from its top left; empty before a frame was rendered.
+  QRect captionRect() const;
+  /// The caption's text.
+  QString captionText() const;
+  /// Whether the sensor box (on the gimbal's platform, or alone) is drawn.
+  bool sensorShown() const;
+  /// How squarely the gimbal's sensor faces the camera: the cosine between its +Z_S (the side
+  /// it sits on the platform with) and the direction to the camera (1: seen from straight
+  /// above its face; below 0: hidden behind the platform).
+  double sensorFacingCamera() const;
+  /// Moves the camera (same distance, focal point and view up) round to the side the gimbal's
+  /// sensor faces at the current dials, so that the sensor is seen on its platform.
+  void aimCameraAtSensor();
 
  private:
   void build();

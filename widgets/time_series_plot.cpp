@@ -26,9 +26,12 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   m_plot->axisRect()->setRangeZoom(Qt::Horizontal);
   m_plot->xAxis->setLabel(tr("time (s)"));
   m_plot->yAxis->setLabel(value_label);
+  // Above the axes: the title, and the legend at its right, where it hides no data.
   m_plot->plotLayout()->insertRow(0);
+  auto* top = new QCPLayoutGrid;
+  m_plot->plotLayout()->addElement(0, 0, top);
   m_title = new QCPTextElement(m_plot, title, QFont(font().family(), 10, QFont::Bold));
-  m_plot->plotLayout()->addElement(0, 0, m_title);
+  top->addElement(0, 0, m_title);
   for (int k = 0; k < 3; ++k) {
     QCPGraph* g = m_plot->addGraph();
     QPen pen(kAxisColours[k]);
@@ -46,7 +49,13 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   m_plot->legend->setWrap(8);
   m_plot->legend->setRowSpacing(0);
   m_plot->legend->setColumnSpacing(6);
-  m_plot->axisRect()->insetLayout()->setInsetAlignment(0, Qt::AlignTop | Qt::AlignRight);
+  if (m_plot->axisRect()->insetLayout()->take(m_plot->legend)) m_plot->axisRect()->insetLayout()->simplify();
+  top->addElement(0, 1, m_plot->legend);
+  top->setColumnStretchFactor(0, 1.0);
+  top->setColumnStretchFactor(1, 0.01);
+  top->setColumnSpacing(8);
+  m_plot->legend->setMargins(QMargins(4, 1, 4, 1));
+  m_plot->plotLayout()->setRowStretchFactor(0, 0.001);
   updateLegend();
   m_plot->addLayer(QStringLiteral("cursor"), m_plot->layer(QStringLiteral("main")), QCustomPlot::limAbove);
   m_plot->layer(QStringLiteral("cursor"))->setMode(QCPLayer::lmBuffered);

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "core/atomic_file.hpp"
+#include "core/io/file_util.hpp"
 
 namespace gimballab::core::calibration {
 
@@ -256,6 +257,37 @@ Result<StoredCalibration> CalibrationStore::closestForRecording(const Recording&
   auto t = parseCalTime(rec.start_time_utc);
   if (!t) return fail(where + ": recording time " + t.error().message);
   return closest(rec.sensor_id, *t, search, type);
+}
+
+std::vector<std::string> CalibrationStore::sensors() const {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(m_root, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    if (!it->is_directory(ec)) continue;
+    const std::string id = it->path().filename().string();
+    if (!sensorIdProblem(id).empty()) continue;
+    if (auto l = list(id); l && !l->empty()) out.push_back(id);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::string qualityPathOf(const std::string& calibration_path) {
+  fs::path p(calibration_path);
+  return (p.parent_path() / (p.stem().string() + ".quality.json")).string();
+}
+
+Result<void> saveQualityBeside(const std::string& calibration_path, const std::string& quality_json) {
+  return writeFileAtomic(qualityPathOf(calibration_path), quality_json);
+}
+
+std::string storedGrade(const std::string& calibration_path) {
+  auto j = io::readJsonFile(qualityPathOf(calibration_path), 16u << 20, "calibration quality");
+  if (!j || !j->is_object()) return {};
+  const auto it = j->find("grade");
+  if (it == j->end() || !it->is_string()) return {};
+  const std::string g = it->get<std::string>();
+  return g == "pass" || g == "warn" || g == "fail" ? g : std::string();
 }
 
 }  // namespace gimballab::core::calibration

@@ -83,10 +83,23 @@ class CalibrationStore {
   Result<StoredCalibration> closestForRecording(const Recording& rec,
                                                 CalSearch search = CalSearch::Closest,
                                                 std::optional<CalType> type = {}) const;
+  /// The sensor ids that have at least one calibration in the store, sorted.
+  std::vector<std::string> sensors() const;
 
  private:
   std::string m_root;
   int m_lock_timeout_ms = 10000;
 };
+
+/// Where the quality figures and grades of a stored calibration are kept: beside it, as
+/// {stem}.quality.json (calibration_report.hpp's qualityToJson; list() does not take it for a
+/// calibration, imucal ignores it).
+std::string qualityPathOf(const std::string& calibration_path);
+/// Writes `quality_json` beside the stored calibration `calibration_path` (atomically).
+/// Errors: Io naming the file.
+Result<void> saveQualityBeside(const std::string& calibration_path, const std::string& quality_json);
+/// The grade kept beside a stored calibration ("pass", "warn" or "fail"); empty when it has
+/// none (saved without its figures, by another tool) or it cannot be read.
+std::string storedGrade(const std::string& calibration_path);
 
 }  // namespace gimballab::core::calibration

@@ -80,7 +80,9 @@ const std::vector<FilterInfo>& registry() {
     auto basic = vqfParamInfo();
     std::erase_if(basic, [](const FilterParamInfo& p) { return p.name != "tau_acc"; });
     v.push_back({"vqf_basic", "VQF 6D without bias estimation and rest detection", true, basic, "VQF basic"});
-    v.push_back({"vqf_offline", "VQF with forward-backward bias fusion over the whole recording (batch only)",
+    v.push_back({"vqf_offline",
+                 "offline VQF: forward and time-reversed bias estimates fused, zero-phase inclination correction "
+                 "(batch only)",
                  false, vqfParamInfo(), "VQF offline"});
     v.push_back({"smoother",
                  "offline smoother: error-state Kalman filter on inclination, gyro bias and velocity with rest and "

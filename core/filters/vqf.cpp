@@ -311,49 +311,122 @@ std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const 
 std::vector<Quat> vqfOfflineBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                                   const ProgressFn& progress) {
   const std::size_t n = std::min(in.gyr_rad_s.size(), in.acc.size());
-  const double ts0 = in.nominalDt();
-  // Pass 1 (forward) and pass 2 (reversed time: reversed order, negated rate) record the bias
-  // estimate and its variance after each sample.
-  std::vector<Vec3> bias_f(n), bias_b(n);
-  std::vector<Vec3> var_f(n), var_b(n);
+  const double ts = in.nominalDt();
   auto report = [&](std::size_t done) { return !progress || progress(done, 3 * n); };
+  // Passes 1 and 2: the online filter forward, and again from its initial state over the
+  // reversed recording with the rate negated (which estimates minus the bias). Each records
+  // its bias estimate and the inverse of its covariance after every sample.
+  std::vector<Vec3> bias_f(n), bias_b(n);
+  std::vector<Eigen::Matrix3d> info_f(n), info_b(n);
+  const auto inverse = [](const Eigen::Matrix3d& p) -> Eigen::Matrix3d {
+    const double det = p.determinant();
+    if (!(std::abs(det) > kEps) || !std::isfinite(det)) return Eigen::Matrix3d::Zero();
+    return p.inverse();
+  };
   {
-    Vqf f(params, ts0, q0_ES);
+    Vqf f(params, ts, Quat::Identity());
     for (std::size_t i = 0; i < n; ++i) {
       f.update(in.gyr_rad_s[i], in.acc[i], in.dt(i));
       bias_f[i] = f.state().bias_rad_s;
-      var_f[i] = f.state().bias_p.diagonal();
+      info_f[i] = inverse(f.state().bias_p);
       if ((i + 1) % kProgressEvery == 0 && !report(i + 1)) return {};
     }
   }
   {
-    Vqf b(params, ts0, q0_ES);
+    Vqf b(params, ts, Quat::Identity());
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = n - 1 - k;
       // Read backwards, sample i comes dt(i + 1) after sample i + 1.
       b.update(-in.gyr_rad_s[i], in.acc[i], in.dt(i + 1 < n ? i + 1 : i));
-      // Reversed time negates the measured rate, so the bias estimate flips sign too.
-      bias_b[i] = -b.state().bias_rad_s;
-      var_b[i] = b.state().bias_p.diagonal();
+      bias_b[i] = b.state().bias_rad_s;
+      info_b[i] = inverse(b.state().bias_p);
       if ((n + k + 1) % kProgressEvery == 0 && !report(n + k + 1)) return {};
     }
   }
-  VqfParams p3 = params;
-  p3.motion_bias_est = false;
-  p3.rest_bias_est = false;
-  Vqf f(p3, ts0, q0_ES);
-  std::vector<Quat> out;
-  out.reserve(n);
+  // Pass 3: strapdown integration of the rate minus the fused bias, b = (W_f + W_b)^-1
+  // (W_f b_f - W_b b_b) with W the inverse covariances; the specific force in that almost
+  // inertial frame.
+  std::vector<Quat> q_gyr(n);
+  std::vector<Vec3> acc_i(n);
+  std::vector<char> acc_ok(n);
+  Quat q = detail::normalisedOr(q0_ES, Quat::Identity());
   for (std::size_t i = 0; i < n; ++i) {
-    Vec3 bias;
-    for (int j = 0; j < 3; ++j) {
-      const double wf = 1.0 / std::max(var_f[i](j), 1e-12), wb = 1.0 / std::max(var_b[i](j), 1e-12);
-      bias(j) = (wf * bias_f[i](j) + wb * bias_b[i](j)) / (wf + wb);
-    }
-    const Vec3 g = in.gyr_rad_s[i] - bias;
-    f.update(detail::allFinite(g) ? g : in.gyr_rad_s[i], in.acc[i], in.dt(i));
-    out.push_back(f.q_ES());
+    const Eigen::Matrix3d w = info_f[i] + info_b[i];
+    Vec3 bias = bias_f[i];
+    if (const double det = w.determinant(); std::abs(det) > kEps && std::isfinite(det))
+      bias = w.inverse() * (info_f[i] * bias_f[i] - info_b[i] * bias_b[i]);
+    const Vec3 g = detail::allFinite(in.gyr_rad_s[i]) ? Vec3(in.gyr_rad_s[i] - bias) : Vec3::Zero();
+    const double dt = detail::sanitiseDt(in.dt(i));
+    if (g.squaredNorm() > kEps * kEps && dt > 0.0) q = detail::normalisedOr(q * detail::gyroStep(g, dt), q);
+    q_gyr[i] = q;
+    acc_ok[i] = detail::usableAcc(in.acc[i]) ? 1 : 0;
+    acc_i[i] = acc_ok[i] ? Vec3(q * in.acc[i]) : Vec3::Zero();
     if ((2 * n + i + 1) % kProgressEvery == 0 && !report(2 * n + i + 1)) return {};
+  }
+  // Zero-phase low-pass of the specific force in I: the mean-initialised Butterworth forward,
+  // then backward from the steady state of its last output. An unusable sample takes the
+  // previous output and leaves the filter as it is.
+  const VqfCoefficients c = VqfCoefficients::compute(params, ts);
+  {
+    VqfLowPassState<3> st;
+    Vec3 last = Vec3::Zero();
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!acc_ok[i]) {
+        acc_i[i] = last;
+        continue;
+      }
+      Vec3 y;
+      lowPass<3>(acc_i[i].data(), y.data(), st, c.acc_lp_b, c.acc_lp_a, params.tau_acc_s, ts);
+      acc_i[i] = last = y;
+      any = true;
+    }
+    if (any && n > 0) {
+      const auto& b = c.acc_lp_b;
+      const auto& a = c.acc_lp_a;
+      std::array<double, 3> z0{}, z1{};
+      for (int k = 0; k < 3; ++k) {
+        z0[k] = last(k) * (1.0 - b[0]);
+        z1[k] = last(k) * (b[2] - a[1]);
+      }
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t i = n - 1 - j;
+        if (!acc_ok[i]) {
+          acc_i[i] = last;
+          continue;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const double x = acc_i[i](k);
+          const double y = b[0] * x + z0[k];
+          z0[k] = b[1] * x - a[0] * y + z1[k];
+          z1[k] = b[2] * x - a[1] * y;
+          acc_i[i](k) = y;
+        }
+        last = acc_i[i];
+      }
+    }
+  }
+  // Inclination: each sample's filtered specific force turned vertical by the smallest
+  // rotation, applied on top of the previous ones (no gain: the zero-phase filter did the
+  // smoothing).
+  std::vector<Quat> out(n);
+  Quat q_acc = Quat::Identity();
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 e = q_acc * acc_i[i];
+    const double nrm = e.norm();
+    if (nrm > kEps && std::isfinite(nrm)) {
+      e /= nrm;
+      const double qw = std::sqrt(std::max(0.0, (e.z() + 1.0) * 0.5));
+      Quat corr;
+      if (qw > 1e-6) {
+        const double h = 0.5 / qw;
+        corr = Quat(qw, h * e.y(), -h * e.x(), 0.0);
+      } else {
+        corr = Quat(0.0, 1.0, 0.0, 0.0);
+      }
+      q_acc = detail::normalisedOr(corr * q_acc, q_acc);
+    }
+    out[i] = detail::normalisedOr(q_acc * q_gyr[i], q_gyr[i]);
   }
   if (progress) progress(3 * n, 3 * n);
   return out;

@@ -161,11 +161,13 @@ class Vqf {
 std::vector<Quat> vqfBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                            const ProgressFn& progress = {});
 
-/// Offline (after-the-fact) variant: a forward and a time-reversed VQF pass over the whole
-/// recording each estimate the gyroscope bias; per sample the two estimates are fused by
-/// inverse variance (so every sample profits from the rest and motion phases before and after
-/// it), and a final forward pass runs with that bias removed and bias estimation off.
-/// Not streamable; uses the information of the whole recording.
+/// Offline VQF, as the VQF authors' offlineVQF computes it (6D): the online filter runs forward
+/// and, from its initial state, over the time-reversed recording (rate negated); per sample
+/// the two bias estimates are fused by their inverse covariances; the orientation is then the
+/// strapdown integration of the rate minus that bias, with the specific force in that almost
+/// inertial frame low-passed forward and backward (zero phase, tau_acc) and turned vertical at
+/// every sample by the smallest rotation. Uses the whole recording; not streamable. The heading
+/// starts at q0_ES's (the inclination does not depend on q0_ES).
 std::vector<Quat> vqfOfflineBatch(const VqfParams& params, const BatchInput& in, const Quat& q0_ES,
                                   const ProgressFn& progress = {});
 

@@ -810,6 +810,9 @@ bool GuidedSession::Impl::computeCalibration(GuidedResult& out) {
     if (saved) {
       gc.saved_path = *saved;
       s += "Saved to the calibration store: " + *saved + "\n";
+      // Its figures and grades beside it (the start page shows the grade).
+      if (auto q = cal::saveQualityBeside(*saved, jsonText(cal::qualityToJson(*r, gc.outcome.grades), 2) + "\n"); !q)
+        s += "Its quality figures were not saved: " + q.error().message + "\n";
     } else {
       s += "Not saved to the store: " + saved.error().message + "\n";
       out.problems.push_back(saved.error().message);

@@ -50,6 +50,24 @@ class TestGimbalModelPage : public QObject {
     if (!shots.isEmpty()) page.grab().save(QDir(QString::fromLocal8Bit(shots)).filePath(QStringLiteral("gimbal_model_page.png")));
   }
 
+  void sensorIsOnThePlatformBeforeAnEstimate() {
+    GimbalModelPage page;
+    page.resize(1400, 820);
+    page.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&page));
+    QTest::qWait(200);
+    auto* view = page.findChild<gimballab::widgets::GimbalView3D*>();
+    QVERIFY(view);
+    const QByteArray shots = qgetenv("GIMBALLAB_SCREENSHOT_DIR");
+    if (!shots.isEmpty()) page.grab().save(QDir(QString::fromLocal8Bit(shots)).filePath(QStringLiteral("gimbal_model_page_empty.png")));
+    QVERIFY(view->sensorShown());
+    // Seen from the side it sits on (it was hidden behind its platform at these dials).
+    QVERIFY2(view->sensorFacingCamera() > 0.3, qPrintable(QString::number(view->sensorFacingCamera())));
+    const double aimed = view->sensorFacingCamera();
+    view->resetCamera();
+    qInfo("facing: aimed %.3f, default camera %.3f", aimed, view->sensorFacingCamera());
+  }
+
   void wrongRecordingIsNamed() {
     GimbalModelPage page;
     QVERIFY(!page.openRecordings({QStringLiteral("/nonexistent/identify.csv")}));

@@ -53,3 +53,4 @@ gimballab_add_qtest(test_live_monitor SOURCES ui/test_live_monitor.cpp LINK gimb
 # Light and dark theme: the texts, plots and 3D views of the gimbal, recording, evaluation and
 # guided session pages read well (contrast), with screenshots of each.
 gimballab_add_qtest(test_theme_pages SOURCES ui/test_theme_pages.cpp LINK gimballab_ui GL)
+gimballab_add_qtest(test_start_page SOURCES ui/test_start_page.cpp LINK gimballab_ui GL)

@@ -67,6 +67,28 @@ class TestGimbalView : public QObject {
     QVERIFY(page.lockText().contains("Gimbal lock"));
   }
 
+  // The caption stays inside a narrow view (the wizard's and the replay's): it was one long
+  // line that was cut off at the right edge ("dashed: join").
+  void captionFitsANarrowView() {
+    using gimballab::widgets::Apparatus;
+    for (const Apparatus a : {Apparatus::Gimbal, Apparatus::Turntable, Apparatus::Cube}) {
+      gimballab::widgets::GimbalView3D view;
+      view.setApparatus(a);
+      view.setShowJointAxes(true);
+      view.resize(420, 360);
+      view.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&view));
+      const QImage img = view.grabFramebuffer();
+      QVERIFY(!img.isNull());
+      const QRect r = view.captionRect();
+      QVERIFY2(!r.isEmpty(), qPrintable(view.captionText()));
+      QVERIFY2(r.left() >= 0 && r.right() < img.width() && r.top() >= 0 && r.bottom() < img.height(),
+               qPrintable(QStringLiteral("caption %1,%2 %3x%4 in a %5x%6 picture: %7")
+                              .arg(r.x()).arg(r.y()).arg(r.width()).arg(r.height()).arg(img.width()).arg(img.height())
+                              .arg(view.captionText())));
+    }
+  }
+
   // The arrow of a rotation step turns the way the protocol's rotation goes: right-handed about
   // q_ES * axis_S times the sign of the expected angle, for every turn of every calibration
   // protocol; and it is drawn.

@@ -49,6 +49,25 @@ class TestTimeSeriesPlot : public QObject {
     QVERIFY(plot.legendEntries().isEmpty());
   }
 
+  // The legend sits beside the title, above the axes: it hides no data (it was drawn in the
+  // top right corner of the axes, over the curves and the section bands).
+  void legendHidesNoData() {
+    TimeSeriesPlot plot(QStringLiteral("Gyroscope"), QStringLiteral("gyr (°/s)"));
+    plot.resize(520, 260);
+    plot.setData(times(200), ramp(200), 1.0,
+                 {QStringLiteral("gyr_x"), QStringLiteral("gyr_y"), QStringLiteral("gyr_z")});
+    plot.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&plot));
+    plot.plot()->replot();
+    const QRect legend = plot.plot()->legend->outerRect(), axes = plot.plot()->axisRect()->rect();
+    QVERIFY(plot.plot()->legend->visible());
+    QVERIFY(legend.width() > 0 && legend.height() > 0);
+    QVERIFY2(!legend.intersects(axes), qPrintable(QStringLiteral("legend %1,%2 %3x%4, axes %5,%6 %7x%8")
+                                                      .arg(legend.x()).arg(legend.y()).arg(legend.width()).arg(legend.height())
+                                                      .arg(axes.x()).arg(axes.y()).arg(axes.width()).arg(axes.height())));
+    QVERIFY(legend.right() <= plot.plot()->width());
+  }
+
   void unnamedChannelsHaveNoEntry() {
     TimeSeriesPlot plot(QStringLiteral("Magnetometer"), QStringLiteral("mag"));
     plot.setData(times(5), ramp(5), 1.0, {QStringLiteral("mag_x")});

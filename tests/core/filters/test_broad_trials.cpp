@@ -8,8 +8,12 @@
 // integration and VQF: the published per-trial values of the original code, fewer decimals.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+
 #include "core/filters/broad_metric.hpp"
 #include "core/filters/filter_registry.hpp"
+#include "core/filters/vqf.hpp"
 #include "core/io/broad_reader.hpp"
 #include "test_paths.hpp"
 
@@ -69,18 +73,57 @@ TEST(BroadTrials, MatchOriginalImplementations) {
   }
 }
 
-TEST(BroadTrials, OfflineVqfNotWorseThanOnline) {
-  GIMBALLAB_SKIP_WITHOUT_TEST_DATA("broad/25_disturbed_tapping_B.hdf5");
-  const std::string path = gimballab::test::testData("broad/25_disturbed_tapping_B.hdf5");
-  auto rec = io::readBroadHdf5(path);
-  ASSERT_TRUE(rec) << rec.error().message;
-  auto on = runFilter("vqf", {}, *rec, InitMode::BroadFirst);
-  auto off = runFilter("vqf_offline", {}, *rec, InitMode::BroadFirst);
-  ASSERT_TRUE(on && off);
-  const double e_on = broadErrors(*on, *rec)->inclination_rmse_deg;
-  const double e_off = broadErrors(*off, *rec)->inclination_rmse_deg;
-  EXPECT_LT(e_off, e_on + 0.02);
-  EXPECT_LT(e_off, 0.5);
+TEST(BroadTrials, OfflineVqfScoresLikeOfflineVqfNotLikeOnline) {
+  // Offline VQF (its authors' offlineVQF: fused forward / backward bias, zero-phase inclination)
+  // scores like the other offline estimate, the smoother (on unseen BROAD trials the original
+  // offline VQF scored 0.573 deg, the smoother 0.5725), and well below online VQF; the
+  // earlier forward-backward bias variant scored like online VQF (0.778 deg there).
+  const char* trials[] = {"02_undisturbed_slow_rotation_B.hdf5", "16_undisturbed_fast_translation_B.hdf5",
+                          "25_disturbed_tapping_B.hdf5", "27_disturbed_phone_vibration_B.hdf5",
+                          "32_disturbed_attached_magnet_1cm.hdf5"};
+  double sum_off = 0.0, sum_on = 0.0, sum_sm = 0.0;
+  for (const char* t : trials) {
+    GIMBALLAB_SKIP_WITHOUT_TEST_DATA(std::string("broad/") + t);
+    auto rec = io::readBroadHdf5(gimballab::test::testData(std::string("broad/") + t));
+    ASSERT_TRUE(rec) << rec.error().message;
+    auto on = runFilter("vqf", {}, *rec, InitMode::BroadFirst);
+    auto off = runFilter("vqf_offline", {}, *rec, InitMode::BroadFirst);
+    auto sm = runFilter("smoother", {}, *rec, InitMode::BroadFirst);
+    ASSERT_TRUE(on && off && sm);
+    const double e_on = broadErrors(*on, *rec)->inclination_rmse_deg;
+    const double e_off = broadErrors(*off, *rec)->inclination_rmse_deg;
+    const double e_sm = broadErrors(*sm, *rec)->inclination_rmse_deg;
+    EXPECT_NEAR(e_off, e_sm, 0.02) << t;
+    EXPECT_LT(e_off, 0.85 * e_on) << t;
+    sum_off += e_off;
+    sum_on += e_on;
+    sum_sm += e_sm;
+  }
+  std::printf("[ BROAD, 5 trials ] mean inclination RMSE: vqf %.4f, vqf_offline %.4f, smoother %.4f deg\n", sum_on / 5,
+              sum_off / 5, sum_sm / 5);
+  EXPECT_NEAR(sum_off / 5, sum_sm / 5, 0.01);
+}
+
+TEST(BroadTrials, OfflineVqfLowPassHasNoPhaseLag) {
+  // A sensor held still, then tilted 30 deg about X within 0.2 s and held: the zero-phase
+  // low-pass puts the tilt where it happened (half of it at the middle of the move), where a
+  // causal low-pass with tau_acc = 3 s would lag by seconds. Gyro is zero (not measured), so
+  // only the accelerometer tells.
+  const double dt = 0.01;
+  std::vector<Vec3> gyr(3000, Vec3::Zero()), acc;
+  for (std::size_t i = 0; i < 3000; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    const double a = std::clamp((t - 15.0) / 0.2, 0.0, 1.0) * 30.0 * math::kRadPerDeg;
+    acc.push_back(Vec3(0.0, std::sin(a), std::cos(a)) * 9.81);
+  }
+  const BatchInput in{gyr, acc, dt};
+  const auto q = vqfOfflineBatch({}, in, Quat::Identity());
+  ASSERT_EQ(q.size(), acc.size());
+  const auto tilt = [&](std::size_t i) { return broadInclinationError(q[i], Quat::Identity()) * math::kDegPerRad; };
+  EXPECT_NEAR(tilt(1510), 15.0, 3.0) << "at the middle of the move";
+  EXPECT_LT(tilt(1000), 3.0);
+  EXPECT_GT(tilt(2000), 27.0);
+  EXPECT_NEAR(tilt(1000) + tilt(2000), 30.0, 1.0) << "symmetric about the move";
 }
 
 TEST(BroadInit, MirrorsTheSensorOrientationAsBroadDoes) {

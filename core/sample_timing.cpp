@@ -6,8 +6,6 @@
 
 namespace gimballab::core {
 
-namespace {
-
 double medianStep(const std::vector<double>& t) {
   std::vector<double> d;
   d.reserve(t.size());
@@ -20,6 +18,8 @@ double medianStep(const std::vector<double>& t) {
   std::nth_element(d.begin(), mid, d.end());
   return *mid;
 }
+
+namespace {
 
 /// The nominal step of `rec` for `rate_hz` (0: the recording's), else its median step.
 double nominalStep(const Recording& rec, double rate_hz) {

@@ -51,6 +51,9 @@ struct SampleTiming {
   std::vector<TimingGap> gap_list;  ///< every gap, in time order
 };
 
+/// The median of the positive finite steps of `t_s`, s; 0 when no two stamps increase.
+double medianStep(const std::vector<double>& t_s);
+
 /// The timing of `rec` judged against `rate_hz` (0: rec.rate_hz). Without a usable nominal rate
 /// the median step is the nominal one.
 SampleTiming analyseTiming(const Recording& rec, double rate_hz = 0.0);

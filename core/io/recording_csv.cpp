@@ -1,4 +1,6 @@
 #include "core/io/recording_csv.hpp"
+
+#include "core/sample_timing.hpp"
 #include "core/json_text.hpp"
 
 #include <algorithm>
@@ -402,19 +404,6 @@ Result<Plan> planForMapping(const CsvColumnMapping& m, const std::vector<std::st
   p.acc_unit = normaliseUnit(m.acc_unit);
   p.gyr_unit = normaliseUnit(m.gyr_unit);
   return p;
-}
-
-double medianPositiveStep(const std::vector<double>& t) {
-  std::vector<double> d;
-  d.reserve(t.size());
-  for (std::size_t i = 1; i < t.size(); ++i) {
-    const double s = t[i] - t[i - 1];
-    if (s > 0 && std::isfinite(s)) d.push_back(s);
-  }
-  if (d.empty()) return 0.0;
-  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), mid, d.end());
-  return *mid;
 }
 
 /// 1/dt, snapped to a multiple of 0.001 Hz when within 1e-9 relative (204.79999999999998 -> 204.8).
@@ -1009,7 +998,7 @@ Result<Recording> readBufferUntyped(std::string_view text, const CsvReadOptions&
                                 {name, i, columnOf(*plan, Target::kTime)}});
         break;
       }
-    const double dt = medianPositiveStep(rec.t_s);
+    const double dt = medianStep(rec.t_s);
     const double declared =
         opt.mapping && opt.mapping->rate_hz > 0 ? opt.mapping->rate_hz : opt.rate_hz;
     if (dt > 0) {

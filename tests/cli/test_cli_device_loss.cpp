@@ -161,6 +161,21 @@ void sendUdp(int sock, int port, const std::string& text) {
   }
 }
 
+/// The CLI has bound its UDP port when the test cannot bind it any more (at most 20 s).
+bool waitUntilBound(int port) {
+  return waitUntil(
+             [port] {
+               const int probe = socket(AF_INET, SOCK_DGRAM, 0);
+               sockaddr_in a{};
+               a.sin_family = AF_INET;
+               a.sin_port = htons(static_cast<std::uint16_t>(port));
+               const bool taken = bind(probe, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0;
+               close(probe);
+               return taken;
+             },
+             std::chrono::seconds(20)) >= 0.0;
+}
+
 void udpVanishAndReturn(bool restarted) {
   const Lines l = simulatedSession();
   Dir d("cli_device_loss", restarted ? "udp_restart" : "udp_ran_on");
@@ -168,19 +183,7 @@ void udpVanishAndReturn(bool restarted) {
   const fs::path logs = d.path / "run";
   const pid_t pid = spawn(runArgs("udp:" + std::to_string(port), d), logs);
   ASSERT_GT(pid, 0);
-  // The CLI has bound its port when the test cannot bind it any more.
-  ASSERT_GE(waitUntil(
-                [port] {
-                  const int probe = socket(AF_INET, SOCK_DGRAM, 0);
-                  sockaddr_in a{};
-                  a.sin_family = AF_INET;
-                  a.sin_port = htons(static_cast<std::uint16_t>(port));
-                  const bool taken = bind(probe, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0;
-                  close(probe);
-                  return taken;
-                },
-                std::chrono::seconds(20)),
-            0.0);
+  ASSERT_TRUE(waitUntilBound(port));
   const int sock = socket(AF_INET, SOCK_DGRAM, 0);
   sendUdp(sock, port, linesText(l, 0, l.cut, l.t_s[0]));
   const auto lastSent = Clock::now();
@@ -246,18 +249,7 @@ TEST(CliDeviceLoss, UdpSecondSenderIsNamedAndIgnoredAndTheSessionCalibrates) {
   const fs::path logs = d.path / "run";
   const pid_t pid = spawn(runArgs("udp:" + std::to_string(port), d), logs);
   ASSERT_GT(pid, 0);
-  ASSERT_GE(waitUntil(
-                [port] {
-                  const int probe = socket(AF_INET, SOCK_DGRAM, 0);
-                  sockaddr_in a{};
-                  a.sin_family = AF_INET;
-                  a.sin_port = htons(static_cast<std::uint16_t>(port));
-                  const bool taken = bind(probe, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0;
-                  close(probe);
-                  return taken;
-                },
-                std::chrono::seconds(20)),
-            0.0);
+  ASSERT_TRUE(waitUntilBound(port));
   const int first = socket(AF_INET, SOCK_DGRAM, 0), second = socket(AF_INET, SOCK_DGRAM, 0);
   // The second sender's source port, as the CLI will name it.
   sendUdp(first, port, linesText(l, 0, 20, l.t_s[0]));

@@ -41,6 +41,26 @@ QByteArray deviceLines(const core::Recording& rec, std::size_t b, std::size_t e,
   return out;
 }
 
+/// A simulated Ferraris session on the gimbal at 102.4 Hz (what the device sends).
+proto::ProtocolSimulation simulatedFerraris() {
+  core::gimbal::SimulationParams sp;
+  sp.rate_hz = 102.4;
+  const auto p = proto::findProtocol("ferraris-gimbal");
+  return proto::simulateProtocol(*p, sp);
+}
+
+/// The wizard set up for one repetition of ferraris-gimbal in `dir`, shown.
+void setUpWizard(SessionWizard& w, const QTemporaryDir& dir) {
+  w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
+  w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
+  w.setSensorId(QStringLiteral("NilsPodX-6F13"));
+  w.setResumePrompt(false);
+  w.resize(1500, 950);
+  w.show();
+  w.setProtocol(QStringLiteral("ferraris-gimbal"));
+  w.setRepetitions(1);
+}
+
 /// Points `link` at the slave of `pty`.
 bool pointAt(const QString& link, const gimballab::test::PtyPair& pty) {
   QFile::remove(link + QStringLiteral(".new"));
@@ -57,11 +77,7 @@ class TestWizardDeviceLoss : public QObject {
   void serialPortGoneIsShownReopenedAndTheGapStored() {
     QTemporaryDir dir;
     QVERIFY(dir.isValid());
-    core::gimbal::SimulationParams sp;
-    sp.rate_hz = 102.4;
-    const auto p = proto::findProtocol("ferraris-gimbal");
-    QVERIFY(p.has_value());
-    const auto sim = proto::simulateProtocol(*p, sp);
+    const auto sim = simulatedFerraris();
     std::size_t cut = 0;
     int holds = 0;
     for (const auto& s : sim.spans)
@@ -73,14 +89,8 @@ class TestWizardDeviceLoss : public QObject {
     QVERIFY(pointAt(link, *first));
 
     SessionWizard w;
-    w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
-    w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
-    w.setSensorId(QStringLiteral("NilsPodX-6F13"));
-    w.setResumePrompt(false);
-    w.resize(1500, 950);
-    w.show();
-    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
-    w.setRepetitions(1);
+    setUpWizard(w, dir);
+    QCOMPARE(w.protocolName(), QStringLiteral("ferraris-gimbal"));
     QVERIFY(w.setSourceSpec(QStringLiteral("serial:") + link));
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
@@ -161,20 +171,10 @@ class TestWizardDeviceLoss : public QObject {
     // second by address and port, and the session finishes with its calibration.
     QTemporaryDir dir;
     QVERIFY(dir.isValid());
-    core::gimbal::SimulationParams sp;
-    sp.rate_hz = 102.4;
-    const auto p = proto::findProtocol("ferraris-gimbal");
-    QVERIFY(p.has_value());
-    const auto sim = proto::simulateProtocol(*p, sp);
+    const auto sim = simulatedFerraris();
     SessionWizard w;
-    w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
-    w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
-    w.setSensorId(QStringLiteral("NilsPodX-6F13"));
-    w.setResumePrompt(false);
-    w.resize(1500, 950);
-    w.show();
-    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
-    w.setRepetitions(1);
+    setUpWizard(w, dir);
+    QCOMPARE(w.protocolName(), QStringLiteral("ferraris-gimbal"));
     // A free port, then the wizard listens on it.
     QUdpSocket probe;
     QVERIFY(probe.bind(QHostAddress::LocalHost, 0));

@@ -28,10 +28,10 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   m_plot->yAxis->setLabel(value_label);
   // Above the axes: the title, and the legend at its right, where it hides no data.
   m_plot->plotLayout()->insertRow(0);
-  auto* top = new QCPLayoutGrid;
-  m_plot->plotLayout()->addElement(0, 0, top);
+  m_top = new QCPLayoutGrid;
+  m_plot->plotLayout()->addElement(0, 0, m_top);
   m_title = new QCPTextElement(m_plot, title, QFont(font().family(), 10, QFont::Bold));
-  top->addElement(0, 0, m_title);
+  m_top->addElement(0, 0, m_title);
   for (int k = 0; k < 3; ++k) {
     QCPGraph* g = m_plot->addGraph();
     QPen pen(kAxisColours[k]);
@@ -43,17 +43,17 @@ TimeSeriesPlot::TimeSeriesPlot(const QString& title, const QString& value_label,
   }
   m_plot->legend->setVisible(true);
   m_plot->legend->setFont(QFont(font().family(), 8));
-  m_plot->legend->setBrush(QColor(255, 255, 255, 200));
+  // No box: above the axes it covers nothing, and on a row of its own it spans the plot.
+  m_plot->legend->setBrush(Qt::NoBrush);
+  m_plot->legend->setBorderPen(Qt::NoPen);
   // One row: a column of entries would hide the right end of a short plot.
   m_plot->legend->setFillOrder(QCPLayoutGrid::foColumnsFirst);
   m_plot->legend->setWrap(8);
   m_plot->legend->setRowSpacing(0);
   m_plot->legend->setColumnSpacing(6);
   if (m_plot->axisRect()->insetLayout()->take(m_plot->legend)) m_plot->axisRect()->insetLayout()->simplify();
-  top->addElement(0, 1, m_plot->legend);
-  top->setColumnStretchFactor(0, 1.0);
-  top->setColumnStretchFactor(1, 0.01);
-  top->setColumnSpacing(8);
+  m_top->addElement(0, 1, m_plot->legend);
+  m_top->setColumnSpacing(8);
   m_plot->legend->setMargins(QMargins(4, 1, 4, 1));
   m_plot->plotLayout()->setRowStretchFactor(0, 0.001);
   updateLegend();
@@ -123,6 +123,31 @@ void TimeSeriesPlot::appendData(const std::vector<double>& t_s, const std::vecto
   m_plot->replot(QCustomPlot::rpQueuedReplot);
 }
 
+void TimeSeriesPlot::resizeEvent(QResizeEvent* e) {
+  QWidget::resizeEvent(e);
+  placeLegend();
+}
+
+void TimeSeriesPlot::placeLegend() {
+  if (!m_top || !m_title) return;
+  const QFontMetrics fm(m_title->font());
+  const int title_w = m_title->text().isEmpty() ? 0 : fm.horizontalAdvance(m_title->text()) + 16;
+  const int legend_w = m_plot->legend->minimumOuterSizeHint().width();
+  const bool beside = title_w + legend_w + 8 <= width();
+  const bool isBeside = m_top->columnCount() > 1 && m_top->element(0, 1) == m_plot->legend;
+  if (beside != isBeside) {
+    m_top->take(m_plot->legend);
+    m_top->simplify();
+    if (beside) m_top->addElement(0, 1, m_plot->legend);
+    else m_top->addElement(1, 0, m_plot->legend);
+  }
+  if (beside) {
+    m_top->setColumnStretchFactor(0, 1.0);
+    m_top->setColumnStretchFactor(1, 0.01);
+  }
+  m_plot->replot(QCustomPlot::rpQueuedReplot);
+}
+
 void TimeSeriesPlot::updateLegend() {
   // Rebuilt in graph order so that x, y, z keep their places whatever came and went.
   for (int k = 0; k < m_plot->graphCount(); ++k) m_plot->graph(k)->removeFromLegend();
@@ -131,6 +156,7 @@ void TimeSeriesPlot::updateLegend() {
     if (!g->name().isEmpty() && !g->data()->isEmpty()) g->addToLegend();
   }
   m_plot->legend->setVisible(m_plot->legend->itemCount() > 0);
+  placeLegend();
 }
 
 QStringList TimeSeriesPlot::legendEntries() const {

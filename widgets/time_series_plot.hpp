@@ -28,6 +28,7 @@ class QCPItemText;
 class QCPItemStraightLine;
 class QCPRange;
 class QCPTextElement;
+class QCPLayoutGrid;
 
 namespace gimballab::widgets {
 
@@ -99,8 +100,14 @@ class TimeSeriesPlot : public QWidget {
   /// The user clicked at time t (for cursors and selecting a section).
   void clickedAt(double t_s);
 
+ protected:
+  void resizeEvent(QResizeEvent* e) override;
+
  private:
   void updateLegend();
+  /// The legend beside the title when both fit the plot's width, else on its own row below
+  /// the title: above the axes either way.
+  void placeLegend();
   void refreshLod(bool force);
   void updateBandLabels();
   struct Band {
@@ -112,6 +119,7 @@ class TimeSeriesPlot : public QWidget {
   QCPItemStraightLine* m_cursor = nullptr;
   QCPItemRect* m_selection = nullptr;
   QCPTextElement* m_title = nullptr;
+  QCPLayoutGrid* m_top = nullptr;  // title and legend
   double m_cursorT = std::numeric_limits<double>::quiet_NaN();
   bool m_syncing = false;
   std::vector<Series> m_series;

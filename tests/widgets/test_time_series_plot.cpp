@@ -52,20 +52,31 @@ class TestTimeSeriesPlot : public QObject {
   // The legend sits beside the title, above the axes: it hides no data (it was drawn in the
   // top right corner of the axes, over the curves and the section bands).
   void legendHidesNoData() {
-    TimeSeriesPlot plot(QStringLiteral("Gyroscope"), QStringLiteral("gyr (°/s)"));
-    plot.resize(520, 260);
-    plot.setData(times(200), ramp(200), 1.0,
-                 {QStringLiteral("gyr_x"), QStringLiteral("gyr_y"), QStringLiteral("gyr_z")});
-    plot.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&plot));
-    plot.plot()->replot();
-    const QRect legend = plot.plot()->legend->outerRect(), axes = plot.plot()->axisRect()->rect();
-    QVERIFY(plot.plot()->legend->visible());
-    QVERIFY(legend.width() > 0 && legend.height() > 0);
-    QVERIFY2(!legend.intersects(axes), qPrintable(QStringLiteral("legend %1,%2 %3x%4, axes %5,%6 %7x%8")
-                                                      .arg(legend.x()).arg(legend.y()).arg(legend.width()).arg(legend.height())
-                                                      .arg(axes.x()).arg(axes.y()).arg(axes.width()).arg(axes.height())));
-    QVERIFY(legend.right() <= plot.plot()->width());
+    // Wide: beside the title; narrow (the wizard's orientation plot): on a row of its own, so
+    // that neither the title nor the curves are covered.
+    for (const int width : {520, 300}) {
+      TimeSeriesPlot plot(QStringLiteral("Estimated orientation (live, Euler ZYX)"), QStringLiteral("deg"));
+      plot.resize(width, 260);
+      plot.setData(times(200), ramp(200), 1.0, {QStringLiteral("roll"), QStringLiteral("pitch"), QStringLiteral("yaw")});
+      plot.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&plot));
+      plot.plot()->replot();
+      const QRect legend = plot.plot()->legend->outerRect(), axes = plot.plot()->axisRect()->rect();
+      QRect title;
+      for (QCPLayoutElement* el : plot.plot()->plotLayout()->elements(true))
+        if (auto* t = qobject_cast<QCPTextElement*>(el)) title = t->outerRect();
+      QVERIFY(plot.plot()->legend->visible());
+      QVERIFY(legend.width() > 0 && legend.height() > 0);
+      const QString where = QStringLiteral("width %1: legend %2,%3 %4x%5, axes %6,%7 %8x%9")
+                                .arg(width).arg(legend.x()).arg(legend.y()).arg(legend.width()).arg(legend.height())
+                                .arg(axes.x()).arg(axes.y()).arg(axes.width()).arg(axes.height());
+      QVERIFY2(!legend.intersects(axes), qPrintable(where));
+      QVERIFY2(!legend.intersects(title), qPrintable(where));
+      QVERIFY(legend.right() <= plot.plot()->width());
+      const int need = QFontMetrics(QFont(plot.font().family(), 10, QFont::Bold))
+                           .horizontalAdvance(QStringLiteral("Estimated orientation (live, Euler ZYX)"));
+      QVERIFY2(title.width() >= need, qPrintable(QStringLiteral("title %1 px for %2 px of text").arg(title.width()).arg(need)));
+    }
   }
 
   void unnamedChannelsHaveNoEntry() {

@@ -44,9 +44,8 @@ SampleTiming analyseTiming(const Recording& rec, double rate_hz) {
   SampleTiming out;
   const std::vector<double>& t = rec.t_s;
   const double nominal = nominalStep(rec, rate_hz);
-  out.nominal_rate_hz = nominal > 0.0 ? 1.0 / nominal : 0.0;
-  if (rate_hz > 0.0 && std::isfinite(rate_hz)) out.nominal_rate_hz = rate_hz;
-  else if (rec.rate_hz > 0.0 && std::isfinite(rec.rate_hz)) out.nominal_rate_hz = rec.rate_hz;
+  const double given = rate_hz > 0.0 && std::isfinite(rate_hz) ? rate_hz : rec.rate_hz;
+  out.nominal_rate_hz = given > 0.0 && std::isfinite(given) ? given : nominal > 0.0 ? 1.0 / nominal : 0.0;
   out.measured_rate_hz = rateFromTimeStamps(t, kRegularIntervalFactor, 0.0);
   out.steps = t.size() < 2 ? 0 : t.size() - 1;
   if (!(nominal > 0.0)) {

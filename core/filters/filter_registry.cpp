@@ -270,13 +270,13 @@ Result<std::vector<Quat>> runFilter(const std::string& name, const std::map<std:
   if (rec.n() == 0) return fail(where + ": recording has no samples");
   // Time stamps are the truth: uniform recordings step by 1 / rate (bit for bit what they gave
   // before), others by each sample's own step (core/sample_timing.hpp).
-  const SampleTiming timing = analyseTiming(rec);
-  if (!(timing.nominal_rate_hz > 0.0)) {
+  const double rate = rec.rate_hz > 0.0 && std::isfinite(rec.rate_hz) ? rec.rate_hz : 1.0 / medianStep(rec.t_s);
+  if (!(rate > 0.0) || !std::isfinite(rate)) {
     if (rec.n() < 2) return fail(where + ": sampling rate unknown and fewer than 2 samples");
     return fail(where + ": sampling rate unknown and t_s never increases");
   }
-  const double dt_const = 1.0 / timing.nominal_rate_hz;
-  const std::vector<double> dt = sampleSteps(rec, timing.nominal_rate_hz);
+  const double dt_const = 1.0 / rate;
+  const std::vector<double> dt = sampleSteps(rec, rate);
   const Quat q0 = initialOrientation(rec.acc_m_s2, rec.mag_uT, init);
   BatchInput in{rec.gyr_rad_s, rec.acc_m_s2, dt_const, dt};
   return runFilter(name, params, in, q0, progress);

@@ -69,7 +69,6 @@ void keepLastSample(Recording& r) {
   r.sections.clear();
 }
 
-
 std::string fixed(double v, int prec) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", prec, v);

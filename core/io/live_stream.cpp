@@ -134,7 +134,11 @@ UdpStream::UdpStream(int port, DeviceProfile profile, std::string bind_address, 
       m_boundPort(port),
       m_address(std::move(bind_address)),
       m_want(std::move(sender)),
-      m_decoder(std::move(profile)) {}
+      m_decoder(std::move(profile)) {
+  // openUdpStream refuses a host that is not IPv4; one constructed directly listens to none.
+  in_addr want{};
+  if (!m_want.host.empty() && ::inet_pton(AF_INET, m_want.host.c_str(), &want) == 1) m_wantAddr = want.s_addr;
+}
 
 namespace {
 std::string ipText(std::uint32_t addr_net) {
@@ -155,12 +159,10 @@ std::string UdpStream::sender() const {
 
 bool UdpStream::accept(std::uint32_t addr, std::uint16_t port) {
   const double now = steadyNow_s();
-  const std::string from = ipText(addr) + ":" + std::to_string(ntohs(port));
+  const auto from = [&] { return ipText(addr) + ":" + std::to_string(ntohs(port)); };
   bool take = false;
   if (!m_want.host.empty()) {
-    in_addr want{};
-    take = ::inet_pton(AF_INET, m_want.host.c_str(), &want) == 1 && want.s_addr == addr &&
-           (m_want.port == 0 || ntohs(port) == m_want.port);
+    take = m_wantAddr != 0 && m_wantAddr == addr && (m_want.port == 0 || ntohs(port) == m_want.port);
     if (take && !m_locked) {
       m_locked = true;
       m_senderAddr = addr;
@@ -179,7 +181,7 @@ bool UdpStream::accept(std::uint32_t addr, std::uint16_t port) {
     take = true;
   } else if (addr == m_senderAddr && now - m_lastAccepted_s >= kSenderRestart_s) {
     m_notices.push_back(name() + ": " + sender() + " silent for " + std::to_string(static_cast<int>(now - m_lastAccepted_s)) +
-                        " s; now listening to " + from + " on the same host (the device restarted)");
+                        " s; now listening to " + from() + " on the same host (the device restarted)");
     m_senderPort = port;
     take = true;
   }
@@ -197,7 +199,7 @@ bool UdpStream::accept(std::uint32_t addr, std::uint16_t port) {
     const std::string keep = m_want.host.empty() ? "the first sender, " + sender()
                                                  : "the sender named, " + m_want.host +
                                                        (m_want.port ? ":" + std::to_string(m_want.port) : std::string());
-    m_notices.push_back(name() + ": datagrams from a second sender, " + from + ", are ignored; the session keeps to " +
+    m_notices.push_back(name() + ": datagrams from a second sender, " + from() + ", are ignored; the session keeps to " +
                         keep + " (choose the sender with udp:PORT@HOST[:SRCPORT])");
   }
   ++it->datagrams;

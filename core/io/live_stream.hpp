@@ -107,6 +107,7 @@ class UdpStream final : public LiveStream {
   int m_boundPort;
   std::string m_address;
   UdpSender m_want;
+  std::uint32_t m_wantAddr = 0;    // m_want.host parsed once (network order)
   DeviceLineDecoder m_decoder;
   int m_fd = -1;
   bool m_locked = false;

@@ -19,6 +19,7 @@
 #include "core/protocols/protocol_simulator.hpp"
 #include "core/session/session_reader.hpp"
 #include "ui/session_wizard.hpp"
+#include "wizard_test_util.hpp"
 #include "ui/wizard_setup_page.hpp"
 
 using gimballab::ui::SessionWizard;
@@ -58,18 +59,9 @@ class TestLiveDevicesUi : public QObject {
     QVERIFY(p.has_value());
     const auto sim = proto::simulateProtocol(*p, sp);
     SessionWizard w;
-    w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
-    w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
-    w.setSensorId(QStringLiteral("NilsPodX-6F13"));
-    w.setResumePrompt(false);
-    w.resize(1500, 950);
-    w.show();
-    QVERIFY(w.setProtocol(QStringLiteral("ferraris-gimbal")));
-    w.setRepetitions(1);
-    QUdpSocket probe;
-    QVERIFY(probe.bind(QHostAddress::LocalHost, 0));
-    const quint16 port = probe.localPort();
-    probe.close();
+    QVERIFY(gimballab::test::setUpFerrarisWizard(w, dir));
+    const quint16 port = gimballab::test::freeLocalUdpPort();
+    QVERIFY(port > 0);
     QVERIFY(w.setSourceSpec(QStringLiteral("udp:%1").arg(port)));
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));

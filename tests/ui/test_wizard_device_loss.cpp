@@ -18,6 +18,7 @@
 #include "core/session/session_reader.hpp"
 #include "pty_pair.hpp"
 #include "ui/session_wizard.hpp"
+#include "wizard_test_util.hpp"
 
 using gimballab::ui::SessionWizard;
 namespace core = gimballab::core;
@@ -49,18 +50,6 @@ proto::ProtocolSimulation simulatedFerraris() {
   return proto::simulateProtocol(*p, sp);
 }
 
-/// The wizard set up for one repetition of ferraris-gimbal in `dir`, shown.
-void setUpWizard(SessionWizard& w, const QTemporaryDir& dir) {
-  w.setSessionDir(dir.filePath(QStringLiteral("sessions")));
-  w.setCalibrationStoreRoot(dir.filePath(QStringLiteral("store")));
-  w.setSensorId(QStringLiteral("NilsPodX-6F13"));
-  w.setResumePrompt(false);
-  w.resize(1500, 950);
-  w.show();
-  w.setProtocol(QStringLiteral("ferraris-gimbal"));
-  w.setRepetitions(1);
-}
-
 /// Points `link` at the slave of `pty`.
 bool pointAt(const QString& link, const gimballab::test::PtyPair& pty) {
   QFile::remove(link + QStringLiteral(".new"));
@@ -89,8 +78,7 @@ class TestWizardDeviceLoss : public QObject {
     QVERIFY(pointAt(link, *first));
 
     SessionWizard w;
-    setUpWizard(w, dir);
-    QCOMPARE(w.protocolName(), QStringLiteral("ferraris-gimbal"));
+    QVERIFY(gimballab::test::setUpFerrarisWizard(w, dir));
     QVERIFY(w.setSourceSpec(QStringLiteral("serial:") + link));
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
@@ -173,13 +161,10 @@ class TestWizardDeviceLoss : public QObject {
     QVERIFY(dir.isValid());
     const auto sim = simulatedFerraris();
     SessionWizard w;
-    setUpWizard(w, dir);
-    QCOMPARE(w.protocolName(), QStringLiteral("ferraris-gimbal"));
+    QVERIFY(gimballab::test::setUpFerrarisWizard(w, dir));
     // A free port, then the wizard listens on it.
-    QUdpSocket probe;
-    QVERIFY(probe.bind(QHostAddress::LocalHost, 0));
-    const quint16 port = probe.localPort();
-    probe.close();
+    const quint16 port = gimballab::test::freeLocalUdpPort();
+    QVERIFY(port > 0);
     QVERIFY(w.setSourceSpec(QStringLiteral("udp:%1").arg(port)));
     QSignalSpy done(&w, &SessionWizard::finished);
     QVERIFY2(w.start(), qPrintable(w.lastError()));
